@@ -1,0 +1,10 @@
+add_library(teleop_control STATIC
+  src/signal.cpp
+  src/params.cpp
+  src/function_space.cpp
+  src/node_controller.cpp
+  src/coordinator.cpp
+  src/plant.cpp
+)
+target_include_directories(teleop_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(teleop_control PUBLIC Eigen3::Eigen PRIVATE teleop_warnings)

@@ -1,0 +1,62 @@
+// The function coordinator (DESIGN.md §2): from every node's estimates it
+// computes the functions ε = T x (position rows) or F = T F̂ (force rows),
+// runs one controller per function in function space, and maps the
+// function-space accelerations back to the manipulators, a = T⁻¹ v.
+//
+// Real-time contract: step() is noexcept and allocates nothing.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "teleop/control/function_space.hpp"
+
+namespace teleop::control {
+
+struct CoordinatorOutput {
+  Vec a;         // robot-space acceleration references (m/s²), one per manipulator
+  Vec eps;       // T_j x for position rows (m), T_j F̂ for force rows (N)
+  Vec eps_rate;  // T_j v (m/s)
+  Vec v;         // function-space control outputs after saturation (m/s²)
+  Vec sigma;     // sliding variable of smc/smc_discrete rows (m/s), else 0
+  double eps_x = 0.0;  // x_m − x_s (bilateral indices set), else 0
+  double eps_f = 0.0;  // F̂_m + F̂_s (bilateral indices set), else 0
+};
+
+class FunctionCoordinator {
+ public:
+  // Builds and checks T (throws FunctionSpaceError) and each controller's
+  // gains (throws std::invalid_argument naming the function). master/slave
+  // are the column indices used for the bilateral ε_x−, ε_F+ outputs, or −1.
+  FunctionCoordinator(std::vector<FunctionConfig> functions, std::size_t n_manipulators,
+                      double period_s, int master_index = -1, int slave_index = -1);
+
+  // One tick at time t_s with the nodes' estimates (each of length n).
+  // Non-finite inputs give a zero-acceleration output and return false.
+  bool step(double t_s, const Vec& x, const Vec& v, const Vec& fhat,
+            CoordinatorOutput& out) noexcept;
+
+  void reset() noexcept;
+  std::size_t size() const noexcept { return space_.size(); }
+  const FunctionSpace& space() const noexcept { return space_; }
+  const std::vector<FunctionConfig>& functions() const noexcept { return functions_; }
+  // A zero-sized output of the right dimension, for preallocation.
+  CoordinatorOutput make_output() const;
+
+ private:
+  struct DiscreteMemory {
+    double v_prev = 0.0;
+    double sigma_prev = 0.0;
+    bool started = false;
+  };
+
+  std::vector<FunctionConfig> functions_;
+  FunctionSpace space_;
+  double period_s_;
+  int master_;
+  int slave_;
+  std::array<DiscreteMemory, kMaxManipulators> memory_{};
+};
+
+}  // namespace teleop::control

@@ -1,0 +1,74 @@
+// Function space: the matrix T whose rows are the controlled functions
+// ε = T x of the n manipulators (thesis ch. 3), its inverse, and the
+// per-function controllers (DESIGN.md §2).
+#pragma once
+
+#include <Eigen/Dense>
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "teleop/control/signal.hpp"
+
+namespace teleop::control {
+
+// Upper bound on n. Vectors and matrices below are fixed-capacity Eigen
+// objects (stack storage), so nothing on the per-tick path allocates.
+inline constexpr int kMaxManipulators = 8;
+
+using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxManipulators, 1>;
+using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxManipulators,
+                          kMaxManipulators>;
+
+enum class FunctionKind { position, force };
+
+enum class ControllerType {
+  smc,           // continuous SMC σ̇ + Dσ = 0 (a PD with Kp = D·C, Kd = C + D)
+  pd,            // explicit Kp, Kd on the function error
+  force,         // v = Kf (F − F_ref)
+  smc_discrete,  // chattering-free discrete SMC with increment gain Ku
+};
+
+struct ControllerConfig {
+  ControllerType type = ControllerType::smc;
+  double C = 0.0;   // 1/s, sliding-surface slope (smc, smc_discrete)
+  double D = 0.0;   // 1/s, reaching rate (smc, smc_discrete)
+  double Kp = 0.0;  // 1/s² (pd)
+  double Kd = 0.0;  // 1/s (pd)
+  double Kf = 0.0;  // m/(s²·N) (force)
+  double Ku = 0.0;  // dimensionless increment gain, 0 < Ku ≤ 1 (smc_discrete)
+  double limit = 1.0e4;  // |v| ≤ limit, function-space acceleration (m/s²)
+};
+
+struct FunctionConfig {
+  std::string name;
+  FunctionKind kind = FunctionKind::position;
+  std::vector<double> coefficients;  // row of T, one entry per manipulator
+  Signal reference;                  // ε_ref (m) or F_ref (N)
+  ControllerConfig controller;
+};
+
+// Thrown when the function rows do not form a square, full-rank T. The
+// message names the offending rows.
+class FunctionSpaceError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+// T (rows = functions, columns = manipulators) and T⁻¹, built and checked once.
+struct FunctionSpace {
+  Mat T;
+  Mat T_inv;
+  std::size_t size() const noexcept { return static_cast<std::size_t>(T.rows()); }
+};
+
+// Builds T from the function rows for n manipulators. Throws
+// FunctionSpaceError when the count of rows differs from n, a row has the
+// wrong length or a non-finite entry, or a row is a linear combination of the
+// rows before it (the message names that row and the earlier ones).
+FunctionSpace build_function_space(const std::vector<FunctionConfig>& functions,
+                                   std::size_t n_manipulators);
+
+}  // namespace teleop::control

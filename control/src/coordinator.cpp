@@ -1,0 +1,148 @@
+#include "teleop/control/coordinator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace teleop::control {
+namespace {
+
+void require(bool ok, const FunctionConfig& f, const char* what) {
+  if (!ok) {
+    throw std::invalid_argument("function '" + f.name + "': " + what);
+  }
+}
+
+bool all_finite(const Vec& v) noexcept { return v.allFinite(); }
+
+}  // namespace
+
+FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
+                                         std::size_t n_manipulators, double period_s,
+                                         int master_index, int slave_index)
+    : functions_(std::move(functions)),
+      space_(build_function_space(functions_, n_manipulators)),
+      period_s_(period_s),
+      master_(master_index),
+      slave_(slave_index) {
+  if (!(std::isfinite(period_s) && period_s > 0.0)) {
+    throw std::invalid_argument("coordinator: period_s must be positive");
+  }
+  const int n = static_cast<int>(n_manipulators);
+  if (master_ >= n || slave_ >= n) {
+    throw std::invalid_argument("coordinator: bilateral index out of range");
+  }
+  for (const auto& f : functions_) {
+    const ControllerConfig& c = f.controller;
+    require(std::isfinite(c.limit) && c.limit > 0.0, f, "controller limit must be > 0");
+    if (f.kind == FunctionKind::force) {
+      require(c.type == ControllerType::force, f, "a force function needs a force controller");
+      require(std::isfinite(c.Kf) && c.Kf > 0.0, f, "Kf must be > 0");
+      continue;
+    }
+    switch (c.type) {
+      case ControllerType::smc:
+        require(std::isfinite(c.C) && c.C > 0.0 && std::isfinite(c.D) && c.D > 0.0, f,
+                "smc needs C > 0 and D > 0");
+        break;
+      case ControllerType::smc_discrete:
+        require(std::isfinite(c.C) && c.C > 0.0 && std::isfinite(c.D) && c.D > 0.0, f,
+                "smc_discrete needs C > 0 and D > 0");
+        require(std::isfinite(c.Ku) && c.Ku > 0.0 && c.Ku <= 1.0, f,
+                "smc_discrete needs 0 < Ku <= 1");
+        break;
+      case ControllerType::pd:
+        require(std::isfinite(c.Kp) && c.Kp >= 0.0 && std::isfinite(c.Kd) && c.Kd >= 0.0, f,
+                "pd needs Kp >= 0 and Kd >= 0");
+        break;
+      case ControllerType::force:
+        require(false, f, "a position function needs an smc, pd or smc_discrete controller");
+    }
+  }
+}
+
+void FunctionCoordinator::reset() noexcept { memory_ = {}; }
+
+CoordinatorOutput FunctionCoordinator::make_output() const {
+  const int n = static_cast<int>(size());
+  CoordinatorOutput out;
+  out.a = Vec::Zero(n);
+  out.eps = Vec::Zero(n);
+  out.eps_rate = Vec::Zero(n);
+  out.v = Vec::Zero(n);
+  out.sigma = Vec::Zero(n);
+  return out;
+}
+
+bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec& fhat,
+                               CoordinatorOutput& out) noexcept {
+  const int n = static_cast<int>(size());
+  out.a.setZero(n);
+  out.eps.setZero(n);
+  out.eps_rate.setZero(n);
+  out.v.setZero(n);
+  out.sigma.setZero(n);
+  out.eps_x = 0.0;
+  out.eps_f = 0.0;
+  if (x.size() != n || v.size() != n || fhat.size() != n || !all_finite(x) || !all_finite(v) ||
+      !all_finite(fhat)) {
+    return false;
+  }
+  if (master_ >= 0 && slave_ >= 0) {
+    out.eps_x = x(master_) - x(slave_);
+    out.eps_f = fhat(master_) + fhat(slave_);
+  }
+
+  for (int j = 0; j < n; ++j) {
+    const FunctionConfig& f = functions_[static_cast<std::size_t>(j)];
+    const ControllerConfig& c = f.controller;
+    const auto row = space_.T.row(j);
+    const double eps_rate = row.dot(v);
+    out.eps_rate(j) = eps_rate;
+    const SignalSample ref = evaluate(f.reference, t_s);
+    double vj = 0.0;
+    if (f.kind == FunctionKind::force) {
+      const double force = row.dot(fhat);
+      out.eps(j) = force;
+      vj = c.Kf * (force - ref.value);
+    } else {
+      const double eps = row.dot(x);
+      out.eps(j) = eps;
+      const double e = ref.value - eps;
+      const double e_rate = ref.rate - eps_rate;
+      switch (c.type) {
+        case ControllerType::smc: {
+          const double sigma = c.C * e + e_rate;
+          out.sigma(j) = sigma;
+          vj = ref.accel + c.C * e_rate + c.D * sigma;
+          break;
+        }
+        case ControllerType::pd:
+          vj = ref.accel + c.Kp * e + c.Kd * e_rate;
+          break;
+        case ControllerType::smc_discrete: {
+          // v_k = v_{k−1} + Ku [(σ_k − σ_{k−1})/Ts + D σ_k]: the increment
+          // moves v toward the equivalent control estimated from the last
+          // change of σ plus the reaching term Dσ (σ̇ + Dσ = 0).
+          const double sigma = c.C * e + e_rate;
+          out.sigma(j) = sigma;
+          DiscreteMemory& m = memory_[static_cast<std::size_t>(j)];
+          const double dsigma = m.started ? (sigma - m.sigma_prev) / period_s_ : 0.0;
+          vj = m.v_prev + c.Ku * (dsigma + c.D * sigma);
+          vj = std::clamp(vj, -c.limit, c.limit);
+          m.v_prev = vj;
+          m.sigma_prev = sigma;
+          m.started = true;
+          break;
+        }
+        case ControllerType::force:
+          break;
+      }
+    }
+    out.v(j) = std::clamp(vj, -c.limit, c.limit);
+  }
+  out.a.noalias() = space_.T_inv * out.v;
+  return true;
+}
+
+}  // namespace teleop::control

@@ -1,0 +1,43 @@
+// Small pieces shared by the executables' mains: stop signals, a terminal
+// progress bar, output-directory preparation and the exit-code convention
+// (0 success, 1 run failure, 2 bad input / usage, 130 interrupted).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+namespace teleop::runtime {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitUsage = 2;
+inline constexpr int kExitInterrupted = 130;
+
+// Installs SIGINT/SIGTERM handlers that set the returned flag (async-signal-safe).
+const std::atomic<bool>& install_stop_signals();
+// The signal that set the flag (0 if none).
+int stop_signal() noexcept;
+
+// Progress on stderr, drawn only when stderr is a terminal.
+class ProgressBar {
+ public:
+  explicit ProgressBar(std::string label);
+  void update(std::uint64_t done, std::uint64_t total);
+  void finish();
+
+ private:
+  std::string label_;
+  bool enabled_;
+  bool drawn_ = false;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+// Creates `dir` for a run's outputs. If it exists: fails unless `force`, in
+// which case the known output files inside are removed. Throws
+// std::runtime_error with a message that names the directory.
+void prepare_output_dir(const std::filesystem::path& dir, bool force);
+
+}  // namespace teleop::runtime

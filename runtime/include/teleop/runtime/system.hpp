@@ -1,0 +1,50 @@
+// Builds the control-library objects a scenario describes. Shared by the
+// in-process simulator and by the distributed processes, so both run the
+// same code with the same parameters.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "teleop/control/coordinator.hpp"
+#include "teleop/control/node_controller.hpp"
+#include "teleop/control/plant.hpp"
+#include "teleop/runtime/scenario.hpp"
+#include "teleop/runtime/trace.hpp"
+
+namespace teleop::runtime {
+
+control::NodeConfig node_config(const Scenario& scenario, std::size_t manipulator);
+control::FunctionCoordinator make_coordinator(const Scenario& scenario);
+// The plant for a subset of the manipulators (indices into the scenario),
+// with the operator/environment models attached if their manipulator is in it.
+control::PlantConfig plant_config(const Scenario& scenario,
+                                  const std::vector<std::size_t>& manipulators);
+std::vector<std::size_t> all_manipulators(const Scenario& scenario);
+
+// Fills the plant-side fields of a tick record (truth of manipulator
+// `global`, local index `local` in `plant`) at time t.
+void record_truth(const control::PlantSimulator& plant, std::size_t local, std::size_t global,
+                  double t_s, TickRecord& record) noexcept;
+
+struct InProcessOptions {
+  std::uint64_t ticks = 0;  // 0: the scenario's own tick count
+  const std::atomic<bool>* stop = nullptr;  // polled every tick
+  std::function<void(std::uint64_t done, std::uint64_t total)> progress;  // ~10 Hz of ticks
+};
+
+struct InProcessResult {
+  std::uint64_t ticks = 0;
+  bool interrupted = false;
+};
+
+// Runs plant, nodes and coordinator in one thread with the tick order of the
+// distributed system (DESIGN.md §3): sense(k) → observe → coordinate →
+// actuate → record → integrate to k+1. `sink` sees every tick's record.
+InProcessResult run_inprocess(const Scenario& scenario, const InProcessOptions& options,
+                              const std::function<void(const TickRecord&)>& sink);
+
+}  // namespace teleop::runtime

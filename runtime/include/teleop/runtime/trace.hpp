@@ -1,0 +1,96 @@
+// trace.csv (DESIGN.md §4): one row per tick, streamed and handed to the
+// kernel row by row, so a crash leaves every completed tick on disk.
+//
+// Column layout. Bilateral scenarios (n = 2, one master and one slave) start
+// with the fixed contract columns
+//   t,x_m,v_m,x_s,v_s,x_h,x_e,f_op,f_env,fhat_m,fhat_s,i_m,i_s,eps_x,eps_f,contact
+// followed by  a_m,a_s,fdis_m,fdis_s  (acceleration references, DOB estimates).
+// Other scenarios use the manipulator ids as suffixes:
+//   t, x_<id>,v_<id> (each), x_h,x_e,f_op,f_env, fhat_<id>..., i_<id>...,
+//   eps_<function>..., contact, a_<id>..., fdis_<id>...
+// (the bilateral layout ends with eps_<function> columns too). Absent
+// operator/environment values are empty fields. Numbers are written in the
+// shortest form that round-trips the double exactly (std::to_chars), so equal
+// runs give equal bytes.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "teleop/control/function_space.hpp"
+#include "teleop/runtime/scenario.hpp"
+
+namespace teleop::runtime {
+
+using control::kMaxManipulators;
+
+// Everything recorded for one tick k (values at t_k; currents held over
+// [t_k, t_k+1)).
+struct TickRecord {
+  std::uint64_t tick = 0;
+  double t_s = 0.0;
+  std::array<double, kMaxManipulators> x{};      // true positions (m)
+  std::array<double, kMaxManipulators> v{};      // true velocities (m/s)
+  std::array<double, kMaxManipulators> fhat{};   // RFOB estimates (N)
+  std::array<double, kMaxManipulators> fdis{};   // DOB estimates (N)
+  std::array<double, kMaxManipulators> current{};  // applied currents (A)
+  std::array<double, kMaxManipulators> accel{};    // acceleration references (m/s²)
+  std::array<double, kMaxManipulators> eps{};      // function values as the coordinator saw them
+  bool has_operator = false;
+  double x_h = 0.0;
+  double f_op = 0.0;
+  bool has_environment = false;
+  double x_e = 0.0;
+  double f_env = 0.0;
+  bool contact = false;
+  double eps_x = 0.0;  // x_m − x_s as the coordinator saw it (bilateral)
+  double eps_f = 0.0;  // fhat_m + fhat_s as the coordinator saw it (bilateral)
+};
+
+struct TraceLayout {
+  std::size_t n = 0;
+  bool bilateral = false;
+  std::size_t master = 0;  // column indices when bilateral
+  std::size_t slave = 1;
+  std::vector<std::string> suffix;          // per manipulator
+  std::vector<std::string> function_names;  // per function row
+  std::vector<std::string> columns;         // header, in order
+};
+
+// Bilateral when there are exactly two manipulators, one master and one slave.
+TraceLayout make_trace_layout(const Scenario& scenario);
+
+class TraceWriter {
+ public:
+  TraceWriter() = default;
+  // Creates (truncates) `path` and writes the header. Throws std::runtime_error
+  // naming the path and errno text.
+  TraceWriter(const std::filesystem::path& path, TraceLayout layout);
+  TraceWriter(const TraceWriter&) = delete;
+  TraceWriter& operator=(const TraceWriter&) = delete;
+  TraceWriter(TraceWriter&& other) noexcept;
+  TraceWriter& operator=(TraceWriter&& other) noexcept;
+  ~TraceWriter();
+
+  // Formats into a preallocated buffer and writes it with one write(2).
+  // Returns false (and remembers the error) when the write fails.
+  bool write(const TickRecord& record) noexcept;
+  bool ok() const noexcept { return error_ == 0; }
+  int error() const noexcept { return error_; }
+  void close() noexcept;
+  const TraceLayout& layout() const noexcept { return layout_; }
+
+ private:
+  int fd_ = -1;
+  int error_ = 0;
+  TraceLayout layout_;
+  std::vector<char> buffer_;
+};
+
+// Appends the shortest round-trip text of `value` to `out` (no allocation).
+char* format_double(char* out, char* end, double value) noexcept;
+
+}  // namespace teleop::runtime

@@ -1,0 +1,189 @@
+#include "teleop/runtime/trace.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+namespace teleop::runtime {
+
+TraceLayout make_trace_layout(const Scenario& s) {
+  TraceLayout l;
+  l.n = s.manipulators.size();
+  if (l.n == 2 && s.manipulators[0].role != s.manipulators[1].role) {
+    l.bilateral = true;
+    l.master = s.manipulators[0].role == Role::master ? 0 : 1;
+    l.slave = 1 - l.master;
+  }
+  for (std::size_t i = 0; i < l.n; ++i) {
+    if (l.bilateral) {
+      l.suffix.push_back(i == l.master ? "m" : "s");
+    } else {
+      l.suffix.push_back(s.manipulators[i].id);
+    }
+  }
+  for (const auto& f : s.functions) l.function_names.push_back(f.name);
+
+  std::vector<std::size_t> order(l.n);
+  for (std::size_t i = 0; i < l.n; ++i) order[i] = i;
+  if (l.bilateral) order = {l.master, l.slave};
+
+  auto& c = l.columns;
+  c.push_back("t");
+  for (std::size_t i : order) {
+    c.push_back("x_" + l.suffix[i]);
+    c.push_back("v_" + l.suffix[i]);
+  }
+  for (const char* name : {"x_h", "x_e", "f_op", "f_env"}) c.push_back(name);
+  for (std::size_t i : order) c.push_back("fhat_" + l.suffix[i]);
+  for (std::size_t i : order) c.push_back("i_" + l.suffix[i]);
+  if (l.bilateral) {
+    c.push_back("eps_x");
+    c.push_back("eps_f");
+    c.push_back("contact");
+    for (std::size_t i : order) c.push_back("a_" + l.suffix[i]);
+    for (std::size_t i : order) c.push_back("fdis_" + l.suffix[i]);
+    for (const auto& f : l.function_names) c.push_back("eps_" + f);
+  } else {
+    for (const auto& f : l.function_names) c.push_back("eps_" + f);
+    c.push_back("contact");
+    for (std::size_t i : order) c.push_back("a_" + l.suffix[i]);
+    for (std::size_t i : order) c.push_back("fdis_" + l.suffix[i]);
+  }
+  return l;
+}
+
+char* format_double(char* out, char* end, double value) noexcept {
+  if (std::isnan(value)) {
+    constexpr char kNan[] = "nan";
+    if (end - out < 3) return out;
+    std::memcpy(out, kNan, 3);
+    return out + 3;
+  }
+  const auto r = std::to_chars(out, end, value);
+  return r.ec == std::errc{} ? r.ptr : out;
+}
+
+namespace {
+
+void put(char*& p, char* end, double v) {
+  p = format_double(p, end, v);
+  if (p < end) *p++ = ',';
+}
+
+void put_optional(char*& p, char* end, bool present, double v) {
+  if (present) p = format_double(p, end, v);
+  if (p < end) *p++ = ',';
+}
+
+}  // namespace
+
+TraceWriter::TraceWriter(const std::filesystem::path& path, TraceLayout layout)
+    : layout_(std::move(layout)) {
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    throw std::runtime_error("cannot create " + path.string() + ": " + std::strerror(errno));
+  }
+  // ~26 chars per number is the worst case of shortest round-trip output.
+  buffer_.resize(32 * (layout_.columns.size() + 4));
+  std::string header;
+  for (std::size_t i = 0; i < layout_.columns.size(); ++i) {
+    header += (i ? "," : "") + layout_.columns[i];
+  }
+  header += '\n';
+  if (::write(fd_, header.data(), header.size()) != static_cast<ssize_t>(header.size())) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
+  }
+}
+
+TraceWriter::TraceWriter(TraceWriter&& o) noexcept
+    : fd_(o.fd_), error_(o.error_), layout_(std::move(o.layout_)), buffer_(std::move(o.buffer_)) {
+  o.fd_ = -1;
+}
+
+TraceWriter& TraceWriter::operator=(TraceWriter&& o) noexcept {
+  if (this != &o) {
+    close();
+    fd_ = o.fd_;
+    error_ = o.error_;
+    layout_ = std::move(o.layout_);
+    buffer_ = std::move(o.buffer_);
+    o.fd_ = -1;
+  }
+  return *this;
+}
+
+TraceWriter::~TraceWriter() { close(); }
+
+void TraceWriter::close() noexcept {
+  if (fd_ >= 0) {
+    ::close(fd_);
+    fd_ = -1;
+  }
+}
+
+bool TraceWriter::write(const TickRecord& r) noexcept {
+  if (fd_ < 0 || error_ != 0) return false;
+  char* p = buffer_.data();
+  char* const end = p + buffer_.size();
+  const TraceLayout& l = layout_;
+  std::array<std::size_t, kMaxManipulators> order{};
+  for (std::size_t i = 0; i < l.n; ++i) order[i] = i;
+  if (l.bilateral) {
+    order[0] = l.master;
+    order[1] = l.slave;
+  }
+  put(p, end, r.t_s);
+  for (std::size_t k = 0; k < l.n; ++k) {
+    put(p, end, r.x[order[k]]);
+    put(p, end, r.v[order[k]]);
+  }
+  put_optional(p, end, r.has_operator, r.x_h);
+  put_optional(p, end, r.has_environment, r.x_e);
+  put_optional(p, end, r.has_operator, r.f_op);
+  put_optional(p, end, r.has_environment, r.f_env);
+  for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.fhat[order[k]]);
+  for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.current[order[k]]);
+  const auto put_eps_rows = [&] {
+    for (std::size_t j = 0; j < l.function_names.size(); ++j) put(p, end, r.eps[j]);
+  };
+  const auto put_tail = [&] {
+    for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.accel[order[k]]);
+    for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.fdis[order[k]]);
+  };
+  if (l.bilateral) {
+    put(p, end, r.eps_x);
+    put(p, end, r.eps_f);
+    if (p < end) *p++ = r.contact ? '1' : '0';
+    if (p < end) *p++ = ',';
+    put_tail();
+    put_eps_rows();
+  } else {
+    put_eps_rows();
+    if (p < end) *p++ = r.contact ? '1' : '0';
+    if (p < end) *p++ = ',';
+    put_tail();
+  }
+  p[-1] = '\n';  // replace the last separator
+  const auto len = static_cast<std::size_t>(p - buffer_.data());
+  std::size_t done = 0;
+  while (done < len) {
+    const ssize_t w = ::write(fd_, buffer_.data() + done, len - done);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      error_ = errno;
+      return false;
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  return true;
+}
+
+}  // namespace teleop::runtime

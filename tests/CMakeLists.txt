@@ -1,0 +1,23 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(TELEOP_SOURCE_DIR ${PROJECT_SOURCE_DIR})
+
+# One executable per unit-test file tests/unit/test_<unit>.cpp.
+file(GLOB TELEOP_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)
+foreach(src ${TELEOP_UNIT_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE teleop_runtime teleop_control GTest::gtest GTest::gtest_main
+                        teleop_warnings)
+  if(TARGET teleop_transport)
+    target_link_libraries(${name} PRIVATE teleop_transport)
+  endif()
+  target_compile_definitions(${name} PRIVATE
+    TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TELEOP_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endforeach()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
+  add_subdirectory(integration)
+endif()

@@ -1,0 +1,149 @@
+// Plant models: manipulator dynamics under RK4 with ZOH current, operator
+// and environment impedances, signs (DESIGN.md §1), encoder quantisation.
+#include "teleop/control/plant.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "alloc_counter.hpp"
+
+using namespace teleop::control;
+
+namespace {
+
+PlantConfig single(ManipulatorParams p, double x0 = 0.0, double ts = 1e-3, int substeps = 10) {
+  PlantConfig c;
+  c.manipulators = {{p, x0, 0.0}};
+  c.period_s = ts;
+  c.substeps = substeps;
+  return c;
+}
+
+}  // namespace
+
+TEST(Plant, ConstantCurrentWithoutFrictionIsAParabolaExactly) {
+  // M ẍ = K I: x = x0 + ½(K I/M) t². RK4 is exact for this polynomial.
+  PlantSimulator plant(single({0.4, 2.0, 0.0, 0.0}, 0.01));
+  const double i = 0.3, acc = 2.0 * 0.3 / 0.4;
+  for (int k = 0; k < 1000; ++k) plant.advance(k * 1e-3, &i);
+  EXPECT_NEAR(plant.position(0), 0.01 + 0.5 * acc * 1.0, 1e-12);
+  EXPECT_NEAR(plant.velocity(0), acc * 1.0, 1e-12);
+}
+
+TEST(Plant, ViscousFrictionGivesTheFirstOrderVelocityResponse) {
+  // M v̇ = K I − B v: v(t) = (K I/B)(1 − e^{−B t/M}).
+  const double m = 0.5, k = 1.5, b = 2.0, i = 1.0;
+  PlantSimulator plant(single({m, k, b, 0.0}));
+  for (int n = 0; n < 500; ++n) plant.advance(n * 1e-3, &i);
+  EXPECT_NEAR(plant.velocity(0), k * i / b * (1.0 - std::exp(-b * 0.5 / m)), 1e-10);
+}
+
+TEST(Plant, CoulombFrictionOpposesMotion) {
+  PlantSimulator plant(single({1.0, 1.0, 0.0, 0.5}));
+  const double i = 2.0;  // 2 N drive against 0.5 N friction once moving
+  for (int n = 0; n < 1000; ++n) plant.advance(n * 1e-3, &i);
+  EXPECT_NEAR(plant.velocity(0), 1.5 * 1.0, 1e-3);
+}
+
+TEST(OperatorModel, SpringPullsTowardTheIntentAndDamperOpposesRelativeVelocity) {
+  OperatorModel op{100.0, 3.0, constant_signal(0.05)};
+  const OperatorForce f = operator_force(op, 0.0, 0.03, 0.1);
+  EXPECT_DOUBLE_EQ(f.x_h_m, 0.05);
+  EXPECT_DOUBLE_EQ(f.f_op_N, 100.0 * 0.02 + 3.0 * (0.0 - 0.1));
+  OperatorModel moving{0.0, 2.0, sine_signal(0.0, 0.1, 2.0)};
+  EXPECT_NEAR(operator_force(moving, 0.0, 0.0, 0.0).f_op_N, 2.0 * 0.2, 1e-15);
+}
+
+TEST(OperatorModel, UndampedHandSpringOscillatesAtSqrtKOverM) {
+  const double m = 0.2, k = 80.0, x0 = 0.01;
+  PlantConfig c = single({m, 1.0, 0.0, 0.0}, x0, 1e-3, 10);
+  c.operator_on = 0;
+  c.op = {k, 0.0, constant_signal(0.0)};
+  PlantSimulator plant(c);
+  const double zero = 0.0;
+  const double w = std::sqrt(k / m);
+  for (int n = 0; n < 2000; ++n) {
+    ASSERT_NEAR(plant.position(0), x0 * std::cos(w * n * 1e-3), 1e-9) << "tick " << n;
+    plant.advance(n * 1e-3, &zero);
+  }
+}
+
+TEST(EnvironmentModel, PushesBackOnlyInContactAndNeverPulls) {
+  EnvironmentModel wall{1000.0, 10.0, constant_signal(0.02)};
+  const EnvironmentForce free = environment_force(wall, 0.0, 0.019, 1.0);
+  EXPECT_FALSE(free.contact);
+  EXPECT_EQ(free.f_env_N, 0.0);
+  const EnvironmentForce in = environment_force(wall, 0.0, 0.021, 0.0);
+  EXPECT_TRUE(in.contact);
+  EXPECT_NEAR(in.f_env_N, -1000.0 * 0.001, 1e-12);  // pushes toward −x
+  // Leaving fast: the damper would pull; the unilateral contact gives 0.
+  const EnvironmentForce leaving = environment_force(wall, 0.0, 0.0201, -1.0);
+  EXPECT_TRUE(leaving.contact);
+  EXPECT_EQ(leaving.f_env_N, 0.0);
+  // A moving obstacle's surface velocity enters the damper term.
+  EnvironmentModel sine{0.0, 10.0, sine_signal(0.0, 0.01, 1.0)};
+  EXPECT_NEAR(environment_force(sine, 0.0, 0.001, 0.0).f_env_N, -std::max(0.0, 10.0 * -0.01), 1e-15);
+}
+
+TEST(EnvironmentModel, UndampedBounceConservesEnergy) {
+  // A mass coasting into an undamped wall bounces back with the same speed.
+  const double m = 0.3, k = 5000.0;
+  PlantConfig c = single({m, 1.0, 0.0, 0.0}, 0.0, 1e-3, 20);
+  c.environment_on = 0;
+  c.environment = {k, 0.0, constant_signal(0.001)};
+  PlantSimulator plant(c);
+  double i = 0.3;  // accelerate toward the wall for 20 ms, then coast
+  for (int n = 0; n < 20; ++n) plant.advance(n * 1e-3, &i);
+  const double v_in = plant.velocity(0);
+  ASSERT_GT(v_in, 0.0);
+  ASSERT_LT(plant.position(0), 0.001);
+  i = 0.0;
+  double penetration = 0.0;
+  for (int n = 20; n < 200; ++n) {
+    plant.advance(n * 1e-3, &i);
+    penetration = std::max(penetration, plant.position(0) - 0.001);
+  }
+  EXPECT_LT(plant.velocity(0), 0.0);
+  EXPECT_NEAR(plant.velocity(0), -v_in, 1e-3 * v_in);
+  // Peak penetration: ½ m v² = ½ k d².
+  EXPECT_NEAR(penetration, v_in * std::sqrt(m / k), 0.02 * v_in * std::sqrt(m / k));
+  const PlantTruthSample t = plant.truth(0, 0.2);
+  EXPECT_FALSE(t.env.contact);
+}
+
+TEST(Plant, EncoderQuantisesToTheNearestCount) {
+  PlantConfig c = single({1.0, 1.0, 0.0, 0.0}, 0.0123456);
+  c.manipulators[0].encoder_resolution_m = 1e-4;
+  PlantSimulator plant(c);
+  EXPECT_NEAR(plant.measured_position(0), 0.0123, 1e-15);
+  EXPECT_EQ(plant.truth(0, 0.0).x_m, 0.0123456);
+}
+
+TEST(Plant, RejectsBadParametersAndNonFiniteCurrents) {
+  EXPECT_THROW(PlantSimulator(single({0.0, 1.0, 0.0, 0.0})), std::invalid_argument);
+  EXPECT_THROW(PlantSimulator(single({1.0, 1.0, -1.0, 0.0})), std::invalid_argument);
+  PlantSimulator plant(single({1.0, 1.0, 0.0, 0.0}));
+  const double bad = std::nan("");
+  plant.advance(0.0, &bad);
+  EXPECT_EQ(plant.position(0), 0.0);
+  EXPECT_EQ(plant.velocity(0), 0.0);
+}
+
+TEST(Plant, AdvanceAllocatesNothing) {
+  PlantConfig c;
+  c.manipulators = {{{0.2, 1.0, 0.5, 0.1}, 0.0, 0.0}, {{0.2, 1.0, 0.5, 0.1}, 0.0, 0.0}};
+  c.operator_on = 0;
+  c.op = {200.0, 5.0, sine_signal(0.0, 0.05, 1.0)};
+  c.environment_on = 1;
+  c.environment = {2000.0, 10.0, sine_signal(0.02, 0.01, 1.0)};
+  PlantSimulator plant(c);
+  const double currents[2] = {0.1, -0.1};
+  const long n = teleop::test::allocations_during([&] {
+    for (int k = 0; k < 1000; ++k) {
+      plant.advance(k * 1e-3, currents);
+      (void)plant.truth(1, k * 1e-3);
+    }
+  });
+  EXPECT_EQ(n, 0);
+}
