@@ -1,0 +1,140 @@
+// Scenario regression: every shipped scenario run in process against the
+// quality bars of the control core, nominal and perturbed (slave 50 %
+// heavier than its nominal mass; Coulomb friction the nodes do not model).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "teleop/runtime/metrics.hpp"
+#include "teleop/runtime/scenario.hpp"
+#include "teleop/runtime/system.hpp"
+
+namespace rt = teleop::runtime;
+
+namespace {
+
+rt::Scenario load(const std::string& name) {
+  return rt::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
+}
+
+rt::Metrics run(const rt::Scenario& s) {
+  rt::validate(s);
+  const rt::TraceLayout layout = rt::make_trace_layout(s);
+  rt::MetricsAccumulator metrics(layout, s.settle_s);
+  rt::run_inprocess(s, {}, [&](const rt::TickRecord& r) { metrics.add(r); });
+  return metrics.result();
+}
+
+enum class Perturbation { none, heavy_slave, unmodelled_coulomb };
+
+const char* name_of(Perturbation p) {
+  switch (p) {
+    case Perturbation::none: return "nominal";
+    case Perturbation::heavy_slave: return "slave 50% heavier than nominal";
+    case Perturbation::unmodelled_coulomb: return "unmodelled Coulomb friction";
+  }
+  return "?";
+}
+
+rt::Scenario perturb(rt::Scenario s, Perturbation p) {
+  for (auto& m : s.manipulators) {
+    if (p == Perturbation::heavy_slave && m.role == rt::Role::slave) {
+      m.plant.mass_kg = 1.5 * m.nominal.mass_kg;
+    }
+    if (p == Perturbation::unmodelled_coulomb) {
+      // Dry friction of ~2.5 % of the peak contact force, unknown to the node.
+      m.plant.coulomb_friction_N = 0.1;
+      m.nominal.coulomb_friction_N = 0.0;
+    }
+  }
+  return s;
+}
+
+// The quality bars of the control core (issue text): position error rms
+// ≤ 0.5 % of the master's motion; with contact, force error rms and RFOB
+// error rms ≤ 5 % of the peak contact force. The force bars do not apply
+// with unmodelled friction (the operator then feels it, by design).
+void expect_bars(const rt::Metrics& m, Perturbation p, const std::string& what) {
+  SCOPED_TRACE(what + " / " + name_of(p));
+  ASSERT_TRUE(m.finite);
+  ASSERT_TRUE(m.position_error_rms_m && m.master_motion_p2p_m);
+  EXPECT_GT(*m.master_motion_p2p_m, 0.01);
+  EXPECT_LE(*m.position_error_rms_m, 0.005 * *m.master_motion_p2p_m);
+  if (p == Perturbation::unmodelled_coulomb) return;
+  if (m.contact_fraction && *m.contact_fraction > 0.0) {
+    ASSERT_TRUE(m.force_error_rms_N && m.rfob_error_rms_N && m.peak_contact_force_N);
+    EXPECT_GT(*m.peak_contact_force_N, 0.5);
+    EXPECT_LE(*m.force_error_rms_N, 0.05 * *m.peak_contact_force_N);
+    EXPECT_LE(*m.rfob_error_rms_N, 0.05 * *m.peak_contact_force_N);
+  }
+}
+
+class BilateralScenario
+    : public ::testing::TestWithParam<std::tuple<std::string, Perturbation>> {};
+
+}  // namespace
+
+TEST_P(BilateralScenario, MeetsTheQualityBars) {
+  const auto& [name, p] = GetParam();
+  const rt::Metrics m = run(perturb(load(name), p));
+  expect_bars(m, p, name);
+  if (name != "thesis_position_control") {
+    ASSERT_TRUE(m.contact_fraction);
+    EXPECT_GT(*m.contact_fraction, 0.1) << "the scenario is meant to make contact";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Shipped, BilateralScenario,
+    ::testing::Combine(::testing::Values("default", "thesis_smc_sim1", "thesis_smc_sim2",
+                                         "thesis_force_control", "thesis_position_control"),
+                       ::testing::Values(Perturbation::none, Perturbation::heavy_slave,
+                                         Perturbation::unmodelled_coulomb)),
+    [](const ::testing::TestParamInfo<BilateralScenario::ParamType>& param_info) {
+      std::string n = std::get<0>(param_info.param);
+      switch (std::get<1>(param_info.param)) {
+        case Perturbation::none: return n;
+        case Perturbation::heavy_slave: return n + "_heavy_slave";
+        case Perturbation::unmodelled_coulomb: return n + "_unmodelled_coulomb";
+      }
+      return n;
+    });
+
+TEST(RigidCoupling, EachArmSettlesWithinOnePercentOfHalfTheCommand) {
+  const rt::Scenario s = load("thesis_rigid_coupling");
+  double worst = 0.0;
+  std::uint64_t checked = 0;
+  rt::run_inprocess(s, {}, [&](const rt::TickRecord& r) {
+    if (r.t_s < 2.0) return;
+    ++checked;
+    for (int i = 0; i < 2; ++i) worst = std::max(worst, std::abs(r.x[i] - 0.05));
+  });
+  ASSERT_GT(checked, 1000u);
+  EXPECT_LE(worst, 0.01 * 0.05);
+}
+
+TEST(InProcess, SameScenarioGivesBitIdenticalRecords) {
+  rt::Scenario s = load("default");
+  s.duration_s = 2.0;
+  std::vector<double> a, b;
+  rt::InProcessOptions o;
+  o.ticks = 2000;
+  rt::run_inprocess(s, o, [&](const rt::TickRecord& r) { a.push_back(r.x[1] + r.fhat[0]); });
+  rt::run_inprocess(s, o, [&](const rt::TickRecord& r) { b.push_back(r.x[1] + r.fhat[0]); });
+  ASSERT_EQ(a.size(), 2000u);
+  EXPECT_EQ(a, b);
+}
+
+TEST(InProcess, StopFlagEndsTheRunEarly) {
+  rt::Scenario s = load("default");
+  std::atomic<bool> stop{false};
+  rt::InProcessOptions o;
+  o.stop = &stop;
+  std::uint64_t seen = 0;
+  const rt::InProcessResult r = rt::run_inprocess(s, o, [&](const rt::TickRecord&) {
+    if (++seen == 100) stop = true;
+  });
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.ticks, 100u);
+}
