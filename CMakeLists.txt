@@ -26,6 +26,7 @@ add_library(teleop_warnings INTERFACE)
 target_compile_options(teleop_warnings INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wnull-dereference
+  -Wno-restrict  # GCC 12 false positives inside libstdc++ string concatenation (GCC PR 105329)
   $<$<BOOL:${TELEOP_WERROR}>:-Werror>>)
 
 include(GNUInstallDirs)

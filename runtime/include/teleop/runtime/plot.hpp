@@ -1,0 +1,74 @@
+// Run plot: renders a run directory's trace.csv (DESIGN.md §4) into one PNG
+// with three stacked panels sharing the time axis, in the style of the
+// thesis's bilateral figures 4-14 … 4-18:
+//   1. positions [mm]: x_<id> of every manipulator, obstacle x_e (dashed),
+//      operator intent x_h (thin grey);
+//   2. forces [N]: f_op, −f_env, the RFOB estimates (thin dashed; bilateral:
+//      fhat_m and −fhat_s, so action and reaction overlap under transparency),
+//      contact ticks shaded;
+//   3. function errors: position-kind errors in mm on the left axis,
+//      force-kind errors in N on the right axis (bilateral: ε_x− = eps_x,
+//      ε_F+ = eps_f).
+// The title comes from run_dir/summary.json when it exists (scenario, mode,
+// position_error_rms_m, force_error_rms_N, peak_contact_force_N).
+//
+// Column layout is detected from the trace header: with x_m and x_s present
+// it is the bilateral layout; otherwise every x_<id> / fhat_<id> / eps_<name>
+// column is plotted (x_h, x_e are never manipulators). An eps_<name> column is
+// a force-kind error if summary.json lists {"functions": [{"name", "kind"}]}
+// saying so, else if <name> contains "force"; otherwise position-kind.
+// Unknown columns are ignored; "nan", "inf", empty or unparseable fields are
+// gaps. A series with no finite sample is left out; x_h / f_op are left out
+// when the trace shows no operator (x_h and f_op all zero or missing), x_e /
+// −f_env when it shows no environment (x_e, f_env all zero and no contact).
+//
+// Long traces are decimated by a fixed stride ("every N-th row", plus the
+// last row) so that at most max_points_per_series + 1 points are drawn per
+// series. The decimated rows are embedded in the gnuplot script as a datablock,
+// so gnuplot never re-reads the (possibly 100+ MB) trace once per series.
+//
+// Not real-time safe: reads files, spawns gnuplot. Call after a run.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <stdexcept>
+
+namespace teleop::runtime {
+
+// Any failure to produce the plot: gnuplot not found or failed (the message
+// carries its stderr), trace.csv missing / empty / without header / without
+// data rows, output directory not writable. what() is one line.
+class PlotError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct PlotOptions {
+  // Where the PNG goes; empty: <run_dir>/plot.png.
+  std::filesystem::path out_png;
+  // Keep the generated gnuplot script as <out_png with extension .gp>
+  // (also when gnuplot fails, to debug it). Re-running `gnuplot plot.gp`
+  // reproduces the PNG; the script is self-contained (data embedded).
+  bool keep_script = false;
+  // Decimation target: stride = ceil(rows / max_points_per_series). >= 2.
+  std::size_t max_points_per_series = 20000;
+  // gnuplot executable; empty: the first "gnuplot" on PATH.
+  std::filesystem::path gnuplot;
+  // gnuplot is killed and PlotError thrown after this long.
+  double timeout_s = 120.0;
+};
+
+// Renders <run_dir>/trace.csv to the PNG named by options.out_png.
+// Atomic: the PNG is rendered to a temporary file in the destination
+// directory and renamed over the destination only when gnuplot succeeded and
+// produced a PNG, so a failure never leaves a partial PNG nor replaces an
+// existing one. Temporary files (PNG, script) are removed on every path.
+// The PNG is written with mode 0644.
+// Throws PlotError.
+void write_plot(const std::filesystem::path& run_dir, const PlotOptions& options);
+
+// Same, with default options; out_png empty: <run_dir>/plot.png.
+void write_plot(const std::filesystem::path& run_dir, const std::filesystem::path& out_png = {});
+
+}  // namespace teleop::runtime

@@ -1,0 +1,387 @@
+// Unit tests for teleop::runtime::write_plot (runtime/src/plot.cpp).
+// Each test writes a synthetic run directory under a fresh temp dir.
+// Tests that render need gnuplot on PATH and are skipped without it.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "teleop/runtime/plot.hpp"
+
+namespace fs = std::filesystem;
+using teleop::runtime::PlotError;
+using teleop::runtime::PlotOptions;
+using teleop::runtime::write_plot;
+
+namespace {
+
+constexpr const char* kBilateralHeader =
+    "t,x_m,v_m,x_s,v_s,x_h,x_e,f_op,f_env,fhat_m,fhat_s,i_m,i_s,eps_x,eps_f,contact";
+
+bool have_gnuplot() {
+  const char* path = std::getenv("PATH");
+  std::stringstream ss(path != nullptr ? path : "");
+  std::string dir;
+  while (std::getline(ss, dir, ':')) {
+    const fs::path p = fs::path(dir.empty() ? "." : dir) / "gnuplot";
+    if (::access(p.c_str(), X_OK) == 0) return true;
+  }
+  return false;
+}
+
+#define REQUIRE_GNUPLOT() \
+  if (!have_gnuplot()) GTEST_SKIP() << "gnuplot not on PATH"
+
+class PlotTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "teleop_test_plot.XXXXXX").string();
+    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  // Bilateral trace: master tracks a 0.05 m, 1 rad/s sine; slave touches a
+  // wall at 0.03 m (so contact, f_env < 0, happens near the crests).
+  void write_bilateral_trace(int rows, double period_s = 0.01, const char* extra_header = "",
+                             bool with_actors = true) const {
+    std::ofstream out(dir_ / "trace.csv");
+    out << kBilateralHeader << extra_header << "\n";
+    for (int k = 0; k < rows; ++k) {
+      const double t = k * period_s;
+      const double x_h = 0.05 * std::sin(t);
+      const double x_m = 0.048 * std::sin(t - 0.05);
+      const double x_s = x_m - 0.0004 * std::sin(3.0 * t);
+      const double x_e = 0.03;
+      const bool contact = with_actors && x_s > x_e;
+      const double f_env = contact ? -2000.0 * (x_s - x_e) : 0.0;
+      const double f_op = with_actors ? 200.0 * (x_h - x_m) : 0.0;
+      const double fhat_m = f_op + 0.05 * std::sin(40.0 * t);
+      const double fhat_s = f_env + 0.05 * std::cos(30.0 * t);
+      char line[512];
+      if (with_actors) {
+        std::snprintf(line, sizeof line,
+                      "%.17g,%.17g,0.1,%.17g,0.1,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,0.5,0.4,"
+                      "%.17g,%.17g,%d",
+                      t, x_m, x_s, x_h, x_e, f_op, f_env, fhat_m, fhat_s, x_m - x_s,
+                      fhat_m + fhat_s, contact ? 1 : 0);
+      } else {  // no operator / environment: those columns are nan or empty
+        std::snprintf(line, sizeof line,
+                      "%.17g,%.17g,0.1,%.17g,0.1,nan,,nan,0,%.17g,%.17g,0.5,0.4,%.17g,%.17g,0", t,
+                      x_m, x_s, fhat_m, fhat_s, x_m - x_s, fhat_m + fhat_s);
+      }
+      out << line << extra_header << "\n";  // unknown columns, non-numeric contents
+    }
+  }
+
+  std::set<std::string> entries() const {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir_)) names.insert(e.path().filename().string());
+    return names;
+  }
+
+  fs::path dir_;
+};
+
+// PNG signature + IHDR width/height (big-endian at bytes 16..23).
+struct PngInfo {
+  bool valid = false;
+  std::uint32_t width = 0, height = 0;
+  std::uintmax_t size = 0;
+};
+
+PngInfo read_png(const fs::path& p) {
+  PngInfo info;
+  std::ifstream in(p, std::ios::binary);
+  std::array<unsigned char, 24> b{};
+  in.read(reinterpret_cast<char*>(b.data()), b.size());
+  if (in.gcount() != 24) return info;
+  constexpr std::array<unsigned char, 8> kMagic = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  info.valid = std::equal(kMagic.begin(), kMagic.end(), b.begin());
+  const auto be32 = [&](std::size_t i) {
+    return std::uint32_t{b[i]} << 24 | std::uint32_t{b[i + 1]} << 16 |
+           std::uint32_t{b[i + 2]} << 8 | std::uint32_t{b[i + 3]};
+  };
+  info.width = be32(16);
+  info.height = be32(20);
+  info.size = fs::file_size(p);
+  return info;
+}
+
+void expect_good_png(const fs::path& p) {
+  ASSERT_TRUE(fs::exists(p)) << p;
+  const PngInfo png = read_png(p);
+  EXPECT_TRUE(png.valid) << "bad PNG signature in " << p;
+  EXPECT_EQ(png.width, 1400u);
+  EXPECT_EQ(png.height, 1100u);
+  // Three panels of anti-aliased curves compress to well over 20 kB; a blank
+  // or error image would be a few kB.
+  EXPECT_GT(png.size, 20'000u);
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+template <class F>
+std::string plot_error_message(F&& f) {
+  try {
+    f();
+  } catch (const PlotError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected PlotError";
+  return {};
+}
+
+}  // namespace
+
+TEST_F(PlotTest, WritesValidPngForBilateralTraceAndNoStrayFiles) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(600);
+  write_plot(dir_);
+  expect_good_png(dir_ / "plot.png");
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "plot.png"}));
+  // Readable by everyone like any other run output, not mkstemp's 0600.
+  struct stat st {};
+  ASSERT_EQ(::stat((dir_ / "plot.png").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0644u);
+}
+
+TEST_F(PlotTest, UsesSummaryForTheTitle) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(400);
+  std::ofstream(dir_ / "summary.json")
+      << R"({"scenario": "thesis_smc_sim1", "mode": "lockstep", "position_error_rms_m": 0.00012,
+            "force_error_rms_N": 0.34, "peak_contact_force_N": 12.5, "finite": true})";
+  PlotOptions opt;
+  opt.keep_script = true;
+  write_plot(dir_, opt);
+  expect_good_png(dir_ / "plot.png");
+  const std::string script = read_text(dir_ / "plot.gp");
+  EXPECT_NE(script.find("thesis_smc_sim1"), std::string::npos);
+  EXPECT_NE(script.find("lockstep"), std::string::npos);
+  EXPECT_NE(script.find("position error rms 0.12 mm"), std::string::npos);
+  EXPECT_NE(script.find("force error rms 0.34 N"), std::string::npos);
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "summary.json", "plot.png", "plot.gp"}));
+}
+
+TEST_F(PlotTest, MalformedSummaryIsIgnored) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(300);
+  std::ofstream(dir_ / "summary.json") << "{ not json";
+  write_plot(dir_);
+  expect_good_png(dir_ / "plot.png");
+}
+
+TEST_F(PlotTest, WritesToExplicitOutputPath) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(300);
+  write_plot(dir_, dir_ / "figure.png");
+  expect_good_png(dir_ / "figure.png");
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "figure.png"}));
+}
+
+TEST_F(PlotTest, NoOperatorOrEnvironmentColumnsWithNanStillPlot) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(500, 0.01, "", /*with_actors=*/false);
+  PlotOptions opt;
+  opt.keep_script = true;
+  write_plot(dir_, opt);
+  expect_good_png(dir_ / "plot.png");
+  const std::string script = read_text(dir_ / "plot.gp");
+  EXPECT_EQ(script.find("operator intent"), std::string::npos);
+  EXPECT_EQ(script.find("obstacle"), std::string::npos);
+  EXPECT_NE(script.find("f̂_m  RFOB"), std::string::npos);
+}
+
+TEST_F(PlotTest, IgnoresUnknownTrailingColumns) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(300, 0.01, ",latency_us,deadline_miss");
+  write_plot(dir_);
+  expect_good_png(dir_ / "plot.png");
+}
+
+TEST_F(PlotTest, GeneralLayoutForThreeManipulators) {
+  REQUIRE_GNUPLOT();
+  {
+    std::ofstream out(dir_ / "trace.csv");
+    out << "t,x_left,x_right,x_obj,v_left,v_right,v_obj,x_h,x_e,f_op,f_env,"
+           "fhat_left,fhat_right,fhat_obj,i_left,i_right,i_obj,"
+           "eps_grasp_center,eps_grasp_width,eps_squeeze_force,contact\n";
+    for (int k = 0; k < 500; ++k) {
+      const double t = 0.01 * k;
+      out << t << ',' << 0.02 * std::sin(t) << ',' << 0.02 * std::sin(t) + 0.05 << ','
+          << 0.02 * std::sin(t) + 0.025 << ",0,0,0,0,0,0,0," << std::cos(t) << ',' << -std::cos(t)
+          << ",0,0,0,0," << 1e-4 * std::sin(5 * t) << ',' << 1e-4 << ',' << 0.2 * std::cos(7 * t)
+          << ",0\n";
+    }
+  }
+  PlotOptions opt;
+  opt.keep_script = true;
+  write_plot(dir_, opt);
+  expect_good_png(dir_ / "plot.png");
+  const std::string script = read_text(dir_ / "plot.gp");
+  EXPECT_NE(script.find("x_{obj}"), std::string::npos);
+  EXPECT_NE(script.find("f̂_{right}"), std::string::npos);
+  // Force-kind by name ("force") on y2, position-kind on y1.
+  EXPECT_NE(script.find("ε_{squeeze\\_force}  [N, right]"), std::string::npos);
+  EXPECT_NE(script.find("ε_{grasp\\_width}  [mm, left]"), std::string::npos);
+}
+
+TEST_F(PlotTest, LongTraceIsDecimatedToAtMostMaxPointsPerSeries) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(50'000, 0.001);
+  PlotOptions opt;
+  opt.keep_script = true;
+  opt.max_points_per_series = 1000;
+  write_plot(dir_, opt);
+  expect_good_png(dir_ / "plot.png");
+  const std::string script = read_text(dir_ / "plot.gp");
+  const auto begin = script.find("$data << EOD\n");
+  const auto end = script.find("\nEOD\n");
+  ASSERT_NE(begin, std::string::npos);
+  ASSERT_NE(end, std::string::npos);
+  const std::string block = script.substr(begin, end - begin);
+  const auto rows = std::count(block.begin(), block.end(), '\n');
+  EXPECT_GE(rows, 900);
+  EXPECT_LE(rows, 1001);  // every 50th row plus the last
+  EXPECT_NE(block.find("\n49.999 "), std::string::npos) << "last row must be kept";
+}
+
+TEST_F(PlotTest, MissingTraceThrowsAndCreatesNothing) {
+  const std::string msg = plot_error_message([&] { write_plot(dir_); });
+  EXPECT_NE(msg.find("trace.csv"), std::string::npos) << msg;
+  EXPECT_TRUE(entries().empty());
+}
+
+TEST_F(PlotTest, MissingRunDirectoryThrows) {
+  EXPECT_THROW(write_plot(dir_ / "no_such_run"), PlotError);
+}
+
+TEST_F(PlotTest, EmptyTraceThrows) {
+  std::ofstream(dir_ / "trace.csv").close();
+  const std::string msg = plot_error_message([&] { write_plot(dir_); });
+  EXPECT_NE(msg.find("empty"), std::string::npos) << msg;
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv"}));
+}
+
+TEST_F(PlotTest, HeaderOnlyTraceThrowsAndLeavesNoTempFiles) {
+  std::ofstream(dir_ / "trace.csv") << kBilateralHeader << "\n";
+  const std::string msg = plot_error_message([&] { write_plot(dir_); });
+  EXPECT_NE(msg.find("no data rows"), std::string::npos) << msg;
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv"}));
+}
+
+TEST_F(PlotTest, TraceWithoutHeaderThrows) {
+  std::ofstream(dir_ / "trace.csv") << "0,0.1,0,0.1\n0.01,0.2,0,0.2\n";
+  const std::string msg = plot_error_message([&] { write_plot(dir_); });
+  EXPECT_NE(msg.find("no header"), std::string::npos) << msg;
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv"}));
+}
+
+TEST_F(PlotTest, MissingGnuplotThrowsClearError) {
+  write_bilateral_trace(100);
+  const char* old = std::getenv("PATH");
+  const std::string saved = old != nullptr ? old : "";
+  ::setenv("PATH", (dir_ / "empty_bin").c_str(), 1);
+  const std::string msg = plot_error_message([&] { write_plot(dir_); });
+  ::setenv("PATH", saved.c_str(), 1);
+  EXPECT_NE(msg.find("gnuplot not found"), std::string::npos) << msg;
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv"}));
+}
+
+// A failing gnuplot must not replace an existing plot.png, must report its
+// stderr, and must leave no temporary PNG or script behind.
+TEST_F(PlotTest, FailingGnuplotKeepsOldPngAndReportsStderr) {
+  write_bilateral_trace(100);
+  std::ofstream(dir_ / "plot.png") << "old plot";
+
+  std::string bin_tmpl = (fs::temp_directory_path() / "teleop_fake_gnuplot.XXXXXX").string();
+  ASSERT_NE(::mkdtemp(bin_tmpl.data()), nullptr);
+  const fs::path fake = fs::path(bin_tmpl) / "gnuplot";
+  // Writes a partial file to its output (the temp PNG), then fails loudly.
+  std::ofstream(fake) << "#!/bin/sh\n"
+                         "echo 'line 7: undefined variable: boom' >&2\n"
+                         "exit 1\n";
+  fs::permissions(fake, fs::perms::owner_all);
+
+  PlotOptions opt;
+  opt.gnuplot = fake;
+  const std::string msg = plot_error_message([&] { write_plot(dir_, opt); });
+  fs::remove_all(bin_tmpl);
+
+  EXPECT_NE(msg.find("gnuplot failed"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("undefined variable: boom"), std::string::npos) << msg;
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << "message must be one line: " << msg;
+  EXPECT_EQ(read_text(dir_ / "plot.png"), "old plot");
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "plot.png"}));
+}
+
+TEST_F(PlotTest, ReplacesExistingPngOnSuccess) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(200);
+  std::ofstream(dir_ / "plot.png") << "old plot";
+  write_plot(dir_);
+  expect_good_png(dir_ / "plot.png");
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "plot.png"}));
+}
+
+TEST_F(PlotTest, HungGnuplotIsKilledAfterTimeout) {
+  write_bilateral_trace(100);
+  std::string bin_tmpl = (fs::temp_directory_path() / "teleop_fake_gnuplot.XXXXXX").string();
+  ASSERT_NE(::mkdtemp(bin_tmpl.data()), nullptr);
+  const fs::path fake = fs::path(bin_tmpl) / "gnuplot";
+  std::ofstream(fake) << "#!/bin/sh\nexec sleep 30\n";
+  fs::permissions(fake, fs::perms::owner_all);
+
+  PlotOptions opt;
+  opt.gnuplot = fake;
+  opt.timeout_s = 0.3;
+  const auto start = std::chrono::steady_clock::now();
+  const std::string msg = plot_error_message([&] { write_plot(dir_, opt); });
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  fs::remove_all(bin_tmpl);
+
+  EXPECT_NE(msg.find("did not finish"), std::string::npos) << msg;
+  EXPECT_LT(elapsed_s, 5.0);
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv"}));
+}
+
+TEST_F(PlotTest, KeepScriptKeepsScriptAlsoWhenGnuplotFails) {
+  write_bilateral_trace(100);
+  std::string bin_tmpl = (fs::temp_directory_path() / "teleop_fake_gnuplot.XXXXXX").string();
+  ASSERT_NE(::mkdtemp(bin_tmpl.data()), nullptr);
+  const fs::path fake = fs::path(bin_tmpl) / "gnuplot";
+  std::ofstream(fake) << "#!/bin/sh\necho 'no terminal' >&2\nexit 1\n";
+  fs::permissions(fake, fs::perms::owner_all);
+
+  PlotOptions opt;
+  opt.gnuplot = fake;
+  opt.keep_script = true;
+  const std::string msg = plot_error_message([&] { write_plot(dir_, opt); });
+  fs::remove_all(bin_tmpl);
+
+  EXPECT_NE(msg.find("script kept"), std::string::npos) << msg;
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "plot.gp"}));
+}

@@ -1,0 +1,900 @@
+// Scenario loading and validation (DESIGN.md §4): every value of a good file,
+// the defaults, and the one-line "<file>:<line>: <key.path>: ..." error for
+// each kind of bad input.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "teleop/runtime/scenario.hpp"
+
+namespace teleop::runtime {
+namespace {
+
+using control::ControllerType;
+using control::FunctionKind;
+using control::SignalType;
+
+const std::string kData = std::string(TELEOP_SOURCE_DIR) + "/tests/data/scenarios/";
+const std::string kSource = "test.yaml";
+
+// A valid two-manipulator scenario with only the required keys. Tests edit
+// it with edit(); line numbers below refer to this text.
+const std::string kBase = R"(name: base
+duration_s: 1.0
+period_s: 0.001
+manipulators:
+  - id: master
+    role: master
+    mass_kg: 0.2
+    force_constant_N_per_A: 1.0
+    current_limit_A: 50.0
+  - id: slave
+    role: slave
+    mass_kg: 0.3
+    force_constant_N_per_A: 1.5
+    current_limit_A: 40.0
+functions:
+  - name: position_difference
+    kind: position
+    coefficients: [1, -1]
+    controller: {type: smc, C: 40.0, D: 100.0}
+  - name: force_sum
+    kind: force
+    coefficients: [1, 1]
+    controller: {type: force, Kf: 5.0}
+)";
+
+// Appended to kBase (starts on line 24).
+const std::string kAttachments = R"(operator:
+  manipulator: master
+  stiffness_N_per_m: 200.0
+  damping_Ns_per_m: 5.0
+  intent: {type: sine, offset_m: 0.0, amplitude_m: 0.05, omega_rad_s: 1.0}
+environment:
+  manipulator: slave
+  stiffness_N_per_m: 2000.0
+  damping_Ns_per_m: 10.0
+  obstacle: {type: wall, offset_m: 0.02}
+)";
+
+const std::string kFull = kBase + kAttachments;
+
+// `text` with its single occurrence of `from` replaced by `to`.
+std::string edit(const std::string& text, std::string_view from, std::string_view to) {
+  const auto at = text.find(from);
+  if (at == std::string::npos || text.find(from, at + 1) != std::string::npos) {
+    ADD_FAILURE() << "edit: '" << from << "' must occur exactly once";
+    return text;
+  }
+  std::string out = text;
+  out.replace(at, from.size(), to);
+  return out;
+}
+
+// 1-based line of the single occurrence of `needle` in `text`.
+int line_of(const std::string& text, std::string_view needle) {
+  const auto at = text.find(needle);
+  if (at == std::string::npos || text.find(needle, at + 1) != std::string::npos) {
+    ADD_FAILURE() << "line_of: '" << needle << "' must occur exactly once";
+    return -1;
+  }
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+// Reference FNV-1a 64 (offset basis 0xcbf29ce484222325, prime 0x100000001b3).
+std::uint64_t fnv1a(std::string_view bytes) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const char c : bytes) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+// Checks that parsing `text` throws a ScenarioError whose what() is exactly
+// one line starting "test.yaml:<line>: <path>: " and containing `fragment`
+// (line 0: no line part).
+testing::AssertionResult FailsWith(const std::string& text, int line, const std::string& path,
+                                   const std::string& fragment) {
+  try {
+    (void)parse_scenario(text, kSource);
+  } catch (const ScenarioError& e) {
+    const std::string what = e.what();
+    const std::string prefix =
+        kSource + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + path + ": ";
+    if (what.rfind(prefix, 0) != 0) {
+      return testing::AssertionFailure()
+             << "message '" << what << "' does not start with '" << prefix << "'";
+    }
+    if (what.find(fragment) == std::string::npos) {
+      return testing::AssertionFailure() << "message '" << what << "' lacks '" << fragment << "'";
+    }
+    if (what.find('\n') != std::string::npos) {
+      return testing::AssertionFailure() << "message spans lines: '" << what << "'";
+    }
+    if (e.file() != kSource || e.key_path() != path || e.line() != line) {
+      return testing::AssertionFailure() << "accessors: file '" << e.file() << "', key_path '"
+                                         << e.key_path() << "', line " << e.line();
+    }
+    return testing::AssertionSuccess() << what;
+  } catch (const std::exception& e) {
+    return testing::AssertionFailure() << "threw a non-ScenarioError: " << e.what();
+  }
+  return testing::AssertionFailure() << "parsed without error";
+}
+
+// The exact what() of the error parsing `text` ("" when it parses).
+std::string error_of(const std::string& text) {
+  try {
+    (void)parse_scenario(text, kSource);
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// ------------------------------------------------------------ good input
+
+TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
+  const std::string path = kData + "good_full.yaml";
+  const Scenario s = load_scenario(path);
+  EXPECT_EQ(s.name, "full_example");
+  EXPECT_EQ(s.source_path, path);
+  EXPECT_DOUBLE_EQ(s.duration_s, 2.5);
+  EXPECT_DOUBLE_EQ(s.period_s, 0.001);
+  EXPECT_EQ(s.plant_substeps, 4);
+  EXPECT_DOUBLE_EQ(s.settle_s, 0.5);
+  EXPECT_EQ(s.ticks(), 2500u);
+
+  ASSERT_EQ(s.manipulators.size(), 2u);
+  const ManipulatorSpec& m = s.manipulators[0];
+  EXPECT_EQ(m.id, "master");
+  EXPECT_EQ(m.role, Role::master);
+  EXPECT_DOUBLE_EQ(m.plant.mass_kg, 0.2);
+  EXPECT_DOUBLE_EQ(m.plant.force_constant_N_per_A, 1.0);
+  EXPECT_DOUBLE_EQ(m.plant.viscous_friction_Ns_per_m, 0.5);
+  EXPECT_DOUBLE_EQ(m.plant.coulomb_friction_N, 0.1);
+  EXPECT_DOUBLE_EQ(m.current_limit_A, 50.0);
+  EXPECT_DOUBLE_EQ(m.initial_position_m, 0.01);
+  EXPECT_DOUBLE_EQ(m.encoder_resolution_m, 1.0e-6);
+  EXPECT_DOUBLE_EQ(m.nominal.mass_kg, 0.25);
+  EXPECT_DOUBLE_EQ(m.nominal.force_constant_N_per_A, 1.1);
+  EXPECT_DOUBLE_EQ(m.nominal.viscous_friction_Ns_per_m, 0.4);
+  EXPECT_DOUBLE_EQ(m.nominal.coulomb_friction_N, 0.05);
+  EXPECT_DOUBLE_EQ(m.observer.velocity_cutoff_rad_s, 800.0);
+  EXPECT_DOUBLE_EQ(m.observer.dob_cutoff_rad_s, 600.0);
+  EXPECT_DOUBLE_EQ(m.observer.rfob_cutoff_rad_s, 400.0);
+
+  const ManipulatorSpec& sl = s.manipulators[1];
+  EXPECT_EQ(sl.id, "slave");
+  EXPECT_EQ(sl.role, Role::slave);
+  EXPECT_DOUBLE_EQ(sl.plant.mass_kg, 0.3);
+  EXPECT_DOUBLE_EQ(sl.plant.force_constant_N_per_A, 1.5);
+  EXPECT_DOUBLE_EQ(sl.plant.viscous_friction_Ns_per_m, 0.6);
+  EXPECT_DOUBLE_EQ(sl.plant.coulomb_friction_N, 0.0);
+  EXPECT_DOUBLE_EQ(sl.current_limit_A, 40.0);
+  EXPECT_DOUBLE_EQ(sl.initial_position_m, -0.02);
+  EXPECT_DOUBLE_EQ(sl.encoder_resolution_m, 0.0);
+  EXPECT_DOUBLE_EQ(sl.nominal.mass_kg, 0.35);
+  EXPECT_DOUBLE_EQ(sl.nominal.force_constant_N_per_A, 1.4);
+  EXPECT_DOUBLE_EQ(sl.nominal.viscous_friction_Ns_per_m, 0.7);
+  EXPECT_DOUBLE_EQ(sl.nominal.coulomb_friction_N, 0.01);
+  EXPECT_DOUBLE_EQ(sl.observer.velocity_cutoff_rad_s, 1000.0);
+  EXPECT_DOUBLE_EQ(sl.observer.dob_cutoff_rad_s, 700.0);
+  EXPECT_DOUBLE_EQ(sl.observer.rfob_cutoff_rad_s, 300.0);
+
+  ASSERT_EQ(s.functions.size(), 2u);
+  const auto& f0 = s.functions[0];
+  EXPECT_EQ(f0.name, "position_difference");
+  EXPECT_EQ(f0.kind, FunctionKind::position);
+  EXPECT_EQ(f0.coefficients, (std::vector<double>{1.0, -1.0}));
+  EXPECT_EQ(f0.reference.type, SignalType::ramp);
+  EXPECT_DOUBLE_EQ(f0.reference.offset, 0.001);
+  EXPECT_DOUBLE_EQ(f0.reference.rate_per_s, 0.002);
+  EXPECT_DOUBLE_EQ(f0.reference.at_s, 0.5);
+  EXPECT_DOUBLE_EQ(f0.reference.until_s, 1.5);
+  EXPECT_EQ(f0.controller.type, ControllerType::smc_discrete);
+  EXPECT_DOUBLE_EQ(f0.controller.C, 40.0);
+  EXPECT_DOUBLE_EQ(f0.controller.D, 100.0);
+  EXPECT_DOUBLE_EQ(f0.controller.Ku, 0.5);
+  EXPECT_DOUBLE_EQ(f0.controller.limit, 5000.0);
+
+  const auto& f1 = s.functions[1];
+  EXPECT_EQ(f1.name, "force_sum");
+  EXPECT_EQ(f1.kind, FunctionKind::force);
+  EXPECT_EQ(f1.coefficients, (std::vector<double>{1.0, 1.0}));
+  EXPECT_EQ(f1.reference.type, SignalType::step);
+  EXPECT_DOUBLE_EQ(f1.reference.value, 1.5);
+  EXPECT_DOUBLE_EQ(f1.reference.at_s, 1.0);
+  EXPECT_DOUBLE_EQ(f1.reference.initial, -0.5);
+  EXPECT_EQ(f1.controller.type, ControllerType::force);
+  EXPECT_DOUBLE_EQ(f1.controller.Kf, 5.0);
+  EXPECT_DOUBLE_EQ(f1.controller.limit, 1.0e4);
+
+  ASSERT_TRUE(s.op.has_value());
+  EXPECT_EQ(s.op->manipulator, 0u);
+  EXPECT_DOUBLE_EQ(s.op->stiffness_N_per_m, 200.0);
+  EXPECT_DOUBLE_EQ(s.op->damping_Ns_per_m, 5.0);
+  EXPECT_EQ(s.op->intent.type, SignalType::sine);
+  EXPECT_DOUBLE_EQ(s.op->intent.offset, 0.01);
+  EXPECT_DOUBLE_EQ(s.op->intent.amplitude, 0.05);
+  EXPECT_DOUBLE_EQ(s.op->intent.omega_rad_s, 1.0472);
+  EXPECT_DOUBLE_EQ(s.op->intent.phase_rad, 0.25);
+
+  ASSERT_TRUE(s.environment.has_value());
+  EXPECT_EQ(s.environment->manipulator, 1u);
+  EXPECT_DOUBLE_EQ(s.environment->stiffness_N_per_m, 2000.0);
+  EXPECT_DOUBLE_EQ(s.environment->damping_Ns_per_m, 10.0);
+  EXPECT_EQ(s.environment->obstacle.type, SignalType::sine);
+  EXPECT_DOUBLE_EQ(s.environment->obstacle.offset, 0.02);
+  EXPECT_DOUBLE_EQ(s.environment->obstacle.amplitude, 0.01);
+  EXPECT_DOUBLE_EQ(s.environment->obstacle.omega_rad_s, 1.0);
+  EXPECT_DOUBLE_EQ(s.environment->obstacle.phase_rad, -0.5);
+
+  EXPECT_NO_THROW(validate(s));
+}
+
+TEST(ScenarioLoad, ContentHashIsFnv1aOfTheFileBytes) {
+  EXPECT_EQ(fnv1a("a"), 0xaf63dc4c8601ec8cULL);  // published FNV-1a 64 test vector
+  const std::string path = kData + "good_full.yaml";
+  const std::string bytes = read_file(path);
+  ASSERT_FALSE(bytes.empty());
+  EXPECT_EQ(load_scenario(path).content_hash, fnv1a(bytes));
+  EXPECT_EQ(parse_scenario(bytes, "other-name").content_hash, fnv1a(bytes));
+  // Any byte counts, even in a comment.
+  EXPECT_NE(parse_scenario(bytes + "# x\n", "x").content_hash, fnv1a(bytes));
+}
+
+TEST(ScenarioParse, OmittedOptionalKeysTakeTheirDefaults) {
+  const Scenario s = parse_scenario(kBase, kSource);
+  EXPECT_EQ(s.source_path, "");
+  EXPECT_EQ(s.plant_substeps, 10);
+  EXPECT_DOUBLE_EQ(s.settle_s, 0.0);
+  EXPECT_EQ(s.ticks(), 1000u);
+  EXPECT_FALSE(s.op.has_value());
+  EXPECT_FALSE(s.environment.has_value());
+  for (const ManipulatorSpec& m : s.manipulators) {
+    SCOPED_TRACE(m.id);
+    EXPECT_DOUBLE_EQ(m.plant.viscous_friction_Ns_per_m, 0.0);
+    EXPECT_DOUBLE_EQ(m.plant.coulomb_friction_N, 0.0);
+    EXPECT_DOUBLE_EQ(m.initial_position_m, 0.0);
+    EXPECT_DOUBLE_EQ(m.encoder_resolution_m, 0.0);
+    // nominal defaults to the plant.
+    EXPECT_DOUBLE_EQ(m.nominal.mass_kg, m.plant.mass_kg);
+    EXPECT_DOUBLE_EQ(m.nominal.force_constant_N_per_A, m.plant.force_constant_N_per_A);
+    EXPECT_DOUBLE_EQ(m.nominal.viscous_friction_Ns_per_m, 0.0);
+    EXPECT_DOUBLE_EQ(m.nominal.coulomb_friction_N, 0.0);
+    EXPECT_DOUBLE_EQ(m.observer.velocity_cutoff_rad_s, 500.0);
+    EXPECT_DOUBLE_EQ(m.observer.dob_cutoff_rad_s, 500.0);
+    EXPECT_DOUBLE_EQ(m.observer.rfob_cutoff_rad_s, 500.0);
+  }
+  EXPECT_DOUBLE_EQ(s.manipulators[1].nominal.mass_kg, 0.3);
+  EXPECT_DOUBLE_EQ(s.manipulators[1].nominal.force_constant_N_per_A, 1.5);
+  for (const auto& f : s.functions) {
+    SCOPED_TRACE(f.name);
+    EXPECT_EQ(f.reference.type, SignalType::constant);
+    EXPECT_DOUBLE_EQ(f.reference.value, 0.0);
+    EXPECT_DOUBLE_EQ(f.controller.limit, 1.0e4);
+  }
+  EXPECT_EQ(s.functions[0].controller.type, ControllerType::smc);
+  EXPECT_DOUBLE_EQ(s.functions[0].controller.C, 40.0);
+  EXPECT_DOUBLE_EQ(s.functions[0].controller.D, 100.0);
+}
+
+TEST(ScenarioParse, PartialNominalAndObserverMapsDefaultTheRest) {
+  const Scenario s = parse_scenario(edit(kBase, "    current_limit_A: 40.0\n",
+                                         "    current_limit_A: 40.0\n    nominal: {mass_kg: 0.5}\n"
+                                         "    observer: {dob_cutoff_rad_s: 250}\n"),
+                                    kSource);
+  const ManipulatorSpec& m = s.manipulators[1];
+  EXPECT_DOUBLE_EQ(m.nominal.mass_kg, 0.5);
+  EXPECT_DOUBLE_EQ(m.nominal.force_constant_N_per_A, 1.5);
+  EXPECT_DOUBLE_EQ(m.observer.dob_cutoff_rad_s, 250.0);
+  EXPECT_DOUBLE_EQ(m.observer.velocity_cutoff_rad_s, 500.0);
+  EXPECT_DOUBLE_EQ(m.observer.rfob_cutoff_rad_s, 500.0);
+}
+
+TEST(ScenarioParse, ReferenceSignalsOfEveryTypeWithTheirDefaults) {
+  auto reference = [](const std::string& yaml) {
+    return parse_scenario(edit(kBase, "    coefficients: [1, -1]\n",
+                               "    coefficients: [1, -1]\n    reference: " + yaml + "\n"),
+                          kSource)
+        .functions[0]
+        .reference;
+  };
+  const auto untyped = reference("{value: 0.5}");
+  EXPECT_EQ(untyped.type, SignalType::constant);
+  EXPECT_DOUBLE_EQ(untyped.value, 0.5);
+
+  const auto step = reference("{type: step, value: 2}");
+  EXPECT_EQ(step.type, SignalType::step);
+  EXPECT_DOUBLE_EQ(step.value, 2.0);
+  EXPECT_DOUBLE_EQ(step.at_s, 0.0);
+  EXPECT_DOUBLE_EQ(step.initial, 0.0);
+
+  const auto ramp = reference("{type: ramp, rate_per_s: -0.5}");
+  EXPECT_EQ(ramp.type, SignalType::ramp);
+  EXPECT_DOUBLE_EQ(ramp.rate_per_s, -0.5);
+  EXPECT_DOUBLE_EQ(ramp.offset, 0.0);
+  EXPECT_DOUBLE_EQ(ramp.at_s, 0.0);
+  EXPECT_EQ(ramp.until_s, std::numeric_limits<double>::infinity());
+
+  const auto sine = reference("{type: sine, amplitude: 0.1, omega_rad_s: 2}");
+  EXPECT_EQ(sine.type, SignalType::sine);
+  EXPECT_DOUBLE_EQ(sine.amplitude, 0.1);
+  EXPECT_DOUBLE_EQ(sine.omega_rad_s, 2.0);
+  EXPECT_DOUBLE_EQ(sine.offset, 0.0);
+  EXPECT_DOUBLE_EQ(sine.phase_rad, 0.0);
+}
+
+TEST(ScenarioParse, IntentAcceptsMetreAndPlainSpellings) {
+  auto intent = [](const std::string& yaml) {
+    return parse_scenario(
+               edit(kFull,
+                    "  intent: {type: sine, offset_m: 0.0, amplitude_m: 0.05, omega_rad_s: 1.0}",
+                    "  intent: " + yaml),
+               kSource)
+        .op->intent;
+  };
+  const auto step_m = intent("{type: step, value_m: 0.03, at_s: 1.5, initial_m: 0.01}");
+  EXPECT_EQ(step_m.type, SignalType::step);
+  EXPECT_DOUBLE_EQ(step_m.value, 0.03);
+  EXPECT_DOUBLE_EQ(step_m.at_s, 1.5);
+  EXPECT_DOUBLE_EQ(step_m.initial, 0.01);
+
+  const auto step_plain = intent("{type: step, value: 0.04, at_s: 0.5}");
+  EXPECT_DOUBLE_EQ(step_plain.value, 0.04);
+  EXPECT_DOUBLE_EQ(step_plain.at_s, 0.5);
+
+  const auto ramp = intent("{type: ramp, offset_m: 0.1, rate_m_per_s: 0.02, until_s: 3}");
+  EXPECT_EQ(ramp.type, SignalType::ramp);
+  EXPECT_DOUBLE_EQ(ramp.offset, 0.1);
+  EXPECT_DOUBLE_EQ(ramp.rate_per_s, 0.02);
+  EXPECT_DOUBLE_EQ(ramp.until_s, 3.0);
+
+  const auto constant = intent("{type: constant, value_m: -0.01}");
+  EXPECT_EQ(constant.type, SignalType::constant);
+  EXPECT_DOUBLE_EQ(constant.value, -0.01);
+}
+
+TEST(ScenarioParse, WallObstacleIsAConstantAtItsOffset) {
+  const Scenario s = parse_scenario(kFull, kSource);
+  ASSERT_TRUE(s.environment.has_value());
+  EXPECT_EQ(s.environment->obstacle.type, SignalType::constant);
+  EXPECT_DOUBLE_EQ(s.environment->obstacle.value, 0.02);
+  EXPECT_EQ(s.environment->manipulator, 1u);
+  ASSERT_TRUE(s.op.has_value());
+  EXPECT_EQ(s.op->manipulator, 0u);
+}
+
+TEST(ScenarioParse, PdControllerFillsItsGains) {
+  const Scenario s = parse_scenario(
+      edit(kBase, "{type: smc, C: 40.0, D: 100.0}", "{type: pd, Kp: 0, Kd: 30, limit: 200}"),
+      kSource);
+  const auto& c = s.functions[0].controller;
+  EXPECT_EQ(c.type, ControllerType::pd);
+  EXPECT_DOUBLE_EQ(c.Kp, 0.0);
+  EXPECT_DOUBLE_EQ(c.Kd, 30.0);
+  EXPECT_DOUBLE_EQ(c.limit, 200.0);
+}
+
+TEST(ScenarioParse, IntegersAndExponentsAreNumbers) {
+  const Scenario s = parse_scenario(
+      edit(edit(kBase, "mass_kg: 0.2", "mass_kg: 2"), "period_s: 0.001", "period_s: 1e-3"),
+      kSource);
+  EXPECT_DOUBLE_EQ(s.manipulators[0].plant.mass_kg, 2.0);
+  EXPECT_DOUBLE_EQ(s.period_s, 0.001);
+}
+
+TEST(Scenario, TicksIsDurationOverPeriodRounded) {
+  Scenario s = parse_scenario(kBase, kSource);
+  s.duration_s = 60.0;
+  EXPECT_EQ(s.ticks(), 60000u);
+  s.duration_s = 0.3;
+  s.period_s = 0.1;  // 0.3 / 0.1 = 2.9999999999999996
+  EXPECT_EQ(s.ticks(), 3u);
+  EXPECT_NO_THROW(validate(s));
+}
+
+TEST(Scenario, FindReturnsTheManipulatorIndex) {
+  const Scenario s = parse_scenario(kBase, kSource);
+  EXPECT_EQ(s.find("master"), std::optional<std::size_t>(0));
+  EXPECT_EQ(s.find("slave"), std::optional<std::size_t>(1));
+  EXPECT_EQ(s.find("nobody"), std::nullopt);
+}
+
+// ------------------------------------------------------------ bad input
+
+TEST(ScenarioErrors, SyntaxErrorNamesItsLine) {
+  const std::string text = edit(kBase, "coefficients: [1, -1]", "coefficients: [1, -1");
+  const std::string what = error_of(text);
+  EXPECT_EQ(what.rfind("test.yaml:", 0), 0u) << what;
+  EXPECT_NE(what.find(": (syntax): "), std::string::npos) << what;
+  // yaml-cpp notices the unclosed list at or just after the line it opens on.
+  try {
+    (void)parse_scenario(text, kSource);
+  } catch (const ScenarioError& e) {
+    EXPECT_GE(e.line(), line_of(text, "coefficients: [1, -1\n"));
+    EXPECT_LE(e.line(), line_of(text, "coefficients: [1, -1\n") + 1);
+    EXPECT_EQ(e.key_path(), "(syntax)");
+  }
+  EXPECT_TRUE(FailsWith("name: a\n bad: indent\n", 2, "(syntax)", "illegal map value"));
+}
+
+TEST(ScenarioErrors, SyntaxErrorInAFileNamesFileAndLine) {
+  const std::string path = kData + "bad_syntax.yaml";
+  try {
+    (void)load_scenario(path);
+    FAIL() << "loaded a file with a syntax error";
+  } catch (const ScenarioError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.file(), path);
+    EXPECT_EQ(e.key_path(), "(syntax)");
+    EXPECT_GE(e.line(), 8);
+    EXPECT_LE(e.line(), 9);
+    EXPECT_EQ(what.rfind(path + ":" + std::to_string(e.line()) + ": (syntax): ", 0), 0u) << what;
+  }
+}
+
+struct BadCase {
+  const char* what;
+  std::string text;
+  std::string needle;  // locates the expected line in `text`
+  std::string path;
+  std::string fragment;
+};
+
+void expect_cases(const std::vector<BadCase>& cases) {
+  for (const BadCase& c : cases) {
+    SCOPED_TRACE(c.what);
+    EXPECT_TRUE(FailsWith(c.text, line_of(c.text, c.needle), c.path, c.fragment));
+  }
+}
+
+TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
+  const std::string intent = "amplitude_m: 0.05, omega_rad_s: 1.0}";
+  expect_cases({
+      {"top level", kBase + "colour: red\n", "colour", "colour",
+       "unknown key (expected one of: name, duration_s, period_s, plant_substeps, settle_s, "
+       "manipulators, functions, operator, environment)"},
+      {"manipulator", edit(kBase, "mass_kg: 0.2", "mas_kg: 0.2"), "mas_kg",
+       "manipulators[0].mas_kg",
+       "unknown key (expected one of: id, role, mass_kg, force_constant_N_per_A, "
+       "viscous_friction_Ns_per_m, coulomb_friction_N, current_limit_A, initial_position_m, "
+       "encoder_resolution_m, nominal, observer); did you mean 'mass_kg'?"},
+      {"nominal",
+       edit(kBase, "    current_limit_A: 40.0\n",
+            "    current_limit_A: 40.0\n    nominal: {mass_kg: 0.3, inertia: 1}\n"),
+       "inertia", "manipulators[1].nominal.inertia", "unknown key (expected one of: mass_kg,"},
+      {"observer",
+       edit(kBase, "    current_limit_A: 40.0\n",
+            "    current_limit_A: 40.0\n    observer:\n      dob_cutoff: 100\n"),
+       "dob_cutoff", "manipulators[1].observer.dob_cutoff", "did you mean 'dob_cutoff_rad_s'?"},
+      {"function", edit(kBase, "    kind: force\n", "    kind: force\n    gain: 3\n"), "gain",
+       "functions[1].gain",
+       "unknown key (expected one of: name, kind, coefficients, reference, controller)"},
+      {"controller", edit(kBase, "D: 100.0}", "D: 100.0, Kf: 2}"), "Kf: 2",
+       "functions[0].controller.Kf",
+       "unknown key for controller type smc (expected one of: type, C, D, limit)"},
+      {"reference",
+       edit(kBase, "    kind: force\n",
+            "    kind: force\n    reference: {type: constant, value: 0, rate_per_s: 1}\n"),
+       "rate_per_s", "functions[1].reference.rate_per_s",
+       "unknown key for type constant (expected one of: type, value)"},
+      {"operator", edit(kFull, "  stiffness_N_per_m: 200.0", "  stifness_N_per_m: 200.0"),
+       "stifness", "operator.stifness_N_per_m", "did you mean 'stiffness_N_per_m'?"},
+      {"intent", edit(kFull, intent, "amplitude_m: 0.05, omega_rad_s: 1.0, freq: 2}"), "freq",
+       "operator.intent.freq",
+       "unknown key for type sine (expected one of: type, offset_m, offset, amplitude_m, "
+       "amplitude, omega_rad_s, phase_rad)"},
+      {"environment", kFull + "  friction: 1\n", "friction", "environment.friction",
+       "unknown key (expected one of: manipulator, stiffness_N_per_m, damping_Ns_per_m, "
+       "obstacle)"},
+      {"obstacle", edit(kFull, "offset_m: 0.02}", "offset: 0.02}"), "offset: 0.02",
+       "environment.obstacle.offset",
+       "unknown key for type wall (expected one of: type, offset_m)"},
+  });
+}
+
+TEST(ScenarioErrors, WrongTypesNameWhatWasFound) {
+  expect_cases({
+      {"quoted number", edit(kBase, "mass_kg: 0.3", "mass_kg: \"0.3\""), "\"0.3\"",
+       "manipulators[1].mass_kg",
+       "expected a number, got the string \"0.3\" (write numbers without quotes)"},
+      {"list for a number", edit(kBase, "duration_s: 1.0", "duration_s: [1.0]"), "duration_s",
+       "duration_s", "expected a number, got a list"},
+      {"word for a number", edit(kBase, "period_s: 0.001", "period_s: fast"), "period_s",
+       "period_s", "expected a number, got 'fast'"},
+      {"empty value for a number", edit(kBase, "mass_kg: 0.3", "mass_kg:"), "mass_kg:\n",
+       "manipulators[1].mass_kg", "expected a number, got an empty value"},
+      {"number for a list", edit(kBase, "coefficients: [1, 1]", "coefficients: 1"),
+       "coefficients: 1", "functions[1].coefficients", "expected a list of numbers, got '1'"},
+      {"string in a list", edit(kBase, "coefficients: [1, 1]", "coefficients: [1, \"x\"]"), "\"x\"",
+       "functions[1].coefficients[1]", "expected a number, got the string \"x\""},
+      {"map for a list",
+       kBase.substr(0, kBase.find("manipulators:")) + "manipulators: {a: 1}\n" +
+           kBase.substr(kBase.find("functions:")),
+       "manipulators", "manipulators", "expected a list, got a map"},
+      {"map for a string", edit(kBase, "name: base", "name: {first: a}"), "name: {", "name",
+       "expected a string, got a map"},
+      {"fractional substeps", kBase + "plant_substeps: 2.5\n", "plant_substeps", "plant_substeps",
+       "expected an integer, got '2.5'"},
+      {"map for a manipulator",
+       edit(kBase, "  - id: slave\n    role: slave\n", "  - slave\n  - x: 1\n    role: slave\n"),
+       "  - slave", "manipulators[1]", "expected a map, got 'slave'"},
+      {"infinite number", edit(kBase, "current_limit_A: 50.0", "current_limit_A: .inf"), ".inf",
+       "manipulators[0].current_limit_A", "expected a finite number, got .inf"},
+  });
+}
+
+TEST(ScenarioErrors, MissingRequiredKeyNamesTheEnclosingMap) {
+  expect_cases({
+      {"name", edit(kBase, "name: base\n", ""), "duration_s", "name",
+       "missing required key (expected a string)"},
+      {"period_s", edit(kBase, "period_s: 0.001\n", ""), "name: base", "period_s",
+       "missing required key (expected a number)"},
+      {"manipulators", kBase.substr(0, kBase.find("manipulators:")) + "functions: []\n",
+       "name: base", "manipulators", "missing required key (expected a list)"},
+      {"mass", edit(kBase, "    mass_kg: 0.3\n", ""), "- id: slave", "manipulators[1].mass_kg",
+       "missing required key (expected a number)"},
+      {"role", edit(kBase, "    role: master\n", ""), "- id: master", "manipulators[0].role",
+       "missing required key"},
+      {"controller", edit(kBase, "    controller: {type: force, Kf: 5.0}\n", ""),
+       "- name: force_sum", "functions[1].controller", "missing required key"},
+      {"controller gain", edit(kBase, "C: 40.0, ", ""), "{type: smc", "functions[0].controller.C",
+       "missing required key (expected a number)"},
+      {"controller type", edit(kBase, "{type: force, Kf: 5.0}", "{Kf: 5.0}"), "{Kf: 5.0}",
+       "functions[1].controller.type",
+       "missing required key (expected one of: smc, pd, force, smc_discrete)"},
+      {"intent",
+       edit(kFull, "  intent: {type: sine, offset_m: 0.0, amplitude_m: 0.05, omega_rad_s: 1.0}\n",
+            ""),
+       "operator:", "operator.intent", "missing required key"},
+      {"intent type", edit(kFull, "{type: sine, offset_m", "{offset_m"), "{offset_m",
+       "operator.intent.type",
+       "missing required key (expected one of: constant, step, ramp, sine)"},
+      {"step value",
+       edit(kBase, "    kind: force\n", "    kind: force\n    reference: {type: step, at_s: 1}\n"),
+       "type: step", "functions[1].reference.value", "missing required key (expected a number)"},
+      {"wall offset", edit(kFull, "{type: wall, offset_m: 0.02}", "{type: wall}"), "type: wall",
+       "environment.obstacle.offset_m", "missing required key"},
+      {"operator manipulator", edit(kFull, "  manipulator: master\n", ""),
+       "operator:", "operator.manipulator", "missing required key (expected a string)"},
+  });
+}
+
+TEST(ScenarioErrors, NonPositiveValuesShowTheRuleAndTheValue) {
+  EXPECT_EQ(error_of(edit(kBase, "mass_kg: 0.3", "mass_kg: -0.2")),
+            "test.yaml:12: manipulators[1].mass_kg: expected a number > 0, got -0.2");
+  EXPECT_EQ(error_of(edit(kBase, "period_s: 0.001", "period_s: 0")),
+            "test.yaml:3: period_s: expected a number > 0, got 0");
+  const std::string with_observer =
+      "    current_limit_A: 40.0\n    observer: {velocity_cutoff_rad_s: 0}\n";
+  expect_cases({
+      {"duration", edit(kBase, "duration_s: 1.0", "duration_s: -1"), "duration_s", "duration_s",
+       "expected a number > 0, got -1"},
+      {"cutoff", edit(kBase, "    current_limit_A: 40.0\n", with_observer), "velocity_cutoff",
+       "manipulators[1].observer.velocity_cutoff_rad_s", "expected a number > 0, got 0"},
+      {"current limit", edit(kBase, "current_limit_A: 40.0", "current_limit_A: 0.0"),
+       "current_limit_A: 0.0", "manipulators[1].current_limit_A", "expected a number > 0, got 0.0"},
+      {"force constant", edit(kBase, "force_constant_N_per_A: 1.5", "force_constant_N_per_A: -1.5"),
+       "-1.5", "manipulators[1].force_constant_N_per_A", "expected a number > 0, got -1.5"},
+      {"friction",
+       edit(kBase, "    current_limit_A: 40.0\n",
+            "    current_limit_A: 40.0\n    coulomb_friction_N: -0.1\n"),
+       "coulomb", "manipulators[1].coulomb_friction_N", "expected a number >= 0, got -0.1"},
+      {"encoder",
+       edit(kBase, "    current_limit_A: 40.0\n",
+            "    current_limit_A: 40.0\n    encoder_resolution_m: -1e-6\n"),
+       "encoder", "manipulators[1].encoder_resolution_m", "expected a number >= 0, got -1e-6"},
+      {"nominal mass",
+       edit(kBase, "    current_limit_A: 40.0\n",
+            "    current_limit_A: 40.0\n    nominal: {mass_kg: 0}\n"),
+       "nominal", "manipulators[1].nominal.mass_kg", "expected a number > 0, got 0"},
+      {"smc gain", edit(kBase, "D: 100.0", "D: 0"), "D: 0", "functions[0].controller.D",
+       "expected a number > 0, got 0"},
+      {"force gain", edit(kBase, "Kf: 5.0", "Kf: -5"), "Kf", "functions[1].controller.Kf",
+       "expected a number > 0, got -5"},
+      {"controller limit", edit(kBase, "Kf: 5.0}", "Kf: 5.0, limit: 0}"), "Kf",
+       "functions[1].controller.limit", "expected a number > 0, got 0"},
+      {"discrete gain",
+       edit(kBase, "{type: smc, C: 40.0, D: 100.0}",
+            "{type: smc_discrete, C: 40.0, D: 100.0, Ku: 1.5}"),
+       "Ku", "functions[0].controller.Ku", "expected a number > 0 and <= 1, got 1.5"},
+      {"pd gain", edit(kBase, "{type: smc, C: 40.0, D: 100.0}", "{type: pd, Kp: -1, Kd: 1}"), "Kp",
+       "functions[0].controller.Kp", "expected a number >= 0, got -1"},
+      {"stiffness", edit(kFull, "stiffness_N_per_m: 2000.0", "stiffness_N_per_m: -1"),
+       "stiffness_N_per_m: -1", "environment.stiffness_N_per_m", "expected a number >= 0, got -1"},
+      {"intent omega", edit(kFull, "omega_rad_s: 1.0}", "omega_rad_s: -1.0}"), "omega_rad_s",
+       "operator.intent.omega_rad_s", "expected a number >= 0, got -1.0"},
+      {"step time",
+       edit(kBase, "    kind: force\n",
+            "    kind: force\n    reference: {type: step, value: 1, at_s: -2}\n"),
+       "at_s", "functions[1].reference.at_s", "expected a number >= 0, got -2"},
+      {"ramp end",
+       edit(kFull, "  intent: {type: sine, offset_m: 0.0, amplitude_m: 0.05, omega_rad_s: 1.0}",
+            "  intent: {type: ramp, rate_m_per_s: 1, at_s: 2, until_s: 1}"),
+       "until_s", "operator.intent.until_s", "expected a number > at_s (2), got 1"},
+      {"substeps", kBase + "plant_substeps: 0\n", "plant_substeps", "plant_substeps",
+       "expected an integer >= 1, got 0"},
+  });
+}
+
+TEST(ScenarioErrors, RankDeficientFunctionMatrixNamesTheRows) {
+  const std::string text = edit(kBase, "coefficients: [1, 1]", "coefficients: [-2, 2]");
+  EXPECT_TRUE(FailsWith(text, line_of(text, "functions:"), "functions",
+                        "row 2 'force_sum' is a linear combination of row 1 "
+                        "'position_difference'"));
+}
+
+TEST(ScenarioErrors, NonSquareFunctionMatrixIsRejected) {
+  const std::string text = kBase +
+                           "  - name: extra\n    kind: position\n    coefficients: [0, 1]\n"
+                           "    controller: {type: pd, Kp: 1, Kd: 1}\n";
+  EXPECT_TRUE(FailsWith(text, line_of(text, "functions:"), "functions", "square"));
+  EXPECT_NE(error_of(text).find("3"), std::string::npos);
+}
+
+TEST(ScenarioErrors, CoefficientCountMustMatchManipulators) {
+  const std::string text = edit(kBase, "coefficients: [1, -1]", "coefficients: [1, -1, 0]");
+  EXPECT_EQ(error_of(text),
+            "test.yaml:18: functions[0].coefficients: expected 2 coefficients (one per "
+            "manipulator), got 3");
+}
+
+TEST(ScenarioErrors, OperatorOrEnvironmentNamingAMissingManipulator) {
+  EXPECT_EQ(error_of(edit(kFull, "manipulator: master", "manipulator: mastr")),
+            "test.yaml:25: operator.manipulator: no manipulator with id 'mastr' (have: master, "
+            "slave)");
+  EXPECT_EQ(error_of(edit(kFull, "manipulator: slave", "manipulator: slav")),
+            "test.yaml:30: environment.manipulator: no manipulator with id 'slav' (have: master, "
+            "slave)");
+}
+
+TEST(ScenarioErrors, DuplicatesAreRejected) {
+  expect_cases({
+      {"manipulator id", edit(kBase, "- id: slave", "- id: master\n#"), "master\n#",
+       "manipulators[1].id", "duplicate id 'master' (also manipulators[0])"},
+      {"function name", edit(kBase, "name: force_sum", "name: position_difference\n#"),
+       "position_difference\n#", "functions[1].name",
+       "duplicate function name 'position_difference' (also functions[0])"},
+      {"yaml key", edit(kBase, "    mass_kg: 0.3\n", "    mass_kg: 0.3\n    mass_kg: 0.4\n"),
+       "mass_kg: 0.4", "manipulators[1].mass_kg", "duplicate key (first given on line 12)"},
+  });
+}
+
+TEST(ScenarioErrors, BadIdsAndEnumerationValues) {
+  expect_cases({
+      {"id characters", edit(kBase, "- id: slave", "- id: 'sla ve'"), "sla ve",
+       "manipulators[1].id", "expected an id of letters, digits and '_', got 'sla ve'"},
+      {"role", edit(kBase, "role: slave", "role: boss"), "boss", "manipulators[1].role",
+       "expected one of: master, slave, got 'boss'"},
+      {"kind", edit(kBase, "kind: force", "kind: velocity"), "velocity", "functions[1].kind",
+       "expected one of: position, force, got 'velocity'"},
+      {"controller type", edit(kBase, "type: smc,", "type: pid,"), "pid",
+       "functions[0].controller.type", "expected one of: smc, pd, force, smc_discrete, got 'pid'"},
+      {"reference type",
+       edit(kBase, "    kind: force\n", "    kind: force\n    reference: {type: square}\n"),
+       "square", "functions[1].reference.type",
+       "expected one of: constant, step, ramp, sine, got 'square'"},
+      {"obstacle type", edit(kFull, "type: wall", "type: ramp"), "type: ramp",
+       "environment.obstacle.type", "expected one of: wall, sine, got 'ramp'"},
+  });
+}
+
+TEST(ScenarioErrors, ControllerMustSuitTheFunctionKind) {
+  const std::string force_smc =
+      edit(kBase, "{type: force, Kf: 5.0}", "{type: smc, C: 40.0, D: 100.0}");
+  EXPECT_EQ(error_of(force_smc),
+            "test.yaml:23: functions[1].controller.type: a force function needs controller type "
+            "force, got smc");
+  const std::string position_force =
+      edit(kBase, "{type: smc, C: 40.0, D: 100.0}", "{type: force, Kf: 1}");
+  EXPECT_EQ(error_of(position_force),
+            "test.yaml:19: functions[0].controller.type: a position function needs controller "
+            "type smc, pd or smc_discrete, got force");
+}
+
+TEST(ScenarioErrors, DurationMustBeAWholeNumberOfPeriods) {
+  EXPECT_EQ(error_of(edit(kBase, "duration_s: 1.0", "duration_s: 1.0005")),
+            "test.yaml:2: duration_s: expected a whole number of periods (period_s = 0.001), got "
+            "1.0005 = 1000.5 periods");
+  EXPECT_TRUE(FailsWith(edit(kBase, "duration_s: 1.0", "duration_s: 0.0004"), 2, "duration_s",
+                        "expected at least one period (period_s = 0.001), got 0.0004"));
+  EXPECT_TRUE(FailsWith(edit(kBase, "period_s: 0.001", "period_s: 1e-10"), 2, "duration_s",
+                        "expected at most 2000000000 periods"));
+}
+
+TEST(ScenarioErrors, SettleMustEndBeforeTheRun) {
+  EXPECT_EQ(error_of(kBase + "settle_s: 1.0\n"),
+            "test.yaml:24: settle_s: expected a number >= 0 and < duration_s (1), got 1.0");
+  EXPECT_TRUE(
+      FailsWith(kBase + "settle_s: -0.5\n", 24, "settle_s", "expected a number >= 0, got -0.5"));
+}
+
+TEST(ScenarioErrors, BothSpellingsOfAnIntentKeyAreRejected) {
+  const std::string text = edit(kFull, "offset_m: 0.0,", "offset_m: 0.0, offset: 0.0,");
+  EXPECT_TRUE(FailsWith(text, line_of(text, "intent:"), "operator.intent.offset",
+                        "give either offset_m or offset, not both"));
+}
+
+TEST(ScenarioErrors, ManipulatorCountMustBeOneToEight) {
+  const std::string none =
+      kBase.substr(0, kBase.find("manipulators:")) + "manipulators: []\nfunctions: []\n";
+  EXPECT_TRUE(FailsWith(none, line_of(none, "manipulators"), "manipulators",
+                        "expected 1 to 8 manipulators, got 0"));
+  std::string nine = kBase.substr(0, kBase.find("manipulators:")) + "manipulators:\n";
+  for (int i = 0; i < 9; ++i) {
+    nine += "  - {id: m" + std::to_string(i) +
+            ", role: slave, mass_kg: 1, force_constant_N_per_A: 1, current_limit_A: 1}\n";
+  }
+  nine += "functions: []\n";
+  EXPECT_TRUE(FailsWith(nine, line_of(nine, "manipulators"), "manipulators", "got 9"));
+}
+
+TEST(ScenarioErrors, EmptyOrNonMapDocuments) {
+  EXPECT_TRUE(FailsWith("", 0, "(top level)", "the file is empty"));
+  EXPECT_TRUE(FailsWith("# only a comment\n", 0, "(top level)", "the file is empty"));
+  EXPECT_TRUE(FailsWith("- a\n- b\n", 1, "(top level)", "expected a map, got a list"));
+  EXPECT_TRUE(FailsWith("just words\n", 1, "(top level)", "expected a map, got 'just words'"));
+  EXPECT_TRUE(FailsWith(kBase + "---\nname: second\n",
+                        line_of(kBase + "---\nname: second\n", "second"), "(top level)",
+                        "expected one YAML document, found 2"));
+}
+
+TEST(ScenarioLoad, EmptyFileIsReported) {
+  const std::string path = kData + "empty.yaml";
+  try {
+    (void)load_scenario(path);
+    FAIL() << "loaded an empty file";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(path + ": (top level): the file is empty", 0), 0u)
+        << e.what();
+  }
+}
+
+TEST(ScenarioLoad, UnreadableFileNamesFileAndReason) {
+  const std::string path = kData + "does_not_exist.yaml";
+  try {
+    (void)load_scenario(path);
+    FAIL() << "loaded a missing file";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ": cannot open scenario file: No such file or directory");
+    EXPECT_EQ(e.file(), path);
+    EXPECT_EQ(e.line(), 0);
+  }
+}
+
+TEST(ScenarioLoad, ValueErrorsNameTheFileAndLine) {
+  const std::string path = kData + "bad_mass.yaml";
+  try {
+    (void)load_scenario(path);
+    FAIL() << "loaded a bad file";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ":14: manipulators[1].mass_kg: expected a number > 0, got -0.2");
+  }
+}
+
+// ------------------------------------------------------------ validate()
+
+TEST(ScenarioValidate, AcceptsWhatLoadingAccepts) {
+  EXPECT_NO_THROW(validate(parse_scenario(kFull, kSource)));
+  EXPECT_NO_THROW(validate(parse_scenario(kBase, kSource)));
+}
+
+TEST(ScenarioValidate, RejectsBadValuesInCodeBuiltScenarios) {
+  const Scenario good = parse_scenario(kFull, kSource);
+  auto error = [](const Scenario& s) -> std::string {
+    try {
+      validate(s);
+    } catch (const ScenarioError& e) {
+      EXPECT_EQ(e.file(), "<scenario>");
+      EXPECT_EQ(e.line(), 0);
+      return e.what();
+    }
+    return "";
+  };
+  Scenario s = good;
+  s.manipulators[1].plant.mass_kg = -0.2;
+  EXPECT_EQ(error(s), "<scenario>: manipulators[1].mass_kg: expected a number > 0, got -0.2");
+
+  s = good;
+  s.period_s = std::nan("");
+  EXPECT_EQ(error(s), "<scenario>: period_s: expected a finite number > 0, got nan");
+
+  s = good;
+  s.name.clear();
+  EXPECT_EQ(error(s), "<scenario>: name: expected a non-empty name, got ''");
+
+  s = good;
+  s.manipulators[0].nominal.coulomb_friction_N = -1.0;
+  EXPECT_EQ(
+      error(s),
+      "<scenario>: manipulators[0].nominal.coulomb_friction_N: expected a number >= 0, got -1");
+
+  s = good;
+  s.op->manipulator = 5;
+  EXPECT_EQ(error(s), "<scenario>: operator.manipulator: no manipulator with index 5 (have 2)");
+
+  s = good;
+  s.op->intent.type = SignalType::ramp;
+  s.op->intent.at_s = 1.0;
+  s.op->intent.until_s = 0.5;
+  EXPECT_EQ(error(s), "<scenario>: operator.intent.until_s: expected a number > at_s (1), got 0.5");
+
+  s = good;
+  s.environment->obstacle.value = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(error(s), "<scenario>: environment.obstacle.value: expected a finite number, got inf");
+
+  s = good;
+  s.functions[1].controller.type = ControllerType::pd;
+  s.functions[1].controller.Kp = 1.0;
+  EXPECT_EQ(error(s),
+            "<scenario>: functions[1].controller.type: a force function needs controller type "
+            "force, got pd");
+
+  s = good;
+  s.functions[1].coefficients = {-2.0, 2.0};
+  EXPECT_NE(error(s).find("<scenario>: functions: row 2 'force_sum'"), std::string::npos);
+
+  s = good;
+  s.manipulators[1].id = "master";
+  EXPECT_EQ(error(s),
+            "<scenario>: manipulators[1].id: duplicate id 'master' (also manipulators[0])");
+
+  s = good;
+  s.duration_s = 1.0005;
+  EXPECT_NE(error(s).find("<scenario>: duration_s: expected a whole number of periods"),
+            std::string::npos);
+
+  s = good;
+  s.plant_substeps = 0;
+  EXPECT_EQ(error(s), "<scenario>: plant_substeps: expected an integer >= 1, got 0");
+}
+
+// ------------------------------------------------------------ shipped files
+
+TEST(ScenarioFiles, EveryShippedScenarioLoads) {
+  const std::filesystem::path dir = std::filesystem::path(TELEOP_SOURCE_DIR) / "scenarios";
+  std::vector<std::filesystem::path> files;
+  if (std::filesystem::is_directory(dir)) {
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+      if (entry.is_regular_file() && entry.path().extension() == ".yaml") {
+        files.push_back(entry.path());
+      }
+    }
+  }
+  std::sort(files.begin(), files.end());
+  if (files.empty()) GTEST_SKIP() << "no scenarios/*.yaml yet";
+  for (const auto& file : files) {
+    SCOPED_TRACE(file.string());
+    try {
+      const Scenario s = load_scenario(file.string());
+      EXPECT_GE(s.ticks(), 1u);
+      EXPECT_NO_THROW(validate(s));
+    } catch (const ScenarioError& e) {
+      ADD_FAILURE() << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace teleop::runtime

@@ -1,0 +1,54 @@
+// teleop_plot: renders a run directory's trace.csv to a PNG (see
+// teleop/runtime/plot.hpp for the figure and the atomic-write contract).
+// Exit status: 0 plot written, 1 plotting failed (one-line message on
+// stderr), 2 bad command line.
+#include <CLI/CLI.hpp>
+#include <cstddef>
+#include <exception>
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+#include "teleop/runtime/plot.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Plot a teleoperation run: positions, forces and function errors over time, from "
+      "DIR/trace.csv (title from DIR/summary.json if present), written to DIR/plot.png."};
+  app.name("teleop_plot");
+
+  std::string dir;
+  std::string out;
+  bool keep_script = false;
+  std::size_t max_points = 20000;
+  app.add_option("DIR", dir, "run directory containing trace.csv")->required();
+  app.add_option("-o,--out", out, "output PNG (default: DIR/plot.png)");
+  app.add_flag("--keep-script", keep_script,
+               "keep the generated gnuplot script next to the PNG (<out>.gp)");
+  app.add_option("--max-points", max_points,
+                 "at most this many points per series; longer traces are decimated")
+      ->check(CLI::Range(std::size_t{2}, std::size_t{10'000'000}))
+      ->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints help / the parse error
+    return code == 0 ? 0 : 2;
+  }
+
+  teleop::runtime::PlotOptions options;
+  options.out_png = out;
+  options.keep_script = keep_script;
+  options.max_points_per_series = max_points;
+  const std::filesystem::path png =
+      out.empty() ? std::filesystem::path(dir) / "plot.png" : std::filesystem::path(out);
+  try {
+    teleop::runtime::write_plot(dir, options);
+  } catch (const std::exception& e) {
+    std::cerr << "teleop_plot: " << e.what() << '\n';
+    return 1;
+  }
+  std::cout << "wrote " << png.string() << '\n';
+  return 0;
+}
