@@ -31,6 +31,8 @@ target_compile_options(teleop_warnings INTERFACE
 
 include(GNUInstallDirs)
 
+add_subdirectory(idl)
+add_subdirectory(transport)
 add_subdirectory(control)
 add_subdirectory(runtime)
 add_subdirectory(tools)

@@ -32,7 +32,16 @@ int main(int argc, char** argv) {
   app.add_option("scenario", scenario_path, "scenario file (YAML, DESIGN.md §4)")->required();
   app.add_option("--out,-o", out_dir, "output directory for the run")->required();
   app.add_option("--duration", duration_s, "run this many seconds instead of duration_s")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Validator(
+          [](const std::string& v) -> std::string {
+            try {
+              const double d = std::stod(v);
+              if (std::isfinite(d) && d > 0.0) return {};
+            } catch (const std::exception&) {
+            }
+            return "expected a positive number of seconds, got '" + v + "'";
+          },
+          "SECONDS"));
   app.add_flag("--force", force, "overwrite the outputs in an existing output directory");
   app.add_flag("--no-plot", no_plot, "do not render plot.png");
   app.add_flag("--quiet,-q", quiet, "print nothing but errors");
