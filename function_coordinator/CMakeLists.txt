@@ -1,0 +1,3 @@
+add_executable(function_coordinator main.cpp)
+target_link_libraries(function_coordinator PRIVATE teleop_process teleop_warnings)
+install(TARGETS function_coordinator)

@@ -1,0 +1,16 @@
+# The DDS-facing loops of the four processes (plant_sim, the nodes, the
+# function coordinator) and the recorder, shared by their thin mains and the
+# launcher. Uses transport/ for every DDS call; never includes dds/dds.h.
+add_library(teleop_process STATIC
+  src/common.cpp
+  src/topics.cpp
+  src/peers.cpp
+  src/node_process.cpp
+  src/coordinator_process.cpp
+  src/plant_process.cpp
+  src/recorder.cpp
+)
+target_include_directories(teleop_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(teleop_process
+  PUBLIC teleop_runtime teleop_transport CLI11::CLI11
+  PRIVATE teleop_warnings Threads::Threads)

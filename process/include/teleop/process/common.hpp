@@ -1,0 +1,118 @@
+// What every process of the distributed system shares: the command line,
+// the DDS participant for its system id, clocks, sample validation and the
+// end-of-run report.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/logger.h>
+
+#include "teleop/runtime/scenario.hpp"
+#include "teleop/transport/transport.hpp"
+
+namespace teleop::process {
+
+enum class Mode { lockstep, realtime };
+const char* to_string(Mode mode) noexcept;
+
+// Heartbeat roles (Heartbeat.role on the wire).
+enum class Role : std::uint8_t {
+  plant_sim = 1,
+  master_node = 2,
+  slave_node = 3,
+  coordinator = 4,
+  recorder = 5,
+};
+const char* to_string(Role role) noexcept;
+
+// Heartbeat states (Heartbeat.state on the wire).
+enum class PeerState : std::uint8_t { starting = 0, ready = 1, running = 2, done = 3, failed = 4 };
+
+struct CommonOptions {
+  std::string scenario_path;
+  Mode mode = Mode::lockstep;
+  std::uint32_t domain = 0;
+  std::string system_id = "default";
+  std::string dds_config;  // Cyclone XML file; empty: CYCLONEDDS_URI / defaults
+  std::string log_level = "info";
+  double duration_s = 0.0;  // 0: the scenario's duration
+  std::string report_path;  // JSON report written at exit
+  double startup_timeout_s = 30.0;
+  double stall_timeout_s = 10.0;  // lockstep: no progress for this long is a failure
+  bool expect_recorder = false;
+};
+
+// Adds the options every process takes (scenario positional, --mode,
+// --domain, --system-id, --dds-config, --log-level, --duration, --report,
+// --startup-timeout, --stall-timeout, --expect-recorder).
+void add_common_options(CLI::App& app, CommonOptions& options);
+
+// Parses argv with CLI11; returns -1 to go on, or the exit code to return
+// (0 for --help, 2 for bad arguments).
+int parse_command_line(CLI::App& app, int argc, char** argv);
+
+// Everything a process loop needs, built once at start-up (throws on any
+// setup error: the scenario, the DDS config, the partition).
+struct Context {
+  CommonOptions options;
+  runtime::Scenario scenario;
+  std::uint64_t ticks = 0;
+  std::int64_t period_ns = 0;
+  std::shared_ptr<spdlog::logger> log;
+  transport::Participant participant;
+  transport::Publisher publisher;
+  transport::Subscriber subscriber;
+
+  Context(CommonOptions opts, runtime::Scenario s, std::shared_ptr<spdlog::logger> logger);
+  // Simulated source timestamp of tick k (lockstep writers stamp with it:
+  // monotone per instance and identical in every run).
+  std::int64_t tick_stamp_ns(std::uint64_t tick) const noexcept {
+    return static_cast<std::int64_t>(tick) * period_ns;
+  }
+};
+
+// Loads the scenario (ScenarioError → exit 2 with its one-line message) and
+// builds the Context; logs and returns nullptr on failure, with exit_code set.
+std::unique_ptr<Context> make_context(const CommonOptions& options, const std::string& process_name,
+                                      int& exit_code);
+
+std::int64_t monotonic_ns() noexcept;
+// Sleeps until the CLOCK_MONOTONIC instant (absolute, no drift).
+void sleep_until_ns(std::int64_t deadline_ns) noexcept;
+
+// Why incoming samples were dropped instead of applied.
+struct RejectCounts {
+  std::uint64_t non_finite = 0;
+  std::uint64_t unknown_manipulator = 0;
+  std::uint64_t stale_or_duplicate = 0;
+  std::uint64_t foreign_writer = 0;
+  std::uint64_t total() const noexcept {
+    return non_finite + unknown_manipulator + stale_or_duplicate + foreign_writer;
+  }
+  nlohmann::json to_json() const;
+};
+
+// Peak resident set size of this process (VmHWM), KiB; 0 if unknown.
+long peak_rss_kib() noexcept;
+
+// Writes the report (if a path was given) atomically and logs RSS.
+void write_report(const Context& ctx, const std::string& process_name, nlohmann::json report);
+
+}  // namespace teleop::process
+
+namespace teleop::process {
+
+// The whole main of a process: CLI (common options plus `add_options`),
+// scenario, Context, SIGINT/SIGTERM handling, and `run`, with exceptions
+// turned into a logged one-line error and an exit code.
+int process_main(int argc, char** argv, const std::string& name, const std::string& description,
+                 const std::function<void(CLI::App&)>& add_options,
+                 const std::function<int(Context&)>& run);
+
+}  // namespace teleop::process

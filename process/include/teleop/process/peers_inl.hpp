@@ -1,0 +1,31 @@
+#pragma once
+
+#include <chrono>
+
+namespace teleop::process {
+
+template <typename Ready, typename Missing>
+std::string wait_for(Context& ctx, Peers& peers, double timeout_s, Ready ready, Missing missing) {
+  transport::WaitSet ws;
+  ws.attach(peers.read_condition());
+  const std::int64_t deadline = monotonic_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
+  std::int64_t next_beat = 0;
+  for (;;) {
+    const std::string mismatch = peers.poll();
+    if (!mismatch.empty()) return mismatch;
+    if (ready()) return {};
+    if (transport::ShutdownSignal::requested()) return "interrupted while waiting for peers";
+    const std::int64_t now = monotonic_ns();
+    if (now >= deadline) {
+      return "timed out after " + std::to_string(timeout_s) + " s waiting for " + missing();
+    }
+    if (now >= next_beat) {
+      peers.announce(PeerState::starting);
+      next_beat = now + 100'000'000;
+    }
+    (void)ws.wait(std::chrono::milliseconds(20));
+  }
+  (void)ctx;
+}
+
+}  // namespace teleop::process

@@ -1,0 +1,72 @@
+// The recorder: subscribes to PlantTruth (every manipulator, from one or
+// several plant_sims) and FunctionStatus, joins them by tick and streams
+// trace.csv rows in tick order with the same layout and the same values as
+// the in-process simulator, accumulating the summary metrics as it goes.
+//
+// A PlantTruth sample carries what the plant applied at tick k together
+// with the node's estimates and reference that produced it, so a row needs
+// only the n truths and the coordinator's status of the same tick.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "teleop/process/common.hpp"
+#include "teleop/process/peers.hpp"
+#include "teleop/process/topics.hpp"
+#include "teleop/runtime/metrics.hpp"
+#include "teleop/runtime/trace.hpp"
+
+namespace teleop::process {
+
+class Recorder {
+ public:
+  Recorder(Context& ctx, const std::filesystem::path& trace_path);
+
+  // Records until every tick of the run is written, `stop` is set, or the
+  // plant reports done/failed and nothing more arrives for `drain_s`. Then
+  // writes out what is complete, in order. Call once, from one thread.
+  void run(const std::atomic<bool>& stop, double drain_s = 2.0);
+
+  std::uint64_t rows() const noexcept { return rows_.load(); }
+  runtime::Metrics metrics() const { return metrics_.result(); }
+  // Recorder counters for summary.json.
+  nlohmann::json stats() const;
+  bool trace_ok() const noexcept { return trace_.ok(); }
+
+ private:
+  struct Partial {
+    runtime::TickRecord record;
+    std::uint32_t truths = 0;  // bit per manipulator
+    bool status = false;
+  };
+  void take();
+  void emit_ready(bool flushing);
+  void emit(Partial& p);
+
+  Context& ctx_;
+  Topics topics_;
+  transport::Reader<msg::PlantTruth> truth_in_;
+  transport::Reader<msg::FunctionStatus> status_in_;
+  Peers peers_;
+  runtime::TraceWriter trace_;
+  runtime::MetricsAccumulator metrics_;
+  std::map<std::uint64_t, Partial> pending_;
+  std::uint64_t next_row_ = 0;
+  std::atomic<std::uint64_t> rows_{0};
+  std::uint32_t all_truths_ = 0;
+  std::uint64_t newest_status_tick_ = 0;
+  bool any_status_ = false;
+  std::array<double, control::kMaxManipulators> last_eps_{};
+  double last_eps_x_ = 0.0, last_eps_f_ = 0.0;
+  std::uint64_t rows_without_status_ = 0;
+  std::uint64_t dropped_incomplete_ = 0;
+  std::uint64_t late_or_duplicate_ = 0;
+};
+
+}  // namespace teleop::process

@@ -1,0 +1,203 @@
+#include "teleop/process/common.hpp"
+
+#include <time.h>
+
+#include <cerrno>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "teleop/runtime/cli.hpp"
+#include "teleop/runtime/metrics.hpp"
+
+namespace teleop::process {
+
+const char* to_string(Mode mode) noexcept {
+  return mode == Mode::lockstep ? "lockstep" : "realtime";
+}
+
+const char* to_string(Role role) noexcept {
+  switch (role) {
+    case Role::plant_sim: return "plant_sim";
+    case Role::master_node: return "master_node";
+    case Role::slave_node: return "slave_node";
+    case Role::coordinator: return "function_coordinator";
+    case Role::recorder: return "recorder";
+  }
+  return "unknown";
+}
+
+void add_common_options(CLI::App& app, CommonOptions& o) {
+  app.add_option("scenario", o.scenario_path, "scenario file (YAML)")->required();
+  app.add_option("--mode", o.mode, "lockstep (deterministic, simulated time) or realtime")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, Mode>{{"lockstep", Mode::lockstep}, {"realtime", Mode::realtime}},
+          CLI::ignore_case))
+      ->default_str("lockstep");
+  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230))->default_val(0);
+  app.add_option("--system-id", o.system_id,
+                 "system id (DDS partition teleop.<id>): keeps systems on one network apart")
+      ->check([](const std::string& v) -> std::string {
+        if (v.empty() || v.size() > 64) return "system id must be 1..64 characters";
+        for (char c : v) {
+          if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-')) {
+            return "system id may contain only letters, digits, '_' and '-', got '" + v + "'";
+          }
+        }
+        return {};
+      })
+      ->default_val("default");
+  app.add_option("--dds-config", o.dds_config, "Cyclone DDS XML configuration file")
+      ->check(CLI::ExistingFile);
+  app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->default_val("info");
+  app.add_option("--duration", o.duration_s, "run this many seconds instead of duration_s")
+      ->check(CLI::Range(1e-9, 1e9));
+  app.add_option("--report", o.report_path, "write a JSON report of the run here at exit");
+  app.add_option("--startup-timeout", o.startup_timeout_s, "seconds to wait for the peers")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->default_val(30.0);
+  app.add_option("--stall-timeout", o.stall_timeout_s,
+                 "lockstep: fail when a tick makes no progress for this many seconds")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->default_val(10.0);
+  app.add_flag("--expect-recorder", o.expect_recorder,
+               "wait for a recorder to match before streaming (the launcher sets this)");
+}
+
+int parse_command_line(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? runtime::kExitOk : runtime::kExitUsage;
+  }
+  return -1;
+}
+
+Context::Context(CommonOptions opts, runtime::Scenario s, std::shared_ptr<spdlog::logger> logger)
+    : options(std::move(opts)),
+      scenario(std::move(s)),
+      log(std::move(logger)),
+      participant(options.domain,
+                  options.dds_config.empty()
+                      ? std::nullopt
+                      : std::optional<std::string>(
+                            "file://" + std::filesystem::absolute(options.dds_config).string())),
+      publisher(participant, options.system_id),
+      subscriber(participant, options.system_id) {
+  ticks = scenario.ticks();
+  if (options.duration_s > 0.0) {
+    ticks = static_cast<std::uint64_t>(std::llround(options.duration_s / scenario.period_s));
+    if (ticks == 0) throw std::invalid_argument("--duration is shorter than one period");
+  }
+  period_ns = static_cast<std::int64_t>(std::llround(scenario.period_s * 1e9));
+}
+
+std::unique_ptr<Context> make_context(const CommonOptions& options,
+                                      const std::string& process_name, int& exit_code) {
+  auto log = spdlog::stderr_color_mt(process_name);
+  log->set_pattern("%Y-%m-%d %H:%M:%S.%e %n %^%l%$: %v");
+  log->set_level(spdlog::level::from_str(options.log_level));
+  runtime::Scenario scenario;
+  try {
+    scenario = runtime::load_scenario(options.scenario_path);
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    exit_code = runtime::kExitUsage;
+    return nullptr;
+  }
+  try {
+    auto ctx = std::make_unique<Context>(options, std::move(scenario), log);
+    log->info("scenario {} (hash {:016x}), {} ticks of {} s, mode {}, domain {}, system id {}",
+              ctx->scenario.name, ctx->scenario.content_hash, ctx->ticks, ctx->scenario.period_s,
+              to_string(options.mode), options.domain, options.system_id);
+    return ctx;
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    exit_code = runtime::kExitUsage;
+    return nullptr;
+  }
+}
+
+std::int64_t monotonic_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+
+void sleep_until_ns(std::int64_t deadline_ns) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(deadline_ns / 1000000000LL);
+  ts.tv_nsec = static_cast<long>(deadline_ns % 1000000000LL);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+nlohmann::json RejectCounts::to_json() const {
+  return {{"non_finite", non_finite},
+          {"unknown_manipulator", unknown_manipulator},
+          {"stale_or_duplicate", stale_or_duplicate},
+          {"foreign_writer", foreign_writer},
+          {"total", total()}};
+}
+
+long peak_rss_kib() noexcept {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
+  }
+  return 0;
+}
+
+void write_report(const Context& ctx, const std::string& process_name, nlohmann::json report) {
+  const long rss = peak_rss_kib();
+  ctx.log->info("peak RSS {:.1f} MiB", static_cast<double>(rss) / 1024.0);
+  report["process"] = process_name;
+  report["peak_rss_kib"] = rss;
+  report["scenario_hash"] = ctx.scenario.content_hash;
+  if (ctx.options.report_path.empty()) return;
+  try {
+    runtime::write_json_atomic(ctx.options.report_path, report);
+  } catch (const std::exception& e) {
+    ctx.log->error("cannot write report: {}", e.what());
+  }
+}
+
+}  // namespace teleop::process
+
+namespace teleop::process {
+
+int process_main(int argc, char** argv, const std::string& name, const std::string& description,
+                 const std::function<void(CLI::App&)>& add_options,
+                 const std::function<int(Context&)>& run) {
+  CLI::App app{description, name};
+  CommonOptions options;
+  add_common_options(app, options);
+  if (add_options) add_options(app);
+  if (const int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
+  try {
+    transport::ShutdownSignal shutdown{transport::GuardCondition{}};
+    int rc = 0;
+    std::unique_ptr<Context> ctx = make_context(options, name, rc);
+    if (!ctx) return rc;
+    try {
+      return run(*ctx);
+    } catch (const std::invalid_argument& e) {
+      ctx->log->error("{}", e.what());
+      return runtime::kExitUsage;
+    } catch (const std::exception& e) {
+      ctx->log->error("{}", e.what());
+      return runtime::kExitFailure;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+    return runtime::kExitFailure;
+  }
+}
+
+}  // namespace teleop::process

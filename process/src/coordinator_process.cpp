@@ -1,0 +1,196 @@
+#include <array>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "teleop/control/coordinator.hpp"
+#include "teleop/process/peers.hpp"
+#include "teleop/process/processes.hpp"
+#include "teleop/process/topics.hpp"
+#include "teleop/runtime/cli.hpp"
+#include "teleop/runtime/system.hpp"
+
+namespace teleop::process {
+
+int run_coordinator(Context& ctx, std::uint32_t instance) {
+  const runtime::Scenario& s = ctx.scenario;
+  const std::size_t n = s.manipulators.size();
+  const bool lockstep = ctx.options.mode == Mode::lockstep;
+  control::FunctionCoordinator coordinator = runtime::make_coordinator(s);
+  control::CoordinatorOutput out = coordinator.make_output();
+
+  Topics topics(ctx);
+  transport::Reader<msg::ManipulatorState> state_in(ctx.subscriber, topics.state);
+  transport::Writer<msg::AccelerationCommand> accel_out(ctx.publisher, topics.accel);
+  transport::Writer<msg::FunctionStatus> status_out(ctx.publisher, topics.function_status);
+  Peers peers(ctx, Role::coordinator, instance);
+
+  const auto needed = static_cast<std::uint32_t>(n);
+  const std::string waited = wait_for(
+      ctx, peers, ctx.options.startup_timeout_s,
+      [&] {
+        return state_in.matched().current_count >= needed &&
+               accel_out.matched().current_count >= needed &&
+               (!ctx.options.expect_recorder || status_out.matched().current_count >= 1);
+      },
+      [&] {
+        return fmt::format("{} nodes to match (state writers {}, command readers {}){}", n,
+                           state_in.matched().current_count, accel_out.matched().current_count,
+                           ctx.options.expect_recorder && status_out.matched().current_count == 0
+                               ? " and the recorder"
+                               : "");
+      });
+  if (!waited.empty()) {
+    ctx.log->error("{}", waited);
+    peers.announce(PeerState::failed);
+    return transport::ShutdownSignal::requested() ? runtime::kExitInterrupted
+           : waited.find("different") != std::string::npos ? runtime::kExitUsage
+                                                           : runtime::kExitFailure;
+  }
+  peers.announce(PeerState::ready);
+  ctx.log->info("function coordinator ready: {} functions over {} manipulators", n, n);
+
+  transport::WaitSet ws;
+  ws.attach(state_in.read_condition(), 1);
+
+  struct Latest {
+    bool valid = false;
+    std::uint64_t tick = 0;
+    double x = 0, v = 0, f = 0;
+    std::int64_t sensor_ns = 0;
+  };
+  std::array<Latest, control::kMaxManipulators> latest{};
+  RejectCounts rejected;
+  std::uint64_t next_tick = 0;     // lowest tick not yet computed
+  std::uint64_t stale_steps = 0;   // realtime: computed with a manipulator's older state
+  std::int64_t first_arrival = 0;  // realtime: when the first state of next_tick came
+  const std::int64_t gather_ns = ctx.period_ns / 2;
+  const int ni = static_cast<int>(n);
+  control::Vec x(ni), v(ni), f(ni);
+  std::int64_t last_progress = monotonic_ns();
+  bool started = false;  // a node state has been accepted
+  std::int64_t next_beat = 0;
+  int exit_code = runtime::kExitOk;
+
+  const auto compute = [&](std::uint64_t tick) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const int ii = static_cast<int>(i);
+      x(ii) = latest[i].x;
+      v(ii) = latest[i].v;
+      f(ii) = latest[i].f;
+    }
+    coordinator.step(static_cast<double>(tick) * s.period_s, x, v, f, out);
+    for (std::size_t i = 0; i < n; ++i) {
+      msg::AccelerationCommand cmd{};
+      cmd.manipulator = static_cast<std::uint8_t>(i);
+      cmd.tick = tick;
+      cmd.accel_m_s2 = out.a(static_cast<int>(i));
+      cmd.coordinator_id = instance;
+      cmd.sensor_publish_ns = latest[i].sensor_ns;
+      const transport::Status st =
+          lockstep ? accel_out.write(cmd, ctx.tick_stamp_ns(tick)) : accel_out.write(cmd);
+      if (!st) ctx.log->warn("command write for tick {} failed: {}", tick, st.text());
+    }
+    msg::FunctionStatus fs{};
+    fs.coordinator_id = instance;
+    fs.tick = tick;
+    fs.n = static_cast<std::uint8_t>(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const int jj = static_cast<int>(j);
+      fs.eps[j] = out.eps(jj);
+      fs.eps_rate[j] = out.eps_rate(jj);
+      fs.v[j] = out.v(jj);
+    }
+    fs.eps_x = out.eps_x;
+    fs.eps_f = out.eps_f;
+    (void)status_out.write(fs, ctx.tick_stamp_ns(tick));
+    next_tick = tick + 1;
+    first_arrival = 0;
+    last_progress = monotonic_ns();
+  };
+
+  while (next_tick < ctx.ticks) {
+    if (transport::ShutdownSignal::requested()) {
+      exit_code = runtime::kExitInterrupted;
+      break;
+    }
+    const std::int64_t now = monotonic_ns();
+    if (now >= next_beat) {
+      peers.announce(PeerState::running, next_tick, rejected.total());
+      next_beat = now + 100'000'000;
+      (void)peers.poll();
+      bool plant_done = false;
+      for (const auto& [k, p] : peers.all()) {
+        if (p.role == Role::plant_sim && p.state == PeerState::done) plant_done = true;
+      }
+      if (plant_done && !lockstep) break;
+    }
+    // Before the first tick the plant may still be waiting for a late peer.
+    const double stall_s = ctx.options.stall_timeout_s +
+                           (started ? 0.0 : ctx.options.startup_timeout_s);
+    if (now - last_progress > static_cast<std::int64_t>(stall_s * 1e9)) {
+      ctx.log->error("no progress for {} s waiting for the node states of tick {}: giving up",
+                     stall_s, next_tick);
+      exit_code = runtime::kExitFailure;
+      break;
+    }
+    std::int64_t timeout_ns = 50'000'000;
+    if (!lockstep && first_arrival) timeout_ns = std::max<std::int64_t>(0, first_arrival + gather_ns - now);
+    (void)ws.wait(std::chrono::nanoseconds(timeout_ns));
+
+    msg::ManipulatorState st{};
+    transport::SampleInfo info;
+    while (state_in.take(st, info) > 0) {
+      if (!info.valid_data) continue;
+      if (st.manipulator >= n) {
+        ++rejected.unknown_manipulator;
+        continue;
+      }
+      if (!std::isfinite(st.position_m) || !std::isfinite(st.velocity_m_s) ||
+          !std::isfinite(st.fhat_ext_N)) {
+        ++rejected.non_finite;
+        continue;
+      }
+      Latest& l = latest[st.manipulator];
+      if (st.tick < next_tick || (l.valid && st.tick <= l.tick) || st.tick >= ctx.ticks) {
+        ++rejected.stale_or_duplicate;
+        continue;
+      }
+      l = {true, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N, st.sensor_publish_ns};
+      if (!first_arrival) first_arrival = monotonic_ns();
+      started = true;
+    }
+
+    // Compute when every manipulator has reported the same newest tick.
+    bool all_valid = true;
+    std::uint64_t newest = 0, oldest = UINT64_MAX;
+    for (std::size_t i = 0; i < n; ++i) {
+      all_valid = all_valid && latest[i].valid;
+      newest = std::max(newest, latest[i].tick);
+      oldest = std::min(oldest, latest[i].tick);
+    }
+    if (!all_valid || newest < next_tick) continue;
+    if (oldest == newest) {
+      compute(newest);
+    } else if (!lockstep && first_arrival && monotonic_ns() >= first_arrival + gather_ns) {
+      ++stale_steps;
+      compute(newest);
+    }
+  }
+
+  peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, next_tick,
+                 rejected.total());
+  (void)status_out.wait_for_acks(std::chrono::seconds(2));
+  if (lockstep) (void)accel_out.wait_for_acks(std::chrono::seconds(2));
+  ctx.log->info("{} ticks computed, {} with a stale node state, {} samples rejected", next_tick,
+                stale_steps, rejected.total());
+  write_report(ctx, "function_coordinator",
+               {{"ticks", next_tick},
+                {"stale_state_ticks", stale_steps},
+                {"rejected", rejected.to_json()},
+                {"rejected_samples", rejected.total()},
+                {"exit_code", exit_code}});
+  return exit_code;
+}
+
+}  // namespace teleop::process

@@ -1,0 +1,251 @@
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "teleop/control/node_controller.hpp"
+#include "teleop/process/peers.hpp"
+#include "teleop/process/processes.hpp"
+#include "teleop/process/topics.hpp"
+#include "teleop/runtime/cli.hpp"
+#include "teleop/runtime/system.hpp"
+
+namespace teleop::process {
+
+std::size_t select_manipulator(const runtime::Scenario& s, const std::string& id,
+                               runtime::Role role) {
+  if (!id.empty()) {
+    const auto index = s.find(id);
+    if (!index) {
+      std::string have;
+      for (const auto& m : s.manipulators) have += (have.empty() ? "" : ", ") + m.id;
+      throw std::invalid_argument("--manipulator: no manipulator with id '" + id +
+                                  "' in the scenario (have: " + have + ")");
+    }
+    return *index;
+  }
+  std::optional<std::size_t> found;
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    if (s.manipulators[i].role != role) continue;
+    if (found) {
+      throw std::invalid_argument(
+          "the scenario has several manipulators with this role: choose one with --manipulator");
+    }
+    found = i;
+  }
+  if (!found) throw std::invalid_argument("the scenario has no manipulator with this role");
+  return *found;
+}
+
+namespace {
+
+bool finite(const msg::SensorSample& s) { return std::isfinite(s.position_m); }
+bool finite(const msg::AccelerationCommand& c) { return std::isfinite(c.accel_m_s2); }
+
+}  // namespace
+
+int run_node(Context& ctx, std::size_t manipulator) {
+  const runtime::Scenario& s = ctx.scenario;
+  const std::size_t n = s.manipulators.size();
+  const auto me = static_cast<std::uint8_t>(manipulator);
+  const bool lockstep = ctx.options.mode == Mode::lockstep;
+  const Role role =
+      s.manipulators[manipulator].role == runtime::Role::master ? Role::master_node : Role::slave_node;
+
+  control::NodeController node(runtime::node_config(s, manipulator));
+  Topics topics(ctx);
+  transport::Reader<msg::SensorSample> sensor_in(ctx.subscriber, topics.sensor);
+  transport::Reader<msg::AccelerationCommand> accel_in(ctx.subscriber, topics.accel);
+  transport::Writer<msg::ManipulatorState> state_out(ctx.publisher, topics.state);
+  transport::Writer<msg::ActuationCommand> actuation_out(ctx.publisher, topics.actuation);
+  Peers peers(ctx, role, static_cast<std::uint32_t>(manipulator));
+
+  const std::string waited = wait_for(
+      ctx, peers, ctx.options.startup_timeout_s,
+      [&] {
+        return sensor_in.matched().current_count >= 1 && accel_in.matched().current_count >= 1 &&
+               state_out.matched().current_count >= 1 &&
+               actuation_out.matched().current_count >= 1;
+      },
+      [&] {
+        return fmt::format("matching peers (sensor writers {}, command writers {}, state readers {}, "
+                           "actuation readers {}); is every process started with the same "
+                           "--domain, --system-id and --mode?",
+                           sensor_in.matched().current_count, accel_in.matched().current_count,
+                           state_out.matched().current_count, actuation_out.matched().current_count);
+      });
+  if (!waited.empty()) {
+    ctx.log->error("{}", waited);
+    peers.announce(PeerState::failed);
+    return transport::ShutdownSignal::requested() ? runtime::kExitInterrupted
+           : waited.find("different") != std::string::npos ? runtime::kExitUsage
+                                                           : runtime::kExitFailure;
+  }
+  peers.announce(PeerState::ready);
+  ctx.log->info("manipulator {} ({}) ready", s.manipulators[manipulator].id, manipulator);
+
+  transport::WaitSet ws;
+  ws.attach(sensor_in.read_condition(), 1);
+  ws.attach(accel_in.read_condition(), 2);
+
+  RejectCounts rejected;
+  std::uint64_t no_fresh_command = 0;
+  std::uint64_t ticks_done = 0;
+  // The tick whose command we wait for (after its state was published).
+  std::optional<std::uint64_t> pending;
+  std::int64_t pending_deadline = 0;
+  std::int64_t pending_sensor_ns = 0;
+  std::uint64_t next_sensor_tick = 0;  // lowest tick still acceptable
+  msg::AccelerationCommand newest_cmd{};
+  bool have_cmd = false;
+  control::NodeEstimate est;
+  // Realtime: wait for the fresh command at most this long after the sensor
+  // sample, then act on the newest one we have.
+  const std::int64_t command_wait_ns = ctx.period_ns * 6 / 10;
+  std::int64_t last_progress = monotonic_ns();
+  bool started = false;  // a sensor sample has been accepted
+  std::int64_t next_beat = 0;
+  int exit_code = runtime::kExitOk;
+
+  const auto actuate = [&](bool fresh) {
+    const double a = have_cmd ? newest_cmd.accel_m_s2 : 0.0;
+    const double current = node.actuate(a);
+    msg::ActuationCommand out{};
+    out.manipulator = me;
+    out.tick = *pending;
+    out.current_A = current;
+    out.mode = 0;
+    out.fresh_command = fresh;
+    out.command_tick = have_cmd ? newest_cmd.tick : 0;
+    out.accel_m_s2 = a;
+    out.fhat_ext_N = est.fhat_ext_N;
+    out.fhat_dis_N = est.fhat_dis_N;
+    out.sensor_publish_ns = pending_sensor_ns;
+    const transport::Status st =
+        lockstep ? actuation_out.write(out, ctx.tick_stamp_ns(*pending)) : actuation_out.write(out);
+    if (!st) ctx.log->warn("actuation write for tick {} failed: {}", *pending, st.text());
+    if (!fresh) ++no_fresh_command;
+    ++ticks_done;
+    next_sensor_tick = *pending + 1;
+    pending.reset();
+    last_progress = monotonic_ns();
+  };
+
+  while (ticks_done < ctx.ticks || pending) {
+    if (transport::ShutdownSignal::requested()) {
+      exit_code = runtime::kExitInterrupted;
+      break;
+    }
+    const std::int64_t now = monotonic_ns();
+    if (now >= next_beat) {
+      peers.announce(PeerState::running, ticks_done, rejected.total());
+      next_beat = now + 100'000'000;
+      (void)peers.poll();
+      // The plant ends the run: in realtime the last samples may be lost.
+      bool plant_done = false;
+      for (const auto& [k, p] : peers.all()) {
+        if (p.role == Role::plant_sim && p.state == PeerState::done) plant_done = true;
+      }
+      if (plant_done && !lockstep) break;
+    }
+    // Before the first tick the plant may still be waiting for a late peer.
+    const double stall_s = ctx.options.stall_timeout_s +
+                           (started ? 0.0 : ctx.options.startup_timeout_s);
+    if (now - last_progress > static_cast<std::int64_t>(stall_s * 1e9)) {
+      ctx.log->error("no progress for {} s at tick {} (waiting for {}): giving up",
+                     stall_s, next_sensor_tick,
+                     pending ? "an acceleration command" : "a sensor sample");
+      exit_code = runtime::kExitFailure;
+      break;
+    }
+    std::int64_t timeout_ns = 50'000'000;
+    if (pending && !lockstep) timeout_ns = std::max<std::int64_t>(0, pending_deadline - now);
+    (void)ws.wait(std::chrono::nanoseconds(timeout_ns));
+
+    // Sensor samples: in lockstep exactly the next tick; in realtime the
+    // newest one (older ones are stale).
+    msg::SensorSample sample{};
+    transport::SampleInfo info;
+    while (sensor_in.take(sample, info) > 0) {
+      if (!info.valid_data) continue;
+      if (sample.manipulator >= n) {
+        ++rejected.unknown_manipulator;
+        continue;
+      }
+      if (sample.manipulator != me) continue;
+      if (!finite(sample)) {
+        ++rejected.non_finite;
+        continue;
+      }
+      if (sample.tick < next_sensor_tick || (pending && sample.tick <= *pending) ||
+          sample.tick >= ctx.ticks) {
+        ++rejected.stale_or_duplicate;
+        continue;
+      }
+      if (pending) {
+        // Realtime: a newer sample arrived before the command; act now on
+        // what we have for the old tick, then take the new one.
+        actuate(false);
+      }
+      est = node.observe(sample.position_m);
+      msg::ManipulatorState st{};
+      st.manipulator = me;
+      st.tick = sample.tick;
+      st.position_m = est.x_m;
+      st.velocity_m_s = est.v_m_s;
+      st.fhat_ext_N = est.fhat_ext_N;
+      st.fhat_dis_N = est.fhat_dis_N;
+      st.sensor_publish_ns = sample.publish_ns;
+      const transport::Status ws_st =
+          lockstep ? state_out.write(st, ctx.tick_stamp_ns(sample.tick)) : state_out.write(st);
+      if (!ws_st) ctx.log->warn("state write for tick {} failed: {}", sample.tick, ws_st.text());
+      pending = sample.tick;
+      started = true;
+      pending_sensor_ns = sample.publish_ns;
+      pending_deadline = monotonic_ns() + command_wait_ns;
+      last_progress = monotonic_ns();
+    }
+
+    msg::AccelerationCommand cmd{};
+    while (accel_in.take(cmd, info) > 0) {
+      if (!info.valid_data) continue;
+      if (cmd.manipulator >= n) {
+        ++rejected.unknown_manipulator;
+        continue;
+      }
+      if (cmd.manipulator != me) continue;
+      if (!finite(cmd)) {
+        ++rejected.non_finite;
+        continue;
+      }
+      if (have_cmd && cmd.tick <= newest_cmd.tick) {
+        ++rejected.stale_or_duplicate;
+        continue;
+      }
+      if (pending && cmd.tick > *pending) {
+        ++rejected.stale_or_duplicate;  // a command for a tick we have not sensed
+        continue;
+      }
+      newest_cmd = cmd;
+      have_cmd = true;
+      if (pending && cmd.tick == *pending) actuate(true);
+    }
+    if (pending && !lockstep && monotonic_ns() >= pending_deadline) actuate(false);
+  }
+
+  peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, ticks_done,
+                 rejected.total());
+  if (lockstep) (void)actuation_out.wait_for_acks(std::chrono::seconds(2));
+  ctx.log->info("{} ticks, {} without a fresh command, {} samples rejected", ticks_done,
+                no_fresh_command, rejected.total());
+  write_report(ctx, to_string(role),
+               {{"ticks", ticks_done},
+                {"no_fresh_command_ticks", no_fresh_command},
+                {"rejected", rejected.to_json()},
+                {"rejected_samples", rejected.total()},
+                {"manipulator", s.manipulators[manipulator].id},
+                {"exit_code", exit_code}});
+  return exit_code;
+}
+
+}  // namespace teleop::process

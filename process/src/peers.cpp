@@ -1,0 +1,71 @@
+#include "teleop/process/peers.hpp"
+
+#include <fmt/format.h>
+
+namespace teleop::process {
+
+Peers::Peers(Context& ctx, Role self, std::uint32_t instance)
+    : ctx_(ctx),
+      self_(self),
+      instance_(instance),
+      topic_(ctx.participant, transport::qos::heartbeat(std::chrono::seconds(2))),
+      writer_(ctx.publisher, topic_),
+      reader_(ctx.subscriber, topic_) {}
+
+void Peers::announce(PeerState state, std::uint64_t tick, std::uint64_t rejected) {
+  msg::Heartbeat hb{};
+  hb.role = static_cast<std::uint8_t>(self_);
+  hb.instance = instance_;
+  hb.scenario_hash = ctx_.scenario.content_hash;
+  hb.state = static_cast<std::uint8_t>(state);
+  hb.tick = tick;
+  hb.total_ticks = ctx_.ticks;
+  hb.rejected_samples = rejected;
+  (void)writer_.write(hb);
+}
+
+std::string Peers::poll() {
+  msg::Heartbeat hb{};
+  transport::SampleInfo info;
+  std::string mismatch;
+  while (reader_.take(hb, info) > 0) {
+    if (hb.role == static_cast<std::uint8_t>(self_) && hb.instance == instance_) continue;
+    PeerInfo& p = peers_[{hb.role, hb.instance}];
+    if (!info.valid_data) {
+      p.alive = info.instance_state == transport::InstanceState::alive;
+      continue;
+    }
+    p.role = static_cast<Role>(hb.role);
+    p.instance = hb.instance;
+    p.scenario_hash = hb.scenario_hash;
+    p.total_ticks = hb.total_ticks;
+    p.state = static_cast<PeerState>(hb.state);
+    p.tick = hb.tick;
+    p.rejected_samples = hb.rejected_samples;
+    p.alive = true;
+    if (hb.scenario_hash != ctx_.scenario.content_hash && mismatch.empty()) {
+      mismatch = fmt::format(
+          "{} runs a different scenario: its hash is {:016x}, ours ({}) is {:016x}; start every "
+          "process with the same scenario file",
+          to_string(p.role), hb.scenario_hash, ctx_.options.scenario_path,
+          ctx_.scenario.content_hash);
+    } else if (hb.total_ticks != ctx_.ticks && mismatch.empty()) {
+      mismatch = fmt::format("{} runs {} ticks, we run {}: give every process the same --duration",
+                             to_string(p.role), hb.total_ticks, ctx_.ticks);
+    }
+  }
+  return mismatch;
+}
+
+std::size_t Peers::count(Role role, PeerState at_least) const {
+  std::size_t n = 0;
+  for (const auto& [key, p] : peers_) {
+    if (p.role == role && p.alive && static_cast<int>(p.state) >= static_cast<int>(at_least) &&
+        p.state != PeerState::failed && p.state != PeerState::done) {
+      ++n;
+    }
+  }
+  return n;
+}
+
+}  // namespace teleop::process

@@ -1,0 +1,305 @@
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "teleop/control/plant.hpp"
+#include "teleop/process/peers.hpp"
+#include "teleop/process/processes.hpp"
+#include "teleop/process/topics.hpp"
+#include "teleop/runtime/cli.hpp"
+#include "teleop/runtime/system.hpp"
+
+namespace teleop::process {
+
+std::vector<std::size_t> parse_manipulator_list(const runtime::Scenario& s,
+                                                const std::string& list) {
+  if (list.empty()) return runtime::all_manipulators(s);
+  std::vector<std::size_t> out;
+  std::size_t start = 0;
+  while (start <= list.size()) {
+    const std::size_t comma = std::min(list.find(',', start), list.size());
+    const std::string id = list.substr(start, comma - start);
+    const auto index = s.find(id);
+    if (!index) {
+      throw std::invalid_argument("--manipulators: no manipulator with id '" + id +
+                                  "' in the scenario");
+    }
+    if (std::find(out.begin(), out.end(), *index) != out.end()) {
+      throw std::invalid_argument("--manipulators: '" + id + "' given twice");
+    }
+    out.push_back(*index);
+    start = comma + 1;
+  }
+  return out;
+}
+
+namespace {
+
+double percentile(std::vector<float>& v, double p) {
+  if (v.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+Role node_role(const runtime::Scenario& s, std::size_t i) {
+  return s.manipulators[i].role == runtime::Role::master ? Role::master_node : Role::slave_node;
+}
+
+}  // namespace
+
+int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
+  const runtime::Scenario& s = ctx.scenario;
+  const std::size_t n = s.manipulators.size();
+  const std::size_t nl = local.size();
+  const bool lockstep = ctx.options.mode == Mode::lockstep;
+  control::PlantSimulator plant(runtime::plant_config(s, local));
+  // Scenario index → local index (or −1 when another plant_sim simulates it).
+  std::array<int, control::kMaxManipulators> local_of{};
+  local_of.fill(-1);
+  for (std::size_t l = 0; l < nl; ++l) local_of[local[l]] = static_cast<int>(l);
+
+  Topics topics(ctx);
+  transport::Writer<msg::SensorSample> sensor_out(ctx.publisher, topics.sensor);
+  transport::Reader<msg::ActuationCommand> actuation_in(ctx.subscriber, topics.actuation);
+  transport::Writer<msg::PlantTruth> truth_out(ctx.publisher, topics.plant_truth);
+  Peers peers(ctx, Role::plant_sim, static_cast<std::uint32_t>(local.front()));
+
+  const auto needed = static_cast<std::uint32_t>(nl);
+  const auto nodes_ready = [&] {
+    for (std::size_t g : local) {
+      bool found = false;
+      for (const auto& [key, p] : peers.all()) {
+        if (p.role == node_role(s, g) && p.instance == g && p.alive &&
+            (p.state == PeerState::ready || p.state == PeerState::running)) {
+          found = true;
+        }
+      }
+      if (!found) return false;
+    }
+    return true;
+  };
+  const std::string waited = wait_for(
+      ctx, peers, ctx.options.startup_timeout_s,
+      [&] {
+        return nodes_ready() && peers.count(Role::coordinator, PeerState::ready) >= 1 &&
+               (!ctx.options.expect_recorder || peers.count(Role::recorder, PeerState::ready) >= 1) &&
+               sensor_out.matched().current_count >= needed &&
+               actuation_in.matched().current_count >= needed &&
+               (!ctx.options.expect_recorder || truth_out.matched().current_count >= 1);
+      },
+      [&] {
+        std::string missing;
+        if (!nodes_ready()) missing += "the node(s) of";
+        for (std::size_t g : local) missing += " " + s.manipulators[g].id;
+        if (peers.count(Role::coordinator, PeerState::ready) == 0) missing += "; the function coordinator";
+        if (ctx.options.expect_recorder && peers.count(Role::recorder, PeerState::ready) == 0) {
+          missing += "; the recorder";
+        }
+        return missing;
+      });
+  if (!waited.empty()) {
+    ctx.log->error("{}", waited);
+    peers.announce(PeerState::failed);
+    return transport::ShutdownSignal::requested() ? runtime::kExitInterrupted
+           : waited.find("different") != std::string::npos ? runtime::kExitUsage
+                                                           : runtime::kExitFailure;
+  }
+  peers.announce(PeerState::running);
+  ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks, to_string(ctx.options.mode));
+
+  transport::WaitSet ws;
+  ws.attach(actuation_in.read_condition(), 1);
+
+  struct Applied {
+    msg::ActuationCommand cmd{};
+    bool have = false;
+    bool this_tick = false;
+    std::int64_t received_ns = 0;
+  };
+  std::array<Applied, control::kMaxManipulators> applied{};
+  std::array<double, control::kMaxManipulators> currents{};
+  std::array<std::int64_t, control::kMaxManipulators> published_ns{};
+  std::vector<float> latencies_us;
+  latencies_us.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(ctx.ticks, 20'000'000)) * nl);
+  RejectCounts rejected;
+  std::uint64_t late_actuations = 0;
+  std::uint64_t missed_ticks = 0;     // realtime: some actuation did not arrive in its period
+  std::uint64_t overruns = 0;         // realtime: the plant itself woke more than half a period late
+  std::uint64_t k = 0;
+  int exit_code = runtime::kExitOk;
+  const std::int64_t margin_ns = ctx.period_ns / 20;  // left for integrating and publishing
+  const std::int64_t t0 = monotonic_ns() + 20'000'000;
+  const std::int64_t wall_start = monotonic_ns();
+  std::int64_t next_beat = 0;
+
+  const auto take_actuations = [&](std::uint64_t tick) {
+    msg::ActuationCommand a{};
+    transport::SampleInfo info;
+    while (actuation_in.take(a, info) > 0) {
+      if (!info.valid_data) continue;
+      if (a.manipulator >= n) {
+        ++rejected.unknown_manipulator;
+        continue;
+      }
+      const int l = local_of[a.manipulator];
+      if (l < 0) continue;  // simulated by another plant_sim
+      if (!std::isfinite(a.current_A)) {
+        ++rejected.non_finite;
+        continue;
+      }
+      Applied& slot = applied[static_cast<std::size_t>(l)];
+      if (a.tick != tick || slot.this_tick) {
+        if (a.tick < tick && !lockstep) {
+          ++late_actuations;
+        } else {
+          ++rejected.stale_or_duplicate;
+        }
+        continue;
+      }
+      slot.cmd = a;
+      slot.have = true;
+      slot.this_tick = true;
+      slot.received_ns = monotonic_ns();
+    }
+  };
+  const auto all_arrived = [&] {
+    for (std::size_t l = 0; l < nl; ++l) {
+      if (!applied[l].this_tick) return false;
+    }
+    return true;
+  };
+
+  for (; k < ctx.ticks; ++k) {
+    if (transport::ShutdownSignal::requested()) {
+      exit_code = runtime::kExitInterrupted;
+      break;
+    }
+    const double t = static_cast<double>(k) * s.period_s;
+    if (!lockstep) {
+      const std::int64_t release = t0 + static_cast<std::int64_t>(k) * ctx.period_ns;
+      sleep_until_ns(release);
+      if (monotonic_ns() - release > ctx.period_ns / 2) ++overruns;
+    }
+    for (std::size_t l = 0; l < nl; ++l) {
+      applied[l].this_tick = false;
+      msg::SensorSample out{};
+      out.manipulator = static_cast<std::uint8_t>(local[l]);
+      out.tick = k;
+      out.position_m = plant.measured_position(l);
+      out.publish_ns = monotonic_ns();
+      published_ns[l] = out.publish_ns;
+      const transport::Status st =
+          lockstep ? sensor_out.write(out, ctx.tick_stamp_ns(k)) : sensor_out.write(out);
+      if (!st) ctx.log->warn("sensor write for tick {} failed: {}", k, st.text());
+    }
+
+    if (lockstep) {
+      const std::int64_t stall = monotonic_ns() + static_cast<std::int64_t>(ctx.options.stall_timeout_s * 1e9);
+      take_actuations(k);
+      while (!all_arrived() && !transport::ShutdownSignal::requested() && monotonic_ns() < stall) {
+        (void)ws.wait(std::chrono::milliseconds(50));
+        take_actuations(k);
+      }
+      if (!all_arrived()) {
+        if (transport::ShutdownSignal::requested()) {
+          exit_code = runtime::kExitInterrupted;
+          break;
+        }
+        std::string who;
+        for (std::size_t l = 0; l < nl; ++l) {
+          if (!applied[l].this_tick) who += (who.empty() ? "" : ", ") + s.manipulators[local[l]].id;
+        }
+        ctx.log->error("no actuation for tick {} from {} within {} s: giving up", k, who,
+                       ctx.options.stall_timeout_s);
+        exit_code = runtime::kExitFailure;
+        break;
+      }
+    } else {
+      const std::int64_t deadline =
+          t0 + static_cast<std::int64_t>(k + 1) * ctx.period_ns - margin_ns;
+      take_actuations(k);
+      while (!all_arrived()) {
+        const std::int64_t left = deadline - monotonic_ns();
+        if (left <= 0) break;
+        (void)ws.wait(std::chrono::nanoseconds(left));
+        take_actuations(k);
+      }
+      if (!all_arrived()) ++missed_ticks;
+    }
+
+    for (std::size_t l = 0; l < nl; ++l) {
+      Applied& a = applied[l];
+      // Realtime: a missing actuation holds the previous current (ZOH).
+      currents[l] = a.have ? a.cmd.current_A : 0.0;
+      if (a.this_tick) {
+        latencies_us.push_back(static_cast<float>(static_cast<double>(a.received_ns - published_ns[l]) * 1e-3));
+      }
+      const control::PlantTruthSample truth = plant.truth(l, t);
+      msg::PlantTruth out{};
+      out.manipulator = static_cast<std::uint8_t>(local[l]);
+      out.tick = k;
+      out.position_m = truth.x_m;
+      out.velocity_m_s = truth.v_m_s;
+      out.current_A = currents[l];
+      out.external_force_N = truth.f_ext_N;
+      out.has_operator = truth.has_operator;
+      out.x_h_m = truth.op.x_h_m;
+      out.f_op_N = truth.op.f_op_N;
+      out.has_environment = truth.has_environment;
+      out.x_e_m = truth.env.x_e_m;
+      out.f_env_N = truth.env.f_env_N;
+      out.contact = truth.env.contact;
+      out.applied_tick = a.have ? a.cmd.tick : 0;
+      out.accel_m_s2 = a.have ? a.cmd.accel_m_s2 : 0.0;
+      out.fhat_ext_N = a.have ? a.cmd.fhat_ext_N : 0.0;
+      out.fhat_dis_N = a.have ? a.cmd.fhat_dis_N : 0.0;
+      out.actuation_on_time = a.this_tick;
+      out.latency_us = a.this_tick ? static_cast<double>(a.received_ns - published_ns[l]) * 1e-3 : -1.0;
+      (void)truth_out.write(out, ctx.tick_stamp_ns(k));
+    }
+    plant.advance(t, currents.data());
+
+    const std::int64_t now = monotonic_ns();
+    if (now >= next_beat) {
+      peers.announce(PeerState::running, k, rejected.total());
+      next_beat = now + 100'000'000;
+    }
+  }
+  const double wall_s = static_cast<double>(monotonic_ns() - wall_start) * 1e-9;
+
+  peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, k,
+                 rejected.total());
+  (void)truth_out.wait_for_acks(std::chrono::seconds(5));
+
+  nlohmann::json report{{"ticks", k},
+                        {"wall_time_s", wall_s},
+                        {"ticks_per_second", wall_s > 0 ? static_cast<double>(k) / wall_s : 0.0},
+                        {"rejected", rejected.to_json()},
+                        {"rejected_samples", rejected.total()},
+                        {"exit_code", exit_code}};
+  if (!lockstep) {
+    const double ticks = std::max<double>(1.0, static_cast<double>(k));
+    report["deadline_miss_fraction"] = static_cast<double>(missed_ticks) / ticks;
+    report["deadline_missed_ticks"] = missed_ticks;
+    report["plant_overruns"] = overruns;
+    report["late_actuations"] = late_actuations;
+    report["latency_samples"] = latencies_us.size();
+    report["latency_p50_us"] = percentile(latencies_us, 0.50);
+    report["latency_p99_us"] = percentile(latencies_us, 0.99);
+    report["latency_max_us"] =
+        latencies_us.empty() ? 0.0 : *std::max_element(latencies_us.begin(), latencies_us.end());
+    ctx.log->info("deadline misses {} of {} ticks; latency p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us",
+                  missed_ticks, k, report["latency_p50_us"].get<double>(),
+                  report["latency_p99_us"].get<double>(), report["latency_max_us"].get<double>());
+  } else {
+    ctx.log->info("{} ticks in {:.3f} s ({:.0f} ticks/s)", k, wall_s,
+                  wall_s > 0 ? static_cast<double>(k) / wall_s : 0.0);
+  }
+  write_report(ctx, "plant_sim", report);
+  return exit_code;
+}
+
+}  // namespace teleop::process

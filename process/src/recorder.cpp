@@ -1,0 +1,163 @@
+#include "teleop/process/recorder.hpp"
+
+#include <cmath>
+
+namespace teleop::process {
+
+Recorder::Recorder(Context& ctx, const std::filesystem::path& trace_path)
+    : ctx_(ctx),
+      topics_(ctx),
+      truth_in_(ctx.subscriber, topics_.plant_truth),
+      status_in_(ctx.subscriber, topics_.function_status),
+      peers_(ctx, Role::recorder, 0),
+      trace_(trace_path, runtime::make_trace_layout(ctx.scenario)),
+      metrics_(trace_.layout(), ctx.scenario.settle_s) {
+  all_truths_ = (1u << ctx.scenario.manipulators.size()) - 1u;
+  peers_.announce(PeerState::ready);
+}
+
+void Recorder::take() {
+  const std::size_t n = ctx_.scenario.manipulators.size();
+  msg::PlantTruth t{};
+  transport::SampleInfo info;
+  while (truth_in_.take(t, info) > 0) {
+    if (!info.valid_data || t.manipulator >= n || t.tick >= ctx_.ticks || t.tick < next_row_) {
+      if (info.valid_data) ++late_or_duplicate_;
+      continue;
+    }
+    Partial& p = pending_[t.tick];
+    const std::uint32_t bit = 1u << t.manipulator;
+    if (p.truths & bit) {
+      ++late_or_duplicate_;
+      continue;
+    }
+    p.truths |= bit;
+    runtime::TickRecord& r = p.record;
+    const std::size_t i = t.manipulator;
+    r.tick = t.tick;
+    r.t_s = static_cast<double>(t.tick) * ctx_.scenario.period_s;
+    r.x[i] = t.position_m;
+    r.v[i] = t.velocity_m_s;
+    r.current[i] = t.current_A;
+    r.accel[i] = t.accel_m_s2;
+    r.fhat[i] = t.fhat_ext_N;
+    r.fdis[i] = t.fhat_dis_N;
+    if (t.has_operator) {
+      r.has_operator = true;
+      r.x_h = t.x_h_m;
+      r.f_op = t.f_op_N;
+    }
+    if (t.has_environment) {
+      r.has_environment = true;
+      r.x_e = t.x_e_m;
+      r.f_env = t.f_env_N;
+      r.contact = t.contact;
+    }
+  }
+  msg::FunctionStatus fs{};
+  while (status_in_.take(fs, info) > 0) {
+    if (!info.valid_data || fs.tick >= ctx_.ticks || fs.tick < next_row_) {
+      if (info.valid_data) ++late_or_duplicate_;
+      continue;
+    }
+    Partial& p = pending_[fs.tick];
+    if (p.status) {
+      ++late_or_duplicate_;
+      continue;
+    }
+    p.status = true;
+    for (std::size_t j = 0; j < n && j < msg::max_manipulators; ++j) p.record.eps[j] = fs.eps[j];
+    p.record.eps_x = fs.eps_x;
+    p.record.eps_f = fs.eps_f;
+    newest_status_tick_ = std::max(newest_status_tick_, fs.tick);
+    any_status_ = true;
+  }
+}
+
+void Recorder::emit(Partial& p) {
+  runtime::TickRecord& r = p.record;
+  if (p.status) {
+    last_eps_ = r.eps;
+    last_eps_x_ = r.eps_x;
+    last_eps_f_ = r.eps_f;
+  } else {
+    // The coordinator skipped this tick (realtime): keep its last view.
+    ++rows_without_status_;
+    r.eps = last_eps_;
+    r.eps_x = last_eps_x_;
+    r.eps_f = last_eps_f_;
+  }
+  trace_.write(r);
+  metrics_.add(r);
+  rows_.fetch_add(1);
+}
+
+void Recorder::emit_ready(bool flushing) {
+  while (!pending_.empty()) {
+    auto it = pending_.begin();
+    if (it->first != next_row_) {
+      if (!flushing) return;
+      // A tick no plant reported (only when flushing an interrupted run).
+      next_row_ = it->first;
+    }
+    Partial& p = it->second;
+    if (p.truths != all_truths_) {
+      if (!flushing) return;
+      ++dropped_incomplete_;
+    } else if (!p.status && !flushing && !(any_status_ && newest_status_tick_ > it->first)) {
+      return;
+    } else {
+      emit(p);
+    }
+    pending_.erase(it);
+    ++next_row_;
+  }
+}
+
+void Recorder::run(const std::atomic<bool>& stop, double drain_s) {
+  transport::WaitSet ws;
+  ws.attach(truth_in_.read_condition(), 1);
+  ws.attach(status_in_.read_condition(), 2);
+  std::int64_t next_beat = 0;
+  std::int64_t plant_finished_at = 0;
+  std::uint64_t rows_at_finish = 0;
+  while (next_row_ < ctx_.ticks && !stop.load()) {
+    (void)ws.wait(std::chrono::milliseconds(20));
+    take();
+    emit_ready(false);
+    const std::int64_t now = monotonic_ns();
+    if (now >= next_beat) {
+      peers_.announce(PeerState::running, next_row_);
+      (void)peers_.poll();
+      next_beat = now + 100'000'000;
+      bool finished = false;
+      for (const auto& [k, p] : peers_.all()) {
+        if (p.role == Role::plant_sim && (p.state == PeerState::done || p.state == PeerState::failed)) {
+          finished = true;
+        }
+      }
+      if (finished && plant_finished_at == 0) {
+        plant_finished_at = now;
+        rows_at_finish = next_row_;
+      }
+      if (plant_finished_at && now - plant_finished_at > static_cast<std::int64_t>(drain_s * 1e9)) {
+        if (next_row_ == rows_at_finish) break;  // nothing more is coming
+        plant_finished_at = now;
+        rows_at_finish = next_row_;
+      }
+    }
+  }
+  take();
+  emit_ready(true);
+  trace_.close();
+  peers_.announce(PeerState::done, next_row_);
+}
+
+nlohmann::json Recorder::stats() const {
+  return {{"rows", rows_.load()},
+          {"rows_without_function_status", rows_without_status_},
+          {"incomplete_rows_dropped", dropped_incomplete_},
+          {"late_or_duplicate_samples", late_or_duplicate_}};
+}
+
+}  // namespace teleop::process

@@ -1,0 +1,306 @@
+// teleop_launch: starts plant_sim, master_node, slave_node and
+// function_coordinator as separate OS processes on loopback DDS, records the
+// run (trace.csv, summary.json, plot.png, logs/<process>.log) and
+// supervises the processes: a child that dies ends the run with a non-zero
+// exit that names it.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <thread>
+
+#include <fmt/format.h>
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "teleop/process/recorder.hpp"
+#include "teleop/runtime/cli.hpp"
+#include "teleop/runtime/metrics.hpp"
+#include "teleop/runtime/plot.hpp"
+#include "teleop/runtime/report.hpp"
+#include "teleop/runtime/supervisor.hpp"
+#include "teleop/runtime/system.hpp"
+#include "teleop/transport/config.hpp"
+
+namespace fs = std::filesystem;
+namespace rt = teleop::runtime;
+namespace tp = teleop::process;
+
+namespace {
+
+const char* const kProcesses[] = {"plant_sim", "master_node", "slave_node", "function_coordinator"};
+
+// The processes' executables: next to this one when installed, or in the
+// build tree's sibling directories.
+fs::path find_executable(const fs::path& bin_dir, const std::string& name) {
+  std::vector<fs::path> candidates;
+  if (!bin_dir.empty()) {
+    candidates = {bin_dir / name, bin_dir / name / name};
+  } else {
+    std::error_code ec;
+    const fs::path self = fs::read_symlink("/proc/self/exe", ec).parent_path();
+    candidates = {self / name, self.parent_path().parent_path() / name / name};
+  }
+  for (const auto& c : candidates) {
+    if (::access(c.c_str(), X_OK) == 0) return c;
+  }
+  throw std::runtime_error("cannot find the " + name + " executable (looked at " +
+                           candidates.front().string() + "); use --bin-dir");
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) return nullptr;
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const std::exception&) {
+    return nullptr;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Runs a scenario as four processes (plant_sim, master_node, slave_node,\n"
+      "function_coordinator) over loopback DDS and records it into DIR.",
+      "teleop_launch"};
+  tp::CommonOptions opt;
+  std::string out_dir;
+  std::string bin_dir;
+  std::string order = "plant_sim,master_node,slave_node,function_coordinator";
+  int start_delay_ms = 0;
+  bool force = false, no_plot = false, quiet = false;
+  app.add_option("scenario", opt.scenario_path, "scenario file (YAML)")->required();
+  app.add_option("--out,-o", out_dir, "output directory for the run")->required();
+  app.add_option("--mode", opt.mode, "lockstep (deterministic) or realtime")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, tp::Mode>{{"lockstep", tp::Mode::lockstep},
+                                          {"realtime", tp::Mode::realtime}},
+          CLI::ignore_case))
+      ->default_str("lockstep");
+  app.add_option("--domain", opt.domain, "DDS domain id")->check(CLI::Range(0, 230))->default_val(0);
+  app.add_option("--system-id", opt.system_id, "system id (DDS partition)")->default_val("default");
+  app.add_option("--duration", opt.duration_s, "run this many seconds instead of duration_s")
+      ->check(CLI::Range(1e-9, 1e9));
+  app.add_option("--log-level", opt.log_level, "the processes' log level")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->default_val("info");
+  app.add_option("--startup-timeout", opt.startup_timeout_s, "seconds to wait for discovery")
+      ->default_val(30.0);
+  app.add_option("--bin-dir", bin_dir, "where the process executables are");
+  app.add_option("--start-order", order,
+                 "comma-separated order in which to start the processes (a permutation of "
+                 "plant_sim,master_node,slave_node,function_coordinator, or 'shuffle')");
+  app.add_option("--start-delay-ms", start_delay_ms, "delay between starting two processes")
+      ->check(CLI::Range(0, 60000));
+  app.add_flag("--force", force, "overwrite the outputs in an existing output directory");
+  app.add_flag("--no-plot", no_plot, "do not render plot.png");
+  app.add_flag("--quiet,-q", quiet, "print nothing but errors");
+  if (const int rc = tp::parse_command_line(app, argc, argv); rc >= 0) return rc;
+
+  auto log = spdlog::stderr_color_mt("teleop_launch");
+  log->set_pattern("teleop_launch: %^%l%$: %v");
+
+  // Validate everything before touching the disk.
+  rt::Scenario scenario;
+  try {
+    scenario = rt::load_scenario(opt.scenario_path);
+    (void)rt::make_coordinator(scenario);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "teleop_launch: %s\n", e.what());
+    return rt::kExitUsage;
+  }
+  std::vector<std::string> start_order;
+  if (order == "shuffle") {
+    start_order.assign(std::begin(kProcesses), std::end(kProcesses));
+    std::mt19937 rng(static_cast<unsigned>(std::random_device{}()));
+    std::shuffle(start_order.begin(), start_order.end(), rng);
+  } else {
+    std::stringstream ss(order);
+    for (std::string item; std::getline(ss, item, ',');) start_order.push_back(item);
+    std::vector<std::string> sorted = start_order, expected(std::begin(kProcesses), std::end(kProcesses));
+    std::sort(sorted.begin(), sorted.end());
+    std::sort(expected.begin(), expected.end());
+    if (sorted != expected) {
+      std::fprintf(stderr,
+                   "teleop_launch: --start-order must name each of plant_sim, master_node, "
+                   "slave_node, function_coordinator once, got '%s'\n",
+                   order.c_str());
+      return rt::kExitUsage;
+    }
+  }
+  std::vector<fs::path> executables;
+  try {
+    for (const auto& name : start_order) executables.push_back(find_executable(bin_dir, name));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "teleop_launch: %s\n", e.what());
+    return rt::kExitFailure;
+  }
+
+  const fs::path dir(out_dir);
+  try {
+    rt::prepare_output_dir(dir, force);
+    fs::create_directories(dir / "logs");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "teleop_launch: %s\n", e.what());
+    return rt::kExitUsage;
+  }
+  // The launcher's own log goes to the terminal and to logs/teleop_launch.log.
+  log->sinks().push_back(
+      std::make_shared<spdlog::sinks::basic_file_sink_mt>((dir / "logs" / "teleop_launch.log").string(), true));
+
+  const fs::path config = dir / "logs" / "cyclonedds.xml";
+  {
+    std::ofstream out(config);
+    out << teleop::transport::loopback_config_xml(opt.domain);
+  }
+  opt.dds_config = config.string();
+  const std::atomic<bool>& interrupted = rt::install_stop_signals();
+
+  std::unique_ptr<tp::Context> ctx;
+  std::unique_ptr<tp::Recorder> recorder;
+  try {
+    auto rec_log = spdlog::stderr_color_mt("recorder");
+    rec_log->set_level(spdlog::level::warn);
+    ctx = std::make_unique<tp::Context>(opt, scenario, rec_log);
+    recorder = std::make_unique<tp::Recorder>(*ctx, dir / "trace.csv");
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    return rt::kExitFailure;
+  }
+
+  rt::Supervisor sup;
+  std::vector<std::size_t> index_of(start_order.size());
+  for (std::size_t i = 0; i < start_order.size(); ++i) {
+    const std::string& name = start_order[i];
+    rt::ChildSpec spec;
+    spec.name = name;
+    spec.executable = executables[i];
+    spec.args = {fs::absolute(opt.scenario_path).string(),
+                 "--mode", tp::to_string(opt.mode),
+                 "--domain", std::to_string(opt.domain),
+                 "--system-id", opt.system_id,
+                 "--dds-config", fs::absolute(config).string(),
+                 "--log-level", opt.log_level,
+                 "--startup-timeout", fmt::format("{}", opt.startup_timeout_s),
+                 "--report", fs::absolute(dir / "logs" / (name + ".json")).string()};
+    if (opt.duration_s > 0.0) {
+      spec.args.push_back("--duration");
+      spec.args.push_back(fmt::format("{}", opt.duration_s));
+    }
+    if (name == "plant_sim" || name == "function_coordinator") spec.args.push_back("--expect-recorder");
+    spec.log_file = dir / "logs" / (name + ".log");
+    spec.start_delay = std::chrono::milliseconds(i == 0 ? 0 : start_delay_ms);
+    index_of[i] = sup.add(spec);
+  }
+
+  std::atomic<bool> stop_recorder{false};
+  std::thread recording([&] { recorder->run(stop_recorder); });
+  const auto wall_start = std::chrono::steady_clock::now();
+  int exit_code = rt::kExitOk;
+  std::string failure;
+  try {
+    sup.start_all();
+  } catch (const std::exception& e) {
+    failure = e.what();
+    exit_code = rt::kExitFailure;
+  }
+
+  rt::ProgressBar bar(quiet ? std::string() : scenario.name + " (" + tp::to_string(opt.mode) + ")");
+  bool stopping = !failure.empty();
+  while (!stopping) {
+    const auto ended = sup.wait_any(std::chrono::milliseconds(100), &interrupted);
+    if (!quiet) bar.update(recorder->rows(), ctx->ticks);
+    if (interrupted.load()) {
+      log->warn("interrupted: stopping the processes");
+      exit_code = rt::kExitInterrupted;
+      break;
+    }
+    for (std::size_t idx : ended) {
+      const rt::ChildStatus& st = sup.status(idx);
+      const bool clean = st.state == rt::ChildState::exited && st.exit_code == 0;
+      if (!clean) {
+        failure = sup.describe(idx);
+        exit_code = rt::kExitFailure;
+        stopping = true;
+      }
+    }
+    if (sup.wait_all(std::chrono::milliseconds(0))) break;
+  }
+  if (stopping || exit_code != rt::kExitOk) {
+    sup.terminate_all(std::chrono::milliseconds(3000));
+  }
+  // Give the recorder what is still in flight, then stop it.
+  if (exit_code != rt::kExitOk) stop_recorder = true;
+  recording.join();
+  bar.finish();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  if (!failure.empty()) log->error("{}", failure);
+
+  // Merge the processes' reports into the summary.
+  nlohmann::json extra;
+  nlohmann::json processes = nlohmann::json::object();
+  nlohmann::json rss = nlohmann::json::object();
+  std::uint64_t rejected = 0;
+  std::uint64_t no_fresh = 0;
+  for (std::size_t i = 0; i < start_order.size(); ++i) {
+    const std::string& name = start_order[i];
+    nlohmann::json rep = read_json(dir / "logs" / (name + ".json"));
+    processes[name] = {{"status", sup.describe(index_of[i])}};
+    if (rep.is_object()) {
+      rejected += rep.value("rejected_samples", std::uint64_t{0});
+      no_fresh += rep.value("no_fresh_command_ticks", std::uint64_t{0});
+      rss[name] = static_cast<double>(rep.value("peak_rss_kib", 0L)) / 1024.0;
+      if (name == "plant_sim") {
+        for (const char* key : {"deadline_miss_fraction", "latency_p50_us", "latency_p99_us",
+                                "latency_max_us", "late_actuations", "plant_overruns"}) {
+          if (rep.contains(key)) extra[key] = rep[key];
+        }
+        if (rep.contains("ticks_per_second")) extra["ticks_per_second"] = rep["ticks_per_second"];
+      }
+    }
+  }
+  extra["rejected_samples"] = rejected;
+  extra["no_fresh_command_ticks"] = no_fresh;
+  extra["peak_rss_mib"] = rss;
+  extra["processes"] = processes;
+  extra["recorder"] = recorder->stats();
+  extra["interrupted"] = exit_code == rt::kExitInterrupted;
+  extra["complete"] = recorder->rows() == ctx->ticks;
+  extra["domain"] = opt.domain;
+  extra["system_id"] = opt.system_id;
+  nlohmann::json summary = rt::make_summary(scenario, tp::to_string(opt.mode), recorder->metrics(), wall, extra);
+  try {
+    rt::write_json_atomic(dir / "summary.json", summary);
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    exit_code = rt::kExitFailure;
+  }
+  std::string plot_error;
+  if (!no_plot && recorder->rows() > 0) {
+    try {
+      rt::write_plot(dir);
+    } catch (const std::exception& e) {
+      plot_error = e.what();
+      log->error("plot failed: {}", plot_error);
+    }
+  }
+  if (!quiet) {
+    rt::print_summary(std::cout, summary, dir, no_plot ? "" : "plot.png", plot_error);
+    std::cout << "logs:    " << (dir / "logs").string() << "\n";
+  }
+  if (exit_code == rt::kExitOk && recorder->rows() != ctx->ticks) {
+    log->error("recorded {} of {} ticks", recorder->rows(), ctx->ticks);
+    exit_code = rt::kExitFailure;
+  }
+  return exit_code;
+}
