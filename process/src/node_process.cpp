@@ -104,6 +104,8 @@ int run_node(Context& ctx, std::size_t manipulator) {
   const std::int64_t command_wait_ns = ctx.period_ns * 6 / 10;
   std::int64_t last_progress = monotonic_ns();
   bool started = false;  // a sensor sample has been accepted
+  std::int64_t sensor_age_sum_ns = 0, cmd_age_sum_ns = 0;
+  std::uint64_t sensor_age_count = 0, cmd_age_count = 0;
   std::int64_t next_beat = 0;
   int exit_code = runtime::kExitOk;
 
@@ -187,6 +189,8 @@ int run_node(Context& ctx, std::size_t manipulator) {
         // what we have for the old tick, then take the new one.
         actuate(false);
       }
+      sensor_age_sum_ns += monotonic_ns() - sample.publish_ns;
+      ++sensor_age_count;
       est = node.observe(sample.position_m);
       msg::ManipulatorState st{};
       st.manipulator = me;
@@ -228,7 +232,11 @@ int run_node(Context& ctx, std::size_t manipulator) {
       }
       newest_cmd = cmd;
       have_cmd = true;
-      if (pending && cmd.tick == *pending) actuate(true);
+      if (pending && cmd.tick == *pending) {
+        cmd_age_sum_ns += monotonic_ns() - pending_sensor_ns;
+        ++cmd_age_count;
+        actuate(true);
+      }
     }
     if (pending && !lockstep && monotonic_ns() >= pending_deadline) actuate(false);
   }
@@ -241,6 +249,8 @@ int run_node(Context& ctx, std::size_t manipulator) {
   write_report(ctx, to_string(role),
                {{"ticks", ticks_done},
                 {"no_fresh_command_ticks", no_fresh_command},
+                {"sensor_age_mean_us", sensor_age_count ? 1e-3 * static_cast<double>(sensor_age_sum_ns) / static_cast<double>(sensor_age_count) : 0.0},
+                {"command_age_mean_us", cmd_age_count ? 1e-3 * static_cast<double>(cmd_age_sum_ns) / static_cast<double>(cmd_age_count) : 0.0},
                 {"rejected", rejected.to_json()},
                 {"rejected_samples", rejected.total()},
                 {"manipulator", s.manipulators[manipulator].id},
