@@ -76,6 +76,11 @@ NodeEstimate NodeController::observe(double x_k_m) noexcept {
   return last_;
 }
 
+NodeEstimate NodeController::observe(double x_k_m, double applied_current_A) noexcept {
+  if (std::isfinite(applied_current_A)) state_.i_prev_A = applied_current_A;
+  return observe(x_k_m);
+}
+
 double NodeController::actuate(double a_ref_m_s2) noexcept {
   const ManipulatorParams& n = config_.nominal;
   double current = 0.0;

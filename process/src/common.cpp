@@ -1,9 +1,12 @@
 #include "teleop/process/common.hpp"
 
+#include <sched.h>
+#include <sys/mman.h>
 #include <time.h>
 
 #include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -65,6 +68,11 @@ void add_common_options(CLI::App& app, CommonOptions& o) {
                  "lockstep: fail when a tick makes no progress for this many seconds")
       ->check(CLI::Range(0.1, 3600.0))
       ->default_val(10.0);
+  app.add_option("--rt-priority", o.rt_priority,
+                 "realtime mode: SCHED_FIFO priority 1..98 of the process and its DDS threads "
+                 "(0: normal scheduling)")
+      ->check(CLI::Range(0, 98))
+      ->default_val(40);
   app.add_flag("--expect-recorder", o.expect_recorder,
                "wait for a recorder to match before streaming (the launcher sets this)");
 }
@@ -109,6 +117,18 @@ std::unique_ptr<Context> make_context(const CommonOptions& options,
     log->error("{}", e.what());
     exit_code = runtime::kExitUsage;
     return nullptr;
+  }
+  if (options.mode == Mode::realtime && options.rt_priority > 0) {
+    // Before the participant exists, so that every thread DDS starts
+    // inherits the policy; memory locked so that no page fault stalls a tick.
+    sched_param sp{};
+    sp.sched_priority = options.rt_priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+      log->warn("cannot use SCHED_FIFO priority {} ({}): running with normal scheduling",
+                options.rt_priority, std::strerror(errno));
+    } else if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+      log->warn("cannot lock memory ({}): page faults may delay ticks", std::strerror(errno));
+    }
   }
   try {
     auto ctx = std::make_unique<Context>(options, std::move(scenario), log);

@@ -39,7 +39,9 @@ std::size_t select_manipulator(const runtime::Scenario& s, const std::string& id
 
 namespace {
 
-bool finite(const msg::SensorSample& s) { return std::isfinite(s.position_m); }
+bool finite(const msg::SensorSample& s) {
+  return std::isfinite(s.position_m) && std::isfinite(s.applied_current_A);
+}
 bool finite(const msg::AccelerationCommand& c) { return std::isfinite(c.accel_m_s2); }
 
 }  // namespace
@@ -191,7 +193,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
       }
       sensor_age_sum_ns += monotonic_ns() - sample.publish_ns;
       ++sensor_age_count;
-      est = node.observe(sample.position_m);
+      est = node.observe(sample.position_m, sample.applied_current_A);
       msg::ManipulatorState st{};
       st.manipulator = me;
       st.tick = sample.tick;
@@ -226,8 +228,11 @@ int run_node(Context& ctx, std::size_t manipulator) {
         ++rejected.stale_or_duplicate;
         continue;
       }
-      if (pending && cmd.tick > *pending) {
-        ++rejected.stale_or_duplicate;  // a command for a tick we have not sensed
+      // A command must be for a tick this node has sensed (none yet: none).
+      const bool sensed = pending ? cmd.tick <= *pending
+                                  : (next_sensor_tick > 0 && cmd.tick < next_sensor_tick);
+      if (!sensed || cmd.tick >= ctx.ticks) {
+        ++rejected.stale_or_duplicate;
         continue;
       }
       newest_cmd = cmd;

@@ -189,6 +189,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
       out.manipulator = static_cast<std::uint8_t>(local[l]);
       out.tick = k;
       out.position_m = plant.measured_position(l);
+      out.applied_current_A = currents[l];
       out.publish_ns = monotonic_ns();
       published_ns[l] = out.publish_ns;
       const transport::Status st =

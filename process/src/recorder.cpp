@@ -1,6 +1,7 @@
 #include "teleop/process/recorder.hpp"
 
 #include <cmath>
+#include <thread>
 
 namespace teleop::process {
 
@@ -115,14 +116,14 @@ void Recorder::emit_ready(bool flushing) {
 }
 
 void Recorder::run(const std::atomic<bool>& stop, double drain_s) {
-  transport::WaitSet ws;
-  ws.attach(truth_in_.read_condition(), 1);
-  ws.attach(status_in_.read_condition(), 2);
   std::int64_t next_beat = 0;
   std::int64_t plant_finished_at = 0;
   std::uint64_t rows_at_finish = 0;
   while (next_row_ < ctx_.ticks && !stop.load()) {
-    (void)ws.wait(std::chrono::milliseconds(20));
+    // Drained in batches every 10 ms rather than woken per sample: the
+    // recorder is off the control path, and on a 2-core host every wake-up
+    // it saves is CPU time the control processes get.
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
     take();
     emit_ready(false);
     const std::int64_t now = monotonic_ns();

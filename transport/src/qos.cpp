@@ -82,7 +82,7 @@ constexpr dds_duration_t ms(std::int64_t v) { return v * 1'000'000; }
 
 Qos lockstep(std::chrono::nanoseconds max_blocking_time) {
   return base(DDS_RELIABILITY_RELIABLE, detail::to_dds_duration(max_blocking_time), DDS_HISTORY_KEEP_ALL, 0,
-              DDS_DURABILITY_VOLATILE, DDS_DESTINATIONORDER_BY_SOURCE_TIMESTAMP);
+              DDS_DURABILITY_VOLATILE, DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
 }
 
 Qos realtime_stream(double period_s, std::int32_t deadline_periods) {
@@ -98,7 +98,7 @@ Qos realtime_stream(double period_s, std::int32_t deadline_periods) {
   // Never 0 (0.10.2 divides by it): at least 1 ns.
   const dds_duration_t deadline = deadline_ns < 1.0 ? 1 : static_cast<dds_duration_t>(deadline_ns);
   Qos q = base(DDS_RELIABILITY_BEST_EFFORT, 0, DDS_HISTORY_KEEP_LAST, 1, DDS_DURABILITY_VOLATILE,
-               DDS_DESTINATIONORDER_BY_SOURCE_TIMESTAMP);
+               DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
   dds_qset_deadline(q.get(), deadline);
   return q;
 }

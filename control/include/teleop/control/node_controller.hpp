@@ -52,6 +52,11 @@ class NodeController {
   //   F̂_ext = −(w_k − g_r M_n v_k)
   NodeEstimate observe(double x_k_m) noexcept;
 
+  // The same with the current the drive reports as actually applied over
+  // the last period (replaces the commanded I_{k−1}; equal to it when every
+  // command arrived in time). A non-finite value is ignored.
+  NodeEstimate observe(double x_k_m, double applied_current_A) noexcept;
+
   // The current for the acceleration reference a_k (m/s²) using the F̂_dis of
   // the last observe():  I_k = sat((M_n a_k + F̂_dis,k)/K_tn, ±I_max).
   // A non-finite a_k commands zero current. I_k becomes I_{k−1} of the next tick.

@@ -46,6 +46,9 @@ struct CommonOptions {
   double startup_timeout_s = 30.0;
   double stall_timeout_s = 10.0;  // lockstep: no progress for this long is a failure
   bool expect_recorder = false;
+  // Realtime mode: SCHED_FIFO priority for the process (and the DDS threads
+  // it creates, which inherit it); 0 keeps the normal scheduler.
+  int rt_priority = 40;
 };
 
 // Adds the options every process takes (scenario positional, --mode,

@@ -47,18 +47,20 @@ class Qos {
 namespace qos {
 
 /// Lockstep streams: RELIABLE, KEEP_ALL, VOLATILE, destination order
-/// BY_SOURCE_TIMESTAMP, max blocking 1 s (a stalled peer shows up as a
-/// TIMEOUT from write() instead of a hang).
+/// BY_RECEPTION, max blocking 1 s (a stalled peer shows up as a TIMEOUT from
+/// write() instead of a hang).
 ///
-/// Beware BY_SOURCE_TIMESTAMP in Cyclone: a reader DROPS a sample whose
-/// source timestamp is older than the newest one it has accepted for that
-/// instance. With dds_write's wall-clock stamps a backwards clock step loses
-/// lockstep samples (= deadlock). Lockstep writers should therefore stamp
-/// samples with the simulated time of their tick (Writer::write(s, t_ns)),
-/// which is monotone per instance and identical across runs.
+/// Why not BY_SOURCE_TIMESTAMP: a Cyclone reader then DROPS every sample
+/// stamped older than the newest it accepted for the instance, so one sample
+/// stamped in the future (a skewed clock, or a hostile writer) silences the
+/// real writer of that instance — a lockstep deadlock. The application
+/// orders by tick number and rejects stale ticks itself. Lockstep writers
+/// still stamp samples with the simulated time of their tick
+/// (Writer::write(s, t_ns)), so stamps are identical across runs.
 [[nodiscard]] Qos lockstep(std::chrono::nanoseconds max_blocking_time = std::chrono::seconds(1));
 
-/// Realtime streams: BEST_EFFORT, KEEP_LAST 1, VOLATILE, BY_SOURCE_TIMESTAMP,
+/// Realtime streams: BEST_EFFORT, KEEP_LAST 1, VOLATILE, BY_RECEPTION (see
+/// lockstep() for why; the tick number in the samples orders them),
 /// deadline = deadline_periods * period_s (Cyclone 0.10.2 divides by zero on
 /// a 0 deadline, so period_s must be finite and > 0 and deadline_periods > 0;
 /// otherwise throws TransportError). Deadline-miss status counting is buggy

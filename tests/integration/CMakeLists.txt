@@ -1,0 +1,27 @@
+# Integration tests over loopback DDS. Each test runs on its own domain id
+# (listed here) so that ctest -j can run them side by side.
+add_executable(inject_bad_samples inject_bad_samples.cpp)
+target_link_libraries(inject_bad_samples PRIVATE teleop_process teleop_warnings)
+
+set(RUN ${CMAKE_CURRENT_SOURCE_DIR}/run.sh)
+function(teleop_integration name domain)
+  add_test(NAME integration.${name}
+           COMMAND bash ${RUN} ${name} ${domain} ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${ARGN})
+  set_tests_properties(integration.${name} PROPERTIES LABELS integration TIMEOUT 300)
+endfunction()
+
+# Lockstep over DDS equals the in-process run byte for byte (durations of a
+# few thousand ticks each).
+teleop_integration(lockstep_default 150 default 3)
+teleop_integration(lockstep_thesis_position_control 151 thesis_position_control 3)
+teleop_integration(lockstep_thesis_force_control 152 thesis_force_control 0.4)
+teleop_integration(lockstep_thesis_smc_sim1 153 thesis_smc_sim1 0.4)
+teleop_integration(lockstep_thesis_smc_sim2 154 thesis_smc_sim2 0.4)
+teleop_integration(lockstep_thesis_rigid_coupling 155 thesis_rigid_coupling 3)
+teleop_integration(startup_order 156)
+teleop_integration(two_systems 157)
+teleop_integration(scenario_mismatch 158)
+teleop_integration(bad_samples 159)
+teleop_integration(realtime_default 160)
+teleop_integration(child_failure 161)
+set_tests_properties(integration.realtime_default PROPERTIES RUN_SERIAL TRUE)

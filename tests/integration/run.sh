@@ -1,0 +1,153 @@
+#!/usr/bin/env bash
+# Integration test cases: run.sh CASE DOMAIN BUILD_DIR SOURCE_DIR [ARGS...]
+set -euo pipefail
+case_name=$1 domain=$2 build=$3 src=$4
+shift 4
+sim="$build/tools/teleop_sim/teleop_sim"
+launch="$build/tools/teleop_launch/teleop_launch"
+scen="$src/scenarios"
+work=$(mktemp -d "${TMPDIR:-/tmp}/teleop-it-$case_name.XXXXXX")
+cleanup() {
+  local rc=$?
+  if [ $rc -ne 0 ]; then
+    echo "--- $case_name failed (rc=$rc); logs:" >&2
+    for f in $(find "$work" -name '*.log' 2>/dev/null); do echo "== $f" >&2; tail -n 15 "$f" >&2; done
+  fi
+  jobs -p | xargs -r kill 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+json() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(d$2)" "$1"; }
+
+# Lockstep over DDS vs in-process, byte for byte.
+compare_lockstep() {  # scenario duration [extra launch args]
+  local s=$1 d=$2
+  shift 2
+  "$sim" "$scen/$s.yaml" --out "$work/sim" --duration "$d" --no-plot -q --force
+  "$launch" "$scen/$s.yaml" --out "$work/dds" --duration "$d" --domain "$domain" --no-plot -q --force "$@"
+  cmp "$work/sim/trace.csv" "$work/dds/trace.csv" || fail "$s: lockstep trace differs from the in-process trace"
+  local rows
+  rows=$(($(wc -l < "$work/dds/trace.csv") - 1))
+  [ "$rows" -gt 100 ] || fail "$s: only $rows rows"
+  [ "$(json "$work/dds/summary.json" "['mode']")" = lockstep ] || fail "mode not recorded"
+  echo "$s: $rows ticks identical; lockstep $(json "$work/dds/summary.json" "['ticks_per_second']") ticks/s"
+}
+
+case "$case_name" in
+  lockstep_*)
+    compare_lockstep "$1" "$2"
+    ;;
+  startup_order)
+    # Processes started in a shuffled order, 400 ms apart: same trace.
+    compare_lockstep default 2 --start-order shuffle --start-delay-ms 400
+    compare_lockstep default 2 --start-order function_coordinator,slave_node,master_node,plant_sim --start-delay-ms 300
+    ;;
+  two_systems)
+    # Two systems on one domain with different system ids, at the same time.
+    "$sim" "$scen/default.yaml" --out "$work/sim_a" --duration 3 --no-plot -q
+    "$sim" "$scen/thesis_position_control.yaml" --out "$work/sim_b" --duration 3 --no-plot -q
+    "$launch" "$scen/default.yaml" --out "$work/a" --duration 3 --domain "$domain" --system-id alpha --no-plot -q &
+    pa=$!
+    "$launch" "$scen/thesis_position_control.yaml" --out "$work/b" --duration 3 --domain "$domain" --system-id beta --no-plot -q &
+    pb=$!
+    wait $pa || fail "system alpha failed"
+    wait $pb || fail "system beta failed"
+    cmp "$work/sim_a/trace.csv" "$work/a/trace.csv" || fail "system alpha was disturbed"
+    cmp "$work/sim_b/trace.csv" "$work/b/trace.csv" || fail "system beta was disturbed"
+    echo "two systems on domain $domain: both identical to their in-process runs"
+    ;;
+  scenario_mismatch)
+    # A node started with a different scenario refuses to run, naming both hashes.
+    cp "$scen/default.yaml" "$work/other.yaml"
+    sed -i 's/amplitude_m: 0.05/amplitude_m: 0.04/' "$work/other.yaml"
+    "$launch" --help >/dev/null
+    cfg="$work/cyclonedds.xml"
+    sed "s/id=\"any\"/id=\"$domain\"/" "$src/deploy/cyclonedds/loopback.xml" > "$cfg"
+    common=(--domain "$domain" --dds-config "$cfg" --startup-timeout 20)
+    "$build/plant_sim/plant_sim" "$scen/default.yaml" "${common[@]}" > "$work/plant.log" 2>&1 &
+    pp=$!
+    set +e
+    timeout 30 "$build/master_node/master_node" "$work/other.yaml" "${common[@]}" > "$work/node.log" 2>&1
+    rc=$?
+    set -e
+    kill $pp 2>/dev/null || true
+    wait $pp 2>/dev/null || true
+    [ $rc -eq 2 ] || fail "master_node exited $rc, expected 2"
+    grep -q "different scenario" "$work/node.log" || fail "no mismatch message"
+    h1=$(python3 -c "
+import sys
+def fnv(b):
+    h=0xcbf29ce484222325
+    for c in b: h=((h^c)*0x100000001b3)&0xffffffffffffffff
+    return h
+print('%016x %016x'%(fnv(open(sys.argv[1],'rb').read()),fnv(open(sys.argv[2],'rb').read())))" "$scen/default.yaml" "$work/other.yaml")
+    for h in $h1; do grep -q "$h" "$work/node.log" || fail "hash $h not named"; done
+    grep -m1 "different scenario" "$work/node.log"
+    ;;
+  bad_samples)
+    # Invalid samples from a foreign participant are dropped and counted; the
+    # run is still identical to the in-process one.
+    "$sim" "$scen/default.yaml" --out "$work/sim" --duration 3 --no-plot -q
+    cfg="$work/cyclonedds.xml"
+    sed "s/id=\"any\"/id=\"$domain\"/" "$src/deploy/cyclonedds/loopback.xml" > "$cfg"
+    "$build/tests/integration/inject_bad_samples" "$scen/default.yaml" --domain "$domain" --dds-config "$cfg" --for 20 > "$work/inject.log" 2>&1 &
+    pi=$!
+    "$launch" "$scen/default.yaml" --out "$work/dds" --duration 3 --domain "$domain" --no-plot -q
+    kill $pi 2>/dev/null || true
+    cmp "$work/sim/trace.csv" "$work/dds/trace.csv" || fail "invalid samples changed the run"
+    rej=$(json "$work/dds/summary.json" "['rejected_samples']")
+    [ "$rej" -gt 0 ] || fail "no rejected samples counted"
+    echo "trace unchanged; $rej invalid samples rejected"
+    ;;
+  realtime_default)
+    # Realtime at 1 kHz meets the quality bars, within 2x the lockstep errors,
+    # with at most 1 % deadline misses.
+    "$launch" "$scen/default.yaml" --out "$work/ls" --duration 20 --domain "$domain" --no-plot -q
+    "$launch" "$scen/default.yaml" --out "$work/rt" --duration 20 --domain "$domain" --mode realtime --no-plot -q
+    python3 - "$work/ls/summary.json" "$work/rt/summary.json" <<'PY'
+import json, sys
+ls = json.load(open(sys.argv[1])); rt = json.load(open(sys.argv[2]))
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what)
+    return ok
+good = True
+good &= check(rt["finite"], "finite")
+good &= check(rt["position_error_rms_m"] <= 0.005 * rt["master_motion_p2p_m"], "position error rms %.3g <= 0.5%% of %.3g" % (rt["position_error_rms_m"], rt["master_motion_p2p_m"]))
+good &= check(rt["force_error_rms_N"] <= 0.05 * rt["peak_contact_force_N"], "force error rms %.3g <= 5%% of %.3g" % (rt["force_error_rms_N"], rt["peak_contact_force_N"]))
+good &= check(rt["rfob_error_rms_N"] <= 0.05 * rt["peak_contact_force_N"], "rfob error rms %.3g <= 5%%" % rt["rfob_error_rms_N"])
+for k in ("position_error_rms_m", "force_error_rms_N", "rfob_error_rms_N"):
+    good &= check(rt[k] <= 2.0 * ls[k], "%s realtime %.3g <= 2 x lockstep %.3g" % (k, rt[k], ls[k]))
+good &= check(rt["deadline_miss_fraction"] <= 0.01, "deadline misses %.4f <= 0.01" % rt["deadline_miss_fraction"])
+print("latency p50 %.1f us, p99 %.1f us, max %.1f us; no fresh command %d ticks" % (rt["latency_p50_us"], rt["latency_p99_us"], rt["latency_max_us"], rt["no_fresh_command_ticks"]))
+sys.exit(0 if good else 1)
+PY
+    ;;
+  child_failure)
+    # A process that dies ends the run with a non-zero exit naming it.
+    "$launch" "$scen/default.yaml" --out "$work/run" --duration 60 --domain "$domain" --no-plot -q 2> "$work/launch.err" &
+    pl=$!
+    for _ in $(seq 100); do
+      pid=$(pgrep -f "slave_node.*--domain $domain " || true)
+      [ -n "$pid" ] && grep -q "ready" "$work/run/logs/slave_node.log" 2>/dev/null && break
+      sleep 0.1
+    done
+    [ -n "$pid" ] || fail "slave_node did not start"
+    sleep 0.5
+    kill -KILL $pid
+    set +e
+    wait $pl
+    rc=$?
+    set -e
+    [ $rc -ne 0 ] || fail "launcher exited 0 after a child was killed"
+    grep -q "slave_node was killed by signal 9" "$work/launch.err" || { cat "$work/launch.err"; fail "the dead child was not named"; }
+    rows=$(($(wc -l < "$work/run/trace.csv") - 1))
+    [ "$rows" -gt 0 ] || fail "no rows recorded before the failure"
+    python3 -c "import csv,sys; r=list(csv.reader(open(sys.argv[1]))); n=len(r[0]); assert all(len(x)==n for x in r), 'ragged csv'" "$work/run/trace.csv"
+    echo "launcher exit $rc, $rows complete rows kept: $(grep -m1 'killed' "$work/launch.err")"
+    ;;
+  *)
+    fail "unknown case $case_name"
+    ;;
+esac
