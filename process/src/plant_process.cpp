@@ -128,6 +128,8 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
   std::uint64_t late_actuations = 0;
   std::uint64_t missed_ticks = 0;     // realtime: some actuation did not arrive in its period
   std::uint64_t overruns = 0;         // realtime: the plant itself woke more than half a period late
+  std::vector<std::uint64_t> first_misses;  // the first missed ticks, for diagnosis
+  first_misses.reserve(64);
   std::uint64_t k = 0;
   int exit_code = runtime::kExitOk;
   const std::int64_t margin_ns = ctx.period_ns / 20;  // left for integrating and publishing
@@ -228,7 +230,10 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
         (void)ws.wait(std::chrono::nanoseconds(left));
         take_actuations(k);
       }
-      if (!all_arrived()) ++missed_ticks;
+      if (!all_arrived()) {
+        ++missed_ticks;
+        if (first_misses.size() < 64) first_misses.push_back(k);
+      }
     }
 
     for (std::size_t l = 0; l < nl; ++l) {
@@ -286,6 +291,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
     report["deadline_miss_fraction"] = static_cast<double>(missed_ticks) / ticks;
     report["deadline_missed_ticks"] = missed_ticks;
     report["plant_overruns"] = overruns;
+    report["first_missed_ticks"] = first_misses;
     report["late_actuations"] = late_actuations;
     report["latency_samples"] = latencies_us.size();
     report["latency_p50_us"] = percentile(latencies_us, 0.50);
