@@ -1,5 +1,7 @@
 #include "teleop/process/common.hpp"
 
+#include <malloc.h>
+#include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
@@ -126,8 +128,20 @@ std::unique_ptr<Context> make_context(const CommonOptions& options,
     if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
       log->warn("cannot use SCHED_FIFO priority {} ({}): running with normal scheduling",
                 options.rt_priority, std::strerror(errno));
-    } else if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-      log->warn("cannot lock memory ({}): page faults may delay ticks", std::strerror(errno));
+    } else {
+      // Locked memory counts in full: give the threads DDS is about to start
+      // 256 KiB stacks instead of the 8 MiB default, so locking stays cheap.
+      // One malloc arena: per-thread arenas would be locked in full too.
+      mallopt(M_ARENA_MAX, 1);
+      pthread_attr_t attr;
+      if (pthread_getattr_default_np(&attr) == 0) {
+        pthread_attr_setstacksize(&attr, 256u << 10);
+        pthread_setattr_default_np(&attr);
+        pthread_attr_destroy(&attr);
+      }
+      if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+        log->warn("cannot lock memory ({}): page faults may delay ticks", std::strerror(errno));
+      }
     }
   }
   try {

@@ -9,7 +9,12 @@ transport::Qos control_qos(const Context& ctx) {
   return transport::qos::realtime_stream(ctx.scenario.period_s, 50);
 }
 
-transport::Qos recording_qos() { return transport::qos::command(8192); }
+// Reliable keep-all: the recorder never loses a row, and the writer's cache
+// holds only unacknowledged samples (bounded by Cyclone's WHC watermarks,
+// beyond which write() blocks: back-pressure rather than loss). A keep-last
+// history of N would be kept in full by the writer (N samples of memory per
+// instance) and would overwrite rows the recorder has not read yet.
+transport::Qos recording_qos() { return transport::qos::lockstep(std::chrono::seconds(1)); }
 
 Topics::Topics(Context& ctx)
     : sensor(ctx.participant, control_qos(ctx)),

@@ -13,7 +13,7 @@ struct Topics {
   transport::Topic<msg::ManipulatorState> state;
   transport::Topic<msg::AccelerationCommand> accel;
   transport::Topic<msg::ActuationCommand> actuation;
-  // Recording streams: reliable with a deep history, never on the control path.
+  // Recording streams: reliable keep-all, never on the control path.
   transport::Topic<msg::FunctionStatus> function_status;
   transport::Topic<msg::PlantTruth> plant_truth;
 };
