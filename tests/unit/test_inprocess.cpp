@@ -138,3 +138,18 @@ TEST(InProcess, StopFlagEndsTheRunEarly) {
   EXPECT_TRUE(r.interrupted);
   EXPECT_EQ(r.ticks, 100u);
 }
+
+TEST(ThreeLegged, TranslationTracksItsReferenceAndRotationsStayZero) {
+  // Thesis §5.6: eps = x1 + x2 + x3 follows 2 µm sin(t); eps12, eps13 held at 0.
+  const rt::Scenario s = load("thesis_three_legged");
+  double worst_translation = 0.0, worst_rotation = 0.0;
+  rt::run_inprocess(s, {}, [&](const rt::TickRecord& r) {
+    if (r.t_s < s.settle_s) return;
+    worst_translation = std::max(worst_translation, std::abs(r.eps[0] - 2e-6 * std::sin(r.t_s)));
+    worst_rotation = std::max({worst_rotation, std::abs(r.eps[1]), std::abs(r.eps[2])});
+  });
+  // The SMC tracks a smooth reference with its feed-forward: the error is
+  // far below 1 % of the 2 µm amplitude; the rotations see no excitation.
+  EXPECT_LT(worst_translation, 0.01 * 2e-6);
+  EXPECT_LT(worst_rotation, 1e-12);
+}

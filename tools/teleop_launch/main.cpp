@@ -14,6 +14,7 @@
 #include <fstream>
 #include <iostream>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include <fmt/format.h>
@@ -36,7 +37,30 @@ namespace tp = teleop::process;
 
 namespace {
 
-const char* const kProcesses[] = {"plant_sim", "master_node", "slave_node", "function_coordinator"};
+// One child of the run: its name (log and report file names), the program
+// and the arguments only it gets.
+struct Planned {
+  std::string name;
+  std::string program;
+  std::vector<std::string> args;
+};
+
+// plant_sim, one node per manipulator (master_node / slave_node by role,
+// named <program>.<id> when the role is not unique), function_coordinator.
+std::vector<Planned> plan_processes(const rt::Scenario& s) {
+  std::vector<Planned> plan{{"plant_sim", "plant_sim", {}}};
+  std::size_t masters = 0;
+  for (const auto& m : s.manipulators) masters += m.role == rt::Role::master ? 1 : 0;
+  const std::size_t slaves = s.manipulators.size() - masters;
+  for (const auto& m : s.manipulators) {
+    const bool master = m.role == rt::Role::master;
+    const std::string program = master ? "master_node" : "slave_node";
+    const bool unique = (master ? masters : slaves) == 1;
+    plan.push_back({unique ? program : program + "." + m.id, program, {"--manipulator", m.id}});
+  }
+  plan.push_back({"function_coordinator", "function_coordinator", {}});
+  return plan;
+}
 
 // The processes' executables: next to this one when installed, or in the
 // build tree's sibling directories.
@@ -76,7 +100,7 @@ int main(int argc, char** argv) {
   tp::CommonOptions opt;
   std::string out_dir;
   std::string bin_dir;
-  std::string order = "plant_sim,master_node,slave_node,function_coordinator";
+  std::string order;
   int start_delay_ms = 0;
   bool force = false, no_plot = false, quiet = false;
   app.add_option("scenario", opt.scenario_path, "scenario file (YAML)")->required();
@@ -98,8 +122,8 @@ int main(int argc, char** argv) {
       ->default_val(30.0);
   app.add_option("--bin-dir", bin_dir, "where the process executables are");
   app.add_option("--start-order", order,
-                 "comma-separated order in which to start the processes (a permutation of "
-                 "plant_sim,master_node,slave_node,function_coordinator, or 'shuffle')");
+                 "comma-separated order in which to start the processes (every one of "
+                 "plant_sim, the node names, function_coordinator once), or 'shuffle'");
   app.add_option("--start-delay-ms", start_delay_ms, "delay between starting two processes")
       ->check(CLI::Range(0, 60000));
   app.add_flag("--force", force, "overwrite the outputs in an existing output directory");
@@ -119,28 +143,35 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "teleop_launch: %s\n", e.what());
     return rt::kExitUsage;
   }
-  std::vector<std::string> start_order;
+  std::vector<Planned> plan = plan_processes(scenario);
   if (order == "shuffle") {
-    start_order.assign(std::begin(kProcesses), std::end(kProcesses));
     std::mt19937 rng(static_cast<unsigned>(std::random_device{}()));
-    std::shuffle(start_order.begin(), start_order.end(), rng);
-  } else {
+    std::shuffle(plan.begin(), plan.end(), rng);
+  } else if (!order.empty()) {
+    std::vector<Planned> ordered;
     std::stringstream ss(order);
-    for (std::string item; std::getline(ss, item, ',');) start_order.push_back(item);
-    std::vector<std::string> sorted = start_order, expected(std::begin(kProcesses), std::end(kProcesses));
-    std::sort(sorted.begin(), sorted.end());
-    std::sort(expected.begin(), expected.end());
-    if (sorted != expected) {
-      std::fprintf(stderr,
-                   "teleop_launch: --start-order must name each of plant_sim, master_node, "
-                   "slave_node, function_coordinator once, got '%s'\n",
-                   order.c_str());
+    for (std::string item; std::getline(ss, item, ',');) {
+      auto it = std::find_if(plan.begin(), plan.end(), [&](const Planned& p) { return p.name == item; });
+      if (it == plan.end()) {
+        std::string names;
+        for (const auto& p : plan) names += (names.empty() ? "" : ",") + p.name;
+        std::fprintf(stderr, "teleop_launch: --start-order: no process '%s' in this run (have %s)\n",
+                     item.c_str(), names.c_str());
+        return rt::kExitUsage;
+      }
+      ordered.push_back(*it);
+      plan.erase(it);
+    }
+    if (!plan.empty()) {
+      std::fprintf(stderr, "teleop_launch: --start-order must name every process once (missing %s)\n",
+                   plan.front().name.c_str());
       return rt::kExitUsage;
     }
+    plan = std::move(ordered);
   }
   std::vector<fs::path> executables;
   try {
-    for (const auto& name : start_order) executables.push_back(find_executable(bin_dir, name));
+    for (const auto& p : plan) executables.push_back(find_executable(bin_dir, p.program));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_launch: %s\n", e.what());
     return rt::kExitFailure;
@@ -179,9 +210,9 @@ int main(int argc, char** argv) {
   }
 
   rt::Supervisor sup;
-  std::vector<std::size_t> index_of(start_order.size());
-  for (std::size_t i = 0; i < start_order.size(); ++i) {
-    const std::string& name = start_order[i];
+  std::vector<std::size_t> index_of(plan.size());
+  for (std::size_t i = 0; i < plan.size(); ++i) {
+    const std::string& name = plan[i].name;
     rt::ChildSpec spec;
     spec.name = name;
     spec.executable = executables[i];
@@ -193,6 +224,7 @@ int main(int argc, char** argv) {
                  "--log-level", opt.log_level,
                  "--startup-timeout", fmt::format("{}", opt.startup_timeout_s),
                  "--report", fs::absolute(dir / "logs" / (name + ".json")).string()};
+    spec.args.insert(spec.args.end(), plan[i].args.begin(), plan[i].args.end());
     if (opt.duration_s > 0.0) {
       spec.args.push_back("--duration");
       spec.args.push_back(fmt::format("{}", opt.duration_s));
@@ -252,8 +284,8 @@ int main(int argc, char** argv) {
   nlohmann::json rss = nlohmann::json::object();
   std::uint64_t rejected = 0;
   std::uint64_t no_fresh = 0;
-  for (std::size_t i = 0; i < start_order.size(); ++i) {
-    const std::string& name = start_order[i];
+  for (std::size_t i = 0; i < plan.size(); ++i) {
+    const std::string& name = plan[i].name;
     nlohmann::json rep = read_json(dir / "logs" / (name + ".json"));
     processes[name] = {{"status", sup.describe(index_of[i])}};
     if (rep.is_object()) {
