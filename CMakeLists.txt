@@ -41,6 +41,13 @@ foreach(proc plant_sim master_node slave_node function_coordinator)
 endforeach()
 add_subdirectory(tools)
 
+if(TELEOP_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/deploy/CMakeLists.txt)
+  add_subdirectory(deploy)
+endif()
+
 if(TELEOP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
