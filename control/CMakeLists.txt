@@ -3,6 +3,7 @@ add_library(teleop_control STATIC
   src/params.cpp
   src/function_space.cpp
   src/node_controller.cpp
+  src/node_safety.cpp
   src/coordinator.cpp
   src/plant.cpp
 )

@@ -61,7 +61,17 @@ FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
   }
 }
 
-void FunctionCoordinator::reset() noexcept { memory_ = {}; }
+void FunctionCoordinator::reset() noexcept {
+  memory_ = {};
+  ref_offset_ = {};
+  reengage_pending_ = false;
+}
+
+void FunctionCoordinator::begin_reengage(double rate_m_per_s) noexcept {
+  memory_ = {};
+  reengage_pending_ = true;
+  reengage_rate_ = std::abs(rate_m_per_s);
+}
 
 CoordinatorOutput FunctionCoordinator::make_output() const {
   const int n = static_cast<int>(size());
@@ -84,6 +94,8 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
   out.sigma.setZero(n);
   out.eps_x = 0.0;
   out.eps_f = 0.0;
+  out.force_limited = false;
+  out.reengaging = false;
   if (x.size() != n || v.size() != n || fhat.size() != n || !all_finite(x) || !all_finite(v) ||
       !all_finite(fhat)) {
     return false;
@@ -99,15 +111,31 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
     const auto row = space_.T.row(j);
     const double eps_rate = row.dot(v);
     out.eps_rate(j) = eps_rate;
-    const SignalSample ref = evaluate(f.reference, t_s);
+    SignalSample ref = evaluate(f.reference, t_s);
     double vj = 0.0;
     if (f.kind == FunctionKind::force) {
       const double force = row.dot(fhat);
       out.eps(j) = force;
-      vj = c.Kf * (force - ref.value);
+      double error = force - ref.value;
+      if (std::abs(error) > force_limit_N_) {
+        error = std::copysign(force_limit_N_, error);
+        out.force_limited = true;
+      }
+      vj = c.Kf * error;
     } else {
       const double eps = row.dot(x);
       out.eps(j) = eps;
+      // Re-engagement: the reference is offset to where the function is and
+      // ramps back at a bounded rate.
+      double& offset = ref_offset_[static_cast<std::size_t>(j)];
+      if (reengage_pending_) offset = eps - ref.value;
+      if (offset != 0.0) {
+        const double step = reengage_rate_ * period_s_;
+        ref.value += offset;
+        ref.rate -= std::copysign(reengage_rate_, offset);
+        offset = std::abs(offset) <= step ? 0.0 : offset - std::copysign(step, offset);
+        out.reengaging = true;
+      }
       const double e = ref.value - eps;
       const double e_rate = ref.rate - eps_rate;
       switch (c.type) {
@@ -141,6 +169,7 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
     }
     out.v(j) = std::clamp(vj, -c.limit, c.limit);
   }
+  reengage_pending_ = false;
   out.a.noalias() = space_.T_inv * out.v;
   return true;
 }

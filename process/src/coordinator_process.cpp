@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "teleop/control/coordinator.hpp"
+#include "teleop/control/node_safety.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
 #include "teleop/process/topics.hpp"
@@ -72,7 +73,36 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
   std::int64_t next_beat = 0;
   int exit_code = runtime::kExitOk;
 
+  // Realtime watchdog on the node states: a state older than hold_after_s
+  // puts the system in HOLD (commands carry mode 1); when every state is
+  // fresh again the functions re-engage without a step.
+  const std::uint64_t hold_ticks = static_cast<std::uint64_t>(
+      std::ceil(s.safety.hold_after_s / s.period_s - 1e-9));
+  bool holding = false;
+  std::uint64_t hold_episodes = 0;
   const auto compute = [&](std::uint64_t tick) {
+    if (!lockstep && s.safety.watchdog) {
+      std::uint64_t worst = 0;
+      std::size_t who = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint64_t age = tick - std::min(tick, latest[i].tick);
+        if (age > worst) {
+          worst = age;
+          who = i;
+        }
+      }
+      const bool stale = worst > hold_ticks;
+      if (stale && !holding) {
+        holding = true;
+        ++hold_episodes;
+        ctx.log->warn("tick {}: state of {} is {} ticks old: system HOLD", tick,
+                      s.manipulators[who].id, worst);
+      } else if (!stale && holding) {
+        holding = false;
+        coordinator.begin_reengage(s.safety.reengage_rate_m_per_s);
+        ctx.log->warn("tick {}: every node fresh again: re-engaging", tick);
+      }
+    }
     for (std::size_t i = 0; i < n; ++i) {
       const int ii = static_cast<int>(i);
       x(ii) = latest[i].x;
@@ -85,6 +115,8 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
       cmd.manipulator = static_cast<std::uint8_t>(i);
       cmd.tick = tick;
       cmd.accel_m_s2 = out.a(static_cast<int>(i));
+      cmd.mode = holding ? 1 : 0;
+      cmd.limit_flags = out.force_limited ? control::limit_force : 0u;
       cmd.coordinator_id = instance;
       cmd.sensor_publish_ns = latest[i].sensor_ns;
       const transport::Status st =
@@ -187,6 +219,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
   write_report(ctx, "function_coordinator",
                {{"ticks", next_tick},
                 {"stale_state_ticks", stale_steps},
+                {"hold_episodes", hold_episodes},
                 {"rejected", rejected.to_json()},
                 {"rejected_samples", rejected.total()},
                 {"exit_code", exit_code}});

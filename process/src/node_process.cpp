@@ -55,6 +55,9 @@ int run_node(Context& ctx, std::size_t manipulator) {
       s.manipulators[manipulator].role == runtime::Role::master ? Role::master_node : Role::slave_node;
 
   control::NodeController node(runtime::node_config(s, manipulator));
+  control::NodeSafety safety(runtime::node_safety_config(s, manipulator));
+  if (!s.safety.watchdog) ctx.log->warn("safety.watchdog is off: this node will not HOLD or go SAFE on a lost coordinator");
+  if (!s.safety.limits) ctx.log->warn("safety.limits is off: no workspace or velocity limit");
   Topics topics(ctx);
   transport::Reader<msg::SensorSample> sensor_in(ctx.subscriber, topics.sensor);
   transport::Reader<msg::AccelerationCommand> accel_in(ctx.subscriber, topics.accel);
@@ -111,26 +114,42 @@ int run_node(Context& ctx, std::size_t manipulator) {
   std::int64_t next_beat = 0;
   int exit_code = runtime::kExitOk;
 
+  std::optional<std::uint64_t> first_sensed;
+  control::NodeMode last_mode = control::NodeMode::active;
   const auto actuate = [&](bool fresh) {
-    const double a = have_cmd ? newest_cmd.accel_m_s2 : 0.0;
-    const double current = node.actuate(a);
+    const std::uint64_t k = *pending;
+    // Command age in ticks of the run's period; without any command yet,
+    // the time since the first sensor sample.
+    const std::uint64_t age_ticks =
+        have_cmd ? k - newest_cmd.tick : k - first_sensed.value_or(k) + 1;
+    const double age_s = static_cast<double>(age_ticks) * s.period_s;
+    const runtime::NodeActuation act = runtime::actuate_node(
+        node, safety, static_cast<double>(k) * s.period_s, age_s, have_cmd && newest_cmd.mode == 1,
+        have_cmd ? newest_cmd.accel_m_s2 : 0.0, have_cmd ? newest_cmd.limit_flags : 0u, est);
+    if (act.mode != last_mode) {
+      ctx.log->warn("tick {}: {} -> {} (command age {:.1f} ms{})", k, control::to_string(last_mode),
+                    control::to_string(act.mode), age_s * 1e3,
+                    have_cmd && newest_cmd.mode == 1 ? ", coordinator requests HOLD" : "");
+      last_mode = act.mode;
+    }
     msg::ActuationCommand out{};
     out.manipulator = me;
-    out.tick = *pending;
-    out.current_A = current;
-    out.mode = 0;
+    out.tick = k;
+    out.current_A = act.current_A;
+    out.mode = static_cast<std::uint8_t>(act.mode);
+    out.limit_flags = act.limits;
     out.fresh_command = fresh;
     out.command_tick = have_cmd ? newest_cmd.tick : 0;
-    out.accel_m_s2 = a;
+    out.accel_m_s2 = act.accel_m_s2;
     out.fhat_ext_N = est.fhat_ext_N;
     out.fhat_dis_N = est.fhat_dis_N;
     out.sensor_publish_ns = pending_sensor_ns;
     const transport::Status st =
-        lockstep ? actuation_out.write(out, ctx.tick_stamp_ns(*pending)) : actuation_out.write(out);
-    if (!st) ctx.log->warn("actuation write for tick {} failed: {}", *pending, st.text());
+        lockstep ? actuation_out.write(out, ctx.tick_stamp_ns(k)) : actuation_out.write(out);
+    if (!st) ctx.log->warn("actuation write for tick {} failed: {}", k, st.text());
     if (!fresh) ++no_fresh_command;
     ++ticks_done;
-    next_sensor_tick = *pending + 1;
+    next_sensor_tick = k + 1;
     pending.reset();
     last_progress = monotonic_ns();
   };
@@ -201,11 +220,13 @@ int run_node(Context& ctx, std::size_t manipulator) {
       st.velocity_m_s = est.v_m_s;
       st.fhat_ext_N = est.fhat_ext_N;
       st.fhat_dis_N = est.fhat_dis_N;
+      st.mode = static_cast<std::uint8_t>(safety.mode());
       st.sensor_publish_ns = sample.publish_ns;
       const transport::Status ws_st =
           lockstep ? state_out.write(st, ctx.tick_stamp_ns(sample.tick)) : state_out.write(st);
       if (!ws_st) ctx.log->warn("state write for tick {} failed: {}", sample.tick, ws_st.text());
       pending = sample.tick;
+      if (!first_sensed) first_sensed = sample.tick;
       started = true;
       pending_sensor_ns = sample.publish_ns;
       pending_deadline = monotonic_ns() + command_wait_ns;
@@ -246,6 +267,19 @@ int run_node(Context& ctx, std::size_t manipulator) {
     if (pending && !lockstep && monotonic_ns() >= pending_deadline) actuate(false);
   }
 
+  if (exit_code != runtime::kExitOk) {
+    // Leaving abnormally (signal, stall): tell the drive to hold zero
+    // current now instead of waiting for its own watchdog.
+    msg::ActuationCommand safe{};
+    safe.manipulator = me;
+    safe.tick = next_sensor_tick;
+    safe.current_A = 0.0;
+    safe.mode = static_cast<std::uint8_t>(control::NodeMode::safe);
+    (void)(lockstep ? actuation_out.write(safe, ctx.tick_stamp_ns(next_sensor_tick))
+                    : actuation_out.write(safe));
+    (void)actuation_out.wait_for_acks(std::chrono::milliseconds(200));
+    ctx.log->warn("sent SAFE (zero current) to the drive");
+  }
   peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, ticks_done,
                  rejected.total());
   if (lockstep) (void)actuation_out.wait_for_acks(std::chrono::seconds(2));

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "teleop/control/node_safety.hpp"
 #include "teleop/control/plant.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
@@ -129,6 +130,13 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
   std::uint64_t missed_ticks = 0;     // realtime: some actuation did not arrive in its period
   std::uint64_t overruns = 0;         // realtime: the plant itself woke more than half a period late
   std::vector<std::uint64_t> first_misses;  // the first missed ticks, for diagnosis
+  // The drive's own watchdog: no actuation for longer than safe_after_s, or
+  // a node that announced SAFE, means zero current.
+  std::array<bool, control::kMaxManipulators> safe_latched{};
+  std::array<std::uint64_t, control::kMaxManipulators> last_on_time{};
+  const auto drive_timeout_ticks = static_cast<std::uint64_t>(
+      std::ceil(s.safety.safe_after_s / s.period_s - 1e-9));
+  std::uint64_t drive_watchdog_ticks = 0;
   first_misses.reserve(64);
   std::uint64_t k = 0;
   int exit_code = runtime::kExitOk;
@@ -153,6 +161,15 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
         continue;
       }
       Applied& slot = applied[static_cast<std::size_t>(l)];
+      if (a.mode == static_cast<std::uint8_t>(control::NodeMode::safe) && a.current_A == 0.0) {
+        // A node going SAFE: zero current at once, whatever the tick.
+        if (!safe_latched[static_cast<std::size_t>(l)]) {
+          ctx.log->warn("tick {}: {} went SAFE: holding zero current", tick,
+                        s.manipulators[a.manipulator].id);
+        }
+        safe_latched[static_cast<std::size_t>(l)] = true;
+        continue;
+      }
       if (a.tick != tick || slot.this_tick) {
         if (a.tick < tick && !lockstep) {
           ++late_actuations;
@@ -164,6 +181,8 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
       slot.cmd = a;
       slot.have = true;
       slot.this_tick = true;
+      safe_latched[static_cast<std::size_t>(l)] = false;
+      last_on_time[static_cast<std::size_t>(l)] = tick;
       slot.received_ns = monotonic_ns();
     }
   };
@@ -238,8 +257,15 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
 
     for (std::size_t l = 0; l < nl; ++l) {
       Applied& a = applied[l];
-      // Realtime: a missing actuation holds the previous current (ZOH).
+      // Realtime: a missing actuation holds the previous current (ZOH),
+      // up to the drive watchdog.
       currents[l] = a.have ? a.cmd.current_A : 0.0;
+      const bool starved = !lockstep && s.safety.watchdog && a.have &&
+                           k - last_on_time[l] > drive_timeout_ticks;
+      if (safe_latched[l] || starved) {
+        currents[l] = 0.0;
+        if (starved) ++drive_watchdog_ticks;
+      }
       if (a.this_tick) {
         latencies_us.push_back(static_cast<float>(static_cast<double>(a.received_ns - published_ns[l]) * 1e-3));
       }
@@ -262,6 +288,9 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
       out.accel_m_s2 = a.have ? a.cmd.accel_m_s2 : 0.0;
       out.fhat_ext_N = a.have ? a.cmd.fhat_ext_N : 0.0;
       out.fhat_dis_N = a.have ? a.cmd.fhat_dis_N : 0.0;
+      out.node_mode = a.have ? a.cmd.mode : 0;
+      if (safe_latched[l]) out.node_mode = static_cast<std::uint8_t>(control::NodeMode::safe);
+      out.limit_flags = a.have ? a.cmd.limit_flags : 0u;
       out.actuation_on_time = a.this_tick;
       out.latency_us = a.this_tick ? static_cast<double>(a.received_ns - published_ns[l]) * 1e-3 : -1.0;
       (void)truth_out.write(out, ctx.tick_stamp_ns(k));
@@ -291,6 +320,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
     report["deadline_miss_fraction"] = static_cast<double>(missed_ticks) / ticks;
     report["deadline_missed_ticks"] = missed_ticks;
     report["plant_overruns"] = overruns;
+    report["drive_watchdog_ticks"] = drive_watchdog_ticks;
     report["first_missed_ticks"] = first_misses;
     report["late_actuations"] = late_actuations;
     report["latency_samples"] = latencies_us.size();

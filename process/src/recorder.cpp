@@ -43,6 +43,8 @@ void Recorder::take() {
     r.accel[i] = t.accel_m_s2;
     r.fhat[i] = t.fhat_ext_N;
     r.fdis[i] = t.fhat_dis_N;
+    r.mode[i] = t.node_mode;
+    r.limits[i] = t.limit_flags;
     if (t.has_operator) {
       r.has_operator = true;
       r.x_h = t.x_h_m;

@@ -491,13 +491,50 @@ void check_scenario(const Reporter& r, const Scenario& s) {
                      s.environment->stiffness_N_per_m, s.environment->damping_Ns_per_m);
     check_signal(r, "environment.obstacle", s.environment->obstacle);
   }
+  const SafetySpec& f = s.safety;
+  check_number(r, "safety.hold_after_s", f.hold_after_s, Bound::positive);
+  check_number(r, "safety.safe_after_s", f.safe_after_s, Bound::positive);
+  if (!(f.hold_after_s < f.safe_after_s)) {
+    r.fail_value("safety.safe_after_s",
+                 "a time longer than safety.hold_after_s (" + format_number(f.hold_after_s) + ")",
+                 f.safe_after_s);
+  }
+  check_number(r, "safety.hold_stiffness_per_s2", f.hold_stiffness_per_s2, Bound::positive);
+  check_number(r, "safety.hold_damping_per_s", f.hold_damping_per_s, Bound::positive);
+  check_number(r, "safety.ramp_s", f.ramp_s, Bound::positive);
+  check_number(r, "safety.reengage_rate_m_per_s", f.reengage_rate_m_per_s, Bound::positive);
+  check_number(r, "safety.workspace_min_m", f.workspace_min_m, Bound::finite);
+  check_number(r, "safety.workspace_max_m", f.workspace_max_m, Bound::finite);
+  if (!(f.workspace_min_m < f.workspace_max_m)) {
+    r.fail_value("safety.workspace_max_m",
+                 "a position above safety.workspace_min_m (" + format_number(f.workspace_min_m) + ")",
+                 f.workspace_max_m);
+  }
+  check_number(r, "safety.velocity_max_m_per_s", f.velocity_max_m_per_s, Bound::positive);
+  check_number(r, "safety.wall_stiffness_per_s2", f.wall_stiffness_per_s2, Bound::positive);
+  check_number(r, "safety.wall_damping_per_s", f.wall_damping_per_s, Bound::positive);
+  if (!(f.force_limit_N > 0.0)) r.fail_value("safety.force_limit_N", "a number > 0", f.force_limit_N);
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    const double x0 = s.manipulators[i].initial_position_m;
+    if (f.limits && (x0 < f.workspace_min_m || x0 > f.workspace_max_m)) {
+      r.fail_value(index_path("manipulators", i) + ".initial_position_m",
+                   "a position inside the safety workspace [" + format_number(f.workspace_min_m) +
+                       ", " + format_number(f.workspace_max_m) + "]",
+                   x0);
+    }
+  }
 }
 
 // ---------------------------------------------------------------- key tables
 
-constexpr std::array<std::string_view, 9> kTopKeys = {
+constexpr std::array<std::string_view, 10> kTopKeys = {
     "name",         "duration_s", "period_s", "plant_substeps", "settle_s",
-    "manipulators", "functions",  "operator", "environment"};
+    "manipulators", "functions",  "operator", "environment",    "safety"};
+constexpr std::array<std::string_view, 15> kSafetyKeys = {
+    "watchdog",        "hold_after_s",         "safe_after_s",          "hold_stiffness_per_s2",
+    "hold_damping_per_s", "ramp_s",            "reengage_rate_m_per_s", "limits",
+    "workspace_min_m", "workspace_max_m",      "velocity_max_m_per_s",  "wall_stiffness_per_s2",
+    "wall_damping_per_s", "force_limit_N",     "comment"};
 constexpr std::array<std::string_view, 11> kManipulatorKeys = {"id",
                                                                "role",
                                                                "mass_kg",
@@ -756,6 +793,34 @@ class Parser {
       spec.obstacle = parse_signal(m, "obstacle", obstacle_shapes(), true);
       s.environment = spec;
     }
+    // Watchdog defaults are sized for 1 kHz (3 ms, 50 ms); slower loops get
+    // at least 3 and 50 periods.
+    s.safety.hold_after_s = std::max(s.safety.hold_after_s, 3.0 * s.period_s);
+    s.safety.safe_after_s = std::max(s.safety.safe_after_s, 50.0 * s.period_s);
+    if (const auto safety = top.get("safety")) {
+      const MapView m(*this, safety->value, "safety", safety->line);
+      m.allow(kSafetyKeys);
+      SafetySpec& f = s.safety;
+      f.watchdog = optional_bool(m, "watchdog").value_or(f.watchdog);
+      f.hold_after_s = optional_number(m, "hold_after_s").value_or(f.hold_after_s);
+      f.safe_after_s = optional_number(m, "safe_after_s").value_or(f.safe_after_s);
+      f.hold_stiffness_per_s2 =
+          optional_number(m, "hold_stiffness_per_s2").value_or(f.hold_stiffness_per_s2);
+      f.hold_damping_per_s = optional_number(m, "hold_damping_per_s").value_or(f.hold_damping_per_s);
+      f.ramp_s = optional_number(m, "ramp_s").value_or(f.ramp_s);
+      f.reengage_rate_m_per_s =
+          optional_number(m, "reengage_rate_m_per_s").value_or(f.reengage_rate_m_per_s);
+      f.limits = optional_bool(m, "limits").value_or(f.limits);
+      f.workspace_min_m = optional_number(m, "workspace_min_m").value_or(f.workspace_min_m);
+      f.workspace_max_m = optional_number(m, "workspace_max_m").value_or(f.workspace_max_m);
+      f.velocity_max_m_per_s =
+          optional_number(m, "velocity_max_m_per_s").value_or(f.velocity_max_m_per_s);
+      f.wall_stiffness_per_s2 =
+          optional_number(m, "wall_stiffness_per_s2").value_or(f.wall_stiffness_per_s2);
+      f.wall_damping_per_s = optional_number(m, "wall_damping_per_s").value_or(f.wall_damping_per_s);
+      f.force_limit_N = optional_number(m, "force_limit_N").value_or(f.force_limit_N);
+      (void)optional_string(m, "comment");
+    }
     return s;
   }
 
@@ -813,6 +878,19 @@ class Parser {
     }
     note(path, path, e->line, node.Scalar());
     return static_cast<int>(*v);
+  }
+
+  std::optional<bool> optional_bool(const MapView& m, std::string_view key) {
+    const auto e = m.get(key);
+    if (!e) return std::nullopt;
+    const std::string path = m.at(key);
+    const YAML::Node& node = e->value;
+    if (node.IsScalar() && !is_quoted(node)) {
+      const std::string& v = node.Scalar();
+      if (v == "true" || v == "True" || v == "TRUE") return true;
+      if (v == "false" || v == "False" || v == "FALSE") return false;
+    }
+    fail(path, e->line, "expected true or false, got " + describe(node));
   }
 
   std::optional<std::string> optional_string(const MapView& m, std::string_view key) {

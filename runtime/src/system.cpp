@@ -15,12 +15,48 @@ control::NodeConfig node_config(const Scenario& s, std::size_t i) {
   return c;
 }
 
+control::NodeSafetyConfig node_safety_config(const Scenario& s, std::size_t i) {
+  const SafetySpec& f = s.safety;
+  control::NodeSafetyConfig c;
+  c.watchdog = f.watchdog;
+  c.hold_after_s = f.hold_after_s;
+  c.safe_after_s = f.safe_after_s;
+  c.master = s.manipulators.at(i).role == Role::master;
+  c.hold_kp_per_s2 = f.hold_stiffness_per_s2;
+  c.hold_kd_per_s = f.hold_damping_per_s;
+  c.ramp_s = f.ramp_s;
+  c.limits = f.limits;
+  c.workspace_min_m = f.workspace_min_m;
+  c.workspace_max_m = f.workspace_max_m;
+  c.velocity_max_m_per_s = f.velocity_max_m_per_s;
+  c.wall_kp_per_s2 = f.wall_stiffness_per_s2;
+  c.wall_kd_per_s = f.wall_damping_per_s;
+  c.nominal_mass_kg = s.manipulators.at(i).nominal.mass_kg;
+  return c;
+}
+
 control::FunctionCoordinator make_coordinator(const Scenario& s) {
   const TraceLayout layout = make_trace_layout(s);
   const int master = layout.bilateral ? static_cast<int>(layout.master) : -1;
   const int slave = layout.bilateral ? static_cast<int>(layout.slave) : -1;
-  return control::FunctionCoordinator(s.functions, s.manipulators.size(), s.period_s, master,
-                                      slave);
+  control::FunctionCoordinator c(s.functions, s.manipulators.size(), s.period_s, master, slave);
+  if (s.safety.limits) c.set_force_limit(s.safety.force_limit_N);
+  return c;
+}
+
+NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& safety, double t_s,
+                           double command_age_s, bool hold_requested, double a_cmd,
+                           std::uint32_t command_limits,
+                           const control::NodeEstimate& estimate) noexcept {
+  const control::SafetyDecision d =
+      safety.step(t_s, command_age_s, hold_requested, a_cmd, estimate);
+  NodeActuation out;
+  out.mode = d.mode;
+  out.accel_m_s2 = d.zero_current ? 0.0 : d.accel_m_s2;
+  out.current_A = d.zero_current ? node.actuate_zero() : node.actuate(d.accel_m_s2);
+  out.limits = d.limits | command_limits;
+  if (std::abs(out.current_A) >= node.config().current_limit_A) out.limits |= control::limit_current;
+  return out;
 }
 
 std::vector<std::size_t> all_manipulators(const Scenario& s) {
@@ -73,8 +109,14 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
   const std::vector<std::size_t> all = all_manipulators(s);
   control::PlantSimulator plant(plant_config(s, all));
   std::vector<control::NodeController> nodes;
+  std::vector<control::NodeSafety> safety;
   nodes.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) nodes.emplace_back(node_config(s, i));
+  safety.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    nodes.emplace_back(node_config(s, i));
+    safety.emplace_back(node_safety_config(s, i));
+  }
+  std::array<control::NodeEstimate, kMaxManipulators> estimates{};
   control::FunctionCoordinator coordinator = make_coordinator(s);
   control::CoordinatorOutput out = coordinator.make_output();
 
@@ -93,7 +135,10 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
     }
     const double t = static_cast<double>(k) * s.period_s;
     for (std::size_t i = 0; i < n; ++i) {
-      const control::NodeEstimate e = nodes[i].observe(plant.measured_position(i));
+      // The plant held exactly the commanded current: the applied current
+      // the distributed plant reports is the same double.
+      const control::NodeEstimate e = nodes[i].observe(plant.measured_position(i), current[i]);
+      estimates[i] = e;
       const int ii = static_cast<int>(i);
       x(ii) = e.x_m;
       v(ii) = e.v_m_s;
@@ -104,9 +149,15 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
     coordinator.step(t, x, v, f, out);
     for (std::size_t i = 0; i < n; ++i) {
       const int ii = static_cast<int>(i);
-      current[i] = nodes[i].actuate(out.a(ii));
-      r.current[i] = current[i];
-      r.accel[i] = out.a(ii);
+      // In process every command is fresh (age 0) and no HOLD is requested.
+      const NodeActuation act = actuate_node(nodes[i], safety[i], t, 0.0, false, out.a(ii),
+                                             out.force_limited ? control::limit_force : 0u,
+                                             estimates[i]);
+      current[i] = act.current_A;
+      r.current[i] = act.current_A;
+      r.accel[i] = act.accel_m_s2;
+      r.mode[i] = static_cast<std::uint8_t>(act.mode);
+      r.limits[i] = act.limits;
       r.eps[i] = out.eps(ii);
     }
     r.tick = k;

@@ -54,6 +54,8 @@ TraceLayout make_trace_layout(const Scenario& s) {
     for (std::size_t i : order) c.push_back("a_" + l.suffix[i]);
     for (std::size_t i : order) c.push_back("fdis_" + l.suffix[i]);
   }
+  for (std::size_t i : order) c.push_back("mode_" + l.suffix[i]);
+  for (std::size_t i : order) c.push_back("limit_" + l.suffix[i]);
   return l;
 }
 
@@ -170,6 +172,18 @@ bool TraceWriter::write(const TickRecord& r) noexcept {
     if (p < end) *p++ = r.contact ? '1' : '0';
     if (p < end) *p++ = ',';
     put_tail();
+  }
+  static constexpr const char* kModes[] = {"active", "hold", "safe"};
+  for (std::size_t k = 0; k < l.n; ++k) {
+    const std::uint8_t m = r.mode[order[k]];
+    const char* text = m < 3 ? kModes[m] : "unknown";
+    for (; *text && p < end; ++text) *p++ = *text;
+    if (p < end) *p++ = ',';
+  }
+  for (std::size_t k = 0; k < l.n; ++k) {
+    const auto res = std::to_chars(p, end, r.limits[order[k]]);
+    if (res.ec == std::errc{}) p = res.ptr;
+    if (p < end) *p++ = ',';
   }
   p[-1] = '\n';  // replace the last separator
   const auto len = static_cast<std::size_t>(p - buffer_.data());

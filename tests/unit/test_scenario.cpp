@@ -472,7 +472,7 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
   expect_cases({
       {"top level", kBase + "colour: red\n", "colour", "colour",
        "unknown key (expected one of: name, duration_s, period_s, plant_substeps, settle_s, "
-       "manipulators, functions, operator, environment)"},
+       "manipulators, functions, operator, environment, safety)"},
       {"manipulator", edit(kBase, "mass_kg: 0.2", "mas_kg: 0.2"), "mas_kg",
        "manipulators[0].mas_kg",
        "unknown key (expected one of: id, role, mass_kg, force_constant_N_per_A, "

@@ -637,7 +637,7 @@ TEST(Supervisor, SignalMaskAndDispositionsAreReset) {
   TempDir dir;
   {
     Supervisor sup;
-    sup.add(sh("sigs", R"sh(grep -E '^Sig(Blk|Ign):' /proc/$$/status)sh", dir / "sigs.log"));
+    sup.add(sh("sigs", R"sh(exec grep -E '^Sig(Blk|Ign):' /proc/self/status)sh", dir / "sigs.log"));
     sup.start_all();
     ASSERT_TRUE(sup.wait_all(milliseconds(20000)));
   }

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "teleop/control/function_space.hpp"
@@ -22,6 +23,8 @@ struct CoordinatorOutput {
   Vec sigma;     // sliding variable of smc/smc_discrete rows (m/s), else 0
   double eps_x = 0.0;  // x_m − x_s (bilateral indices set), else 0
   double eps_f = 0.0;  // F̂_m + F̂_s (bilateral indices set), else 0
+  bool force_limited = false;  // a force function's error was clamped this tick
+  bool reengaging = false;     // position references are still ramping back
 };
 
 class FunctionCoordinator {
@@ -38,6 +41,17 @@ class FunctionCoordinator {
             CoordinatorOutput& out) noexcept;
 
   void reset() noexcept;
+
+  // Force limit function: each force function's error F_j − F_ref is
+  // clamped to ±limit (N) before its controller (infinity: off).
+  void set_force_limit(double limit_N) noexcept { force_limit_N_ = limit_N; }
+
+  // Re-engagement after a HOLD: from the next step on, every position
+  // function's reference is offset so that its error starts at zero, and
+  // the offset returns to zero at `rate_m_per_s` (ε̇_ref carries the ramp),
+  // so the functions converge back without a step. Controller memories are
+  // reset.
+  void begin_reengage(double rate_m_per_s) noexcept;
   std::size_t size() const noexcept { return space_.size(); }
   const FunctionSpace& space() const noexcept { return space_; }
   const std::vector<FunctionConfig>& functions() const noexcept { return functions_; }
@@ -57,6 +71,10 @@ class FunctionCoordinator {
   int master_;
   int slave_;
   std::array<DiscreteMemory, kMaxManipulators> memory_{};
+  double force_limit_N_ = std::numeric_limits<double>::infinity();
+  bool reengage_pending_ = false;
+  double reengage_rate_ = 0.0;
+  std::array<double, kMaxManipulators> ref_offset_{};
 };
 
 }  // namespace teleop::control

@@ -11,6 +11,7 @@
 
 #include "teleop/control/coordinator.hpp"
 #include "teleop/control/node_controller.hpp"
+#include "teleop/control/node_safety.hpp"
 #include "teleop/control/plant.hpp"
 #include "teleop/runtime/scenario.hpp"
 #include "teleop/runtime/trace.hpp"
@@ -18,7 +19,22 @@
 namespace teleop::runtime {
 
 control::NodeConfig node_config(const Scenario& scenario, std::size_t manipulator);
+control::NodeSafetyConfig node_safety_config(const Scenario& scenario, std::size_t manipulator);
+// The coordinator with the scenario's functions and force limit.
 control::FunctionCoordinator make_coordinator(const Scenario& scenario);
+
+// One node's actuation step, shared by the in-process loop and the node
+// process: the safety layer decides mode and acceleration (command age and
+// HOLD request from the caller), the controller turns it into current.
+struct NodeActuation {
+  double current_A = 0.0;
+  double accel_m_s2 = 0.0;
+  control::NodeMode mode = control::NodeMode::active;
+  std::uint32_t limits = 0;
+};
+NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& safety, double t_s,
+                           double command_age_s, bool hold_requested, double a_cmd,
+                           std::uint32_t command_limits, const control::NodeEstimate& estimate) noexcept;
 // The plant for a subset of the manipulators (indices into the scenario),
 // with the operator/environment models attached if their manipulator is in it.
 control::PlantConfig plant_config(const Scenario& scenario,

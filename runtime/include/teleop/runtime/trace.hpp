@@ -4,11 +4,13 @@
 // Column layout. Bilateral scenarios (n = 2, one master and one slave) start
 // with the fixed contract columns
 //   t,x_m,v_m,x_s,v_s,x_h,x_e,f_op,f_env,fhat_m,fhat_s,i_m,i_s,eps_x,eps_f,contact
-// followed by  a_m,a_s,fdis_m,fdis_s  (acceleration references, DOB estimates).
+// followed by  a_m,a_s,fdis_m,fdis_s  (acceleration references, DOB estimates),
+// eps_<function>..., then mode_m,mode_s (active / hold / safe) and
+// limit_m,limit_s (bits of the active limit functions: 1 workspace,
+// 2 velocity, 4 current, 8 force).
 // Other scenarios use the manipulator ids as suffixes:
 //   t, x_<id>,v_<id> (each), x_h,x_e,f_op,f_env, fhat_<id>..., i_<id>...,
-//   eps_<function>..., contact, a_<id>..., fdis_<id>...
-// (the bilateral layout ends with eps_<function> columns too). Absent
+//   eps_<function>..., contact, a_<id>..., fdis_<id>..., mode_<id>..., limit_<id>... Absent
 // operator/environment values are empty fields. Numbers are written in the
 // shortest form that round-trips the double exactly (std::to_chars), so equal
 // runs give equal bytes.
@@ -46,6 +48,8 @@ struct TickRecord {
   double x_e = 0.0;
   double f_env = 0.0;
   bool contact = false;
+  std::array<std::uint8_t, kMaxManipulators> mode{};     // control::NodeMode
+  std::array<std::uint32_t, kMaxManipulators> limits{};  // control::LimitFlag bits
   double eps_x = 0.0;  // x_m − x_s as the coordinator saw it (bilateral)
   double eps_f = 0.0;  // fhat_m + fhat_s as the coordinator saw it (bilateral)
 };

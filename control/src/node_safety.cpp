@@ -1,0 +1,108 @@
+#include "teleop/control/node_safety.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace teleop::control {
+
+const char* to_string(NodeMode mode) noexcept {
+  switch (mode) {
+    case NodeMode::active: return "active";
+    case NodeMode::hold: return "hold";
+    case NodeMode::safe: return "safe";
+  }
+  return "?";
+}
+
+NodeSafety::NodeSafety(const NodeSafetyConfig& config) : c_(config) {
+  if (!(c_.hold_after_s > 0.0 && c_.safe_after_s > c_.hold_after_s && c_.ramp_s > 0.0 &&
+        c_.nominal_mass_kg > 0.0 && c_.workspace_min_m < c_.workspace_max_m &&
+        c_.velocity_max_m_per_s > 0.0)) {
+    throw std::invalid_argument("node safety: inconsistent parameters");
+  }
+}
+
+void NodeSafety::reset() noexcept {
+  mode_ = NodeMode::active;
+  blend_start_ = -1.0;
+  last_accel_ = 0.0;
+}
+
+double NodeSafety::target_accel(NodeMode mode, double a_cmd, const NodeEstimate& e) const noexcept {
+  switch (mode) {
+    case NodeMode::active:
+      return a_cmd;
+    case NodeMode::hold:
+      // Master: the operator moves it freely, no force feedback. Slave: damp
+      // to rest and hold where HOLD began.
+      return c_.master ? e.fhat_ext_N / c_.nominal_mass_kg
+                       : c_.hold_kp_per_s2 * (x_hold_ - e.x_m) - c_.hold_kd_per_s * e.v_m_s;
+    case NodeMode::safe:
+      return 0.0;
+  }
+  return 0.0;
+}
+
+SafetyDecision NodeSafety::step(double t, double age, bool hold_requested, double a_cmd,
+                                const NodeEstimate& e) noexcept {
+  NodeMode want = NodeMode::active;
+  if (c_.watchdog && !(age <= c_.safe_after_s)) {
+    want = NodeMode::safe;
+  } else if ((c_.watchdog && !(age <= c_.hold_after_s)) || hold_requested) {
+    want = NodeMode::hold;
+  }
+  if (want != mode_) {
+    if (want == NodeMode::hold) x_hold_ = e.x_m;
+    // Leaving SAFE the manipulator had no current: blend from the hold law.
+    blend_from_ = mode_ == NodeMode::safe ? target_accel(NodeMode::hold, a_cmd, e) : last_accel_;
+    if (mode_ == NodeMode::safe) x_hold_ = e.x_m;
+    blend_start_ = t;
+    mode_ = want;
+  }
+
+  SafetyDecision d;
+  d.mode = mode_;
+  if (mode_ == NodeMode::safe) {
+    d.zero_current = true;
+    last_accel_ = 0.0;
+    return d;
+  }
+  double a = target_accel(mode_, a_cmd, e);
+  if (blend_start_ >= 0.0) {
+    const double lambda = (t - blend_start_) / c_.ramp_s;
+    if (lambda >= 1.0) {
+      blend_start_ = -1.0;
+    } else {
+      a = (1.0 - lambda) * blend_from_ + lambda * a;
+    }
+  }
+  if (c_.limits) {
+    // Virtual walls at the workspace ends: push back, never pull outward.
+    if (e.x_m > c_.workspace_max_m) {
+      const double wall = -c_.wall_kp_per_s2 * (e.x_m - c_.workspace_max_m) - c_.wall_kd_per_s * e.v_m_s;
+      if (wall < a) a = wall;
+      d.limits |= limit_workspace;
+    } else if (e.x_m < c_.workspace_min_m) {
+      const double wall = -c_.wall_kp_per_s2 * (e.x_m - c_.workspace_min_m) - c_.wall_kd_per_s * e.v_m_s;
+      if (wall > a) a = wall;
+      d.limits |= limit_workspace;
+    }
+    if (e.v_m_s > c_.velocity_max_m_per_s) {
+      a = std::min(a, -c_.wall_kd_per_s * (e.v_m_s - c_.velocity_max_m_per_s));
+      d.limits |= limit_velocity;
+    } else if (e.v_m_s < -c_.velocity_max_m_per_s) {
+      a = std::max(a, -c_.wall_kd_per_s * (e.v_m_s + c_.velocity_max_m_per_s));
+      d.limits |= limit_velocity;
+    }
+  }
+  if (!std::isfinite(a)) {
+    d.zero_current = true;
+    a = 0.0;
+  }
+  d.accel_m_s2 = a;
+  last_accel_ = a;
+  return d;
+}
+
+}  // namespace teleop::control
