@@ -10,7 +10,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
   openssl libssl-dev
-  iproute2 procps
+  iproute2 procps python3
 )
 
 missing=()

@@ -10,6 +10,7 @@ add_library(teleop_transport STATIC
   src/waitset.cpp
   src/shutdown.cpp
   src/config.cpp
+  src/security.cpp
 )
 target_include_directories(teleop_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(teleop_transport

@@ -52,22 +52,46 @@ void NodeController::reset() noexcept {
   last_.x_m = config_.initial_position_m;
 }
 
+void NodeController::start_at(double x_m, double applied_current_A) noexcept {
+  reset();
+  const double i = std::isfinite(applied_current_A) ? applied_current_A : 0.0;
+  state_.x_prev_m = x_m;
+  state_.i_prev_A = i;
+  state_.z_dob_N = config_.nominal.force_constant_N_per_A * i;
+  state_.w_rfob_N = state_.z_dob_N;
+  last_.x_m = x_m;
+}
+
 NodeEstimate NodeController::observe(double x_k_m) noexcept {
+  return step_observers(x_k_m, config_.period_s, alpha_v_, alpha_d_, alpha_r_);
+}
+
+NodeEstimate NodeController::observe(double x_k_m, double applied_current_A,
+                                     std::uint64_t elapsed_ticks) noexcept {
+  if (elapsed_ticks <= 1) return observe(x_k_m, applied_current_A);
+  if (std::isfinite(applied_current_A)) state_.i_prev_A = applied_current_A;
+  const double dt = static_cast<double>(elapsed_ticks) * config_.period_s;
+  return step_observers(x_k_m, dt, filter_alpha(config_.cutoffs.velocity_cutoff_rad_s, dt),
+                        filter_alpha(config_.cutoffs.dob_cutoff_rad_s, dt),
+                        filter_alpha(config_.cutoffs.rfob_cutoff_rad_s, dt));
+}
+
+NodeEstimate NodeController::step_observers(double x_k_m, double dt, double alpha_v,
+                                            double alpha_d, double alpha_r) noexcept {
   const ManipulatorParams& n = config_.nominal;
-  const double ts = config_.period_s;
   NodeState& s = state_;
 
-  s.v_m_s += alpha_v_ * ((x_k_m - s.x_prev_m) / ts - s.v_m_s);
+  s.v_m_s += alpha_v * ((x_k_m - s.x_prev_m) / dt - s.v_m_s);
   s.x_prev_m = x_k_m;
   const double v = s.v_m_s;
   const double drive_N = n.force_constant_N_per_A * s.i_prev_A;
 
   const double gd_m = config_.cutoffs.dob_cutoff_rad_s * n.mass_kg;
-  s.z_dob_N += alpha_d_ * (drive_N + gd_m * v - s.z_dob_N);
+  s.z_dob_N += alpha_d * (drive_N + gd_m * v - s.z_dob_N);
 
   const double gr_m = config_.cutoffs.rfob_cutoff_rad_s * n.mass_kg;
-  s.w_rfob_N += alpha_r_ * (drive_N + gr_m * v - n.viscous_friction_Ns_per_m * v -
-                            n.coulomb_friction_N * sgn(v) - s.w_rfob_N);
+  s.w_rfob_N += alpha_r * (drive_N + gr_m * v - n.viscous_friction_Ns_per_m * v -
+                           n.coulomb_friction_N * sgn(v) - s.w_rfob_N);
 
   last_.x_m = x_k_m;
   last_.v_m_s = v;

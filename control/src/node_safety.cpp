@@ -29,6 +29,12 @@ void NodeSafety::reset() noexcept {
   last_accel_ = 0.0;
 }
 
+void NodeSafety::start_in_hold(double x_m) noexcept {
+  reset();
+  mode_ = NodeMode::hold;
+  x_hold_ = x_m;
+}
+
 double NodeSafety::target_accel(NodeMode mode, double a_cmd, const NodeEstimate& e) const noexcept {
   switch (mode) {
     case NodeMode::active:

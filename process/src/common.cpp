@@ -8,15 +8,18 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "teleop/runtime/cli.hpp"
 #include "teleop/runtime/metrics.hpp"
+#include "teleop/transport/security.hpp"
 
 namespace teleop::process {
 
@@ -57,6 +60,10 @@ void add_common_options(CLI::App& app, CommonOptions& o) {
       ->default_val("default");
   app.add_option("--dds-config", o.dds_config, "Cyclone DDS XML configuration file")
       ->check(CLI::ExistingFile);
+  app.add_option("--security", o.security_dir,
+                 "DDS Security on: the directory make-pki.sh wrote (docs/deploy.md); this process "
+                 "uses identities/<process name>/ in it and refuses to start without its files")
+      ->check(CLI::ExistingDirectory);
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->default_val("info");
@@ -88,15 +95,39 @@ int parse_command_line(CLI::App& app, int argc, char** argv) {
   return -1;
 }
 
+namespace {
+
+// The participant's Cyclone configuration: --dds-config (nullopt without
+// it: Cyclone reads CYCLONEDDS_URI itself) and, with --security, the DDS
+// Security fragment of this identity before it (Cyclone uses the first
+// Security element of the list, so the option wins over one in the file).
+// An explicit configuration makes Cyclone ignore CYCLONEDDS_URI, so with
+// security and no --dds-config CYCLONEDDS_URI joins the list. Throws
+// (naming the file) when a security file is missing or unusable: never
+// falls back to running unsecured.
+std::optional<std::string> participant_config(const CommonOptions& o) {
+  std::string config;
+  if (!o.dds_config.empty()) {
+    config = "file://" + std::filesystem::absolute(o.dds_config).string();
+  }
+  if (o.security_dir.empty()) {
+    return config.empty() ? std::nullopt : std::optional<std::string>(config);
+  }
+  if (config.empty()) {
+    if (const char* env = std::getenv("CYCLONEDDS_URI"); env != nullptr) config = env;
+  }
+  const std::string security = transport::security_config_xml(
+      transport::security_files(o.security_dir, o.identity));
+  return config.empty() ? security : security + "," + config;
+}
+
+}  // namespace
+
 Context::Context(CommonOptions opts, runtime::Scenario s, std::shared_ptr<spdlog::logger> logger)
     : options(std::move(opts)),
       scenario(std::move(s)),
       log(std::move(logger)),
-      participant(options.domain,
-                  options.dds_config.empty()
-                      ? std::nullopt
-                      : std::optional<std::string>(
-                            "file://" + std::filesystem::absolute(options.dds_config).string())),
+      participant(options.domain, participant_config(options)),
       publisher(participant, options.system_id),
       subscriber(participant, options.system_id) {
   ticks = scenario.ticks();
@@ -145,10 +176,16 @@ std::unique_ptr<Context> make_context(const CommonOptions& options,
     }
   }
   try {
-    auto ctx = std::make_unique<Context>(options, std::move(scenario), log);
+    CommonOptions with_identity = options;
+    if (with_identity.identity.empty()) with_identity.identity = process_name;
+    auto ctx = std::make_unique<Context>(std::move(with_identity), std::move(scenario), log);
     log->info("scenario {} (hash {:016x}), {} ticks of {} s, mode {}, domain {}, system id {}",
               ctx->scenario.name, ctx->scenario.content_hash, ctx->ticks, ctx->scenario.period_s,
               to_string(options.mode), options.domain, options.system_id);
+    if (!ctx->options.security_dir.empty()) {
+      log->info("DDS Security on: identity {} from {}", ctx->options.identity,
+                ctx->options.security_dir);
+    }
     return ctx;
   } catch (const std::exception& e) {
     log->error("{}", e.what());
@@ -176,6 +213,7 @@ nlohmann::json RejectCounts::to_json() const {
           {"unknown_manipulator", unknown_manipulator},
           {"stale_or_duplicate", stale_or_duplicate},
           {"foreign_writer", foreign_writer},
+          {"implausible", implausible},
           {"total", total()}};
 }
 

@@ -7,6 +7,7 @@
 #include "teleop/control/node_safety.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
+#include "teleop/process/recording_queue.hpp"
 #include "teleop/process/topics.hpp"
 #include "teleop/runtime/cli.hpp"
 #include "teleop/runtime/system.hpp"
@@ -53,6 +54,8 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
 
   transport::WaitSet ws;
   ws.attach(state_in.read_condition(), 1);
+  RecordingQueue<msg::FunctionStatus> status_queue(
+      8192, [&](const msg::FunctionStatus& f) { (void)status_out.write(f, ctx.tick_stamp_ns(f.tick)); });
 
   struct Latest {
     bool valid = false;
@@ -80,7 +83,15 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
       std::ceil(s.safety.hold_after_s / s.period_s - 1e-9));
   bool holding = false;
   std::uint64_t hold_episodes = 0;
+  bool computed_any = false;
   const auto compute = [&](std::uint64_t tick) {
+    if (!computed_any && tick > 0) {
+      // Joining a running system (a restart): take over from where the
+      // functions are, without a step.
+      coordinator.begin_reengage(s.safety.reengage_rate_m_per_s);
+      ctx.log->warn("joining a running system at tick {}: re-engaging", tick);
+    }
+    computed_any = true;
     if (!lockstep && s.safety.watchdog) {
       std::uint64_t worst = 0;
       std::size_t who = 0;
@@ -135,7 +146,11 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
     }
     fs.eps_x = out.eps_x;
     fs.eps_f = out.eps_f;
-    (void)status_out.write(fs, ctx.tick_stamp_ns(tick));
+    if (lockstep) {
+      status_queue.push(fs);
+    } else {
+      (void)status_queue.try_push(fs);
+    }
     next_tick = tick + 1;
     first_arrival = 0;
     last_progress = monotonic_ns();
@@ -210,9 +225,10 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
     }
   }
 
+  status_queue.close();
+  (void)status_out.wait_for_acks(std::chrono::seconds(2));
   peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, next_tick,
                  rejected.total());
-  (void)status_out.wait_for_acks(std::chrono::seconds(2));
   if (lockstep) (void)accel_out.wait_for_acks(std::chrono::seconds(2));
   ctx.log->info("{} ticks computed, {} with a stale node state, {} samples rejected", next_tick,
                 stale_steps, rejected.total());

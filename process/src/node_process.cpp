@@ -56,6 +56,9 @@ int run_node(Context& ctx, std::size_t manipulator) {
 
   control::NodeController node(runtime::node_config(s, manipulator));
   control::NodeSafety safety(runtime::node_safety_config(s, manipulator));
+  // The largest acceleration the scenario's coordinator can send this
+  // manipulator: Σ_j |T⁻¹_ij| · limit_j (plus rounding room).
+  const double max_command_accel = runtime::max_command_accel(s, manipulator) * (1.0 + 1e-9);
   if (!s.safety.watchdog) ctx.log->warn("safety.watchdog is off: this node will not HOLD or go SAFE on a lost coordinator");
   if (!s.safety.limits) ctx.log->warn("safety.limits is off: no workspace or velocity limit");
   Topics topics(ctx);
@@ -115,6 +118,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
   int exit_code = runtime::kExitOk;
 
   std::optional<std::uint64_t> first_sensed;
+  std::optional<std::uint64_t> last_observed;  // tick of the last observed sensor sample
   control::NodeMode last_mode = control::NodeMode::active;
   const auto actuate = [&](bool fresh) {
     const std::uint64_t k = *pending;
@@ -212,7 +216,16 @@ int run_node(Context& ctx, std::size_t manipulator) {
       }
       sensor_age_sum_ns += monotonic_ns() - sample.publish_ns;
       ++sensor_age_count;
-      est = node.observe(sample.position_m, sample.applied_current_A);
+      if (!first_sensed && sample.tick > 0) {
+        // Joining a running system (a restart): start the observers from
+        // the present state, and HOLD until fresh commands blend in.
+        node.start_at(sample.position_m, sample.applied_current_A);
+        safety.start_in_hold(sample.position_m);
+        ctx.log->warn("joining a running system at tick {}: starting in HOLD", sample.tick);
+      }
+      const std::uint64_t elapsed = last_observed ? sample.tick - *last_observed : 1;
+      est = node.observe(sample.position_m, sample.applied_current_A, elapsed);
+      last_observed = sample.tick;
       msg::ManipulatorState st{};
       st.manipulator = me;
       st.tick = sample.tick;
@@ -243,6 +256,10 @@ int run_node(Context& ctx, std::size_t manipulator) {
       if (cmd.manipulator != me) continue;
       if (!finite(cmd)) {
         ++rejected.non_finite;
+        continue;
+      }
+      if (std::abs(cmd.accel_m_s2) > max_command_accel) {
+        ++rejected.implausible;  // more than the coordinator can ever ask for
         continue;
       }
       if (have_cmd && cmd.tick <= newest_cmd.tick) {

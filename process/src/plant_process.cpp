@@ -8,6 +8,7 @@
 #include "teleop/control/plant.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
+#include "teleop/process/recording_queue.hpp"
 #include "teleop/process/topics.hpp"
 #include "teleop/runtime/cli.hpp"
 #include "teleop/runtime/system.hpp"
@@ -113,6 +114,9 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
 
   transport::WaitSet ws;
   ws.attach(actuation_in.read_condition(), 1);
+  // The recording stream is written from its own thread (see RecordingQueue).
+  RecordingQueue<msg::PlantTruth> truth_queue(
+      8192, [&](const msg::PlantTruth& t) { (void)truth_out.write(t, ctx.tick_stamp_ns(t.tick)); });
 
   struct Applied {
     msg::ActuationCommand cmd{};
@@ -289,11 +293,16 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
       out.fhat_ext_N = a.have ? a.cmd.fhat_ext_N : 0.0;
       out.fhat_dis_N = a.have ? a.cmd.fhat_dis_N : 0.0;
       out.node_mode = a.have ? a.cmd.mode : 0;
-      if (safe_latched[l]) out.node_mode = static_cast<std::uint8_t>(control::NodeMode::safe);
+      if (safe_latched[l] || starved) out.node_mode = static_cast<std::uint8_t>(control::NodeMode::safe);
       out.limit_flags = a.have ? a.cmd.limit_flags : 0u;
+      out.command_tick = a.have ? a.cmd.command_tick : 0u;
       out.actuation_on_time = a.this_tick;
       out.latency_us = a.this_tick ? static_cast<double>(a.received_ns - published_ns[l]) * 1e-3 : -1.0;
-      (void)truth_out.write(out, ctx.tick_stamp_ns(k));
+      if (lockstep) {
+        truth_queue.push(out);
+      } else {
+        (void)truth_queue.try_push(out);
+      }
     }
     plant.advance(t, currents.data());
 
@@ -305,9 +314,10 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
   }
   const double wall_s = static_cast<double>(monotonic_ns() - wall_start) * 1e-9;
 
+  truth_queue.close();
+  (void)truth_out.wait_for_acks(std::chrono::seconds(5));
   peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, k,
                  rejected.total());
-  (void)truth_out.wait_for_acks(std::chrono::seconds(5));
 
   nlohmann::json report{{"ticks", k},
                         {"wall_time_s", wall_s},
@@ -321,6 +331,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
     report["deadline_missed_ticks"] = missed_ticks;
     report["plant_overruns"] = overruns;
     report["drive_watchdog_ticks"] = drive_watchdog_ticks;
+    report["recording_dropped"] = truth_queue.dropped();
     report["first_missed_ticks"] = first_misses;
     report["late_actuations"] = late_actuations;
     report["latency_samples"] = latencies_us.size();

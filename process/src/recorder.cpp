@@ -45,6 +45,8 @@ void Recorder::take() {
     r.fdis[i] = t.fhat_dis_N;
     r.mode[i] = t.node_mode;
     r.limits[i] = t.limit_flags;
+    r.actuation_age[i] = t.tick >= t.applied_tick ? t.tick - t.applied_tick : 0;
+    r.command_age[i] = t.tick >= t.command_tick ? t.tick - t.command_tick : 0;
     if (t.has_operator) {
       r.has_operator = true;
       r.x_h = t.x_h_m;

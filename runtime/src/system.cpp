@@ -35,6 +35,15 @@ control::NodeSafetyConfig node_safety_config(const Scenario& s, std::size_t i) {
   return c;
 }
 
+double max_command_accel(const Scenario& s, std::size_t i) {
+  const control::FunctionSpace fs = control::build_function_space(s.functions, s.manipulators.size());
+  double sum = 0.0;
+  for (std::size_t j = 0; j < s.functions.size(); ++j) {
+    sum += std::abs(fs.T_inv(static_cast<int>(i), static_cast<int>(j))) * s.functions[j].controller.limit;
+  }
+  return sum;
+}
+
 control::FunctionCoordinator make_coordinator(const Scenario& s) {
   const TraceLayout layout = make_trace_layout(s);
   const int master = layout.bilateral ? static_cast<int>(layout.master) : -1;

@@ -56,6 +56,8 @@ TraceLayout make_trace_layout(const Scenario& s) {
   }
   for (std::size_t i : order) c.push_back("mode_" + l.suffix[i]);
   for (std::size_t i : order) c.push_back("limit_" + l.suffix[i]);
+  for (std::size_t i : order) c.push_back("act_age_" + l.suffix[i]);
+  for (std::size_t i : order) c.push_back("cmd_age_" + l.suffix[i]);
   return l;
 }
 
@@ -180,11 +182,14 @@ bool TraceWriter::write(const TickRecord& r) noexcept {
     for (; *text && p < end; ++text) *p++ = *text;
     if (p < end) *p++ = ',';
   }
-  for (std::size_t k = 0; k < l.n; ++k) {
-    const auto res = std::to_chars(p, end, r.limits[order[k]]);
+  const auto put_int = [&](std::uint64_t v) {
+    const auto res = std::to_chars(p, end, v);
     if (res.ec == std::errc{}) p = res.ptr;
     if (p < end) *p++ = ',';
-  }
+  };
+  for (std::size_t k = 0; k < l.n; ++k) put_int(r.limits[order[k]]);
+  for (std::size_t k = 0; k < l.n; ++k) put_int(r.actuation_age[order[k]]);
+  for (std::size_t k = 0; k < l.n; ++k) put_int(r.command_age[order[k]]);
   p[-1] = '\n';  // replace the last separator
   const auto len = static_cast<std::size_t>(p - buffer_.data());
   std::size_t done = 0;

@@ -25,4 +25,23 @@ teleop_integration(scenario_mismatch 158)
 teleop_integration(bad_samples 159)
 teleop_integration(realtime_default 160)
 teleop_integration(child_failure 161)
-set_tests_properties(integration.realtime_default PROPERTIES RUN_SERIAL TRUE)
+# Fail-safe behaviour in realtime mode (timing-sensitive: run one at a time).
+teleop_integration(fault_coordinator_kill 163)
+teleop_integration(fault_coordinator_restart 164)
+teleop_integration(fault_slave_kill 165)
+teleop_integration(fault_stall 166)
+teleop_integration(fault_packet_loss 167)
+set_tests_properties(integration.realtime_default integration.fault_coordinator_kill
+  integration.fault_coordinator_restart integration.fault_slave_kill integration.fault_stall
+  integration.fault_packet_loss PROPERTIES RUN_SERIAL TRUE)
+
+# Deployment checks (tests/integration/two_host.sh, security.sh): the two
+# sites in two network namespaces (needs root: skipped otherwise), and DDS
+# Security over loopback with a passive listener (needs CAP_NET_RAW). Exit
+# code 77 means skipped. Serial: both measure realtime figures.
+add_test(NAME integration.two_host
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/two_host.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 189)
+set_tests_properties(integration.two_host PROPERTIES LABELS integration TIMEOUT 400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+add_test(NAME integration.security
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/security.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 188)
+set_tests_properties(integration.security PROPERTIES LABELS integration TIMEOUT 400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

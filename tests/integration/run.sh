@@ -155,6 +155,64 @@ PY
     python3 -c "import csv,sys; r=list(csv.reader(open(sys.argv[1]))); n=len(r[0]); assert all(len(x)==n for x in r), 'ragged csv'" "$work/run/trace.csv"
     echo "launcher exit $rc, $rows complete rows kept: $(grep -m1 'killed' "$work/launch.err")"
     ;;
+  fault_*)
+    # Fail-safe behaviour in realtime mode (checked from the trace by
+    # check_fault.py). pick_pid waits until the process runs in this domain.
+    pick_pid() {
+      local pat=$1 pid=""
+      for _ in $(seq 100); do
+        pid=$(pgrep -f "$pat.*--domain $domain " | head -n1 || true)
+        [ -n "$pid" ] && break
+        sleep 0.1
+      done
+      echo "$pid"
+    }
+    wait_run_time() {  # wait until the run has recorded about $1 seconds
+      for _ in $(seq 300); do
+        if [ -f "$work/run/trace.csv" ] && [ "$(wc -l < "$work/run/trace.csv")" -gt "$(python3 -c "print(int($1/0.001))")" ]; then return 0; fi
+        sleep 0.05
+      done
+      return 1
+    }
+    check="$src/tests/integration/check_fault.py"
+    case "$case_name" in
+      fault_coordinator_kill|fault_coordinator_restart)
+        extra=(--keep-going)
+        [ "$case_name" = fault_coordinator_restart ] && extra=(--restart --restart-delay-ms 500)
+        "$launch" "$scen/default.yaml" --out "$work/run" --duration 12 --domain "$domain" --mode realtime --no-plot -q "${extra[@]}" &
+        pl=$!
+        wait_run_time 7.0 || fail "the run did not start"
+        kill -KILL "$(pick_pid function_coordinator)"
+        set +e; wait $pl; rc=$?; set -e
+        [ $rc -eq 3 ] || fail "launcher exit $rc, expected 3 (completed with faults)"
+        python3 "$check" "${case_name#fault_}" "$work/run"
+        ;;
+      fault_slave_kill)
+        "$launch" "$scen/default.yaml" --out "$work/run" --duration 8 --domain "$domain" --mode realtime --no-plot -q --keep-going &
+        pl=$!
+        wait_run_time 4.0 || fail "the run did not start"
+        kill -KILL "$(pick_pid slave_node)"
+        set +e; wait $pl; rc=$?; set -e
+        [ $rc -eq 3 ] || fail "launcher exit $rc, expected 3"
+        python3 "$check" slave_kill "$work/run"
+        ;;
+      fault_stall)
+        "$launch" "$scen/default.yaml" --out "$work/run" --duration 8 --domain "$domain" --mode realtime --no-plot -q --keep-going &
+        pl=$!
+        wait_run_time 3.0 || fail "the run did not start"
+        pid=$(pick_pid slave_node)
+        kill -STOP "$pid"; sleep 0.2; kill -CONT "$pid"
+        set +e; wait $pl; rc=$?; set -e
+        [ $rc -eq 0 ] || fail "launcher exit $rc, expected 0 (nothing died)"
+        python3 "$check" stall "$work/run"
+        ;;
+      fault_packet_loss)
+        "$launch" "$scen/default.yaml" --out "$work/base" --duration 10 --domain "$domain" --mode realtime --no-plot -q
+        "$launch" "$scen/default.yaml" --out "$work/run" --duration 10 --domain "$domain" --mode realtime --no-plot -q --xmit-lossiness 50
+        python3 "$check" packet_loss "$work/run" "$work/base"
+        ;;
+    esac
+    ;;
   *)
     fail "unknown case $case_name"
     ;;

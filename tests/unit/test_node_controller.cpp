@@ -182,3 +182,23 @@ TEST(NodeController, StepAllocatesNothing) {
   });
   EXPECT_EQ(n, 0);
 }
+
+TEST(VelocityEstimator, AGapInTheSamplesDoesNotFakeAVelocityJump) {
+  // A ramp observed every tick vs the same ramp with every 5th sample lost:
+  // with the elapsed ticks given, the estimates agree closely after the
+  // filter settles (a plain one-period quotient would double across a gap).
+  NodeConfig cfg = make_config();
+  NodeController every(cfg), gappy(cfg);
+  const double r = 0.2, ts = cfg.period_s;
+  std::uint64_t last = 0;
+  double worst = 0.0;
+  for (std::uint64_t k = 1; k <= 200; ++k) {
+    const double x = r * static_cast<double>(k) * ts;
+    const NodeEstimate a = every.observe(x, 0.0, 1);
+    if (k % 5 == 0) continue;  // lost sample
+    const NodeEstimate b = gappy.observe(x, 0.0, k - last);
+    last = k;
+    if (k > 50) worst = std::max(worst, std::abs(b.v_m_s - a.v_m_s));
+  }
+  EXPECT_LT(worst, 1e-9 * r + 1e-12);
+}

@@ -102,7 +102,9 @@ int main(int argc, char** argv) {
   std::string bin_dir;
   std::string order;
   int start_delay_ms = 0;
-  bool force = false, no_plot = false, quiet = false;
+  bool force = false, no_plot = false, quiet = false, keep_going = false, restart = false;
+  int restart_delay_ms = 500;
+  int xmit_lossiness = 0;
   app.add_option("scenario", opt.scenario_path, "scenario file (YAML)")->required();
   app.add_option("--out,-o", out_dir, "output directory for the run")->required();
   app.add_option("--mode", opt.mode, "lockstep (deterministic) or realtime")
@@ -126,6 +128,17 @@ int main(int argc, char** argv) {
                  "plant_sim, the node names, function_coordinator once), or 'shuffle'");
   app.add_option("--start-delay-ms", start_delay_ms, "delay between starting two processes")
       ->check(CLI::Range(0, 60000));
+  app.add_flag("--keep-going", keep_going,
+               "when a node or coordinator dies, keep the others running (they HOLD, then SAFE)");
+  app.add_flag("--restart", restart, "restart a node or coordinator that died (implies --keep-going)");
+  app.add_option("--restart-delay-ms", restart_delay_ms, "delay before a restart")
+      ->check(CLI::Range(0, 60000));
+  app.add_option("--xmit-lossiness", xmit_lossiness,
+                 "fault injection: every process drops this many outgoing packets per thousand")
+      ->check(CLI::Range(0, 1000));
+  app.add_option("--rt-priority", opt.rt_priority, "realtime: the processes' SCHED_FIFO priority (0: off)")
+      ->check(CLI::Range(0, 98))
+      ->default_val(40);
   app.add_flag("--force", force, "overwrite the outputs in an existing output directory");
   app.add_flag("--no-plot", no_plot, "do not render plot.png");
   app.add_flag("--quiet,-q", quiet, "print nothing but errors");
@@ -192,7 +205,13 @@ int main(int argc, char** argv) {
   const fs::path config = dir / "logs" / "cyclonedds.xml";
   {
     std::ofstream out(config);
-    out << teleop::transport::loopback_config_xml(opt.domain);
+    std::string xml = teleop::transport::loopback_config_xml(opt.domain);
+    if (xmit_lossiness > 0) {
+      const std::string tag = "  </Domain>";
+      xml.insert(xml.rfind(tag), fmt::format("    <Internal><Test><XmitLossiness>{}</XmitLossiness></Test></Internal>\n",
+                                             xmit_lossiness));
+    }
+    out << xml;
   }
   opt.dds_config = config.string();
   const std::atomic<bool>& interrupted = rt::install_stop_signals();
@@ -223,6 +242,7 @@ int main(int argc, char** argv) {
                  "--dds-config", fs::absolute(config).string(),
                  "--log-level", opt.log_level,
                  "--startup-timeout", fmt::format("{}", opt.startup_timeout_s),
+                 "--rt-priority", std::to_string(opt.rt_priority),
                  "--report", fs::absolute(dir / "logs" / (name + ".json")).string()};
     spec.args.insert(spec.args.end(), plan[i].args.begin(), plan[i].args.end());
     if (opt.duration_s > 0.0) {
@@ -248,29 +268,83 @@ int main(int argc, char** argv) {
   }
 
   rt::ProgressBar bar(quiet ? std::string() : scenario.name + " (" + tp::to_string(opt.mode) + ")");
+  // Stops the run: the nodes first (they command zero current on SIGTERM),
+  // then everything else.
+  const auto stop_all = [&] {
+    for (std::size_t i = 0; i < plan.size(); ++i) {
+      if (plan[i].program == "master_node" || plan[i].program == "slave_node") {
+        sup.signal(index_of[i], SIGTERM);
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    sup.terminate_all(std::chrono::milliseconds(3000));
+  };
+  struct PendingRestart {
+    std::size_t index;
+    std::chrono::steady_clock::time_point at;
+  };
+  std::vector<PendingRestart> restarts;
+  std::vector<std::string> faults;  // children that died while the run went on
   bool stopping = !failure.empty();
   while (!stopping) {
-    const auto ended = sup.wait_any(std::chrono::milliseconds(100), &interrupted);
+    const auto ended = sup.wait_any(std::chrono::milliseconds(20), &interrupted);
     if (!quiet) bar.update(recorder->rows(), ctx->ticks);
     if (interrupted.load()) {
-      log->warn("interrupted: stopping the processes");
+      bar.finish();
+      log->warn("interrupted: putting the nodes in SAFE and stopping the processes");
       exit_code = rt::kExitInterrupted;
+      stopping = true;
       break;
     }
     for (std::size_t idx : ended) {
       const rt::ChildStatus& st = sup.status(idx);
       const bool clean = st.state == rt::ChildState::exited && st.exit_code == 0;
-      if (!clean) {
-        failure = sup.describe(idx);
-        exit_code = rt::kExitFailure;
-        stopping = true;
+      if (clean) continue;
+      const std::size_t i = static_cast<std::size_t>(
+          std::find(index_of.begin(), index_of.end(), idx) - index_of.begin());
+      const bool is_plant = plan[i].program == "plant_sim";
+      if ((keep_going || restart) && !is_plant) {
+        bar.finish();
+        log->warn("{}; the others go on{}", sup.describe(idx), restart ? " (restarting it)" : "");
+        faults.push_back(sup.describe(idx));
+        if (restart) {
+          restarts.push_back({idx, std::chrono::steady_clock::now() +
+                                       std::chrono::milliseconds(restart_delay_ms)});
+        }
+        continue;
       }
+      failure = sup.describe(idx);
+      exit_code = rt::kExitFailure;
+      stopping = true;
     }
-    if (sup.wait_all(std::chrono::milliseconds(0))) break;
+    const auto now = std::chrono::steady_clock::now();
+    for (auto it = restarts.begin(); it != restarts.end();) {
+      if (now < it->at) {
+        ++it;
+        continue;
+      }
+      try {
+        sup.restart(it->index);
+        log->warn("restarted {}", sup.status(it->index).name);
+      } catch (const std::exception& e) {
+        log->error("cannot restart: {}", e.what());
+      }
+      it = restarts.erase(it);
+    }
+    // The run ends when the plant ends; nodes or a coordinator that are
+    // still up after it are told to stop.
+    const rt::ChildStatus& plant_status = sup.status(index_of[static_cast<std::size_t>(
+        std::find_if(plan.begin(), plan.end(), [](const Planned& p) { return p.program == "plant_sim"; }) -
+        plan.begin())]);
+    if (plant_status.state != rt::ChildState::running && plant_status.state != rt::ChildState::not_started &&
+        restarts.empty()) {
+      if (!sup.wait_all(std::chrono::milliseconds(3000))) sup.terminate_all(std::chrono::milliseconds(2000));
+      break;
+    }
+    if (sup.wait_all(std::chrono::milliseconds(0)) && restarts.empty()) break;
   }
-  if (stopping || exit_code != rt::kExitOk) {
-    sup.terminate_all(std::chrono::milliseconds(3000));
-  }
+  if (stopping) stop_all();
+  if (exit_code == rt::kExitOk && !faults.empty()) exit_code = rt::kExitFaults;
   // Give the recorder what is still in flight, then stop it.
   if (exit_code != rt::kExitOk) stop_recorder = true;
   recording.join();
@@ -307,6 +381,7 @@ int main(int argc, char** argv) {
   extra["processes"] = processes;
   extra["recorder"] = recorder->stats();
   extra["interrupted"] = exit_code == rt::kExitInterrupted;
+  extra["faults"] = faults;
   extra["complete"] = recorder->rows() == ctx->ticks;
   extra["domain"] = opt.domain;
   extra["system_id"] = opt.system_id;
@@ -330,7 +405,7 @@ int main(int argc, char** argv) {
     rt::print_summary(std::cout, summary, dir, no_plot ? "" : "plot.png", plot_error);
     std::cout << "logs:    " << (dir / "logs").string() << "\n";
   }
-  if (exit_code == rt::kExitOk && recorder->rows() != ctx->ticks) {
+  if ((exit_code == rt::kExitOk || exit_code == rt::kExitFaults) && recorder->rows() != ctx->ticks) {
     log->error("recorded {} of {} ticks", recorder->rows(), ctx->ticks);
     exit_code = rt::kExitFailure;
   }

@@ -110,7 +110,12 @@ Participant::Participant(std::uint32_t domain_id, std::optional<std::string> con
     pp = dds_create_participant(domain_id, nullptr, nullptr);
     logged = capture.text();
   }
-  if (pp < 0) detail::fail(who, "dds_create_participant", pp, logged);
+  if (pp < 0) {
+    // DDS Security plugins put newlines inside their messages ("...: Verify
+    // error: ...\n(code: 127)"): keep the error one line.
+    for (char& c : logged) c = c == '\n' ? ' ' : c;
+    detail::fail(who, "dds_create_participant", pp, logged);
+  }
   node_ = detail::make_node(pp, std::move(domain), nullptr, who);
 }
 

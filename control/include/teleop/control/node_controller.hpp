@@ -7,6 +7,7 @@
 // in the constructor.
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 
 #include "teleop/control/params.hpp"
@@ -57,6 +58,11 @@ class NodeController {
   // command arrived in time). A non-finite value is ignored.
   NodeEstimate observe(double x_k_m, double applied_current_A) noexcept;
 
+  // The same after `elapsed_ticks` ≥ 1 periods since the last observation
+  // (realtime: a lost sensor sample): the difference quotient and the filter
+  // gains use elapsed_ticks·Ts, so a gap does not fake a velocity jump.
+  NodeEstimate observe(double x_k_m, double applied_current_A, std::uint64_t elapsed_ticks) noexcept;
+
   // The current for the acceleration reference a_k (m/s²) using the F̂_dis of
   // the last observe():  I_k = sat((M_n a_k + F̂_dis,k)/K_tn, ±I_max).
   // A non-finite a_k commands zero current. I_k becomes I_{k−1} of the next tick.
@@ -67,11 +73,19 @@ class NodeController {
   double actuate_zero() noexcept;
 
   void reset() noexcept;
+
+  // Starts the observers mid-run (a restarted node): at rest at x with the
+  // drive holding `applied_current_A`, the DOB and RFOB start from the force
+  // that current makes instead of from zero.
+  void start_at(double x_m, double applied_current_A) noexcept;
   const NodeState& state() const noexcept { return state_; }
   const NodeConfig& config() const noexcept { return config_; }
   const NodeEstimate& last_estimate() const noexcept { return last_; }
 
  private:
+  NodeEstimate step_observers(double x_k_m, double dt, double alpha_v, double alpha_d,
+                              double alpha_r) noexcept;
+
   NodeConfig config_;
   double alpha_v_;
   double alpha_d_;

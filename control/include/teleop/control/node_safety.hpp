@@ -61,6 +61,9 @@ class NodeSafety {
 
   NodeMode mode() const noexcept { return mode_; }
   void reset() noexcept;
+  // Starts in HOLD at x (a node joining a running system): the first fresh
+  // commands are blended in over ramp_s.
+  void start_in_hold(double x_m) noexcept;
 
  private:
   double target_accel(NodeMode mode, double a_cmd, const NodeEstimate& e) const noexcept;

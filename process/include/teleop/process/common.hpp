@@ -40,6 +40,11 @@ struct CommonOptions {
   std::uint32_t domain = 0;
   std::string system_id = "default";
   std::string dds_config;  // Cyclone XML file; empty: CYCLONEDDS_URI / defaults
+  // DDS Security: the directory make-pki.sh wrote (empty: security off) and
+  // the identity whose certificate and permissions to use (make_context
+  // sets it to the process name when empty).
+  std::string security_dir;
+  std::string identity;
   std::string log_level = "info";
   double duration_s = 0.0;  // 0: the scenario's duration
   std::string report_path;  // JSON report written at exit
@@ -52,8 +57,8 @@ struct CommonOptions {
 };
 
 // Adds the options every process takes (scenario positional, --mode,
-// --domain, --system-id, --dds-config, --log-level, --duration, --report,
-// --startup-timeout, --stall-timeout, --expect-recorder).
+// --domain, --system-id, --dds-config, --security, --log-level, --duration,
+// --report, --startup-timeout, --stall-timeout, --expect-recorder).
 void add_common_options(CLI::App& app, CommonOptions& options);
 
 // Parses argv with CLI11; returns -1 to go on, or the exit code to return
@@ -95,8 +100,9 @@ struct RejectCounts {
   std::uint64_t unknown_manipulator = 0;
   std::uint64_t stale_or_duplicate = 0;
   std::uint64_t foreign_writer = 0;
+  std::uint64_t implausible = 0;  // finite but beyond what a peer can legitimately send
   std::uint64_t total() const noexcept {
-    return non_finite + unknown_manipulator + stale_or_duplicate + foreign_writer;
+    return non_finite + unknown_manipulator + stale_or_duplicate + foreign_writer + implausible;
   }
   nlohmann::json to_json() const;
 };

@@ -1,6 +1,7 @@
 // Small pieces shared by the executables' mains: stop signals, a terminal
 // progress bar, output-directory preparation and the exit-code convention
-// (0 success, 1 run failure, 2 bad input / usage, 130 interrupted).
+// (0 success, 1 run failure, 2 bad input / usage, 3 completed with faults,
+// 130 interrupted).
 #pragma once
 
 #include <atomic>
@@ -14,6 +15,8 @@ namespace teleop::runtime {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitUsage = 2;
+// The run completed, but a process died on the way (--keep-going / --restart).
+inline constexpr int kExitFaults = 3;
 inline constexpr int kExitInterrupted = 130;
 
 // Installs SIGINT/SIGTERM handlers that set the returned flag (async-signal-safe).

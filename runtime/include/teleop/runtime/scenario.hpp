@@ -63,7 +63,7 @@ struct SafetySpec {
   double ramp_s = 0.05;
   // Re-engaging after HOLD, position functions start from their actual
   // value and return to their reference at this rate (m/s).
-  double reengage_rate_m_per_s = 0.02;
+  double reengage_rate_m_per_s = 0.05;
   // Performance-limit functions, in the nodes (robot space): a virtual wall
   // at each end of the workspace and a velocity limit override the task
   // functions while active; in the coordinator, force functions see their

@@ -20,6 +20,8 @@ namespace teleop::runtime {
 
 control::NodeConfig node_config(const Scenario& scenario, std::size_t manipulator);
 control::NodeSafetyConfig node_safety_config(const Scenario& scenario, std::size_t manipulator);
+// The largest |a| the coordinator can send manipulator i: Σ_j |T⁻¹_ij| limit_j.
+double max_command_accel(const Scenario& scenario, std::size_t manipulator);
 // The coordinator with the scenario's functions and force limit.
 control::FunctionCoordinator make_coordinator(const Scenario& scenario);
 

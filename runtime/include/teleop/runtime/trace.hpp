@@ -7,10 +7,12 @@
 // followed by  a_m,a_s,fdis_m,fdis_s  (acceleration references, DOB estimates),
 // eps_<function>..., then mode_m,mode_s (active / hold / safe) and
 // limit_m,limit_s (bits of the active limit functions: 1 workspace,
-// 2 velocity, 4 current, 8 force).
+// 2 velocity, 4 current, 8 force), act_age_m,act_age_s and cmd_age_m,cmd_age_s
+// (ticks since the applied actuation / the command it used was made).
 // Other scenarios use the manipulator ids as suffixes:
 //   t, x_<id>,v_<id> (each), x_h,x_e,f_op,f_env, fhat_<id>..., i_<id>...,
-//   eps_<function>..., contact, a_<id>..., fdis_<id>..., mode_<id>..., limit_<id>... Absent
+//   eps_<function>..., contact, a_<id>..., fdis_<id>..., mode_<id>..., limit_<id>...,
+//   act_age_<id>..., cmd_age_<id>... Absent
 // operator/environment values are empty fields. Numbers are written in the
 // shortest form that round-trips the double exactly (std::to_chars), so equal
 // runs give equal bytes.
@@ -50,6 +52,10 @@ struct TickRecord {
   bool contact = false;
   std::array<std::uint8_t, kMaxManipulators> mode{};     // control::NodeMode
   std::array<std::uint32_t, kMaxManipulators> limits{};  // control::LimitFlag bits
+  // Realtime staleness, in ticks: of the actuation the plant applied and of
+  // the command the node used for it (0 in lockstep and in process).
+  std::array<std::uint64_t, kMaxManipulators> actuation_age{};
+  std::array<std::uint64_t, kMaxManipulators> command_age{};
   double eps_x = 0.0;  // x_m − x_s as the coordinator saw it (bilateral)
   double eps_f = 0.0;  // fhat_m + fhat_s as the coordinator saw it (bilateral)
 };
