@@ -14,7 +14,7 @@
 
 namespace teleop::process {
 
-int run_coordinator(Context& ctx, std::uint32_t instance) {
+int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   const runtime::Scenario& s = ctx.scenario;
   const std::size_t n = s.manipulators.size();
   const bool lockstep = ctx.options.mode == Mode::lockstep;
@@ -23,7 +23,11 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
 
   Topics topics(ctx);
   transport::Reader<msg::ManipulatorState> state_in(ctx.subscriber, topics.state);
-  transport::Writer<msg::AccelerationCommand> accel_out(ctx.publisher, topics.accel);
+  transport::Qos accel_qos = topics.accel.qos();
+  if (ctx.options.mode == Mode::realtime) {
+    accel_qos.exclusive_ownership(standby ? kStandbyStrength : kPrimaryStrength);
+  }
+  transport::Writer<msg::AccelerationCommand> accel_out(ctx.publisher, topics.accel, accel_qos);
   transport::Writer<msg::FunctionStatus> status_out(ctx.publisher, topics.function_status);
   Peers peers(ctx, Role::coordinator, instance);
 
@@ -50,7 +54,8 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
                                                            : runtime::kExitFailure;
   }
   peers.announce(PeerState::ready);
-  ctx.log->info("function coordinator ready: {} functions over {} manipulators", n, n);
+  ctx.log->info("function coordinator{} ready: {} functions over {} manipulators",
+                standby ? " (hot standby)" : "", n, n);
 
   transport::WaitSet ws;
   ws.attach(state_in.read_condition(), 1);
@@ -62,6 +67,8 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
     std::uint64_t tick = 0;
     double x = 0, v = 0, f = 0;
     std::int64_t sensor_ns = 0;
+    std::int64_t arrived_ns = 0;
+    bool used = false;  // realtime: already part of a computation
   };
   std::array<Latest, control::kMaxManipulators> latest{};
   RejectCounts rejected;
@@ -79,11 +86,10 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
   // Realtime watchdog on the node states: a state older than hold_after_s
   // puts the system in HOLD (commands carry mode 1); when every state is
   // fresh again the functions re-engage without a step.
-  const std::uint64_t hold_ticks = static_cast<std::uint64_t>(
-      std::ceil(s.safety.hold_after_s / s.period_s - 1e-9));
   bool holding = false;
   std::uint64_t hold_episodes = 0;
   bool computed_any = false;
+  bool realtime_done = false;
   const auto compute = [&](std::uint64_t tick) {
     if (!computed_any && tick > 0) {
       // Joining a running system (a restart): take over from where the
@@ -93,16 +99,20 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
     }
     computed_any = true;
     if (!lockstep && s.safety.watchdog) {
-      std::uint64_t worst = 0;
+      // Age by arrival time, not tick difference: sites whose plants tick
+      // with an offset are not stale.
+      const std::int64_t now_ns = monotonic_ns();
+      std::int64_t worst_ns = 0;
       std::size_t who = 0;
       for (std::size_t i = 0; i < n; ++i) {
-        const std::uint64_t age = tick - std::min(tick, latest[i].tick);
-        if (age > worst) {
-          worst = age;
+        const std::int64_t age = now_ns - latest[i].arrived_ns;
+        if (age > worst_ns) {
+          worst_ns = age;
           who = i;
         }
       }
-      const bool stale = worst > hold_ticks;
+      const std::uint64_t worst = static_cast<std::uint64_t>(worst_ns / ctx.period_ns);
+      const bool stale = static_cast<double>(worst_ns) > s.safety.hold_after_s * 1e9;
       if (stale && !holding) {
         holding = true;
         ++hold_episodes;
@@ -124,7 +134,9 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
     for (std::size_t i = 0; i < n; ++i) {
       msg::AccelerationCommand cmd{};
       cmd.manipulator = static_cast<std::uint8_t>(i);
-      cmd.tick = tick;
+      // Each node gets the command for the state it sent (sites may tick
+      // with an offset in realtime; in lockstep all ticks are equal).
+      cmd.tick = lockstep ? tick : latest[i].tick;
       cmd.accel_m_s2 = out.a(static_cast<int>(i));
       cmd.mode = holding ? 1 : 0;
       cmd.limit_flags = out.force_limited ? control::limit_force : 0u;
@@ -153,10 +165,11 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
     }
     next_tick = tick + 1;
     first_arrival = 0;
+    for (std::size_t i = 0; i < n; ++i) latest[i].used = true;
     last_progress = monotonic_ns();
   };
 
-  while (next_tick < ctx.ticks) {
+  while (lockstep ? next_tick < ctx.ticks : !realtime_done) {
     if (transport::ShutdownSignal::requested()) {
       exit_code = runtime::kExitInterrupted;
       break;
@@ -166,11 +179,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
       peers.announce(PeerState::running, next_tick, rejected.total());
       next_beat = now + 100'000'000;
       (void)peers.poll();
-      bool plant_done = false;
-      for (const auto& [k, p] : peers.all()) {
-        if (p.role == Role::plant_sim && p.state == PeerState::done) plant_done = true;
-      }
-      if (plant_done && !lockstep) break;
+      if (!lockstep && peers.all_plants_finished()) break;
     }
     // Before the first tick the plant may still be waiting for a late peer.
     const double stall_s = ctx.options.stall_timeout_s +
@@ -199,34 +208,42 @@ int run_coordinator(Context& ctx, std::uint32_t instance) {
         continue;
       }
       Latest& l = latest[st.manipulator];
-      if (st.tick < next_tick || (l.valid && st.tick <= l.tick) || st.tick >= ctx.ticks) {
+      if ((lockstep && st.tick < next_tick) || (l.valid && st.tick <= l.tick) || st.tick >= ctx.ticks) {
         ++rejected.stale_or_duplicate;
         continue;
       }
-      l = {true, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N, st.sensor_publish_ns};
+      l = {true, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N, st.sensor_publish_ns,
+           monotonic_ns(), false};
       if (!first_arrival) first_arrival = monotonic_ns();
       started = true;
     }
 
-    // Compute when every manipulator has reported the same newest tick.
-    bool all_valid = true;
+    bool all_valid = true, all_new = true, any_new = false;
     std::uint64_t newest = 0, oldest = UINT64_MAX;
     for (std::size_t i = 0; i < n; ++i) {
       all_valid = all_valid && latest[i].valid;
+      all_new = all_new && latest[i].valid && !latest[i].used;
+      any_new = any_new || (latest[i].valid && !latest[i].used);
       newest = std::max(newest, latest[i].tick);
       oldest = std::min(oldest, latest[i].tick);
     }
-    if (!all_valid || newest < next_tick) continue;
-    if (oldest == newest) {
+    if (!all_valid) continue;
+    if (lockstep) {
+      // Exactly the next tick, from every node.
+      if (oldest == newest && newest == next_tick) compute(newest);
+    } else if (all_new) {
       compute(newest);
-    } else if (!lockstep && first_arrival && monotonic_ns() >= first_arrival + gather_ns) {
-      ++stale_steps;
+    } else if (any_new && first_arrival && monotonic_ns() >= first_arrival + gather_ns) {
+      ++stale_steps;  // a node's state did not come within half a period
       compute(newest);
+    }
+    if (!lockstep) {
+      bool all_last = true;
+      for (std::size_t i = 0; i < n; ++i) all_last = all_last && latest[i].tick + 1 >= ctx.ticks;
+      if (all_last) realtime_done = true;
     }
   }
 
-  status_queue.close();
-  (void)status_out.wait_for_acks(std::chrono::seconds(2));
   peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, next_tick,
                  rejected.total());
   if (lockstep) (void)accel_out.wait_for_acks(std::chrono::seconds(2));

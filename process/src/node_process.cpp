@@ -168,12 +168,8 @@ int run_node(Context& ctx, std::size_t manipulator) {
       peers.announce(PeerState::running, ticks_done, rejected.total());
       next_beat = now + 100'000'000;
       (void)peers.poll();
-      // The plant ends the run: in realtime the last samples may be lost.
-      bool plant_done = false;
-      for (const auto& [k, p] : peers.all()) {
-        if (p.role == Role::plant_sim && p.state == PeerState::done) plant_done = true;
-      }
-      if (plant_done && !lockstep) break;
+      // The plants end the run: in realtime the last samples may be lost.
+      if (!lockstep && peers.all_plants_finished()) break;
     }
     // Before the first tick the plant may still be waiting for a late peer.
     const double stall_s = ctx.options.stall_timeout_s +

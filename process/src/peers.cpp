@@ -57,6 +57,16 @@ std::string Peers::poll() {
   return mismatch;
 }
 
+bool Peers::all_plants_finished() const {
+  bool any = false;
+  for (const auto& [key, p] : peers_) {
+    if (p.role != Role::plant_sim) continue;
+    any = true;
+    if (p.alive && p.state != PeerState::done && p.state != PeerState::failed) return false;
+  }
+  return any;
+}
+
 std::size_t Peers::count(Role role, PeerState at_least) const {
   std::size_t n = 0;
   for (const auto& [key, p] : peers_) {

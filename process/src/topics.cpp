@@ -1,5 +1,7 @@
 #include "teleop/process/topics.hpp"
 
+#include <algorithm>
+
 namespace teleop::process {
 
 transport::Qos control_qos(const Context& ctx) {
@@ -14,12 +16,21 @@ transport::Qos control_qos(const Context& ctx) {
 // beyond which write() blocks: back-pressure rather than loss). A keep-last
 // history of N would be kept in full by the writer (N samples of memory per
 // instance) and would overwrite rows the recorder has not read yet.
+transport::Qos command_qos(const Context& ctx) {
+  transport::Qos q = control_qos(ctx);
+  if (ctx.options.mode == Mode::realtime) {
+    q.exclusive_ownership(0);
+    q.liveliness_manual_by_topic(std::chrono::nanoseconds(std::max<std::int64_t>(2 * ctx.period_ns, 1'000'000)));
+  }
+  return q;
+}
+
 transport::Qos recording_qos() { return transport::qos::lockstep(std::chrono::seconds(1)); }
 
 Topics::Topics(Context& ctx)
     : sensor(ctx.participant, control_qos(ctx)),
       state(ctx.participant, control_qos(ctx)),
-      accel(ctx.participant, control_qos(ctx)),
+      accel(ctx.participant, command_qos(ctx)),
       actuation(ctx.participant, control_qos(ctx)),
       function_status(ctx.participant, recording_qos()),
       plant_truth(ctx.participant, recording_qos()) {}

@@ -31,7 +31,8 @@ teleop_integration(fault_coordinator_restart 164)
 teleop_integration(fault_slave_kill 165)
 teleop_integration(fault_stall 166)
 teleop_integration(fault_packet_loss 167)
-set_tests_properties(integration.realtime_default integration.fault_coordinator_kill
+teleop_integration(fault_standby 168)
+set_tests_properties(integration.realtime_default integration.fault_coordinator_kill integration.fault_standby
   integration.fault_coordinator_restart integration.fault_slave_kill integration.fault_stall
   integration.fault_packet_loss PROPERTIES RUN_SERIAL TRUE)
 
@@ -43,5 +44,5 @@ add_test(NAME integration.two_host
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/two_host.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 189)
 set_tests_properties(integration.two_host PROPERTIES LABELS integration TIMEOUT 400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 add_test(NAME integration.security
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/security.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 188)
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/security.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 188 10)
 set_tests_properties(integration.security PROPERTIES LABELS integration TIMEOUT 400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

@@ -80,8 +80,10 @@ elif case == "slave_kill":
     check(gap is not None, "the slave node's death is visible in the trace")
     dead = gap - int(rows[gap]["act_age_s"])
     hold = first(lambda r: r["mode_m"] == "hold", dead)
-    check(hold is not None and hold - dead <= hold_ticks + 3,
-          f"master HOLD {hold - dead} ticks after the slave's last actuation (<= hold_after + 3)")
+    # The coordinator notices (hold_after), its next command carries HOLD,
+    # the master applies it on its next tick: hold_after + 4 periods.
+    check(hold is not None and hold - dead <= hold_ticks + 4,
+          f"master HOLD {hold - dead} ticks after the slave's last actuation (<= hold_after + 4 periods)")
     ramp = round(0.05 / period)  # safety.ramp_s default
     mass = 0.2
     dev = max(abs(f(r, "a_m") - f(r, "fhat_m") / mass) for r in rows[hold + ramp + 1:hold + ramp + 500])
@@ -98,6 +100,15 @@ elif case == "stall":
     p2p = summary["master_motion_p2p_m"]
     err = max(abs(f(r, "eps_x")) for r in tail)
     check(err <= 0.005 * p2p, f"|eps_x| {err * 1e3:.4f} mm from 2 s after resuming (<= 0.5 % of master motion)")
+
+elif case == "standby":
+    at = int(sys.argv[3])  # about the tick at which the primary was killed
+    window = rows[max(0, at - 50):min(len(rows), at + 1000)]
+    held = [r["t"] for r in window if r["mode_m"] != "active" or r["mode_s"] != "active"]
+    check(not held, f"no HOLD in the second after the primary died (ticks {at - 50}..{at + 1000}; held at {held[:3]})")
+    check(summary["position_error_rms_m"] <= 0.005 * summary["master_motion_p2p_m"], "position bar over the run")
+    check(summary["force_error_rms_N"] <= 0.05 * summary["peak_contact_force_N"], "force bar over the run")
+    check(summary["rfob_error_rms_N"] <= 0.05 * summary["peak_contact_force_N"], "RFOB bar over the run")
 
 elif case == "packet_loss":
     base = json.load(open(f"{ref}/summary.json"))

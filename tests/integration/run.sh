@@ -206,6 +206,17 @@ PY
         [ $rc -eq 0 ] || fail "launcher exit $rc, expected 0 (nothing died)"
         python3 "$check" stall "$work/run"
         ;;
+      fault_standby)
+        # A hot-standby coordinator takes over: control continues, no HOLD.
+        "$launch" "$scen/default.yaml" --out "$work/run" --duration 10 --domain "$domain" --mode realtime --no-plot -q --keep-going --standby-coordinator &
+        pl=$!
+        wait_run_time 5.0 || fail "the run did not start"
+        at=$(($(wc -l < "$work/run/trace.csv") - 1))
+        kill -KILL "$(pgrep -f "function_coordinator.*--domain $domain .*--expect-recorder" | head -n1)"
+        set +e; wait $pl; rc=$?; set -e
+        [ $rc -eq 3 ] || fail "launcher exit $rc, expected 3 (completed with faults)"
+        python3 "$check" standby "$work/run" "$at"
+        ;;
       fault_packet_loss)
         "$launch" "$scen/default.yaml" --out "$work/base" --duration 10 --domain "$domain" --mode realtime --no-plot -q
         "$launch" "$scen/default.yaml" --out "$work/run" --duration 10 --domain "$domain" --mode realtime --no-plot -q --xmit-lossiness 50

@@ -47,7 +47,7 @@ struct Planned {
 
 // plant_sim, one node per manipulator (master_node / slave_node by role,
 // named <program>.<id> when the role is not unique), function_coordinator.
-std::vector<Planned> plan_processes(const rt::Scenario& s) {
+std::vector<Planned> plan_processes(const rt::Scenario& s, bool standby) {
   std::vector<Planned> plan{{"plant_sim", "plant_sim", {}}};
   std::size_t masters = 0;
   for (const auto& m : s.manipulators) masters += m.role == rt::Role::master ? 1 : 0;
@@ -59,6 +59,7 @@ std::vector<Planned> plan_processes(const rt::Scenario& s) {
     plan.push_back({unique ? program : program + "." + m.id, program, {"--manipulator", m.id}});
   }
   plan.push_back({"function_coordinator", "function_coordinator", {}});
+  if (standby) plan.push_back({"function_coordinator.standby", "function_coordinator", {"--standby"}});
   return plan;
 }
 
@@ -104,6 +105,7 @@ int main(int argc, char** argv) {
   int start_delay_ms = 0;
   bool force = false, no_plot = false, quiet = false, keep_going = false, restart = false;
   int restart_delay_ms = 500;
+  bool standby = false;
   int xmit_lossiness = 0;
   app.add_option("scenario", opt.scenario_path, "scenario file (YAML)")->required();
   app.add_option("--out,-o", out_dir, "output directory for the run")->required();
@@ -122,6 +124,10 @@ int main(int argc, char** argv) {
       ->default_val("info");
   app.add_option("--startup-timeout", opt.startup_timeout_s, "seconds to wait for discovery")
       ->default_val(30.0);
+  app.add_option("--security", opt.security_dir,
+                 "DDS Security: the directory make-pki.sh wrote (docs/deploy.md); every process "
+                 "and the recorder use their identity from it")
+      ->check(CLI::ExistingDirectory);
   app.add_option("--bin-dir", bin_dir, "where the process executables are");
   app.add_option("--start-order", order,
                  "comma-separated order in which to start the processes (every one of "
@@ -130,6 +136,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 60000));
   app.add_flag("--keep-going", keep_going,
                "when a node or coordinator dies, keep the others running (they HOLD, then SAFE)");
+  app.add_flag("--standby-coordinator", standby,
+               "realtime: also start a hot-standby function_coordinator that takes over when the "
+               "primary dies");
   app.add_flag("--restart", restart, "restart a node or coordinator that died (implies --keep-going)");
   app.add_option("--restart-delay-ms", restart_delay_ms, "delay before a restart")
       ->check(CLI::Range(0, 60000));
@@ -156,7 +165,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "teleop_launch: %s\n", e.what());
     return rt::kExitUsage;
   }
-  std::vector<Planned> plan = plan_processes(scenario);
+  if (standby && opt.mode != tp::Mode::realtime) {
+    std::fprintf(stderr, "teleop_launch: --standby-coordinator needs --mode realtime\n");
+    return rt::kExitUsage;
+  }
+  std::vector<Planned> plan = plan_processes(scenario, standby);
   if (order == "shuffle") {
     std::mt19937 rng(static_cast<unsigned>(std::random_device{}()));
     std::shuffle(plan.begin(), plan.end(), rng);
@@ -221,7 +234,9 @@ int main(int argc, char** argv) {
   try {
     auto rec_log = spdlog::stderr_color_mt("recorder");
     rec_log->set_level(spdlog::level::warn);
-    ctx = std::make_unique<tp::Context>(opt, scenario, rec_log);
+    tp::CommonOptions rec_opt = opt;
+    rec_opt.identity = "recorder";  // the recorder's certificate; children use their own names
+    ctx = std::make_unique<tp::Context>(rec_opt, scenario, rec_log);
     recorder = std::make_unique<tp::Recorder>(*ctx, dir / "trace.csv");
   } catch (const std::exception& e) {
     log->error("{}", e.what());
@@ -250,6 +265,10 @@ int main(int argc, char** argv) {
       spec.args.push_back(fmt::format("{}", opt.duration_s));
     }
     if (name == "plant_sim" || name == "function_coordinator") spec.args.push_back("--expect-recorder");
+    if (!opt.security_dir.empty()) {
+      spec.args.push_back("--security");
+      spec.args.push_back(fs::absolute(opt.security_dir).string());
+    }
     spec.log_file = dir / "logs" / (name + ".log");
     spec.start_delay = std::chrono::milliseconds(i == 0 ? 0 : start_delay_ms);
     index_of[i] = sup.add(spec);

@@ -41,6 +41,14 @@ Qos& Qos::keep_last(std::int32_t depth) {
   return *this;
 }
 
+Qos& Qos::liveliness_manual_by_topic(std::chrono::nanoseconds lease) {
+  if (lease.count() <= 0) {
+    detail::fail("Qos", "liveliness_manual_by_topic", DDS_RETCODE_BAD_PARAMETER, "lease must be > 0");
+  }
+  dds_qset_liveliness(qos_, DDS_LIVELINESS_MANUAL_BY_TOPIC, detail::to_dds_duration(lease));
+  return *this;
+}
+
 Qos& Qos::max_blocking(std::chrono::nanoseconds max_blocking_time) {
   dds_reliability_kind_t kind = DDS_RELIABILITY_RELIABLE;
   dds_duration_t ignored = 0;

@@ -41,6 +41,10 @@ class Peers {
   // Count of distinct peers (not us) of this role in at least `state`.
   std::size_t count(Role role, PeerState at_least) const;
 
+  // True once every plant_sim seen has ended (done, failed or gone) — with
+  // one plant per site, the run is over only when all sites are.
+  bool all_plants_finished() const;
+
   const std::map<std::pair<std::uint8_t, std::uint32_t>, PeerInfo>& all() const { return peers_; }
   transport::ReadCondition read_condition() const { return reader_.read_condition(); }
 

@@ -22,7 +22,9 @@ std::size_t select_manipulator(const runtime::Scenario& s, const std::string& id
                                runtime::Role role);
 
 // The function coordinator: T, per-function controllers, back-transform.
-int run_coordinator(Context& ctx, std::uint32_t instance);
+// A standby coordinator runs hot with a lower ownership strength: the nodes
+// get its commands only while the primary is silent (realtime mode).
+int run_coordinator(Context& ctx, std::uint32_t instance, bool standby = false);
 
 // The plant simulator for a subset of the manipulators (scenario indices);
 // owns simulated time in lockstep and the period clock in realtime.

@@ -20,6 +20,14 @@ struct Topics {
 
 // Control streams: lockstep → reliable keep-all; realtime → best-effort keep-last-1.
 transport::Qos control_qos(const Context& ctx);
+// Acceleration commands: in realtime additionally EXCLUSIVE ownership with a
+// liveliness lease of two periods (at least 1 ms), so that a hot-standby
+// coordinator's commands reach the nodes as soon as the primary falls
+// silent; only the strongest live coordinator's commands are delivered.
+transport::Qos command_qos(const Context& ctx);
+// Ownership strength of a coordinator writer.
+inline constexpr std::int32_t kPrimaryStrength = 100;
+inline constexpr std::int32_t kStandbyStrength = 50;
 transport::Qos recording_qos();
 
 }  // namespace teleop::process

@@ -36,6 +36,11 @@ class Qos {
   Qos& exclusive_ownership(std::int32_t strength);
   /// KEEP_LAST with this depth (> 0).
   Qos& keep_last(std::int32_t depth);
+  /// MANUAL_BY_TOPIC liveliness with this lease: every write() renews it; a
+  /// writer silent for longer is NOT_ALIVE at its readers (with exclusive
+  /// ownership, the next strongest writer takes over). Readers must request
+  /// a lease at least this long (request-vs-offered).
+  Qos& liveliness_manual_by_topic(std::chrono::nanoseconds lease);
   /// Reliable writers block in write() at most this long when their history
   /// is full, then write() returns DDS_RETCODE_TIMEOUT.
   Qos& max_blocking(std::chrono::nanoseconds max_blocking_time);

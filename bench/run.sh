@@ -1,0 +1,273 @@
+#!/usr/bin/env bash
+# bench/run.sh BUILD_DIR [--quick] [--out FILE] [--keep] [--domain-base N]
+#
+# The benchmark suite of docs/performance.md (normally started by
+# `./teleop bench [--quick]`):
+#   1. in-process: teleop_bench (Google Benchmark: node, coordinator and plant
+#      steps, coordinator scaling, the loop without trace) and teleop_sim on
+#      default.yaml (the whole run with trace.csv);
+#   2. ddsperf ping/pong on loopback, lockstep teleop_launch runs of
+#      default.yaml, ddsperf again; then (full run) lockstep with every
+#      process on CPU 0, ddsperf in waitset mode and pinned to one and to two
+#      vCPUs, and a lockstep run under `perf stat --per-thread`;
+#   3. realtime runs at 1, 2, 5 and 10 kHz;
+#   4. lockstep runs of generated n = 2, 3, 4, 8 scenarios;
+#   5. a realtime run at 1 kHz for the peak RSS of every process.
+# Writes bench/results/latest.json (a full run, about 5 min) or
+# BUILD_DIR/bench/quick.json (--quick, about 45 s: seconds-long runs for CI,
+# no targets judged), then prints the table. Targets are reported, never
+# enforced: the exit status is 1 only when a measurement could not be taken
+# or a benchmarked step allocated (the step outputs are kept and named), 2 on
+# bad arguments. DDS domains N..N+12 are used (--domain-base, default 200).
+#
+# Environment: TELEOP_BENCH_EXE overrides BUILD_DIR/bench/teleop_bench.
+set -uo pipefail
+
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+ROOT="$(dirname "$HERE")"
+TOOL="$HERE/benchtool.py"
+
+usage() {
+  sed -n '2,2p' "${BASH_SOURCE[0]}" | sed 's/^# /usage: /' >&2
+  exit 2
+}
+
+[ $# -ge 1 ] || usage
+case "$1" in -h|--help) set -- . --help ;; esac
+BUILD="$(cd "$1" 2>/dev/null && pwd)" || { echo "bench: no build directory '$1'" >&2; exit 2; }
+shift
+QUICK=0
+OUT=""
+KEEP=0
+DOMAIN_BASE=200
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) QUICK=1 ;;
+    --out) [ $# -ge 2 ] || usage; OUT="$2"; shift ;;
+    --keep) KEEP=1 ;;
+    --domain-base) [ $# -ge 2 ] || usage; DOMAIN_BASE="$2"; shift ;;
+    -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "${BASH_SOURCE[0]}"; exit 0 ;;
+    *) echo "bench: unknown argument '$1'" >&2; usage ;;
+  esac
+  shift
+done
+case "$DOMAIN_BASE" in ''|*[!0-9]*) echo "bench: --domain-base needs a number" >&2; exit 2 ;; esac
+if [ "$DOMAIN_BASE" -gt 217 ]; then echo "bench: --domain-base must be <= 217 (13 domains used, max 230)" >&2; exit 2; fi
+
+BENCH_EXE="${TELEOP_BENCH_EXE:-$BUILD/bench/teleop_bench}"
+SIM="$BUILD/tools/teleop_sim/teleop_sim"
+LAUNCH="$BUILD/tools/teleop_launch/teleop_launch"
+DEFAULT="$ROOT/scenarios/default.yaml"
+DDS_URI="file://$ROOT/deploy/cyclonedds/loopback.xml"
+for exe in "$BENCH_EXE" "$SIM" "$LAUNCH"; do
+  [ -x "$exe" ] || { echo "bench: missing $exe (build first: ./teleop build)" >&2; exit 1; }
+done
+command -v ddsperf >/dev/null || { echo "bench: ddsperf not found (package cyclonedds-tools)" >&2; exit 1; }
+command -v python3 >/dev/null || { echo "bench: python3 not found" >&2; exit 1; }
+
+if [ "$QUICK" = 1 ]; then
+  GB_ARGS=(--benchmark_min_time=0.05)
+  SIM_RUNS=1; SIM_ARGS=(--duration 10)
+  DDSPERF_S=3; EXTRA_DDSPERF_S=0; LOCKSTEP_RUNS=1; SCALE_RUNS=1; PROFILE=0
+  LOCKSTEP_S=3; RT_S=3; SCALE_S=1; MEMORY_S=10
+  [ -n "$OUT" ] || OUT="$BUILD/bench/quick.json"
+else
+  GB_ARGS=(--benchmark_min_time=0.3 --benchmark_repetitions=3 --benchmark_report_aggregates_only=true)
+  SIM_RUNS=3; SIM_ARGS=()
+  DDSPERF_S=10; EXTRA_DDSPERF_S=5; LOCKSTEP_RUNS=3; SCALE_RUNS=3; PROFILE=1
+  LOCKSTEP_S=10; RT_S=20; SCALE_S=5; MEMORY_S=60
+  [ -n "$OUT" ] || OUT="$HERE/results/latest.json"
+fi
+
+WORK="$(mktemp -d "${TMPDIR:-/tmp}/teleop-bench.XXXXXX")"
+PONG_PID=""
+FAILED=0
+cleanup() {
+  if [ -n "$PONG_PID" ]; then kill "$PONG_PID" 2>/dev/null; wait "$PONG_PID" 2>/dev/null; fi
+  if [ "$KEEP" = 1 ] || [ "$FAILED" != 0 ]; then
+    echo "bench: step outputs kept in $WORK" >&2
+  else
+    rm -rf "$WORK"
+  fi
+}
+trap cleanup EXIT
+trap 'echo "bench: interrupted" >&2; exit 130' INT TERM
+
+START=$SECONDS
+log() { printf 'bench: [%4ds] %s\n' "$((SECONDS - START))" "$*" >&2; }
+# record STEP RC LOG: notes a failed step.
+record() {
+  if [ "$2" != 0 ]; then
+    FAILED=1
+    echo "$1: exit status $2, see $3" >>"$WORK/failures.txt"
+    log "  FAILED ($1, exit $2): $(tail -n 3 "$3" 2>/dev/null | tr '\n' ' ' | cut -c1-300)"
+  fi
+}
+
+# ddsperf_pair NAME DOMAIN SECONDS [waitset|-] [PONG_CPU PING_CPU]: ping/pong
+# on loopback (listener-triggered unless waitset; pinned to CPUs if given),
+# the ping's output in $WORK/NAME.txt.
+ddsperf_pair() {
+  local name="$1" domain="$2" secs="$3" trig="${4:--}" pin_pong=() pin_ping=()
+  [ "$trig" = - ] && trig=""
+  if [ $# -ge 6 ]; then pin_pong=(taskset -c "$5"); pin_ping=(taskset -c "$6"); fi
+  CYCLONEDDS_URI="$DDS_URI" "${pin_pong[@]}" ddsperf -i "$domain" -D "$((secs + 10))" pong $trig \
+    >"$WORK/$name.pong.txt" 2>&1 &
+  PONG_PID=$!
+  sleep 0.5
+  CYCLONEDDS_URI="$DDS_URI" timeout "$((secs + 30))" "${pin_ping[@]}" ddsperf -i "$domain" -D "$secs" \
+    ping $trig >"$WORK/$name.txt" 2>&1
+  local rc=$?
+  kill "$PONG_PID" 2>/dev/null; wait "$PONG_PID" 2>/dev/null; PONG_PID=""
+  if [ "$rc" = 0 ] && [ "$(python3 "$TOOL" ddsperf "$WORK/$name.txt")" = null ]; then rc=3; fi
+  record "$name" "$rc" "$WORK/$name.txt"
+}
+
+# launch NAME SCENARIO DOMAIN SECONDS [teleop_launch args]: one distributed
+# run into $WORK/NAME (under "${LAUNCH_PREFIX[@]}", e.g. taskset).
+LAUNCH_PREFIX=()
+launch() {
+  local name="$1" scenario="$2" domain="$3" secs="$4"
+  shift 4
+  timeout --kill-after=10 "$(python3 -c "print(int($secs * 4 + 90))")" \
+    "${LAUNCH_PREFIX[@]}" "$LAUNCH" "$scenario" --out "$WORK/$name" --duration "$secs" --no-plot -q \
+    --domain "$domain" "$@" >"$WORK/$name.log" 2>&1
+  local rc=$?
+  # A realtime run that could not keep up (exit 1 with a summary: ticks
+  # lost, nodes gone SAFE) is still a measurement: noted, not a failure.
+  if [ "$rc" = 1 ] && [[ " $* " == *" realtime "* ]] && [ -n "$(python3 "$TOOL" json-get "$WORK/$name/summary.json" deadline_miss_fraction)" ]; then
+    echo "$name: teleop_launch exit 1 ($(tail -n 1 "$WORK/$name.log" | cut -c1-200))" >>"$WORK/notes.txt"
+    log "  note: $(tail -n 1 "$WORK/$name.log" | cut -c1-200)"
+    return
+  fi
+  record "$name" "$rc" "$WORK/$name.log"
+}
+
+# profile_lockstep DOMAIN: a lockstep run of default.yaml with `perf stat
+# --per-thread` over a window of ticks (CPU time, context switches, syscalls,
+# wake-ups per thread), into $WORK/profile. Skipped without perf.
+profile_lockstep() {
+  local dir="$WORK/profile" pids r0 r1 lpid
+  if ! perf stat -e raw_syscalls:sys_enter,sched:sched_wakeup true >/dev/null 2>&1; then
+    log "  perf (with tracepoints) not usable here: skipped"
+    return
+  fi
+  mkdir -p "$dir"
+  timeout --kill-after=10 120 "$LAUNCH" "$DEFAULT" --out "$dir/run" --duration 30 --no-plot -q \
+    --domain "$1" >"$dir/run.log" 2>&1 &
+  lpid=$!
+  for _ in $(seq 1 300); do
+    [ -f "$dir/run/trace.csv" ] && [ "$(wc -l <"$dir/run/trace.csv")" -gt 2000 ] && break
+    sleep 0.1
+  done
+  # timeout's child is the launcher; its children are the processes.
+  local launcher
+  launcher="$(pgrep -P "$lpid" -x teleop_launch | head -n 1)"
+  pids="$(pgrep -P "$launcher" | paste -sd, -)"
+  if [ -z "$launcher" ] || [ -z "$pids" ]; then
+    wait "$lpid"; record profile 3 "$dir/run.log"; return
+  fi
+  pids="$pids,$launcher"
+  : >"$dir/threads.txt"
+  for p in ${pids//,/ }; do
+    for t in /proc/"$p"/task/*; do
+      echo "$p $(cat /proc/"$p"/comm 2>/dev/null) ${t##*/} $(cat "$t"/comm 2>/dev/null)" >>"$dir/threads.txt"
+    done
+  done
+  r0="$(wc -l <"$dir/run/trace.csv")"
+  perf stat --per-thread -x, -e task-clock,context-switches,cpu-migrations,raw_syscalls:sys_enter,sched:sched_wakeup \
+    -p "$pids" -o "$dir/perfstat.csv" -- sleep 4 >/dev/null 2>&1
+  r1="$(wc -l <"$dir/run/trace.csv")"
+  echo "$((r1 - r0))" >"$dir/window_ticks.txt"
+  wait "$lpid"
+  record profile "$?" "$dir/run.log"
+}
+
+python3 "$TOOL" meta "$WORK/meta.json" "build_dir=\"$BUILD\"" \
+  "commit=\"$(git -C "$ROOT" rev-parse HEAD 2>/dev/null || echo unknown)\"" \
+  "ddsperf_s=$DDSPERF_S" "lockstep_s=$LOCKSTEP_S" "realtime_s=$RT_S" "scaling_s=$SCALE_S" \
+  "memory_s=$MEMORY_S" "domain_base=$DOMAIN_BASE" || exit 1
+mkdir -p "$WORK/scenarios"
+
+# 1. in-process -------------------------------------------------------------
+log "teleop_bench (Google Benchmark)"
+"$BENCH_EXE" "${GB_ARGS[@]}" --benchmark_out="$WORK/gbench.json" --benchmark_out_format=json \
+  >"$WORK/gbench.log" 2>&1
+record teleop_bench "$?" "$WORK/gbench.log"
+for i in $(seq 0 $((SIM_RUNS - 1))); do
+  log "teleop_sim default.yaml (run $((i + 1)) of $SIM_RUNS)"
+  # /usr/bin/time's "user sys" seconds give the CPU rate next to the wall-clock one.
+  if [ -x /usr/bin/time ]; then
+    /usr/bin/time -f '%U %S' -o "$WORK/sim$i.time" \
+      "$SIM" "$DEFAULT" --out "$WORK/sim$i" --no-plot -q "${SIM_ARGS[@]}" >"$WORK/sim$i.log" 2>&1
+  else
+    "$SIM" "$DEFAULT" --out "$WORK/sim$i" --no-plot -q "${SIM_ARGS[@]}" >"$WORK/sim$i.log" 2>&1
+  fi
+  record "sim$i" "$?" "$WORK/sim$i.log"
+done
+
+# 2. lockstep against the DDS limit, measured side by side ------------------
+log "ddsperf ping/pong, ${DDSPERF_S} s (before)"
+ddsperf_pair ddsperf_before "$DOMAIN_BASE" "$DDSPERF_S"
+for i in $(seq 0 $((LOCKSTEP_RUNS - 1))); do
+  log "lockstep default.yaml, ${LOCKSTEP_S} s simulated (run $((i + 1)) of $LOCKSTEP_RUNS)"
+  launch "lockstep$i" "$DEFAULT" "$((DOMAIN_BASE + 3))" "$LOCKSTEP_S"
+done
+log "ddsperf ping/pong, ${DDSPERF_S} s (after)"
+ddsperf_pair ddsperf_after "$((DOMAIN_BASE + 1))" "$DDSPERF_S"
+log "lockstep default.yaml with every process on CPU 0, ${LOCKSTEP_S} s simulated"
+LAUNCH_PREFIX=(taskset -c 0)
+launch lockstep_one_cpu "$DEFAULT" "$((DOMAIN_BASE + 2))" "$LOCKSTEP_S"
+LAUNCH_PREFIX=()
+if [ "$EXTRA_DDSPERF_S" -gt 0 ]; then
+  log "ddsperf ping/pong with waitsets, ${EXTRA_DDSPERF_S} s"
+  ddsperf_pair ddsperf_waitset "$((DOMAIN_BASE + 2))" "$EXTRA_DDSPERF_S" waitset
+  log "ddsperf ping/pong pinned to one vCPU, then to two, ${EXTRA_DDSPERF_S} s each"
+  ddsperf_pair ddsperf_same_cpu "$((DOMAIN_BASE + 2))" "$EXTRA_DDSPERF_S" - 0 0
+  ddsperf_pair ddsperf_cross_cpu "$((DOMAIN_BASE + 2))" "$EXTRA_DDSPERF_S" - 0 1
+fi
+if [ "$PROFILE" = 1 ]; then
+  log "lockstep default.yaml under perf stat (per-tick costs)"
+  profile_lockstep "$((DOMAIN_BASE + 3))"
+fi
+
+# 3. realtime at 1, 2, 5, 10 kHz -----------------------------------------------
+d=$((DOMAIN_BASE + 4))
+for rate in 1000 2000 5000 10000; do
+  sub=()
+  [ "$rate" = 10000 ] && sub=(--substeps 2)
+  sc="$WORK/scenarios/default_${rate}hz.yaml"
+  python3 "$TOOL" rate-scenario "$DEFAULT" "$sc" "$rate" "$RT_S" "${sub[@]}" || { record "rt_$rate" 2 "$sc"; continue; }
+  log "realtime ${rate} Hz, ${RT_S} s"
+  launch "rt_$rate" "$sc" "$d" "$RT_S" --mode realtime
+  d=$((d + 1))
+done
+
+# 4. scaling in n (lockstep) -------------------------------------------------
+d=$((DOMAIN_BASE + 8))
+for n in 2 3 4 8; do
+  sc="$WORK/scenarios/scaling_n$n.yaml"
+  python3 "$TOOL" scaling-scenario "$n" "$sc" "$SCALE_S" || { record "scale_$n" 2 "$sc"; continue; }
+  for i in $(seq 0 $((SCALE_RUNS - 1))); do
+    log "lockstep n=$n ($((n + 2)) processes), ${SCALE_S} s simulated (run $((i + 1)) of $SCALE_RUNS)"
+    launch "scale_${n}_$i" "$sc" "$d" "$SCALE_S"
+  done
+  d=$((d + 1))
+done
+
+# 5. memory: realtime 1 kHz ----------------------------------------------------
+log "realtime 1 kHz default.yaml, ${MEMORY_S} s (peak RSS)"
+launch memory "$DEFAULT" "$((DOMAIN_BASE + 12))" "$MEMORY_S" --mode realtime
+
+# results ------------------------------------------------------------------------
+log "done; writing $OUT"
+echo
+qflag=()
+[ "$QUICK" = 1 ] && qflag=(--quick)
+python3 "$TOOL" assemble "$WORK" "$OUT" "${qflag[@]}" || FAILED=1
+if [ -s "$WORK/failures.txt" ]; then
+  echo
+  echo "bench: some measurements failed:" >&2
+  sed 's/^/  /' "$WORK/failures.txt" >&2
+fi
+exit "$FAILED"
