@@ -32,7 +32,9 @@ teleop_integration(fault_slave_kill 165)
 teleop_integration(fault_stall 166)
 teleop_integration(fault_packet_loss 167)
 teleop_integration(fault_standby 168)
+teleop_integration(fault_impersonator 169)
 set_tests_properties(integration.realtime_default integration.fault_coordinator_kill integration.fault_standby
+  integration.fault_impersonator
   integration.fault_coordinator_restart integration.fault_slave_kill integration.fault_stall
   integration.fault_packet_loss PROPERTIES RUN_SERIAL TRUE)
 

@@ -3,6 +3,7 @@
 // non-finite values, unknown manipulator ids, ticks beyond the run — on
 // the sensor, command and actuation topics, for a given time.
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -16,8 +17,16 @@ int main(int argc, char** argv) {
   CLI::App app{"Publishes invalid samples into a running system (test tool)."};
   teleop::process::CommonOptions opt;
   double seconds = 3.0;
+  bool impersonate = false;
+  int strength = -1;
+  bool absurd_only = false;
   teleop::process::add_common_options(app, opt);
   app.add_option("--for", seconds, "how long to publish (s)");
+  app.add_flag("--impersonate", impersonate,
+               "realtime: follow the run's ticks and publish commands for the current tick under "
+               "the coordinator's id, absurd (1e9 m/s^2) and plausible-but-wrong (±5 m/s^2)");
+  app.add_option("--strength", strength, "ownership strength of the impersonating writer");
+  app.add_flag("--absurd-only", absurd_only, "impersonate with absurd values only");
   if (const int rc = teleop::process::parse_command_line(app, argc, argv); rc >= 0) return rc;
   int rc = 0;
   auto ctx = teleop::process::make_context(opt, "inject_bad_samples", rc);
@@ -26,6 +35,39 @@ int main(int argc, char** argv) {
   teleop::transport::Writer<teleop::msg::SensorSample> sensor(ctx->publisher, topics.sensor);
   teleop::transport::Writer<teleop::msg::AccelerationCommand> accel(ctx->publisher, topics.accel);
   teleop::transport::Writer<teleop::msg::ActuationCommand> actuation(ctx->publisher, topics.actuation);
+  if (impersonate) {
+    teleop::transport::Reader<teleop::msg::SensorSample> sensors(ctx->subscriber, topics.sensor);
+    teleop::transport::Writer<teleop::msg::AccelerationCommand> strong(
+        ctx->publisher, topics.accel,
+        strength >= 0 ? teleop::transport::qos::exclusive_ownership(topics.accel.qos(), strength)
+                      : topics.accel.qos());
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    std::uint64_t sent = 0, tick = 0;
+    teleop::msg::SensorSample s{};
+    teleop::transport::SampleInfo info;
+    while (std::chrono::steady_clock::now() < until) {
+      while (sensors.take(s, info) > 0) {
+        if (info.valid_data) tick = std::max<std::uint64_t>(tick, s.tick);
+      }
+      for (std::uint8_t m = 0; m < 2; ++m) {
+        teleop::msg::AccelerationCommand a{};
+        a.manipulator = m;
+        a.tick = tick;
+        a.coordinator_id = 1;  // the primary coordinator's id
+        a.accel_m_s2 = (sent % 2) ? 1e9 : -1e9;
+        (void)strong.write(a);
+        ++sent;
+        if (!absurd_only) {
+          a.accel_m_s2 = (sent % 2) ? 5.0 : -5.0;
+          (void)strong.write(a);
+          ++sent;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(300));
+    }
+    ctx->log->info("published {} impersonating commands", sent);
+    return 0;
+  }
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);

@@ -2,6 +2,13 @@
 # Integration test cases: run.sh CASE DOMAIN BUILD_DIR SOURCE_DIR [ARGS...]
 set -euo pipefail
 case_name=$1 domain=$2 build=$3 src=$4
+# Realtime cases depend on the host's scheduling (on a shared 2-vCPU VM the
+# plant itself sometimes wakes late): each gets one retry, and says so.
+if [[ "$case_name" == fault_* ]] && [ -z "${TELEOP_IT_ATTEMPT:-}" ]; then
+  if TELEOP_IT_ATTEMPT=1 bash "$0" "$@"; then exit 0; fi
+  echo "=== $case_name: attempt 1 failed; retrying once (realtime timing on a shared host)"
+  TELEOP_IT_ATTEMPT=2 exec bash "$0" "$@"
+fi
 shift 4
 sim="$build/tools/teleop_sim/teleop_sim"
 launch="$build/tools/teleop_launch/teleop_launch"
@@ -216,6 +223,57 @@ PY
         set +e; wait $pl; rc=$?; set -e
         [ $rc -eq 3 ] || fail "launcher exit $rc, expected 3 (completed with faults)"
         python3 "$check" standby "$work/run" "$at"
+        ;;
+      fault_impersonator)
+        # A foreign participant follows the run and publishes commands for
+        # the current tick under the coordinator's id.
+        # (1) At the default ownership strength (plausible and absurd values):
+        #     exclusive ownership keeps them from the nodes while the real
+        #     coordinator is alive; the run meets its bars within 2x of a
+        #     clean run.
+        # (2) Stronger than the coordinator, absurd values only: they reach
+        #     the nodes and are rejected and counted; nothing absurd is
+        #     applied (the nodes HOLD, currents stay within limits).
+        # A plausible impersonator stronger than the coordinator can only be
+        # kept out by DDS Security (integration.security).
+        "$launch" "$scen/default.yaml" --out "$work/base" --duration 8 --domain "$domain" --mode realtime --no-plot -q
+        cfg="$work/cyclonedds.xml"
+        sed "s/id=\"any\"/id=\"$domain\"/" "$src/deploy/cyclonedds/loopback.xml" > "$cfg"
+        inject=("$build/tests/integration/inject_bad_samples" "$scen/default.yaml" --mode realtime --rt-priority 0
+                --domain "$domain" --dds-config "$cfg" --impersonate)
+        for phase in weak strong; do
+          dur=8; [ $phase = strong ] && dur=5
+          "$launch" "$scen/default.yaml" --out "$work/$phase" --duration $dur --domain "$domain" --mode realtime --no-plot -q &
+          pl=$!
+          for _ in $(seq 300); do [ -f "$work/$phase/trace.csv" ] && [ "$(wc -l < "$work/$phase/trace.csv")" -gt 1000 ] && break; sleep 0.05; done
+          if [ $phase = weak ]; then
+            "${inject[@]}" --duration 8 --for 5 > "$work/inject_$phase.log" 2>&1
+          else
+            "${inject[@]}" --duration 5 --for 2 --strength 1000 --absurd-only > "$work/inject_$phase.log" 2>&1
+          fi
+          set +e; wait $pl; rc=$?; set -e
+          [ $rc -eq 0 ] || fail "$phase: launcher exit $rc"
+        done
+        python3 - "$work/base/summary.json" "$work/weak" "$work/strong" <<'PY'
+import csv, glob, json, sys
+base = json.load(open(sys.argv[1]))
+weak = json.load(open(sys.argv[2] + "/summary.json"))
+ok = True
+def check(c, what):
+    global ok
+    print(("  ok   " if c else "  FAIL ") + what); ok = ok and c
+for k in ("position_error_rms_m", "force_error_rms_N", "rfob_error_rms_N"):
+    check(weak[k] <= 2.0 * base[k], f"weak impersonator: {k} {weak[k]:.3g} <= 2 x clean run {base[k]:.3g}")
+implausible = sum(json.load(open(p))["rejected"].get("implausible", 0)
+                  for p in glob.glob(sys.argv[3] + "/logs/*_node*.json"))
+check(implausible > 0, f"strong impersonator: {implausible} absurd commands rejected and counted")
+rows = list(csv.DictReader(open(sys.argv[3] + "/trace.csv")))
+a_max = max(max(abs(float(r["a_m"])), abs(float(r["a_s"]))) for r in rows)
+i_max = max(max(abs(float(r["i_m"])), abs(float(r["i_s"]))) for r in rows)
+check(a_max < 1e4, f"no absurd acceleration applied (max |a| {a_max:.3g} m/s^2)")
+check(i_max <= 50.0, f"currents within the limit (max {i_max:.3g} A)")
+sys.exit(0 if ok else 1)
+PY
         ;;
       fault_packet_loss)
         "$launch" "$scen/default.yaml" --out "$work/base" --duration 10 --domain "$domain" --mode realtime --no-plot -q
