@@ -160,16 +160,10 @@ std::unique_ptr<Context> make_context(const CommonOptions& options,
       log->warn("cannot use SCHED_FIFO priority {} ({}): running with normal scheduling",
                 options.rt_priority, std::strerror(errno));
     } else {
-      // Locked memory counts in full: give the threads DDS is about to start
-      // 256 KiB stacks instead of the 8 MiB default, so locking stays cheap.
+      // Locked memory counts in full; the threads' stacks were made small
+      // at start-up (process_main).
       // One malloc arena: per-thread arenas would be locked in full too.
       mallopt(M_ARENA_MAX, 1);
-      pthread_attr_t attr;
-      if (pthread_getattr_default_np(&attr) == 0) {
-        pthread_attr_setstacksize(&attr, 256u << 10);
-        pthread_setattr_default_np(&attr);
-        pthread_attr_destroy(&attr);
-      }
       if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
         log->warn("cannot lock memory ({}): page faults may delay ticks", std::strerror(errno));
       }
@@ -252,6 +246,15 @@ int process_main(int argc, char** argv, const std::string& name, const std::stri
   add_common_options(app, options);
   if (add_options) add_options(app);
   if (const int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
+  // 256 KiB stacks for every thread started from here on (the shutdown
+  // watcher, DDS's threads) instead of the 8 MiB default: in realtime mode
+  // memory is locked, and locked stacks count in full.
+  pthread_attr_t attr;
+  if (pthread_getattr_default_np(&attr) == 0) {
+    pthread_attr_setstacksize(&attr, 256u << 10);
+    pthread_setattr_default_np(&attr);
+    pthread_attr_destroy(&attr);
+  }
   try {
     transport::ShutdownSignal shutdown{transport::GuardCondition{}};
     int rc = 0;

@@ -515,11 +515,19 @@ void check_scenario(const Reporter& r, const Scenario& s) {
   check_number(r, "safety.wall_damping_per_s", f.wall_damping_per_s, Bound::positive);
   if (!(f.force_limit_N > 0.0)) r.fail_value("safety.force_limit_N", "a number > 0", f.force_limit_N);
   for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
-    const double x0 = s.manipulators[i].initial_position_m;
-    if (f.limits && (x0 < f.workspace_min_m || x0 > f.workspace_max_m)) {
-      r.fail_value(index_path("manipulators", i) + ".initial_position_m",
-                   "a position inside the safety workspace [" + format_number(f.workspace_min_m) +
-                       ", " + format_number(f.workspace_max_m) + "]",
+    const ManipulatorSpec& m = s.manipulators[i];
+    const std::string at = index_path("manipulators", i);
+    if (m.workspace_min_m) check_number(r, at + ".workspace_min_m", *m.workspace_min_m, Bound::finite);
+    if (m.workspace_max_m) check_number(r, at + ".workspace_max_m", *m.workspace_max_m, Bound::finite);
+    const double lo = m.workspace_min_m.value_or(f.workspace_min_m);
+    const double hi = m.workspace_max_m.value_or(f.workspace_max_m);
+    if (!(lo < hi)) {
+      r.fail_value(at + ".workspace_max_m", "a position above the workspace minimum (" + format_number(lo) + ")", hi);
+    }
+    const double x0 = m.initial_position_m;
+    if (f.limits && (x0 < lo || x0 > hi)) {
+      r.fail_value(at + ".initial_position_m",
+                   "a position inside the workspace [" + format_number(lo) + ", " + format_number(hi) + "]",
                    x0);
     }
   }
@@ -535,7 +543,7 @@ constexpr std::array<std::string_view, 15> kSafetyKeys = {
     "hold_damping_per_s", "ramp_s",            "reengage_rate_m_per_s", "limits",
     "workspace_min_m", "workspace_max_m",      "velocity_max_m_per_s",  "wall_stiffness_per_s2",
     "wall_damping_per_s", "force_limit_N",     "comment"};
-constexpr std::array<std::string_view, 11> kManipulatorKeys = {"id",
+constexpr std::array<std::string_view, 13> kManipulatorKeys = {"id",
                                                                "role",
                                                                "mass_kg",
                                                                "force_constant_N_per_A",
@@ -545,7 +553,9 @@ constexpr std::array<std::string_view, 11> kManipulatorKeys = {"id",
                                                                "initial_position_m",
                                                                "encoder_resolution_m",
                                                                "nominal",
-                                                               "observer"};
+                                                               "observer",
+                                                               "workspace_min_m",
+                                                               "workspace_max_m"};
 constexpr std::array<std::string_view, 4> kNominalKeys = {
     "mass_kg", "force_constant_N_per_A", "viscous_friction_Ns_per_m", "coulomb_friction_N"};
 constexpr std::array<std::string_view, 3> kObserverKeys = {"velocity_cutoff_rad_s",
@@ -949,6 +959,8 @@ class Parser {
     spec.current_limit_A = required_number(m, "current_limit_A");
     spec.initial_position_m = optional_number(m, "initial_position_m").value_or(0.0);
     spec.encoder_resolution_m = optional_number(m, "encoder_resolution_m").value_or(0.0);
+    spec.workspace_min_m = optional_number(m, "workspace_min_m");
+    spec.workspace_max_m = optional_number(m, "workspace_max_m");
 
     spec.nominal = spec.plant;
     if (const auto e = m.get("nominal")) {

@@ -26,8 +26,8 @@ control::NodeSafetyConfig node_safety_config(const Scenario& s, std::size_t i) {
   c.hold_kd_per_s = f.hold_damping_per_s;
   c.ramp_s = f.ramp_s;
   c.limits = f.limits;
-  c.workspace_min_m = f.workspace_min_m;
-  c.workspace_max_m = f.workspace_max_m;
+  c.workspace_min_m = s.manipulators.at(i).workspace_min_m.value_or(f.workspace_min_m);
+  c.workspace_max_m = s.manipulators.at(i).workspace_max_m.value_or(f.workspace_max_m);
   c.velocity_max_m_per_s = f.velocity_max_m_per_s;
   c.wall_kp_per_s2 = f.wall_stiffness_per_s2;
   c.wall_kd_per_s = f.wall_damping_per_s;

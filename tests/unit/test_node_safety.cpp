@@ -9,6 +9,7 @@
 #include "alloc_counter.hpp"
 #include "teleop/control/coordinator.hpp"
 #include "teleop/control/plant.hpp"
+#include "teleop/runtime/system.hpp"
 
 using namespace teleop::control;
 
@@ -196,4 +197,18 @@ TEST(ForceLimit, ClampsTheForceErrorAndFlagsIt) {
   c.step(0.0, x, v, fh, out);
   EXPECT_DOUBLE_EQ(out.v(0), 1.0);
   EXPECT_FALSE(out.force_limited);
+}
+
+TEST(NodeSafety, PerManipulatorWorkspaceOverridesTheSafetyDefault) {
+  // manipulators[i].workspace_max_m narrows the wall for that manipulator only.
+  teleop::runtime::Scenario s = teleop::runtime::load_scenario(std::string(TELEOP_SOURCE_DIR) +
+                                                               "/scenarios/default.yaml");
+  s.manipulators[1].workspace_max_m = 0.03;
+  teleop::runtime::validate(s);
+  const NodeSafetyConfig slave = teleop::runtime::node_safety_config(s, 1);
+  const NodeSafetyConfig master = teleop::runtime::node_safety_config(s, 0);
+  EXPECT_DOUBLE_EQ(slave.workspace_max_m, 0.03);
+  EXPECT_DOUBLE_EQ(master.workspace_max_m, s.safety.workspace_max_m);
+  s.manipulators[1].workspace_max_m = -2.0;  // below the minimum
+  EXPECT_THROW(teleop::runtime::validate(s), teleop::runtime::ScenarioError);
 }

@@ -27,6 +27,9 @@ struct ManipulatorSpec {
   double initial_position_m = 0.0;
   double encoder_resolution_m = 0.0;  // 0: ideal encoder
   control::ObserverCutoffs observer;
+  // This manipulator's workspace walls (default: safety.workspace_min/max_m).
+  std::optional<double> workspace_min_m;
+  std::optional<double> workspace_max_m;
 };
 
 // The operator's hand: f_op = C_h (x_h − x) + D_h (ẋ_h − ẋ) on one manipulator.
