@@ -32,7 +32,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   Peers peers(ctx, Role::coordinator, instance);
 
   const auto needed = static_cast<std::uint32_t>(n);
-  const std::string waited = wait_for(
+  const StartupResult waited = wait_for(
       ctx, peers, ctx.options.startup_timeout_s,
       [&] {
         return state_in.matched().current_count >= needed &&
@@ -46,13 +46,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
                                ? " and the recorder"
                                : "");
       });
-  if (!waited.empty()) {
-    ctx.log->error("{}", waited);
-    peers.announce(PeerState::failed);
-    return transport::ShutdownSignal::requested() ? runtime::kExitInterrupted
-           : waited.find("different") != std::string::npos ? runtime::kExitUsage
-                                                           : runtime::kExitFailure;
-  }
+  if (!waited.ready()) return waited.exit_code;
   peers.announce(PeerState::ready);
   ctx.log->info("function coordinator{} ready: {} functions over {} manipulators",
                 standby ? " (hot standby)" : "", n, n);
@@ -78,9 +72,8 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   const std::int64_t gather_ns = ctx.period_ns / 2;
   const int ni = static_cast<int>(n);
   control::Vec x(ni), v(ni), f(ni);
-  std::int64_t last_progress = monotonic_ns();
+  RunWatch watch(ctx, peers);
   bool started = false;  // a node state has been accepted
-  std::int64_t next_beat = 0;
   int exit_code = runtime::kExitOk;
 
   // Realtime watchdog on the node states: a state older than hold_after_s
@@ -166,7 +159,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
     next_tick = tick + 1;
     first_arrival = 0;
     for (std::size_t i = 0; i < n; ++i) latest[i].used = true;
-    last_progress = monotonic_ns();
+    watch.progress();
   };
 
   while (lockstep ? next_tick < ctx.ticks : !realtime_done) {
@@ -174,22 +167,15 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
       exit_code = runtime::kExitInterrupted;
       break;
     }
-    const std::int64_t now = monotonic_ns();
-    if (now >= next_beat) {
-      peers.announce(PeerState::running, next_tick, rejected.total());
-      next_beat = now + 100'000'000;
-      (void)peers.poll();
-      if (!lockstep && peers.all_plants_finished()) break;
-    }
-    // Before the first tick the plant may still be waiting for a late peer.
-    const double stall_s = ctx.options.stall_timeout_s +
-                           (started ? 0.0 : ctx.options.startup_timeout_s);
-    if (now - last_progress > static_cast<std::int64_t>(stall_s * 1e9)) {
+    const RunWatch::Verdict verdict = watch.check(next_tick, rejected.total(), started);
+    if (verdict == RunWatch::Verdict::plants_finished) break;
+    if (verdict == RunWatch::Verdict::stalled) {
       ctx.log->error("no progress for {} s waiting for the node states of tick {}: giving up",
-                     stall_s, next_tick);
+                     watch.stall_limit_s(started), next_tick);
       exit_code = runtime::kExitFailure;
       break;
     }
+    const std::int64_t now = monotonic_ns();
     std::int64_t timeout_ns = 50'000'000;
     if (!lockstep && first_arrival) timeout_ns = std::max<std::int64_t>(0, first_arrival + gather_ns - now);
     (void)ws.wait(std::chrono::nanoseconds(timeout_ns));

@@ -68,7 +68,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
   transport::Writer<msg::ActuationCommand> actuation_out(ctx.publisher, topics.actuation);
   Peers peers(ctx, role, static_cast<std::uint32_t>(manipulator));
 
-  const std::string waited = wait_for(
+  const StartupResult waited = wait_for(
       ctx, peers, ctx.options.startup_timeout_s,
       [&] {
         return sensor_in.matched().current_count >= 1 && accel_in.matched().current_count >= 1 &&
@@ -82,13 +82,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
                            sensor_in.matched().current_count, accel_in.matched().current_count,
                            state_out.matched().current_count, actuation_out.matched().current_count);
       });
-  if (!waited.empty()) {
-    ctx.log->error("{}", waited);
-    peers.announce(PeerState::failed);
-    return transport::ShutdownSignal::requested() ? runtime::kExitInterrupted
-           : waited.find("different") != std::string::npos ? runtime::kExitUsage
-                                                           : runtime::kExitFailure;
-  }
+  if (!waited.ready()) return waited.exit_code;
   peers.announce(PeerState::ready);
   ctx.log->info("manipulator {} ({}) ready", s.manipulators[manipulator].id, manipulator);
 
@@ -110,11 +104,10 @@ int run_node(Context& ctx, std::size_t manipulator) {
   // Realtime: wait for the fresh command at most this long after the sensor
   // sample, then act on the newest one we have.
   const std::int64_t command_wait_ns = ctx.period_ns * 6 / 10;
-  std::int64_t last_progress = monotonic_ns();
+  RunWatch watch(ctx, peers);
   bool started = false;  // a sensor sample has been accepted
   std::int64_t sensor_age_sum_ns = 0, cmd_age_sum_ns = 0;
   std::uint64_t sensor_age_count = 0, cmd_age_count = 0;
-  std::int64_t next_beat = 0;
   int exit_code = runtime::kExitOk;
 
   std::optional<std::uint64_t> first_sensed;
@@ -155,7 +148,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
     ++ticks_done;
     next_sensor_tick = k + 1;
     pending.reset();
-    last_progress = monotonic_ns();
+    watch.progress();
   };
 
   while (ticks_done < ctx.ticks || pending) {
@@ -163,24 +156,16 @@ int run_node(Context& ctx, std::size_t manipulator) {
       exit_code = runtime::kExitInterrupted;
       break;
     }
-    const std::int64_t now = monotonic_ns();
-    if (now >= next_beat) {
-      peers.announce(PeerState::running, ticks_done, rejected.total());
-      next_beat = now + 100'000'000;
-      (void)peers.poll();
-      // The plants end the run: in realtime the last samples may be lost.
-      if (!lockstep && peers.all_plants_finished()) break;
-    }
-    // Before the first tick the plant may still be waiting for a late peer.
-    const double stall_s = ctx.options.stall_timeout_s +
-                           (started ? 0.0 : ctx.options.startup_timeout_s);
-    if (now - last_progress > static_cast<std::int64_t>(stall_s * 1e9)) {
+    const RunWatch::Verdict verdict = watch.check(ticks_done, rejected.total(), started);
+    if (verdict == RunWatch::Verdict::plants_finished) break;
+    if (verdict == RunWatch::Verdict::stalled) {
       ctx.log->error("no progress for {} s at tick {} (waiting for {}): giving up",
-                     stall_s, next_sensor_tick,
+                     watch.stall_limit_s(started), next_sensor_tick,
                      pending ? "an acceleration command" : "a sensor sample");
       exit_code = runtime::kExitFailure;
       break;
     }
+    const std::int64_t now = monotonic_ns();
     std::int64_t timeout_ns = 50'000'000;
     if (pending && !lockstep) timeout_ns = std::max<std::int64_t>(0, pending_deadline - now);
     (void)ws.wait(std::chrono::nanoseconds(timeout_ns));
@@ -239,7 +224,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
       started = true;
       pending_sensor_ns = sample.publish_ns;
       pending_deadline = monotonic_ns() + command_wait_ns;
-      last_progress = monotonic_ns();
+      watch.progress();
     }
 
     msg::AccelerationCommand cmd{};

@@ -57,6 +57,23 @@ std::string Peers::poll() {
   return mismatch;
 }
 
+RunWatch::Verdict RunWatch::check(std::uint64_t tick, std::uint64_t rejected, bool started) {
+  const std::int64_t now = monotonic_ns();
+  if (now >= next_beat_) {
+    peers_.announce(PeerState::running, tick, rejected);
+    next_beat_ = now + 100'000'000;
+    (void)peers_.poll();
+    // In realtime the last samples may be lost: the plants end the run.
+    if (ctx_.options.mode == Mode::realtime && peers_.all_plants_finished()) {
+      return Verdict::plants_finished;
+    }
+  }
+  if (now - last_progress_ > static_cast<std::int64_t>(stall_limit_s(started) * 1e9)) {
+    return Verdict::stalled;
+  }
+  return Verdict::go;
+}
+
 bool Peers::all_plants_finished() const {
   bool any = false;
   for (const auto& [key, p] : peers_) {

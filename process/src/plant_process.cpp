@@ -83,7 +83,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
     }
     return true;
   };
-  const std::string waited = wait_for(
+  const StartupResult waited = wait_for(
       ctx, peers, ctx.options.startup_timeout_s,
       [&] {
         return nodes_ready() && peers.count(Role::coordinator, PeerState::ready) >= 1 &&
@@ -102,13 +102,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
         }
         return missing;
       });
-  if (!waited.empty()) {
-    ctx.log->error("{}", waited);
-    peers.announce(PeerState::failed);
-    return transport::ShutdownSignal::requested() ? runtime::kExitInterrupted
-           : waited.find("different") != std::string::npos ? runtime::kExitUsage
-                                                           : runtime::kExitFailure;
-  }
+  if (!waited.ready()) return waited.exit_code;
   peers.announce(PeerState::running);
   ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks, to_string(ctx.options.mode));
 

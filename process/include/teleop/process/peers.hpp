@@ -58,11 +58,41 @@ class Peers {
   std::map<std::pair<std::uint8_t, std::uint32_t>, PeerInfo> peers_;
 };
 
+// How waiting for the peers ended: exit_code is 0 when ready, else what the
+// process should exit with (2 scenario mismatch, 130 interrupted, 1 timeout).
+struct StartupResult {
+  int exit_code = 0;
+  std::string message;
+  bool ready() const noexcept { return exit_code == 0; }
+};
+
 // Waits (polling heartbeats on a waitset, bounded by `timeout_s`) until
-// `ready()` returns true. Returns "" on success or the reason it gave up
-// (timeout naming what was missing, scenario mismatch, shutdown).
+// `ready()` returns true. On failure the message names what was missing or
+// the mismatch; the failure is logged and announced.
 template <typename Ready, typename Missing>
-std::string wait_for(Context& ctx, Peers& peers, double timeout_s, Ready ready, Missing missing);
+StartupResult wait_for(Context& ctx, Peers& peers, double timeout_s, Ready ready, Missing missing);
+
+// The housekeeping every process loop does each iteration: a heartbeat at
+// 10 Hz (with the tick and rejected count), the end of the run when every
+// plant has finished (realtime), and the stall check (the startup timeout is
+// added until the first input arrived, since the plant may still be waiting
+// for a late peer).
+class RunWatch {
+ public:
+  RunWatch(Context& ctx, Peers& peers) : ctx_(ctx), peers_(peers), last_progress_(monotonic_ns()) {}
+  enum class Verdict { go, plants_finished, stalled };
+  Verdict check(std::uint64_t tick, std::uint64_t rejected, bool started);
+  void progress() noexcept { last_progress_ = monotonic_ns(); }
+  double stall_limit_s(bool started) const noexcept {
+    return ctx_.options.stall_timeout_s + (started ? 0.0 : ctx_.options.startup_timeout_s);
+  }
+
+ private:
+  Context& ctx_;
+  Peers& peers_;
+  std::int64_t last_progress_;
+  std::int64_t next_beat_ = 0;
+};
 
 }  // namespace teleop::process
 
