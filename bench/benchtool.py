@@ -382,6 +382,15 @@ def assemble(args):
             res["lockstep_breakdown"] = ages
     one = load_json(os.path.join(work, "lockstep_one_cpu", "summary.json"))
     res["lockstep_one_cpu_ticks_per_second"] = num(one.get("ticks_per_second"), 1) if one else None
+    # Like against like: the pinned lockstep run against ddsperf pinned to
+    # the same vCPU, the unpinned one against ddsperf across vCPUs.
+    same = res.get("ddsperf_same_cpu_oneway_median_us")
+    if same and res["lockstep_one_cpu_ticks_per_second"]:
+        res["lockstep_one_cpu_efficiency"] = num(
+            4.0 * same * res["lockstep_one_cpu_ticks_per_second"] * 1e-6, 3)
+    cross = res.get("ddsperf_cross_cpu_oneway_median_us")
+    if cross and res["lockstep_ticks_per_second"]:
+        res["lockstep_cross_cpu_efficiency"] = num(4.0 * cross * res["lockstep_ticks_per_second"] * 1e-6, 3)
     prof = perf_profile(os.path.join(work, "profile"))
     if prof:
         res["lockstep_profile"] = prof
@@ -403,6 +412,11 @@ def assemble(args):
         if ages:
             rt[rate].update(ages)
     res["realtime"] = rt
+    s = load_json(os.path.join(work, "rt_1000_one_cpu", "summary.json"))
+    if s and "deadline_miss_fraction" in s:
+        res["realtime_1000_one_cpu"] = {
+            k: num(s.get(k), 6 if k == "deadline_miss_fraction" else 2)
+            for k in ("deadline_miss_fraction", "latency_p50_us", "latency_p99_us", "latency_max_us")}
     ok_rates = [int(r) for r in RATES if rt.get(r) and rt[r]["deadline_miss_fraction"] is not None
                 and rt[r]["deadline_miss_fraction"] <= 0.01]
     res["max_rate_hz_at_1pct_miss"] = max(ok_rates) if ok_rates else None
@@ -518,6 +532,12 @@ def table_rows(res, quick):
     v = res.get("lockstep_one_cpu_ticks_per_second")
     if v is not None:
         add("lockstep ticks/s, all on one vCPU", v, fmt(v))
+    v = res.get("lockstep_one_cpu_efficiency")
+    if v is not None:
+        add("efficiency, one vCPU (vs ddsperf on one)", v, fmt(v, "", 2))
+    v = res.get("lockstep_cross_cpu_efficiency")
+    if v is not None:
+        add("efficiency, unpinned (vs ddsperf across)", v, fmt(v, "", 2))
     p = res.get("lockstep_profile")
     if p:
         t = p["per_tick_total"]
@@ -542,6 +562,13 @@ def table_rows(res, quick):
             add("realtime %s latency p50/p99/max" % label, r["latency_p99_us"],
                 "%s / %s / %s" % (fmt(r["latency_p50_us"]), fmt(r["latency_p99_us"]),
                                   fmt(r["latency_max_us"], " us")))
+    r = res.get("realtime_1000_one_cpu")
+    if r:
+        add("realtime 1 kHz on one vCPU: misses", r["deadline_miss_fraction"],
+            fmt(100 * r["deadline_miss_fraction"], " %", 3))
+        add("realtime 1 kHz on one vCPU: p50/p99/max", r["latency_p99_us"],
+            "%s / %s / %s" % (fmt(r["latency_p50_us"]), fmt(r["latency_p99_us"]),
+                              fmt(r["latency_max_us"], " us")))
     v = res["max_rate_hz_at_1pct_miss"]
     add("max rate with <= 1 % misses", v, fmt(v, " Hz", 0) if v else "none")
     for n in SCALING:

@@ -216,9 +216,7 @@ done
 log "ddsperf ping/pong, ${DDSPERF_S} s (after)"
 ddsperf_pair ddsperf_after "$((DOMAIN_BASE + 1))" "$DDSPERF_S"
 log "lockstep default.yaml with every process on CPU 0, ${LOCKSTEP_S} s simulated"
-LAUNCH_PREFIX=(taskset -c 0)
-launch lockstep_one_cpu "$DEFAULT" "$((DOMAIN_BASE + 2))" "$LOCKSTEP_S"
-LAUNCH_PREFIX=()
+launch lockstep_one_cpu "$DEFAULT" "$((DOMAIN_BASE + 2))" "$LOCKSTEP_S" --cpus 0
 if [ "$EXTRA_DDSPERF_S" -gt 0 ]; then
   log "ddsperf ping/pong with waitsets, ${EXTRA_DDSPERF_S} s"
   ddsperf_pair ddsperf_waitset "$((DOMAIN_BASE + 2))" "$EXTRA_DDSPERF_S" waitset
@@ -242,6 +240,10 @@ for rate in 1000 2000 5000 10000; do
   launch "rt_$rate" "$sc" "$d" "$RT_S" --mode realtime
   d=$((d + 1))
 done
+if [ "$QUICK" = 0 ]; then
+  log "realtime 1000 Hz with every process on CPU 0, ${RT_S} s"
+  launch rt_1000_one_cpu "$WORK/scenarios/default_1000hz.yaml" "$d" "$RT_S" --mode realtime --cpus 0
+fi
 
 # 4. scaling in n (lockstep) -------------------------------------------------
 d=$((DOMAIN_BASE + 8))

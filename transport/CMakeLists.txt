@@ -8,6 +8,7 @@ add_library(teleop_transport STATIC
   src/participant.cpp
   src/endpoint.cpp
   src/waitset.cpp
+  src/listener.cpp
   src/shutdown.cpp
   src/config.cpp
   src/security.cpp

@@ -1,10 +1,12 @@
 #include <array>
 #include <cmath>
+#include <optional>
 
 #include <fmt/format.h>
 
 #include "teleop/control/coordinator.hpp"
 #include "teleop/control/node_safety.hpp"
+#include "teleop/process/loop_sync.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
 #include "teleop/process/recording_queue.hpp"
@@ -51,8 +53,6 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   ctx.log->info("function coordinator{} ready: {} functions over {} manipulators",
                 standby ? " (hot standby)" : "", n, n);
 
-  transport::WaitSet ws;
-  ws.attach(state_in.read_condition(), 1);
   RecordingQueue<msg::FunctionStatus> status_queue(
       8192, [&](const msg::FunctionStatus& f) { (void)status_out.write(f, ctx.tick_stamp_ns(f.tick)); });
 
@@ -135,10 +135,11 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
       cmd.limit_flags = out.force_limited ? control::limit_force : 0u;
       cmd.coordinator_id = instance;
       cmd.sensor_publish_ns = latest[i].sensor_ns;
-      const transport::Status st =
-          lockstep ? accel_out.write(cmd, ctx.tick_stamp_ns(tick)) : accel_out.write(cmd);
+      const transport::Status st = lockstep ? accel_out.write_deferred(cmd, ctx.tick_stamp_ns(tick))
+                                            : accel_out.write_deferred(cmd);
       if (!st) ctx.log->warn("command write for tick {} failed: {}", tick, st.text());
     }
+    accel_out.flush();
     msg::FunctionStatus fs{};
     fs.coordinator_id = instance;
     fs.tick = tick;
@@ -162,24 +163,15 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
     watch.progress();
   };
 
-  while (lockstep ? next_tick < ctx.ticks : !realtime_done) {
-    if (transport::ShutdownSignal::requested()) {
-      exit_code = runtime::kExitInterrupted;
-      break;
-    }
-    const RunWatch::Verdict verdict = watch.check(next_tick, rejected.total(), started);
-    if (verdict == RunWatch::Verdict::plants_finished) break;
-    if (verdict == RunWatch::Verdict::stalled) {
-      ctx.log->error("no progress for {} s waiting for the node states of tick {}: giving up",
-                     watch.stall_limit_s(started), next_tick);
-      exit_code = runtime::kExitFailure;
-      break;
-    }
-    const std::int64_t now = monotonic_ns();
-    std::int64_t timeout_ns = 50'000'000;
-    if (!lockstep && first_arrival) timeout_ns = std::max<std::int64_t>(0, first_arrival + gather_ns - now);
-    (void)ws.wait(std::chrono::nanoseconds(timeout_ns));
-
+  // Per-sample work, on the DDS receive thread (see LoopSync); the main
+  // thread below does the timed work.
+  LoopSync sync;
+  bool stopping = false;
+  const std::int64_t slack_ns = ctx.period_ns / 10;
+  const auto run_finished = [&] { return lockstep ? next_tick >= ctx.ticks : realtime_done; };
+  std::int64_t gather_end = 0;  // realtime: when to compute with a missing state
+  const auto service = [&] {
+    if (stopping) return;
     msg::ManipulatorState st{};
     transport::SampleInfo info;
     while (state_in.take(st, info) > 0) {
@@ -213,22 +205,69 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
       newest = std::max(newest, latest[i].tick);
       oldest = std::min(oldest, latest[i].tick);
     }
-    if (!all_valid) continue;
-    if (lockstep) {
-      // Exactly the next tick, from every node.
-      if (oldest == newest && newest == next_tick) compute(newest);
-    } else if (all_new) {
-      compute(newest);
-    } else if (any_new && first_arrival && monotonic_ns() >= first_arrival + gather_ns) {
-      ++stale_steps;  // a node's state did not come within half a period
-      compute(newest);
+    if (all_valid) {
+      if (lockstep) {
+        // Exactly the next tick, from every node.
+        if (oldest == newest && newest == next_tick) compute(newest);
+      } else if (all_new) {
+        compute(newest);
+      } else if (any_new && first_arrival && monotonic_ns() >= first_arrival + gather_ns) {
+        ++stale_steps;  // a node's state did not come within half a period
+        compute(newest);
+      }
+      if (!lockstep) {
+        bool all_last = true;
+        for (std::size_t i = 0; i < n; ++i) all_last = all_last && latest[i].tick + 1 >= ctx.ticks;
+        if (all_last) realtime_done = true;
+      }
     }
-    if (!lockstep) {
-      bool all_last = true;
-      for (std::size_t i = 0; i < n; ++i) all_last = all_last && latest[i].tick + 1 >= ctx.ticks;
-      if (all_last) realtime_done = true;
+    // Realtime: some states of this round are in, others not yet: compute
+    // without them at the end of the gathering (never before every node has
+    // sent a first state).
+    gather_end = !lockstep && all_valid && first_arrival ? first_arrival + gather_ns : 0;
+    if (gather_end) sync.need_by(gather_end, slack_ns);
+    if (run_finished()) sync.wake();
+  };
+  const auto serviced = [&] {
+    const LoopSync::Lock lk = sync.lock();
+    service();
+  };
+  std::optional<transport::DataListener> on_state;
+  on_state.emplace(state_in.node(), serviced);
+
+  LoopSync::Lock lk = sync.lock();
+  service();  // what arrived before the listener was installed
+  std::int64_t last_gather_end = 0;  // realtime: of the last round that had to wait
+  while (!run_finished()) {
+    if (transport::ShutdownSignal::requested()) {
+      exit_code = runtime::kExitInterrupted;
+      break;
     }
+    const RunWatch::Verdict verdict = watch.check(next_tick, rejected.total(), started);
+    if (verdict == RunWatch::Verdict::plants_finished) break;
+    if (verdict == RunWatch::Verdict::stalled) {
+      ctx.log->error("no progress for {} s waiting for the node states of tick {}: giving up",
+                     watch.stall_limit_s(started), next_tick);
+      exit_code = runtime::kExitFailure;
+      break;
+    }
+    // Realtime: a state missing after half a period: compute without it.
+    if (gather_end && monotonic_ns() >= gather_end) service();
+    const std::int64_t now = monotonic_ns();
+    std::int64_t until = now + 50'000'000;
+    if (gather_end) {
+      until = gather_end;
+      last_gather_end = gather_end;
+    } else if (!lockstep && last_gather_end > 0) {
+      // Expect the next round's gathering to end one period on.
+      while (last_gather_end <= now) last_gather_end += ctx.period_ns;
+      until = std::min(until, last_gather_end);
+    }
+    sync.sleep_until(lk, until);
   }
+  stopping = true;
+  lk.unlock();
+  on_state.reset();
 
   peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, next_tick,
                  rejected.total());

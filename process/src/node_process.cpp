@@ -1,9 +1,11 @@
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <fmt/format.h>
 
 #include "teleop/control/node_controller.hpp"
+#include "teleop/process/loop_sync.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
 #include "teleop/process/topics.hpp"
@@ -86,10 +88,6 @@ int run_node(Context& ctx, std::size_t manipulator) {
   peers.announce(PeerState::ready);
   ctx.log->info("manipulator {} ({}) ready", s.manipulators[manipulator].id, manipulator);
 
-  transport::WaitSet ws;
-  ws.attach(sensor_in.read_condition(), 1);
-  ws.attach(accel_in.read_condition(), 2);
-
   RejectCounts rejected;
   std::uint64_t no_fresh_command = 0;
   std::uint64_t ticks_done = 0;
@@ -151,25 +149,13 @@ int run_node(Context& ctx, std::size_t manipulator) {
     watch.progress();
   };
 
-  while (ticks_done < ctx.ticks || pending) {
-    if (transport::ShutdownSignal::requested()) {
-      exit_code = runtime::kExitInterrupted;
-      break;
-    }
-    const RunWatch::Verdict verdict = watch.check(ticks_done, rejected.total(), started);
-    if (verdict == RunWatch::Verdict::plants_finished) break;
-    if (verdict == RunWatch::Verdict::stalled) {
-      ctx.log->error("no progress for {} s at tick {} (waiting for {}): giving up",
-                     watch.stall_limit_s(started), next_sensor_tick,
-                     pending ? "an acceleration command" : "a sensor sample");
-      exit_code = runtime::kExitFailure;
-      break;
-    }
-    const std::int64_t now = monotonic_ns();
-    std::int64_t timeout_ns = 50'000'000;
-    if (pending && !lockstep) timeout_ns = std::max<std::int64_t>(0, pending_deadline - now);
-    (void)ws.wait(std::chrono::nanoseconds(timeout_ns));
-
+  // Per-sample work, on the DDS receive thread (see LoopSync); the main
+  // thread below does the timed work.
+  LoopSync sync;
+  bool stopping = false;
+  const std::int64_t slack_ns = ctx.period_ns / 10;
+  const auto service = [&] {
+    if (stopping) return;
     // Sensor samples: in lockstep exactly the next tick; in realtime the
     // newest one (older ones are stale).
     msg::SensorSample sample{};
@@ -262,8 +248,58 @@ int run_node(Context& ctx, std::size_t manipulator) {
         actuate(true);
       }
     }
-    if (pending && !lockstep && monotonic_ns() >= pending_deadline) actuate(false);
+    if (pending && !lockstep) {
+      if (monotonic_ns() >= pending_deadline) {
+        actuate(false);
+      } else {
+        sync.need_by(pending_deadline, slack_ns);
+      }
+    }
+    if (ticks_done >= ctx.ticks && !pending) sync.wake();
+  };
+  const auto serviced = [&] {
+    const LoopSync::Lock lk = sync.lock();
+    service();
+  };
+  std::optional<transport::DataListener> on_sensor, on_command;
+  on_sensor.emplace(sensor_in.node(), serviced);
+  on_command.emplace(accel_in.node(), serviced);
+
+  LoopSync::Lock lk = sync.lock();
+  service();  // what arrived before the listeners were installed
+  std::int64_t last_deadline = 0;  // realtime: of the last tick with a command wait
+  while (ticks_done < ctx.ticks || pending) {
+    if (transport::ShutdownSignal::requested()) {
+      exit_code = runtime::kExitInterrupted;
+      break;
+    }
+    const RunWatch::Verdict verdict = watch.check(ticks_done, rejected.total(), started);
+    if (verdict == RunWatch::Verdict::plants_finished) break;
+    if (verdict == RunWatch::Verdict::stalled) {
+      ctx.log->error("no progress for {} s at tick {} (waiting for {}): giving up",
+                     watch.stall_limit_s(started), next_sensor_tick,
+                     pending ? "an acceleration command" : "a sensor sample");
+      exit_code = runtime::kExitFailure;
+      break;
+    }
+    const std::int64_t now = monotonic_ns();
+    // Realtime: no fresh command within the wait: act on the newest one.
+    if (pending && !lockstep && now >= pending_deadline) actuate(false);
+    std::int64_t until = now + 50'000'000;
+    if (!lockstep && pending) {
+      until = pending_deadline;
+      last_deadline = pending_deadline;
+    } else if (!lockstep && last_deadline > 0) {
+      // Expect the next tick's deadline one period on.
+      while (last_deadline <= now) last_deadline += ctx.period_ns;
+      until = std::min(until, last_deadline);
+    }
+    sync.sleep_until(lk, until);
   }
+  stopping = true;
+  lk.unlock();
+  on_sensor.reset();
+  on_command.reset();
 
   if (exit_code != runtime::kExitOk) {
     // Leaving abnormally (signal, stall): tell the drive to hold zero

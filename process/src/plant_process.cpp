@@ -1,11 +1,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 
 #include <fmt/format.h>
 
 #include "teleop/control/node_safety.hpp"
 #include "teleop/control/plant.hpp"
+#include "teleop/process/loop_sync.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
 #include "teleop/process/recording_queue.hpp"
@@ -106,8 +108,6 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
   peers.announce(PeerState::running);
   ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks, to_string(ctx.options.mode));
 
-  transport::WaitSet ws;
-  ws.attach(actuation_in.read_condition(), 1);
   // The recording stream is written from its own thread (see RecordingQueue).
   RecordingQueue<msg::PlantTruth> truth_queue(
       8192, [&](const msg::PlantTruth& t) { (void)truth_out.write(t, ctx.tick_stamp_ns(t.tick)); });
@@ -143,7 +143,9 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
   const std::int64_t wall_start = monotonic_ns();
   std::int64_t next_beat = 0;
 
-  const auto take_actuations = [&](std::uint64_t tick) {
+  // `open`: realtime, the tick's deadline has not passed yet (an actuation
+  // for it arriving later is late, not applied).
+  const auto take_actuations = [&](std::uint64_t tick, bool open) {
     msg::ActuationCommand a{};
     transport::SampleInfo info;
     while (actuation_in.take(a, info) > 0) {
@@ -168,8 +170,8 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
         safe_latched[static_cast<std::size_t>(l)] = true;
         continue;
       }
-      if (a.tick != tick || slot.this_tick) {
-        if (a.tick < tick && !lockstep) {
+      if (a.tick != tick || slot.this_tick || !open) {
+        if (!lockstep && (a.tick < tick || (a.tick == tick && !open && !slot.this_tick))) {
           ++late_actuations;
         } else {
           ++rejected.stale_or_duplicate;
@@ -191,68 +193,42 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
     return true;
   };
 
-  for (; k < ctx.ticks; ++k) {
-    if (transport::ShutdownSignal::requested()) {
-      exit_code = runtime::kExitInterrupted;
-      break;
-    }
-    const double t = static_cast<double>(k) * s.period_s;
-    if (!lockstep) {
-      const std::int64_t release = t0 + static_cast<std::int64_t>(k) * ctx.period_ns;
-      sleep_until_ns(release);
-      if (monotonic_ns() - release > ctx.period_ns / 2) ++overruns;
-    }
+  // Tick k's sensor samples go out; its actuations are collected (on the
+  // DDS receive thread, see LoopSync) until every local node's has come
+  // (lockstep) or the deadline passed (realtime); then finish(k) applies
+  // them and integrates to k + 1.
+  bool tick_open = false;      // collecting tick k's actuations
+  bool tick_finished = true;   // finish(k) done
+  bool run_done = false;       // lockstep: every tick finished
+  bool stopping = false;
+  std::int64_t tick_began_ns = 0;
+  std::int64_t tick_deadline_ns = 0;  // realtime
+  std::int64_t wall_end = 0;
+  const auto begin_tick = [&](std::uint64_t tick) {
+    k = tick;
+    tick_open = true;
+    tick_finished = false;
+    tick_began_ns = monotonic_ns();
+    tick_deadline_ns = t0 + static_cast<std::int64_t>(tick + 1) * ctx.period_ns - margin_ns;
     for (std::size_t l = 0; l < nl; ++l) {
       applied[l].this_tick = false;
       msg::SensorSample out{};
       out.manipulator = static_cast<std::uint8_t>(local[l]);
-      out.tick = k;
+      out.tick = tick;
       out.position_m = plant.measured_position(l);
       out.applied_current_A = currents[l];
       out.publish_ns = monotonic_ns();
       published_ns[l] = out.publish_ns;
-      const transport::Status st =
-          lockstep ? sensor_out.write(out, ctx.tick_stamp_ns(k)) : sensor_out.write(out);
-      if (!st) ctx.log->warn("sensor write for tick {} failed: {}", k, st.text());
+      const transport::Status st = lockstep ? sensor_out.write_deferred(out, ctx.tick_stamp_ns(tick))
+                                            : sensor_out.write_deferred(out);
+      if (!st) ctx.log->warn("sensor write for tick {} failed: {}", tick, st.text());
     }
-
-    if (lockstep) {
-      const std::int64_t stall = monotonic_ns() + static_cast<std::int64_t>(ctx.options.stall_timeout_s * 1e9);
-      take_actuations(k);
-      while (!all_arrived() && !transport::ShutdownSignal::requested() && monotonic_ns() < stall) {
-        (void)ws.wait(std::chrono::milliseconds(50));
-        take_actuations(k);
-      }
-      if (!all_arrived()) {
-        if (transport::ShutdownSignal::requested()) {
-          exit_code = runtime::kExitInterrupted;
-          break;
-        }
-        std::string who;
-        for (std::size_t l = 0; l < nl; ++l) {
-          if (!applied[l].this_tick) who += (who.empty() ? "" : ", ") + s.manipulators[local[l]].id;
-        }
-        ctx.log->error("no actuation for tick {} from {} within {} s: giving up", k, who,
-                       ctx.options.stall_timeout_s);
-        exit_code = runtime::kExitFailure;
-        break;
-      }
-    } else {
-      const std::int64_t deadline =
-          t0 + static_cast<std::int64_t>(k + 1) * ctx.period_ns - margin_ns;
-      take_actuations(k);
-      while (!all_arrived()) {
-        const std::int64_t left = deadline - monotonic_ns();
-        if (left <= 0) break;
-        (void)ws.wait(std::chrono::nanoseconds(left));
-        take_actuations(k);
-      }
-      if (!all_arrived()) {
-        ++missed_ticks;
-        if (first_misses.size() < 64) first_misses.push_back(k);
-      }
-    }
-
+    sensor_out.flush();
+  };
+  const auto finish = [&] {
+    const double t = static_cast<double>(k) * s.period_s;
+    tick_open = false;
+    tick_finished = true;
     for (std::size_t l = 0; l < nl; ++l) {
       Applied& a = applied[l];
       // Realtime: a missing actuation holds the previous current (ZOH),
@@ -299,14 +275,94 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
       }
     }
     plant.advance(t, currents.data());
+  };
 
+  LoopSync sync;
+  const auto service = [&] {
+    if (stopping) return;
+    if (!lockstep && tick_open && monotonic_ns() >= tick_deadline_ns) tick_open = false;
+    take_actuations(k, tick_open);
+    if (!tick_open || !all_arrived()) return;
+    finish();
+    if (!lockstep) return;
+    if (k + 1 < ctx.ticks) {
+      begin_tick(k + 1);
+    } else {
+      k = ctx.ticks;
+      run_done = true;
+      wall_end = monotonic_ns();
+      sync.wake();
+    }
+  };
+  const auto serviced = [&] {
+    const LoopSync::Lock lk = sync.lock();
+    service();
+  };
+  std::optional<transport::DataListener> on_actuation;
+  on_actuation.emplace(actuation_in.node(), serviced);
+
+  LoopSync::Lock lk = sync.lock();
+  const auto beat = [&] {
     const std::int64_t now = monotonic_ns();
     if (now >= next_beat) {
       peers.announce(PeerState::running, k, rejected.total());
       next_beat = now + 100'000'000;
     }
+  };
+  if (lockstep) {
+    begin_tick(0);
+    service();  // what arrived before the listener was installed
+    const auto stall_ns = static_cast<std::int64_t>(ctx.options.stall_timeout_s * 1e9);
+    while (!run_done) {
+      if (transport::ShutdownSignal::requested()) {
+        exit_code = runtime::kExitInterrupted;
+        break;
+      }
+      if (monotonic_ns() - tick_began_ns > stall_ns) {
+        std::string who;
+        for (std::size_t l = 0; l < nl; ++l) {
+          if (!applied[l].this_tick) who += (who.empty() ? "" : ", ") + s.manipulators[local[l]].id;
+        }
+        ctx.log->error("no actuation for tick {} from {} within {} s: giving up", k, who,
+                       ctx.options.stall_timeout_s);
+        exit_code = runtime::kExitFailure;
+        break;
+      }
+      beat();
+      sync.sleep_until(lk, monotonic_ns() + 50'000'000);
+    }
+  } else {
+    // Tick k is released at t0 + k·period. Its actuations are due by the
+    // deadline (a twentieth of a period before the next release); a tick
+    // the listener has not finished by the next release missed it.
+    for (std::uint64_t next = 0;; ++next) {
+      lk.unlock();
+      const std::int64_t release = t0 + static_cast<std::int64_t>(next) * ctx.period_ns;
+      sleep_until_ns(release);
+      lk.lock();
+      if (!tick_finished) {
+        ++missed_ticks;
+        if (first_misses.size() < 64) first_misses.push_back(k);
+        finish();
+      }
+      if (transport::ShutdownSignal::requested()) {
+        exit_code = runtime::kExitInterrupted;
+        break;
+      }
+      if (next == ctx.ticks) {
+        k = ctx.ticks;
+        break;
+      }
+      if (monotonic_ns() - release > ctx.period_ns / 2) ++overruns;
+      begin_tick(next);
+      beat();
+    }
   }
-  const double wall_s = static_cast<double>(monotonic_ns() - wall_start) * 1e-9;
+  if (wall_end == 0) wall_end = monotonic_ns();
+  stopping = true;
+  lk.unlock();
+  on_actuation.reset();
+  const double wall_s = static_cast<double>(wall_end - wall_start) * 1e-9;
 
   truth_queue.close();
   (void)truth_out.wait_for_acks(std::chrono::seconds(5));

@@ -1,10 +1,16 @@
 #include "teleop/runtime/cli.hpp"
 
+#include <sched.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
 #include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <stdexcept>
+#include <string_view>
 #include <system_error>
 
 namespace teleop::runtime {
@@ -78,6 +84,64 @@ void prepare_output_dir(const std::filesystem::path& dir, bool force) {
   }
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());
+}
+
+namespace {
+
+int parse_cpu(std::string_view text, std::string_view item) {
+  int v = -1;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || v < 0 || v >= CPU_SETSIZE) {
+    throw std::invalid_argument("CPU list: '" + std::string(item) + "' is not a CPU number (0.." +
+                                std::to_string(CPU_SETSIZE - 1) + ") or a range a-b");
+  }
+  return v;
+}
+
+}  // namespace
+
+std::vector<int> parse_cpu_list(const std::string& list) {
+  if (list.empty()) throw std::invalid_argument("CPU list is empty (example: 0 or 0,1 or 0-3)");
+  std::vector<int> cpus;
+  std::string_view rest(list);
+  for (;;) {
+    const std::size_t comma = rest.find(',');
+    const std::string_view item = rest.substr(0, comma);
+    const std::size_t dash = item.find('-');
+    if (dash == std::string_view::npos) {
+      cpus.push_back(parse_cpu(item, item));
+    } else {
+      const int lo = parse_cpu(item.substr(0, dash), item);
+      const int hi = parse_cpu(item.substr(dash + 1), item);
+      if (hi < lo) throw std::invalid_argument("CPU list: range '" + std::string(item) + "' is reversed");
+      for (int c = lo; c <= hi; ++c) cpus.push_back(c);
+    }
+    if (comma == std::string_view::npos) break;
+    rest.remove_prefix(comma + 1);
+  }
+  std::sort(cpus.begin(), cpus.end());
+  cpus.erase(std::unique(cpus.begin(), cpus.end()), cpus.end());
+  return cpus;
+}
+
+void pin_to_cpus(const std::vector<int>& cpus) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (int c : cpus) CPU_SET(c, &set);
+  if (sched_setaffinity(0, sizeof(set), &set) == 0) return;
+  const int err = errno;
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  std::string have;
+  if (sched_getaffinity(0, sizeof(allowed), &allowed) == 0) {
+    for (int c = 0; c < CPU_SETSIZE; ++c) {
+      if (CPU_ISSET(c, &allowed)) have += (have.empty() ? "" : ",") + std::to_string(c);
+    }
+  }
+  std::string want;
+  for (int c : cpus) want += (want.empty() ? "" : ",") + std::to_string(c);
+  throw std::runtime_error("cannot run on CPUs " + want + " (" + std::strerror(err) +
+                           "); this process may use CPUs " + have);
 }
 
 }  // namespace teleop::runtime

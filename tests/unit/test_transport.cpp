@@ -16,6 +16,7 @@
 //   117         Matched.IncompatibleQosNeverMatches
 //   118         Participant.DefaultConfigFromEnvironment (the processes' path)
 //   119 (+120)  FaultInjection.MutedWriterDeliversAfterUnmute over the wire
+//   121 (+122)  Listener.* over the wire, with write batching
 //   (none)      Config.*, Qos.*, Partition.SystemIdValidated, Shutdown.*
 // "Over the wire": two local domains d and d+1 with ExternalDomainId d, so
 // the two participants talk through the loopback UDP stack instead of
@@ -26,7 +27,9 @@
 
 #include <algorithm>
 #include <bit>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <csignal>
 #include <cstdint>
@@ -34,9 +37,11 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -456,6 +461,85 @@ TEST(Lockstep, ThousandSamplesInOrderWithoutLoss) {
     for (std::uint64_t i = 0; i < kCount / 2; ++i) ASSERT_EQ(got[m][i], 2 * i + m) << "manipulator " << m;
   }
   EXPECT_TRUE(w.wait_for_acks(5s).ok());
+}
+
+// ------------------------------------------------------------------- listener
+
+// Samples taken in a DataListener on the receive thread, written in pairs
+// with write batching (one message per pair); a throwing callback is
+// counted, not propagated.
+TEST(Listener, TakesOnTheReceiveThreadInOrderAndCountsThrows) {
+  tt::Participant pa = loopback(121, 121);
+  tt::Participant pb = loopback(122, 121);
+  tt::enable_write_batching();
+  tt::Topic<SensorSample> ta(pa, tt::qos::lockstep());
+  tt::Topic<SensorSample> tb(pb, tt::qos::lockstep());
+  tt::Writer<SensorSample> w(tt::Publisher(pa, "ls"), ta);
+  tt::Reader<SensorSample> r(tt::Subscriber(pb, "ls"), tb);
+  ASSERT_TRUE(w.wait_for_readers(1, 10s));
+
+  std::mutex m;
+  std::condition_variable cv;
+  std::vector<std::uint64_t> got[2];
+  std::atomic<bool> other_thread{true};
+  std::atomic<int> throw_next{0};
+  const std::thread::id test_thread = std::this_thread::get_id();
+  constexpr std::uint64_t kPairs = 300;
+  {
+    tt::DataListener listener(r.node(), [&] {
+      if (std::this_thread::get_id() == test_thread) other_thread = false;
+      if (throw_next.exchange(0) != 0) throw std::runtime_error("from the callback");
+      std::lock_guard<std::mutex> lk(m);
+      (void)r.take_all([&](const SensorSample& s, const tt::SampleInfo& info) {
+        if (info.valid_data) got[s.manipulator % 2].push_back(s.tick);
+      });
+      cv.notify_all();
+    });
+    for (std::uint64_t k = 0; k < kPairs; ++k) {
+      if (k == kPairs / 2) throw_next = 1;  // that callback takes nothing
+      for (std::uint8_t man = 0; man < 2; ++man) {
+        SensorSample s{};
+        s.manipulator = man;
+        s.tick = k;
+        ASSERT_TRUE(w.write_deferred(s, static_cast<std::int64_t>(k) * 1000).ok());
+      }
+      w.flush();
+    }
+    std::unique_lock<std::mutex> lk(m);
+    ASSERT_TRUE(cv.wait_for(lk, 20s, [&] { return got[0].size() + got[1].size() >= 2 * kPairs; }))
+        << "received " << got[0].size() + got[1].size();
+    lk.unlock();
+    EXPECT_EQ(listener.failures(), 1u);
+  }
+  EXPECT_TRUE(other_thread);
+  for (std::uint64_t man = 0; man < 2; ++man) {
+    ASSERT_EQ(got[man].size(), kPairs);
+    for (std::uint64_t i = 0; i < kPairs; ++i) ASSERT_EQ(got[man][i], i);
+  }
+}
+
+// Destroying a DataListener waits for a callback that is running, so the
+// state it uses can go right after.
+TEST(Listener, RemovalWaitsForARunningCallback) {
+  tt::Participant pa = loopback(121, 121);
+  tt::Participant pb = loopback(122, 121);
+  tt::Topic<SensorSample> ta(pa, tt::qos::lockstep());
+  tt::Topic<SensorSample> tb(pb, tt::qos::lockstep());
+  tt::Writer<SensorSample> w(tt::Publisher(pa, "rm"), ta);
+  tt::Reader<SensorSample> r(tt::Subscriber(pb, "rm"), tb);
+  ASSERT_TRUE(w.wait_for_readers(1, 10s));
+  std::atomic<bool> entered{false}, finished{false};
+  auto listener = std::make_unique<tt::DataListener>(r.node(), [&] {
+    entered = true;
+    std::this_thread::sleep_for(200ms);
+    finished = true;
+  });
+  ASSERT_TRUE(w.write(SensorSample{}).ok());
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (!entered && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(1ms);
+  ASSERT_TRUE(entered);
+  listener.reset();
+  EXPECT_TRUE(finished);
 }
 
 // ----------------------------------------------------------------------- take

@@ -148,6 +148,10 @@ int main(int argc, char** argv) {
   app.add_option("--rt-priority", opt.rt_priority, "realtime: the processes' SCHED_FIFO priority (0: off)")
       ->check(CLI::Range(0, 98))
       ->default_val(40);
+  std::string cpus;
+  app.add_option("--cpus", cpus,
+                 "run every process (and the recorder) on these CPUs only, e.g. 0 or 0-1 "
+                 "(docs/performance.md: on a VM one CPU can be faster)");
   app.add_flag("--force", force, "overwrite the outputs in an existing output directory");
   app.add_flag("--no-plot", no_plot, "do not render plot.png");
   app.add_flag("--quiet,-q", quiet, "print nothing but errors");
@@ -168,6 +172,14 @@ int main(int argc, char** argv) {
   if (standby && opt.mode != tp::Mode::realtime) {
     std::fprintf(stderr, "teleop_launch: --standby-coordinator needs --mode realtime\n");
     return rt::kExitUsage;
+  }
+  if (!cpus.empty()) {
+    try {
+      rt::pin_to_cpus(rt::parse_cpu_list(cpus));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "teleop_launch: --cpus: %s\n", e.what());
+      return rt::kExitUsage;
+    }
   }
   std::vector<Planned> plan = plan_processes(scenario, standby);
   if (order == "shuffle") {

@@ -33,11 +33,20 @@ NodePtr create_reader(const Subscriber& subscriber, const NodePtr& topic, const 
   return make_node(r, subscriber.node(), topic, name);
 }
 
-std::int32_t write(EntityHandle writer, const void* sample) noexcept { return dds_write(writer, sample); }
-
-std::int32_t write_ts(EntityHandle writer, const void* sample, std::int64_t timestamp_ns) noexcept {
-  return dds_write_ts(writer, sample, timestamp_ns);
+std::int32_t write(EntityHandle writer, const void* sample, bool flush) noexcept {
+  const dds_return_t rc = dds_write(writer, sample);
+  if (flush) dds_write_flush(writer);
+  return rc;
 }
+
+std::int32_t write_ts(EntityHandle writer, const void* sample, std::int64_t timestamp_ns,
+                      bool flush) noexcept {
+  const dds_return_t rc = dds_write_ts(writer, sample, timestamp_ns);
+  if (flush) dds_write_flush(writer);
+  return rc;
+}
+
+void flush(EntityHandle writer) noexcept { dds_write_flush(writer); }
 
 std::int32_t take_one(EntityHandle reader, void* sample, SampleInfo& info) noexcept {
   // buf[0] != NULL: Cyclone deserialises into the caller's sample instead of

@@ -119,6 +119,8 @@ Participant::Participant(std::uint32_t domain_id, std::optional<std::string> con
   node_ = detail::make_node(pp, std::move(domain), nullptr, who);
 }
 
+void enable_write_batching() noexcept { dds_write_set_batch(true); }
+
 Status Participant::set_deafmute(bool deaf, bool mute, std::chrono::nanoseconds duration) const noexcept {
   return Status{dds_domain_set_deafmute(handle(), deaf, mute, detail::to_dds_duration(duration))};
 }

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace teleop::runtime {
 
@@ -42,5 +43,15 @@ class ProgressBar {
 // which case the known output files inside are removed. Throws
 // std::runtime_error with a message that names the directory.
 void prepare_output_dir(const std::filesystem::path& dir, bool force);
+
+// Parses a CPU list as taskset and cpuset write it ("0", "0,1", "0-3,6"):
+// sorted, without duplicates. Throws std::invalid_argument naming the bad
+// item (empty items, reversed ranges, numbers above 1023).
+std::vector<int> parse_cpu_list(const std::string& list);
+
+// Restricts this process, and so every process and thread it starts from
+// now on, to `cpus`. Throws std::runtime_error naming the CPUs this process
+// may use when the kernel refuses (a CPU that is offline or not ours).
+void pin_to_cpus(const std::vector<int>& cpus);
 
 }  // namespace teleop::runtime

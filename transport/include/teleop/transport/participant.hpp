@@ -21,6 +21,14 @@ inline constexpr std::uint32_t default_domain = 0xFFFFFFFFu;
 /// TransportError otherwise.
 [[nodiscard]] std::string partition_for(std::string_view system_id);
 
+/// Write batching for every writer of every domain in this process, now and
+/// later (Cyclone's Internal/WriteBatch, global in this version): a sample
+/// written with Writer::write_deferred() waits in its writer's packet until
+/// Writer::flush(), so several samples for the same readers go out as one
+/// message. Writer::write() still sends at once. Call after the first
+/// Participant exists (domains created later need the call again).
+void enable_write_batching() noexcept;
+
 class Participant {
  public:
   /// Without config: dds_create_participant on `domain_id` with the

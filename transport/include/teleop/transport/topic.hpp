@@ -54,8 +54,9 @@ NodePtr create_topic(const Participant& participant, const dds_topic_descriptor_
                      const std::string& name, const Qos& qos);
 NodePtr create_writer(const Publisher& publisher, const NodePtr& topic, const Qos& qos);
 NodePtr create_reader(const Subscriber& subscriber, const NodePtr& topic, const Qos& qos);
-std::int32_t write(EntityHandle writer, const void* sample) noexcept;
-std::int32_t write_ts(EntityHandle writer, const void* sample, std::int64_t timestamp_ns) noexcept;
+std::int32_t write(EntityHandle writer, const void* sample, bool flush) noexcept;
+std::int32_t write_ts(EntityHandle writer, const void* sample, std::int64_t timestamp_ns, bool flush) noexcept;
+void flush(EntityHandle writer) noexcept;
 std::int32_t take_one(EntityHandle reader, void* sample, SampleInfo& info) noexcept;
 std::uint64_t instance_handle(EntityHandle entity) noexcept;
 std::int32_t assert_liveliness(EntityHandle writer) noexcept;
@@ -97,13 +98,25 @@ class Writer {
   Writer(const Publisher& publisher, const Topic<T>& topic, const Qos& qos)
       : node_(detail::create_writer(publisher, topic.node(), qos)) {}
 
-  /// Publishes with Cyclone's wall-clock source timestamp. Never throws; a
-  /// reliable writer may block up to its max blocking time (then TIMEOUT).
-  Status write(const T& sample) const noexcept { return Status{detail::write(handle(), &sample)}; }
+  /// Publishes with Cyclone's wall-clock source timestamp, and sends it now
+  /// (also when write batching is on). Never throws; a reliable writer may
+  /// block up to its max blocking time (then TIMEOUT).
+  Status write(const T& sample) const noexcept { return Status{detail::write(handle(), &sample, true)}; }
   /// Publishes with an explicit source timestamp (ns; >= 0).
   Status write(const T& sample, std::int64_t source_timestamp_ns) const noexcept {
-    return Status{detail::write_ts(handle(), &sample, source_timestamp_ns)};
+    return Status{detail::write_ts(handle(), &sample, source_timestamp_ns, true)};
   }
+  /// With write batching on (enable_write_batching()), queues the sample in
+  /// the writer's packet until flush() or the packet is full: samples to the
+  /// same readers then travel in one message. Without batching, as write().
+  Status write_deferred(const T& sample) const noexcept {
+    return Status{detail::write(handle(), &sample, false)};
+  }
+  Status write_deferred(const T& sample, std::int64_t source_timestamp_ns) const noexcept {
+    return Status{detail::write_ts(handle(), &sample, source_timestamp_ns, false)};
+  }
+  /// Sends what write_deferred() queued.
+  void flush() const noexcept { detail::flush(handle()); }
   /// MANUAL_BY_TOPIC liveliness without writing a sample.
   Status assert_liveliness() const noexcept { return Status{detail::assert_liveliness(handle())}; }
   /// Blocks until every matched reliable reader acknowledged all data.

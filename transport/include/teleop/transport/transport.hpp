@@ -3,6 +3,7 @@
 #include "teleop/transport/config.hpp"
 #include "teleop/transport/entity.hpp"
 #include "teleop/transport/error.hpp"
+#include "teleop/transport/listener.hpp"
 #include "teleop/transport/log.hpp"
 #include "teleop/transport/participant.hpp"
 #include "teleop/transport/qos.hpp"

@@ -1,0 +1,63 @@
+#include <sched.h>
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "teleop/runtime/cli.hpp"
+
+namespace rt = teleop::runtime;
+
+TEST(CpuList, SinglesRangesSortedWithoutDuplicates) {
+  EXPECT_EQ(rt::parse_cpu_list("0"), (std::vector<int>{0}));
+  EXPECT_EQ(rt::parse_cpu_list("3,1"), (std::vector<int>{1, 3}));
+  EXPECT_EQ(rt::parse_cpu_list("0-3,6"), (std::vector<int>{0, 1, 2, 3, 6}));
+  EXPECT_EQ(rt::parse_cpu_list("2-2,2,1-2"), (std::vector<int>{1, 2}));
+}
+
+TEST(CpuList, BadItemsAreNamed) {
+  const auto message = [](const std::string& list) {
+    try {
+      (void)rt::parse_cpu_list(list);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_NE(message("").find("empty"), std::string::npos);
+  EXPECT_NE(message("0,,1").find("''"), std::string::npos);
+  EXPECT_NE(message("a").find("'a'"), std::string::npos);
+  EXPECT_NE(message("1-").find("'1-'"), std::string::npos);
+  EXPECT_NE(message("-1").find("'-1'"), std::string::npos);
+  EXPECT_NE(message("3-1").find("reversed"), std::string::npos);
+  EXPECT_NE(message("1024").find("'1024'"), std::string::npos);
+  EXPECT_NE(message("0x1").find("'0x1'"), std::string::npos);
+}
+
+TEST(CpuList, PinningToTheCurrentSetWorksAndAForeignCpuIsRefused) {
+  cpu_set_t before;
+  CPU_ZERO(&before);
+  ASSERT_EQ(sched_getaffinity(0, sizeof(before), &before), 0);
+  std::vector<int> mine;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &before)) mine.push_back(c);
+  }
+  ASSERT_FALSE(mine.empty());
+  EXPECT_NO_THROW(rt::pin_to_cpus({mine.front()}));
+  cpu_set_t now;
+  CPU_ZERO(&now);
+  ASSERT_EQ(sched_getaffinity(0, sizeof(now), &now), 0);
+  EXPECT_EQ(CPU_COUNT(&now), 1);
+  EXPECT_TRUE(CPU_ISSET(mine.front(), &now));
+  try {
+    rt::pin_to_cpus({1023});
+    ADD_FAILURE() << "CPU 1023 accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("may use CPUs " + std::to_string(mine.front())),
+              std::string::npos)
+        << e.what();
+  }
+  ASSERT_EQ(sched_setaffinity(0, sizeof(before), &before), 0);
+}
