@@ -1,10 +1,12 @@
 #include "teleop/process/common.hpp"
 
+#include <fcntl.h>
 #include <malloc.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cmath>
@@ -82,6 +84,12 @@ void add_common_options(CLI::App& app, CommonOptions& o) {
                  "(0: normal scheduling)")
       ->check(CLI::Range(0, 98))
       ->default_val(40);
+  app.add_option("--idle-latency-us", o.idle_latency_us,
+                 "realtime mode: keep idle CPUs able to wake within this many microseconds while "
+                 "the process runs (a PM QoS request on /dev/cpu_dma_latency, as cyclictest makes; "
+                 "0 lets idle CPUs poll instead of halting); -1: leave the idle states alone")
+      ->check(CLI::Range(-1, 100000))
+      ->default_val(0);
   app.add_flag("--expect-recorder", o.expect_recorder,
                "wait for a recorder to match before streaming (the launcher sets this)");
 }
@@ -141,6 +149,27 @@ Context::Context(CommonOptions opts, runtime::Scenario s, std::shared_ptr<spdlog
   transport::enable_write_batching();
 }
 
+void hold_idle_latency(int microseconds, spdlog::logger& log) {
+  // The request lasts while the file is open: for the rest of the process.
+  static int fd = -1;
+  if (fd >= 0) return;
+  fd = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+  if (fd < 0) {
+    log.warn("cannot open /dev/cpu_dma_latency ({}): idle CPUs may take long to wake, which adds "
+             "to the latency (--idle-latency-us -1 silences this)",
+             std::strerror(errno));
+    return;
+  }
+  const std::int32_t value = microseconds;
+  if (::write(fd, &value, sizeof value) != static_cast<ssize_t>(sizeof value)) {
+    log.warn("cannot set the CPU wake-up latency to {} us ({})", microseconds, std::strerror(errno));
+    ::close(fd);
+    fd = -1;
+    return;
+  }
+  log.info("CPU wake-up latency held at {} us while running", microseconds);
+}
+
 std::unique_ptr<Context> make_context(const CommonOptions& options,
                                       const std::string& process_name, int& exit_code) {
   auto log = spdlog::stderr_color_mt(process_name);
@@ -171,6 +200,9 @@ std::unique_ptr<Context> make_context(const CommonOptions& options,
         log->warn("cannot lock memory ({}): page faults may delay ticks", std::strerror(errno));
       }
     }
+  }
+  if (options.mode == Mode::realtime && options.idle_latency_us >= 0) {
+    hold_idle_latency(options.idle_latency_us, *log);
   }
   try {
     CommonOptions with_identity = options;

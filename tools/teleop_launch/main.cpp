@@ -148,6 +148,11 @@ int main(int argc, char** argv) {
   app.add_option("--rt-priority", opt.rt_priority, "realtime: the processes' SCHED_FIFO priority (0: off)")
       ->check(CLI::Range(0, 98))
       ->default_val(40);
+  app.add_option("--idle-latency-us", opt.idle_latency_us,
+                 "realtime: the CPU wake-up latency the processes hold while running "
+                 "(/dev/cpu_dma_latency; 0: idle CPUs poll; -1: leave the idle states alone)")
+      ->check(CLI::Range(-1, 100000))
+      ->default_val(0);
   std::string cpus;
   app.add_option("--cpus", cpus,
                  "run every process (and the recorder) on these CPUs only, e.g. 0 or 0-1 "
@@ -270,6 +275,7 @@ int main(int argc, char** argv) {
                  "--log-level", opt.log_level,
                  "--startup-timeout", fmt::format("{}", opt.startup_timeout_s),
                  "--rt-priority", std::to_string(opt.rt_priority),
+                 "--idle-latency-us", std::to_string(opt.idle_latency_us),
                  "--report", fs::absolute(dir / "logs" / (name + ".json")).string()};
     spec.args.insert(spec.args.end(), plan[i].args.begin(), plan[i].args.end());
     if (opt.duration_s > 0.0) {
