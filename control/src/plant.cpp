@@ -13,16 +13,14 @@ void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("plant: " + what);
 }
 
-}  // namespace
-
-OperatorForce operator_force(const OperatorModel& m, double t_s, double x, double v) noexcept {
-  const SignalSample h = evaluate(m.intent, t_s);
+// The force laws, given the signal's value and rate at the time in question.
+OperatorForce operator_force_at(const OperatorModel& m, const SignalSample& h, double x,
+                                double v) noexcept {
   return {h.value, m.stiffness_N_per_m * (h.value - x) + m.damping_Ns_per_m * (h.rate - v)};
 }
 
-EnvironmentForce environment_force(const EnvironmentModel& m, double t_s, double x,
-                                   double v) noexcept {
-  const SignalSample e = evaluate(m.obstacle, t_s);
+EnvironmentForce environment_force_at(const EnvironmentModel& m, const SignalSample& e, double x,
+                                      double v) noexcept {
   EnvironmentForce out{e.value, 0.0, false};
   if (x > e.value) {
     out.contact = true;
@@ -30,6 +28,66 @@ EnvironmentForce environment_force(const EnvironmentModel& m, double t_s, double
     out.f_env_N = -std::max(0.0, push);
   }
   return out;
+}
+
+// `signal` at the stage times t_s + j·half, j = 0..out.size() − 1.
+void sample_stages(const Signal& signal, double t_s, double half,
+                   std::vector<SignalSample>& out) noexcept {
+  for (std::size_t j = 0; j < out.size(); ++j) {
+    out[j] = evaluate(signal, t_s + static_cast<double>(j) * half);
+  }
+}
+
+// One manipulator integrated over a period with the current u held (classic
+// RK4); f_ext(j, x, v) is the external force at stage time t_j = t_s + j·h/2.
+template <typename ExternalForce>
+struct Lane {
+  const ManipulatorParams& p;
+  double u;
+  double x;
+  double v;
+  ExternalForce f_ext;
+
+  double acceleration(std::size_t j, double xs, double vs) const noexcept {
+    return (p.force_constant_N_per_A * u - p.viscous_friction_Ns_per_m * vs -
+            p.coulomb_friction_N * sgn(vs) + f_ext(j, xs, vs)) /
+           p.mass_kg;
+  }
+
+  // The RK4 step of substep s (stage times t_{2s}, t_{2s+1}, t_{2s+2}).
+  void step(double h, int s) noexcept {
+    const auto j = static_cast<std::size_t>(2 * s);
+    const double k1x = v;
+    const double k1v = acceleration(j, x, v);
+    const double k2x = v + 0.5 * h * k1v;
+    const double k2v = acceleration(j + 1, x + 0.5 * h * k1x, k2x);
+    const double k3x = v + 0.5 * h * k2v;
+    const double k3v = acceleration(j + 1, x + 0.5 * h * k2x, k3x);
+    const double k4x = v + h * k3v;
+    const double k4v = acceleration(j + 2, x + h * k3x, k4x);
+    x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+    v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+  }
+};
+
+// Integrates independent lanes side by side, substep by substep: each lane
+// is one long dependency chain (through a division per stage), and the CPU
+// overlaps the chains of the lanes in one loop body (flatten: with every
+// call inlined, x and v stay in registers).
+template <typename... Lanes>
+[[gnu::flatten]] void integrate_period(double h, int substeps, Lanes&... lanes) noexcept {
+  for (int s = 0; s < substeps; ++s) (lanes.step(h, s), ...);
+}
+
+}  // namespace
+
+OperatorForce operator_force(const OperatorModel& m, double t_s, double x, double v) noexcept {
+  return operator_force_at(m, evaluate(m.intent, t_s), x, v);
+}
+
+EnvironmentForce environment_force(const EnvironmentModel& m, double t_s, double x,
+                                   double v) noexcept {
+  return environment_force_at(m, evaluate(m.obstacle, t_s), x, v);
 }
 
 PlantSimulator::PlantSimulator(PlantConfig config) : config_(std::move(config)) {
@@ -52,6 +110,9 @@ PlantSimulator::PlantSimulator(PlantConfig config) : config_(std::move(config)) 
   require(!config_.operator_on || *config_.operator_on < n, "operator manipulator out of range");
   require(!config_.environment_on || *config_.environment_on < n,
           "environment manipulator out of range");
+  const auto stages = 2 * static_cast<std::size_t>(config_.substeps) + 1;
+  if (config_.operator_on) intent_at_stage_.resize(stages);
+  if (config_.environment_on) obstacle_at_stage_.resize(stages);
   reset();
 }
 
@@ -66,26 +127,6 @@ double PlantSimulator::measured_position(std::size_t i) const noexcept {
   const double res = config_.manipulators[i].encoder_resolution_m;
   if (res <= 0.0) return x_[i];
   return res * std::round(x_[i] / res);
-}
-
-double PlantSimulator::external_force(std::size_t i, double t_s, double x,
-                                      double v) const noexcept {
-  double f = 0.0;
-  if (config_.operator_on && *config_.operator_on == i) {
-    f += operator_force(config_.op, t_s, x, v).f_op_N;
-  }
-  if (config_.environment_on && *config_.environment_on == i) {
-    f += environment_force(config_.environment, t_s, x, v).f_env_N;
-  }
-  return f;
-}
-
-double PlantSimulator::acceleration(std::size_t i, double current, double t_s, double x,
-                                    double v) const noexcept {
-  const ManipulatorParams& p = config_.manipulators[i].params;
-  return (p.force_constant_N_per_A * current - p.viscous_friction_Ns_per_m * v -
-          p.coulomb_friction_N * sgn(v) + external_force(i, t_s, x, v)) /
-         p.mass_kg;
 }
 
 PlantTruthSample PlantSimulator::truth(std::size_t i, double t_s) const noexcept {
@@ -106,26 +147,58 @@ PlantTruthSample PlantSimulator::truth(std::size_t i, double t_s) const noexcept
 }
 
 void PlantSimulator::advance(double t_s, const double* currents_A) noexcept {
-  const double h = config_.period_s / static_cast<double>(config_.substeps);
-  for (std::size_t i = 0; i < size(); ++i) {
+  const int substeps = config_.substeps;
+  const double h = config_.period_s / static_cast<double>(substeps);
+  const double half = 0.5 * h;
+  sample_stages(config_.op.intent, t_s, half, intent_at_stage_);
+  sample_stages(config_.environment.obstacle, t_s, half, obstacle_at_stage_);
+  const auto f_op = [this](std::size_t j, double x, double v) {
+    return operator_force_at(config_.op, intent_at_stage_[j], x, v).f_op_N;
+  };
+  const auto f_env = [this](std::size_t j, double x, double v) {
+    return environment_force_at(config_.environment, obstacle_at_stage_[j], x, v).f_env_N;
+  };
+  // Calls `fn` with the lane of manipulator i. The external force is chosen
+  // here, once per manipulator, not per stage; it is summed from 0.0 as in
+  // truth() (0.0 + f turns −0.0 into +0.0).
+  const auto with_lane = [&](std::size_t i, auto&& fn) {
+    const ManipulatorParams& p = config_.manipulators[i].params;
     const double u = std::isfinite(currents_A[i]) ? currents_A[i] : 0.0;
-    double x = x_[i];
-    double v = v_[i];
-    for (int s = 0; s < config_.substeps; ++s) {
-      const double t = t_s + static_cast<double>(s) * h;
-      const double k1x = v;
-      const double k1v = acceleration(i, u, t, x, v);
-      const double k2x = v + 0.5 * h * k1v;
-      const double k2v = acceleration(i, u, t + 0.5 * h, x + 0.5 * h * k1x, k2x);
-      const double k3x = v + 0.5 * h * k2v;
-      const double k3v = acceleration(i, u, t + 0.5 * h, x + 0.5 * h * k2x, k3x);
-      const double k4x = v + h * k3v;
-      const double k4v = acceleration(i, u, t + h, x + h * k3x, k4x);
-      x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-      v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+    const auto lane = [&](auto f_ext) { return Lane<decltype(f_ext)>{p, u, x_[i], v_[i], f_ext}; };
+    const bool has_op = config_.operator_on == i;
+    const bool has_env = config_.environment_on == i;
+    if (has_op && has_env) {
+      fn(lane(
+          [&](std::size_t j, double x, double v) { return 0.0 + f_op(j, x, v) + f_env(j, x, v); }));
+    } else if (has_op) {
+      fn(lane([&](std::size_t j, double x, double v) { return 0.0 + f_op(j, x, v); }));
+    } else if (has_env) {
+      fn(lane([&](std::size_t j, double x, double v) { return 0.0 + f_env(j, x, v); }));
+    } else {
+      fn(lane([](std::size_t, double, double) { return 0.0; }));
     }
-    x_[i] = x;
-    v_[i] = v;
+  };
+  const auto store = [this](std::size_t i, const auto& lane) {
+    x_[i] = lane.x;
+    v_[i] = lane.v;
+  };
+  // Two manipulators at a time, so that their stage chains overlap.
+  const std::size_t n = size();
+  for (std::size_t i = 0; i < n; i += 2) {
+    if (i + 1 < n) {
+      with_lane(i, [&](auto a) {
+        with_lane(i + 1, [&](auto b) {
+          integrate_period(h, substeps, a, b);
+          store(i, a);
+          store(i + 1, b);
+        });
+      });
+    } else {
+      with_lane(i, [&](auto a) {
+        integrate_period(h, substeps, a);
+        store(i, a);
+      });
+    }
   }
 }
 

@@ -53,8 +53,11 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   ctx.log->info("function coordinator{} ready: {} functions over {} manipulators",
                 standby ? " (hot standby)" : "", n, n);
 
+  // The recording stream is written from its own thread (see RecordingQueue),
+  // in batches: one message per kRecordingBatch ticks.
   RecordingQueue<msg::FunctionStatus> status_queue(
-      8192, [&](const msg::FunctionStatus& f) { (void)status_out.write(f, ctx.tick_stamp_ns(f.tick)); });
+      8192, [&](const msg::FunctionStatus& f) { (void)status_out.write_deferred(f, ctx.tick_stamp_ns(f.tick)); },
+      [&] { status_out.flush(); }, kRecordingBatch);
 
   struct Latest {
     bool valid = false;
@@ -268,6 +271,8 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   stopping = true;
   lk.unlock();
   on_state.reset();
+  status_queue.close();
+  if (lockstep) (void)status_out.wait_for_acks(std::chrono::seconds(5));
 
   peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, next_tick,
                  rejected.total());

@@ -108,9 +108,11 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
   peers.announce(PeerState::running);
   ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks, to_string(ctx.options.mode));
 
-  // The recording stream is written from its own thread (see RecordingQueue).
+  // The recording stream is written from its own thread (see RecordingQueue),
+  // in batches: one message per kRecordingBatch ticks.
   RecordingQueue<msg::PlantTruth> truth_queue(
-      8192, [&](const msg::PlantTruth& t) { (void)truth_out.write(t, ctx.tick_stamp_ns(t.tick)); });
+      8192, [&](const msg::PlantTruth& t) { (void)truth_out.write_deferred(t, ctx.tick_stamp_ns(t.tick)); },
+      [&] { truth_out.flush(); }, kRecordingBatch * nl);
 
   struct Applied {
     msg::ActuationCommand cmd{};

@@ -84,23 +84,42 @@ void put_optional(char*& p, char* end, bool present, double v) {
   if (p < end) *p++ = ',';
 }
 
+// Writes all of [data, data + len), completing partial writes and retrying
+// on EINTR. Returns 0 or the errno of the failure.
+int write_all(int fd, const char* data, std::size_t len) noexcept {
+  while (len > 0) {
+    const ssize_t w = ::write(fd, data, len);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      return errno;
+    }
+    if (w == 0) return EIO;  // no progress on a regular file: give up
+    data += w;
+    len -= static_cast<std::size_t>(w);
+  }
+  return 0;
+}
+
 }  // namespace
 
-TraceWriter::TraceWriter(const std::filesystem::path& path, TraceLayout layout)
-    : layout_(std::move(layout)) {
-  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+TraceWriter::TraceWriter(const std::filesystem::path& path, TraceLayout layout,
+                         TraceBuffering buffering)
+    : layout_(std::move(layout)), blocks_(buffering == TraceBuffering::blocks) {
+  do {
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  } while (fd_ < 0 && errno == EINTR);
   if (fd_ < 0) {
     throw std::runtime_error("cannot create " + path.string() + ": " + std::strerror(errno));
   }
   // ~26 chars per number is the worst case of shortest round-trip output.
-  buffer_.resize(32 * (layout_.columns.size() + 4));
+  row_capacity_ = 32 * (layout_.columns.size() + 4);
+  buffer_.resize(blocks_ ? kBlockBytes + row_capacity_ : row_capacity_);
   std::string header;
   for (std::size_t i = 0; i < layout_.columns.size(); ++i) {
     header += (i ? "," : "") + layout_.columns[i];
   }
   header += '\n';
-  if (::write(fd_, header.data(), header.size()) != static_cast<ssize_t>(header.size())) {
-    const int err = errno;
+  if (const int err = write_all(fd_, header.data(), header.size()); err != 0) {
     ::close(fd_);
     fd_ = -1;
     throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
@@ -108,8 +127,15 @@ TraceWriter::TraceWriter(const std::filesystem::path& path, TraceLayout layout)
 }
 
 TraceWriter::TraceWriter(TraceWriter&& o) noexcept
-    : fd_(o.fd_), error_(o.error_), layout_(std::move(o.layout_)), buffer_(std::move(o.buffer_)) {
+    : fd_(o.fd_),
+      error_(o.error_),
+      layout_(std::move(o.layout_)),
+      blocks_(o.blocks_),
+      row_capacity_(o.row_capacity_),
+      pending_(o.pending_),
+      buffer_(std::move(o.buffer_)) {
   o.fd_ = -1;
+  o.pending_ = 0;
 }
 
 TraceWriter& TraceWriter::operator=(TraceWriter&& o) noexcept {
@@ -118,8 +144,12 @@ TraceWriter& TraceWriter::operator=(TraceWriter&& o) noexcept {
     fd_ = o.fd_;
     error_ = o.error_;
     layout_ = std::move(o.layout_);
+    blocks_ = o.blocks_;
+    row_capacity_ = o.row_capacity_;
+    pending_ = o.pending_;
     buffer_ = std::move(o.buffer_);
     o.fd_ = -1;
+    o.pending_ = 0;
   }
   return *this;
 }
@@ -128,15 +158,40 @@ TraceWriter::~TraceWriter() { close(); }
 
 void TraceWriter::close() noexcept {
   if (fd_ >= 0) {
+    flush();
     ::close(fd_);
     fd_ = -1;
   }
+  pending_ = 0;
+}
+
+bool TraceWriter::write_out(const char* data, std::size_t len) noexcept {
+  if (const int err = write_all(fd_, data, len); err != 0) {
+    error_ = err;
+    return false;
+  }
+  return true;
+}
+
+bool TraceWriter::flush() noexcept {
+  if (fd_ < 0 || error_ != 0) return ok();
+  const std::size_t len = pending_;
+  pending_ = 0;
+  return len == 0 || write_out(buffer_.data(), len);
 }
 
 bool TraceWriter::write(const TickRecord& r) noexcept {
   if (fd_ < 0 || error_ != 0) return false;
-  char* p = buffer_.data();
-  char* const end = p + buffer_.size();
+  char* const row = buffer_.data() + pending_;
+  const std::size_t len = format_row(r, row, row + row_capacity_);
+  if (!blocks_) return write_out(row, len);
+  pending_ += len;
+  return pending_ < kBlockBytes || flush();
+}
+
+std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
+                                    char* const end) const noexcept {
+  char* p = out;
   const TraceLayout& l = layout_;
   std::array<std::size_t, kMaxManipulators> order{};
   for (std::size_t i = 0; i < l.n; ++i) order[i] = i;
@@ -191,18 +246,7 @@ bool TraceWriter::write(const TickRecord& r) noexcept {
   for (std::size_t k = 0; k < l.n; ++k) put_int(r.actuation_age[order[k]]);
   for (std::size_t k = 0; k < l.n; ++k) put_int(r.command_age[order[k]]);
   p[-1] = '\n';  // replace the last separator
-  const auto len = static_cast<std::size_t>(p - buffer_.data());
-  std::size_t done = 0;
-  while (done < len) {
-    const ssize_t w = ::write(fd_, buffer_.data() + done, len - done);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      error_ = errno;
-      return false;
-    }
-    done += static_cast<std::size_t>(w);
-  }
-  return true;
+  return static_cast<std::size_t>(p - out);
 }
 
 }  // namespace teleop::runtime

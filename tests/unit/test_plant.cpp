@@ -147,3 +147,115 @@ TEST(Plant, AdvanceAllocatesNothing) {
   });
   EXPECT_EQ(n, 0);
 }
+
+namespace {
+
+// Classic RK4 written out state-vector style, the signals evaluated at
+// t_s + j·h/2 through the public force laws: the reference for advance().
+struct State {
+  double x = 0.0;
+  double v = 0.0;
+};
+State operator+(State a, State b) { return {a.x + b.x, a.v + b.v}; }
+State operator*(double s, State a) { return {s * a.x, s * a.v}; }
+
+State reference_period(const PlantConfig& c, std::size_t i, double t_s, double u, State y) {
+  const ManipulatorParams& p = c.manipulators[i].params;
+  const auto derivative = [&](double t, State s) {
+    double f = 0.0;
+    if (c.operator_on == i) f += operator_force(c.op, t, s.x, s.v).f_op_N;
+    if (c.environment_on == i) f += environment_force(c.environment, t, s.x, s.v).f_env_N;
+    const double sign = s.v > 0.0 ? 1.0 : (s.v < 0.0 ? -1.0 : 0.0);
+    const double drive = p.force_constant_N_per_A * u - p.viscous_friction_Ns_per_m * s.v;
+    return State{s.v, (drive - p.coulomb_friction_N * sign + f) / p.mass_kg};
+  };
+  const double h = c.period_s / c.substeps;
+  for (int s = 0; s < c.substeps; ++s) {
+    const double t0 = t_s + (2 * s) * (h / 2);
+    const double tm = t_s + (2 * s + 1) * (h / 2);
+    const double t1 = t_s + (2 * s + 2) * (h / 2);
+    const State k1 = derivative(t0, y);
+    const State k2 = derivative(tm, y + 0.5 * h * k1);
+    const State k3 = derivative(tm, y + 0.5 * h * k2);
+    const State k4 = derivative(t1, y + h * k3);
+    y = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  return y;
+}
+
+// Drives `plant` for `periods` with changing currents and checks every
+// period against reference_period() started from the plant's own state.
+void expect_matches_reference(PlantSimulator& plant, int periods, double rel_tol) {
+  const PlantConfig& c = plant.config();
+  std::array<double, kMaxManipulators> u{};
+  for (int k = 0; k < periods; ++k) {
+    const double t = k * c.period_s;
+    std::array<State, kMaxManipulators> expected{};
+    for (std::size_t i = 0; i < plant.size(); ++i) {
+      u[i] = 0.4 * std::sin(0.01 * k + static_cast<double>(i)) + (i % 2 ? 0.05 : -0.02);
+      expected[i] = reference_period(c, i, t, u[i], {plant.position(i), plant.velocity(i)});
+    }
+    plant.advance(t, u.data());
+    for (std::size_t i = 0; i < plant.size(); ++i) {
+      const auto close = [&](double got, double want) {
+        return std::abs(got - want) <= rel_tol * std::max(std::abs(want), 1e-300);
+      };
+      ASSERT_TRUE(close(plant.position(i), expected[i].x))
+          << "x of " << i << " at period " << k << ": " << plant.position(i) << " vs "
+          << expected[i].x;
+      ASSERT_TRUE(close(plant.velocity(i), expected[i].v))
+          << "v of " << i << " at period " << k << ": " << plant.velocity(i) << " vs "
+          << expected[i].v;
+    }
+  }
+}
+
+PlantConfig with_signals() {
+  PlantConfig c;
+  c.manipulators = {{{0.2, 1.0, 0.5, 0.05}, 0.0, 0.0},
+                    {{0.3, 1.2, 0.4, 0.02}, 0.01, 0.0},
+                    {{0.25, 0.9, 0.6, 0.0}, -0.01, 0.0}};
+  c.operator_on = 0;
+  c.op = {200.0, 5.0, sine_signal(0.0, 0.05, 7.0, 0.3)};
+  c.environment_on = 1;
+  c.environment = {2000.0, 10.0, sine_signal(0.012, 0.01, 11.0)};
+  c.period_s = 1e-3;
+  c.substeps = 10;
+  return c;
+}
+
+}  // namespace
+
+TEST(Plant, AdvanceIsClassicRk4WithSignalsAtHalfSubstepTimes) {
+  PlantSimulator plant(with_signals());
+  expect_matches_reference(plant, 3000, 1e-15);
+  // The obstacle was touched: the contact branch was exercised.
+  bool contact = false;
+  PlantSimulator again(with_signals());
+  std::array<double, kMaxManipulators> u{0.3, 0.3, 0.0};
+  for (int k = 0; k < 3000 && !contact; ++k) {
+    again.advance(k * 1e-3, u.data());
+    contact = again.truth(1, (k + 1) * 1e-3).env.contact;
+  }
+  EXPECT_TRUE(contact);
+}
+
+TEST(Plant, OperatorAndEnvironmentOnOneManipulatorMatchTheReference) {
+  PlantConfig c = with_signals();
+  c.environment_on = 0;
+  c.environment.obstacle = ramp_signal(0.02, -0.01, 0.5, 1.5);
+  c.substeps = 7;
+  c.period_s = 2e-3;
+  PlantSimulator plant(c);
+  expect_matches_reference(plant, 2000, 1e-15);
+}
+
+TEST(Plant, WithoutSignalsAdvanceIsUnchangedBitForBit) {
+  // No time-dependent force: the stage times do not enter, and advance() is
+  // the classic per-substep RK4 to the last bit.
+  PlantConfig c = with_signals();
+  c.operator_on.reset();
+  c.environment_on.reset();
+  PlantSimulator plant(c);
+  expect_matches_reference(plant, 2000, 0.0);
+}

@@ -12,12 +12,21 @@
 #include "teleop/runtime/cli.hpp"
 #include "teleop/runtime/metrics.hpp"
 #include "teleop/runtime/plot.hpp"
+#include "teleop/runtime/recording_queue.hpp"
 #include "teleop/runtime/report.hpp"
 #include "teleop/runtime/scenario.hpp"
 #include "teleop/runtime/system.hpp"
 #include "teleop/runtime/trace.hpp"
 
 namespace rt = teleop::runtime;
+
+namespace {
+// Ticks the simulation may run ahead of the trace writer.
+constexpr std::size_t kQueuedTicks = 4096;
+// An idle writer thread is woken once this many ticks are queued, not at
+// every tick.
+constexpr std::size_t kWakeBatch = 256;
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -82,7 +91,7 @@ int main(int argc, char** argv) {
   const std::atomic<bool>& stop = rt::install_stop_signals();
   try {
     const rt::TraceLayout layout = rt::make_trace_layout(scenario);
-    rt::TraceWriter trace(dir / "trace.csv", layout);
+    rt::TraceWriter trace(dir / "trace.csv", layout, rt::TraceBuffering::blocks);
     rt::MetricsAccumulator metrics(layout, scenario.settle_s);
     rt::ProgressBar bar(quiet ? std::string() : scenario.name);
     rt::InProcessOptions options;
@@ -90,12 +99,20 @@ int main(int argc, char** argv) {
     options.stop = &stop;
     if (!quiet) options.progress = [&](std::uint64_t d, std::uint64_t t) { bar.update(d, t); };
 
-    const auto start = std::chrono::steady_clock::now();
-    const rt::InProcessResult result =
-        rt::run_inprocess(scenario, options, [&](const rt::TickRecord& r) {
+    // The rows are formatted, written and measured on the queue's writer
+    // thread. push() waits for room, so no tick is lost; close() (also on
+    // an exception, from the destructor) writes out everything queued.
+    rt::RecordingQueue<rt::TickRecord> records(
+        kQueuedTicks,
+        [&](const rt::TickRecord& r) {
           trace.write(r);
           metrics.add(r);
-        });
+        },
+        [&] { trace.flush(); }, kWakeBatch);
+    const auto start = std::chrono::steady_clock::now();
+    const rt::InProcessResult result =
+        rt::run_inprocess(scenario, options, [&](const rt::TickRecord& r) { records.push(r); });
+    records.close();
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     bar.finish();

@@ -4,6 +4,12 @@
 // contact on one of them, integrated with classic RK4 over each control
 // period while the current is held (zero-order hold).
 //
+// The operator's intent and the obstacle depend on time only: advance()
+// evaluates them once per distinct RK4 stage time of the period,
+// t_j = t_s + j·h/2 (j = 0..2·substeps, h = period_s / substeps; the two
+// midpoint stages share t_{2s+1}, and the last stage of one substep is the
+// first of the next), into buffers sized at construction.
+//
 // Real-time contract: advance(), truth() and measured_position() are noexcept
 // and allocate nothing.
 #pragma once
@@ -92,7 +98,8 @@ class PlantSimulator {
   PlantTruthSample truth(std::size_t i, double t_s) const noexcept;
 
   // Integrates every manipulator over [t_s, t_s + Ts] with currents_A[i] held
-  // (RK4, `substeps` steps). Non-finite currents are treated as 0.
+  // (RK4, `substeps` steps, stage times t_s + j·h/2). Non-finite currents are
+  // treated as 0.
   void advance(double t_s, const double* currents_A) noexcept;
 
   void reset() noexcept;
@@ -101,13 +108,13 @@ class PlantSimulator {
   double velocity(std::size_t i) const noexcept { return v_[i]; }
 
  private:
-  double external_force(std::size_t i, double t_s, double x, double v) const noexcept;
-  double acceleration(std::size_t i, double current, double t_s, double x,
-                      double v) const noexcept;
-
   PlantConfig config_;
   std::array<double, kMaxManipulators> x_{};
   std::array<double, kMaxManipulators> v_{};
+  // x_h and x_e (with their rates) at the stage times t_j of the period being
+  // integrated: 2·substeps + 1 entries each when the model is present.
+  std::vector<SignalSample> intent_at_stage_;
+  std::vector<SignalSample> obstacle_at_stage_;
 };
 
 }  // namespace teleop::control

@@ -29,5 +29,8 @@ transport::Qos command_qos(const Context& ctx);
 inline constexpr std::int32_t kPrimaryStrength = 100;
 inline constexpr std::int32_t kStandbyStrength = 50;
 transport::Qos recording_qos();
+// Recording samples go out in batches of this many ticks (one message each,
+// write batching): the recorder wakes once per batch, not per sample.
+inline constexpr std::size_t kRecordingBatch = 8;
 
 }  // namespace teleop::process

@@ -1,5 +1,12 @@
-// trace.csv (DESIGN.md §4): one row per tick, streamed and handed to the
-// kernel row by row, so a crash leaves every completed tick on disk.
+// trace.csv (DESIGN.md §4): one row per tick, streamed as the run goes.
+// TraceWriter either hands each row to the kernel with its own write(2)
+// (TraceBuffering::per_row, the default: what the distributed recorder uses,
+// so a crash leaves every completed tick on disk), or collects rows into
+// blocks of about 64 KiB, written when full and on flush() and close()
+// (TraceBuffering::blocks: teleop_sim, which formats and writes the rows on a
+// writer thread behind a RecordingQueue; at the normal end, on an error and
+// on Ctrl-C every simulated tick is written, and a hard kill loses at most
+// the rows still queued or not yet written out of the current block).
 //
 // Column layout. Bilateral scenarios (n = 2, one master and one slave) start
 // with the fixed contract columns
@@ -73,30 +80,50 @@ struct TraceLayout {
 // Bilateral when there are exactly two manipulators, one master and one slave.
 TraceLayout make_trace_layout(const Scenario& scenario);
 
+enum class TraceBuffering {
+  per_row,  // one write(2) per row
+  blocks,   // one write(2) per ~64 KiB of rows, and on flush() / close()
+};
+
 class TraceWriter {
  public:
+  // Size from which a block is written out (TraceBuffering::blocks).
+  static constexpr std::size_t kBlockBytes = 64 * 1024;
+
   TraceWriter() = default;
   // Creates (truncates) `path` and writes the header. Throws std::runtime_error
   // naming the path and errno text.
-  TraceWriter(const std::filesystem::path& path, TraceLayout layout);
+  TraceWriter(const std::filesystem::path& path, TraceLayout layout,
+              TraceBuffering buffering = TraceBuffering::per_row);
   TraceWriter(const TraceWriter&) = delete;
   TraceWriter& operator=(const TraceWriter&) = delete;
   TraceWriter(TraceWriter&& other) noexcept;
   TraceWriter& operator=(TraceWriter&& other) noexcept;
   ~TraceWriter();
 
-  // Formats into a preallocated buffer and writes it with one write(2).
-  // Returns false (and remembers the error) when the write fails.
+  // Formats the row into a preallocated buffer; per_row writes it at once,
+  // blocks once the block is full. Partial writes are completed and EINTR
+  // retried. Returns false (and remembers the error) when a write fails.
   bool write(const TickRecord& record) noexcept;
+  // Hands the rows collected so far to the kernel (nothing to do per_row).
+  bool flush() noexcept;
   bool ok() const noexcept { return error_ == 0; }
   int error() const noexcept { return error_; }
+  // Flushes, then closes the file; a failed flush shows in ok() / error().
   void close() noexcept;
   const TraceLayout& layout() const noexcept { return layout_; }
 
  private:
+  // Formats one row, '\n' included, into [out, end); returns its length.
+  std::size_t format_row(const TickRecord& record, char* out, char* end) const noexcept;
+  bool write_out(const char* data, std::size_t len) noexcept;
+
   int fd_ = -1;
   int error_ = 0;
   TraceLayout layout_;
+  bool blocks_ = false;
+  std::size_t row_capacity_ = 0;  // bound on one row's text
+  std::size_t pending_ = 0;       // bytes collected and not yet written (blocks)
   std::vector<char> buffer_;
 };
 

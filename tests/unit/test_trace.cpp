@@ -1,0 +1,206 @@
+// Unit tests for teleop::runtime::TraceWriter (runtime/src/trace.cpp): the
+// block-buffered mode writes the same bytes as the row-by-row one, flush()
+// makes rows visible, and interrupted or partial writes lose nothing.
+#include "teleop/runtime/trace.hpp"
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <pthread.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "teleop/runtime/scenario.hpp"
+#include "teleop/runtime/system.hpp"
+
+namespace fs = std::filesystem;
+namespace rt = teleop::runtime;
+
+namespace {
+
+rt::Scenario load(const std::string& name) {
+  return rt::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
+}
+
+std::vector<rt::TickRecord> records(const rt::Scenario& s, std::uint64_t ticks) {
+  std::vector<rt::TickRecord> out;
+  rt::InProcessOptions o;
+  o.ticks = ticks;
+  rt::run_inprocess(s, o, [&](const rt::TickRecord& r) { out.push_back(r); });
+  return out;
+}
+
+std::string contents(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+class TraceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "teleop_test_trace.XXXXXX").string();
+    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  // The bytes of a trace of `rs` written in `mode`.
+  std::string written(const rt::Scenario& s, const std::vector<rt::TickRecord>& rs,
+                      rt::TraceBuffering mode) {
+    const fs::path p = dir_ / "written.csv";
+    {
+      rt::TraceWriter w(p, rt::make_trace_layout(s), mode);
+      for (const auto& r : rs) EXPECT_TRUE(w.write(r));
+      w.close();
+      EXPECT_TRUE(w.ok());
+    }
+    return contents(p);
+  }
+  // Row by row, as the reference.
+  std::string per_row(const rt::Scenario& s, const std::vector<rt::TickRecord>& rs) {
+    return written(s, rs, rt::TraceBuffering::per_row);
+  }
+
+  fs::path dir_;
+};
+
+}  // namespace
+
+TEST_F(TraceTest, BlocksGiveTheSameBytesAsRowByRow) {
+  // Bilateral and general layouts, over several 64 KiB blocks.
+  for (const char* name : {"default", "thesis_three_legged"}) {
+    SCOPED_TRACE(name);
+    const rt::Scenario s = load(name);
+    const std::vector<rt::TickRecord> rs = records(s, 3000);
+    const std::string expected = per_row(s, rs);
+    ASSERT_GT(expected.size(), 3 * rt::TraceWriter::kBlockBytes);
+    EXPECT_EQ(written(s, rs, rt::TraceBuffering::blocks), expected);
+  }
+}
+
+TEST_F(TraceTest, RowsOfABlockAreOnDiskAfterFlushOrOnceTheBlockIsFull) {
+  const rt::Scenario s = load("default");
+  const std::vector<rt::TickRecord> rs = records(s, 1000);
+  const std::string expected = per_row(s, rs);
+  const std::size_t header = expected.find('\n') + 1;
+  const fs::path p = dir_ / "blocks.csv";
+  rt::TraceWriter w(p, rt::make_trace_layout(s), rt::TraceBuffering::blocks);
+  EXPECT_EQ(fs::file_size(p), header);
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(w.write(rs[k]));
+  EXPECT_EQ(fs::file_size(p), header) << "three rows stay in the block";
+  ASSERT_TRUE(w.flush());
+  std::string on_disk = contents(p);
+  std::size_t end = header;
+  for (int k = 0; k < 3; ++k) end = expected.find('\n', end) + 1;
+  EXPECT_EQ(on_disk, expected.substr(0, end));
+  EXPECT_TRUE(w.flush()) << "nothing new to flush";
+  EXPECT_EQ(fs::file_size(p), end);
+  // Enough rows for a full block: written without a flush.
+  std::size_t k = 3;
+  while (k < rs.size() && fs::file_size(p) == end) ASSERT_TRUE(w.write(rs[k++]));
+  EXPECT_GE(fs::file_size(p), end + rt::TraceWriter::kBlockBytes);
+  EXPECT_EQ(contents(p), expected.substr(0, fs::file_size(p)));
+  for (; k < rs.size(); ++k) ASSERT_TRUE(w.write(rs[k]));
+  w.close();
+  EXPECT_TRUE(w.ok());
+  EXPECT_EQ(contents(p), expected);
+}
+
+TEST_F(TraceTest, RowByRowRowsAreOnDiskAtOnce) {
+  const rt::Scenario s = load("default");
+  const std::vector<rt::TickRecord> rs = records(s, 3);
+  const std::string expected = per_row(s, rs);
+  const fs::path p = dir_ / "rows.csv";
+  rt::TraceWriter w(p, rt::make_trace_layout(s));
+  for (const auto& r : rs) ASSERT_TRUE(w.write(r));
+  EXPECT_EQ(contents(p), expected);
+}
+
+TEST_F(TraceTest, FailedHeaderWriteThrows) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const rt::Scenario s = load("default");
+  EXPECT_THROW(rt::TraceWriter("/dev/full", rt::make_trace_layout(s)), std::runtime_error);
+}
+
+namespace {
+void ignore_signal(int) {}
+}  // namespace
+
+TEST_F(TraceTest, InterruptedAndPartialWritesToAPipeLoseNothing) {
+  // A slow reader on a FIFO and a stream of signals without SA_RESTART at the
+  // writing thread: write(2) returns EINTR or a short count, and both modes
+  // must still deliver every byte.
+  struct sigaction sa {};
+  struct sigaction old {};
+  sa.sa_handler = ignore_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;
+  ASSERT_EQ(::sigaction(SIGUSR1, &sa, &old), 0);
+  const rt::Scenario s = load("default");
+  const std::vector<rt::TickRecord> rs = records(s, 2000);
+  const std::string expected = per_row(s, rs);
+  for (const auto mode : {rt::TraceBuffering::per_row, rt::TraceBuffering::blocks}) {
+    SCOPED_TRACE(mode == rt::TraceBuffering::blocks ? "blocks" : "per_row");
+    const fs::path fifo = dir_ / "fifo";
+    fs::remove(fifo);
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    std::string got;
+    std::thread reader([&] {
+      const int fd = ::open(fifo.c_str(), O_RDONLY | O_CLOEXEC);
+      ASSERT_GE(fd, 0);
+      char chunk[4096];
+      for (;;) {
+        const ssize_t n = ::read(fd, chunk, sizeof chunk);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) break;
+        got.append(chunk, static_cast<std::size_t>(n));
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+      ::close(fd);
+    });
+    std::string failure;  // the threads must be joined whatever happens
+    std::atomic<bool> writing{true};
+    std::thread interrupter;
+    try {
+      rt::TraceWriter w(fifo, rt::make_trace_layout(s), mode);
+      // The signals start once the FIFO is open (the reader's open() would
+      // otherwise wait for ever after an interrupted one here).
+      const pthread_t writer_thread = pthread_self();
+      interrupter = std::thread([&writing, writer_thread] {
+        while (writing.load()) {
+          pthread_kill(writer_thread, SIGUSR1);
+          std::this_thread::sleep_for(std::chrono::microseconds(300));
+        }
+      });
+      for (const auto& r : rs) EXPECT_TRUE(w.write(r));
+      w.close();
+      if (!w.ok()) failure = std::strerror(w.error());
+    } catch (const std::exception& e) {
+      failure = e.what();
+    }
+    writing = false;
+    if (interrupter.joinable()) interrupter.join();
+    reader.join();
+    EXPECT_EQ(failure, "");
+    EXPECT_EQ(got.size(), expected.size());
+    EXPECT_TRUE(got == expected);
+  }
+  ::sigaction(SIGUSR1, &old, nullptr);
+}
