@@ -349,11 +349,17 @@ def assemble(args):
         res["ddsperf"]["waitset"] = ws
         res["ddsperf_waitset_oneway_median_us"] = ws["median_us"]
     for key, name in (("ddsperf_same_cpu_oneway_median_us", "ddsperf_same_cpu"),
-                      ("ddsperf_cross_cpu_oneway_median_us", "ddsperf_cross_cpu")):
+                      ("ddsperf_cross_cpu_oneway_median_us", "ddsperf_cross_cpu"),
+                      ("ddsperf_halting_oneway_median_us", "ddsperf_halting")):
         x = parse_ddsperf(os.path.join(work, name + ".txt"))
         if x:
             res["ddsperf"][name[len("ddsperf_"):]] = x
             res[key] = x["median_us"]
+    try:
+        with open(os.path.join(work, "idle_latency.txt"), encoding="utf-8") as f:
+            res["ddsperf_idle_latency"] = f.read().strip()
+    except OSError:
+        res["ddsperf_idle_latency"] = None
     locks = []
     for i in range(10):
         d = os.path.join(work, "lockstep%d" % i)
@@ -380,6 +386,11 @@ def assemble(args):
             ages["state_to_command_us"] = num(ages["command_age_mean_us"] - ages["sensor_age_mean_us"], 1)
             ages["actuation_to_next_sensor_us"] = num(t - ages["command_age_mean_us"], 1)
             res["lockstep_breakdown"] = ages
+    halt = load_json(os.path.join(work, "lockstep_halting", "summary.json"))
+    res["lockstep_halting_ticks_per_second"] = num(halt.get("ticks_per_second"), 1) if halt else None
+    hd = res.get("ddsperf_halting_oneway_median_us")
+    if hd and res["lockstep_halting_ticks_per_second"]:
+        res["lockstep_halting_efficiency"] = num(4.0 * hd * res["lockstep_halting_ticks_per_second"] * 1e-6, 3)
     one = load_json(os.path.join(work, "lockstep_one_cpu", "summary.json"))
     res["lockstep_one_cpu_ticks_per_second"] = num(one.get("ticks_per_second"), 1) if one else None
     # Like against like: the pinned lockstep run against ddsperf pinned to
@@ -412,11 +423,12 @@ def assemble(args):
         if ages:
             rt[rate].update(ages)
     res["realtime"] = rt
-    s = load_json(os.path.join(work, "rt_1000_one_cpu", "summary.json"))
-    if s and "deadline_miss_fraction" in s:
-        res["realtime_1000_one_cpu"] = {
-            k: num(s.get(k), 6 if k == "deadline_miss_fraction" else 2)
-            for k in ("deadline_miss_fraction", "latency_p50_us", "latency_p99_us", "latency_max_us")}
+    for name in ("rt_1000_polling", "rt_1000_one_cpu"):
+        s = load_json(os.path.join(work, name, "summary.json"))
+        if s and "deadline_miss_fraction" in s:
+            res["realtime_1000_" + name[len("rt_1000_"):]] = {
+                k: num(s.get(k), 6 if k == "deadline_miss_fraction" else 2)
+                for k in ("deadline_miss_fraction", "latency_p50_us", "latency_p99_us", "latency_max_us")}
     ok_rates = [int(r) for r in RATES if rt.get(r) and rt[r]["deadline_miss_fraction"] is not None
                 and rt[r]["deadline_miss_fraction"] <= 0.01]
     res["max_rate_hz_at_1pct_miss"] = max(ok_rates) if ok_rates else None
@@ -512,7 +524,8 @@ def table_rows(res, quick):
         x = d["waitset"]
         add("ddsperf one-way p50/p99, waitset mode", x,
             "%s / %s" % (fmt(x["median_us"], " us"), fmt(x["p99_us"], " us")))
-    for key, label in (("same_cpu", "both on one vCPU"), ("cross_cpu", "on different vCPUs")):
+    for key, label in (("same_cpu", "both on one vCPU"), ("cross_cpu", "on different vCPUs"),
+                       ("halting", "idle vCPUs halting")):
         if key in d:
             x = d[key]
             add("ddsperf one-way p50/p99, %s" % label, x,
@@ -520,7 +533,7 @@ def table_rows(res, quick):
     v = res["ddsperf_oneway_median_us"]
     add("ddsperf one-way median (mean of 2)", v, fmt(v, " us"))
     v = res["lockstep_ticks_per_second"]
-    add("lockstep ticks/s (default, 4 procs)", v,
+    add("lockstep ticks/s (default.yaml, polling)", v,
         fmt(v) + ("  (%s us/tick)" % fmt(res.get("lockstep_tick_us"), "", 1) if v else ""))
     v = res["lockstep_efficiency"]
     add("lockstep efficiency 4*p50/tick", v, fmt(v, "", 2), ">= 0.6", v is not None and v >= 0.6)
@@ -529,6 +542,12 @@ def table_rows(res, quick):
         add("lockstep plant->node / ->command / rest", b,
             "%s / %s / %s us" % (fmt(b["sensor_age_mean_us"]), fmt(b["state_to_command_us"]),
                                  fmt(b["actuation_to_next_sensor_us"])))
+    v = res.get("lockstep_halting_ticks_per_second")
+    if v is not None:
+        add("lockstep ticks/s, idle vCPUs halting", v, fmt(v))
+    v = res.get("lockstep_halting_efficiency")
+    if v is not None:
+        add("efficiency, halting (vs ddsperf halting)", v, fmt(v, "", 2))
     v = res.get("lockstep_one_cpu_ticks_per_second")
     if v is not None:
         add("lockstep ticks/s, all on one vCPU", v, fmt(v))
@@ -562,11 +581,13 @@ def table_rows(res, quick):
             add("realtime %s latency p50/p99/max" % label, r["latency_p99_us"],
                 "%s / %s / %s" % (fmt(r["latency_p50_us"]), fmt(r["latency_p99_us"]),
                                   fmt(r["latency_max_us"], " us")))
-    r = res.get("realtime_1000_one_cpu")
-    if r:
-        add("realtime 1 kHz on one vCPU: misses", r["deadline_miss_fraction"],
+    for key, label in (("polling", "idle vCPUs polling"), ("one_cpu", "on one vCPU")):
+        r = res.get("realtime_1000_" + key)
+        if not r:
+            continue
+        add("realtime 1 kHz, %s: misses" % label, r["deadline_miss_fraction"],
             fmt(100 * r["deadline_miss_fraction"], " %", 3))
-        add("realtime 1 kHz on one vCPU: p50/p99/max", r["latency_p99_us"],
+        add("realtime 1 kHz, %s: p50/p99/max" % label, r["latency_p99_us"],
             "%s / %s / %s" % (fmt(r["latency_p50_us"]), fmt(r["latency_p99_us"]),
                               fmt(r["latency_max_us"], " us")))
     v = res["max_rate_hz_at_1pct_miss"]
@@ -636,6 +657,27 @@ def meta(args):
         json.dump(data, f, indent=2)
 
 
+def hold_idle_latency(args):
+    """hold-idle-latency US STATUS_FILE: the PM QoS request the teleop
+    processes make (--idle-latency-us), held until this process is killed, so
+    that ddsperf runs under the same idle-state condition as they do. Writes
+    "held" or the reason it could not to STATUS_FILE."""
+    import signal
+    import struct
+    import time
+    try:
+        fd = os.open("/dev/cpu_dma_latency", os.O_WRONLY)
+        os.write(fd, struct.pack("i", int(args[0])))
+        status = "held"
+    except OSError as e:
+        fd, status = None, "not held: %s" % e
+    with open(args[1], "w", encoding="utf-8") as f:
+        f.write(status + "\n")
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
+    while True:
+        time.sleep(3600)
+
+
 def json_get(args):
     data = load_json(args[0])
     if isinstance(data, dict) and args[1] in data and data[args[1]] is not None:
@@ -654,6 +696,8 @@ def main():
         print(json.dumps(parse_ddsperf(args[0])))
     elif cmd == "meta":
         meta(args)
+    elif cmd == "hold-idle-latency":
+        hold_idle_latency(args)
     elif cmd == "json-get":
         json_get(args)
     elif cmd == "assemble":

@@ -81,9 +81,11 @@ fi
 
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/teleop-bench.XXXXXX")"
 PONG_PID=""
+HOLD_PID=""
 FAILED=0
 cleanup() {
   if [ -n "$PONG_PID" ]; then kill "$PONG_PID" 2>/dev/null; wait "$PONG_PID" 2>/dev/null; fi
+  if [ -n "$HOLD_PID" ]; then kill "$HOLD_PID" 2>/dev/null; wait "$HOLD_PID" 2>/dev/null; fi
   if [ "$KEEP" = 1 ] || [ "$FAILED" != 0 ]; then
     echo "bench: step outputs kept in $WORK" >&2
   else
@@ -154,7 +156,7 @@ profile_lockstep() {
   fi
   mkdir -p "$dir"
   timeout --kill-after=10 120 "$LAUNCH" "$DEFAULT" --out "$dir/run" --duration 30 --no-plot -q \
-    --domain "$1" >"$dir/run.log" 2>&1 &
+    --domain "$1" --idle-latency-us 0 >"$dir/run.log" 2>&1 &
   lpid=$!
   for _ in $(seq 1 300); do
     [ -f "$dir/run/trace.csv" ] && [ "$(wc -l <"$dir/run/trace.csv")" -gt 2000 ] && break
@@ -207,16 +209,30 @@ for i in $(seq 0 $((SIM_RUNS - 1))); do
 done
 
 # 2. lockstep against the DDS limit, measured side by side ------------------
+# Like against like: the lockstep runs ask the kernel to keep idle CPUs
+# polling (--idle-latency-us 0), and ddsperf gets the same condition from a
+# holder process. Before it starts, ddsperf and one lockstep run show the
+# default case, idle vCPUs halting.
+if [ "$EXTRA_DDSPERF_S" -gt 0 ]; then
+  log "ddsperf ping/pong with idle CPUs halting, ${EXTRA_DDSPERF_S} s"
+  ddsperf_pair ddsperf_halting "$DOMAIN_BASE" "$EXTRA_DDSPERF_S"
+  log "lockstep default.yaml with idle CPUs halting (the default), ${LOCKSTEP_S} s simulated"
+  launch lockstep_halting "$DEFAULT" "$((DOMAIN_BASE + 3))" "$LOCKSTEP_S"
+fi
+python3 "$TOOL" hold-idle-latency 0 "$WORK/idle_latency.txt" &
+HOLD_PID=$!
+for _ in $(seq 50); do [ -s "$WORK/idle_latency.txt" ] && break; sleep 0.1; done
+log "idle-state request for ddsperf: $(cat "$WORK/idle_latency.txt" 2>/dev/null || echo unknown)"
 log "ddsperf ping/pong, ${DDSPERF_S} s (before)"
 ddsperf_pair ddsperf_before "$DOMAIN_BASE" "$DDSPERF_S"
 for i in $(seq 0 $((LOCKSTEP_RUNS - 1))); do
   log "lockstep default.yaml, ${LOCKSTEP_S} s simulated (run $((i + 1)) of $LOCKSTEP_RUNS)"
-  launch "lockstep$i" "$DEFAULT" "$((DOMAIN_BASE + 3))" "$LOCKSTEP_S"
+  launch "lockstep$i" "$DEFAULT" "$((DOMAIN_BASE + 3))" "$LOCKSTEP_S" --idle-latency-us 0
 done
 log "ddsperf ping/pong, ${DDSPERF_S} s (after)"
 ddsperf_pair ddsperf_after "$((DOMAIN_BASE + 1))" "$DDSPERF_S"
 log "lockstep default.yaml with every process on CPU 0, ${LOCKSTEP_S} s simulated"
-launch lockstep_one_cpu "$DEFAULT" "$((DOMAIN_BASE + 2))" "$LOCKSTEP_S" --cpus 0
+launch lockstep_one_cpu "$DEFAULT" "$((DOMAIN_BASE + 2))" "$LOCKSTEP_S" --cpus 0 --idle-latency-us 0
 if [ "$EXTRA_DDSPERF_S" -gt 0 ]; then
   log "ddsperf ping/pong with waitsets, ${EXTRA_DDSPERF_S} s"
   ddsperf_pair ddsperf_waitset "$((DOMAIN_BASE + 2))" "$EXTRA_DDSPERF_S" waitset
@@ -228,6 +244,7 @@ if [ "$PROFILE" = 1 ]; then
   log "lockstep default.yaml under perf stat (per-tick costs)"
   profile_lockstep "$((DOMAIN_BASE + 3))"
 fi
+kill "$HOLD_PID" 2>/dev/null; wait "$HOLD_PID" 2>/dev/null; HOLD_PID=""
 
 # 3. realtime at 1, 2, 5, 10 kHz -----------------------------------------------
 d=$((DOMAIN_BASE + 4))
@@ -241,6 +258,8 @@ for rate in 1000 2000 5000 10000; do
   d=$((d + 1))
 done
 if [ "$QUICK" = 0 ]; then
+  log "realtime 1000 Hz with idle CPUs polling (--idle-latency-us 0), ${RT_S} s"
+  launch rt_1000_polling "$WORK/scenarios/default_1000hz.yaml" "$d" "$RT_S" --mode realtime --idle-latency-us 0
   log "realtime 1000 Hz with every process on CPU 0, ${RT_S} s"
   launch rt_1000_one_cpu "$WORK/scenarios/default_1000hz.yaml" "$d" "$RT_S" --mode realtime --cpus 0
 fi

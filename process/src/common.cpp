@@ -85,11 +85,13 @@ void add_common_options(CLI::App& app, CommonOptions& o) {
       ->check(CLI::Range(0, 98))
       ->default_val(40);
   app.add_option("--idle-latency-us", o.idle_latency_us,
-                 "realtime mode: keep idle CPUs able to wake within this many microseconds while "
-                 "the process runs (a PM QoS request on /dev/cpu_dma_latency, as cyclictest makes; "
-                 "0 lets idle CPUs poll instead of halting); -1: leave the idle states alone")
+                 "keep idle CPUs able to wake within this many microseconds while the process "
+                 "runs (a PM QoS request on /dev/cpu_dma_latency, as cyclictest makes; 0 lets "
+                 "idle CPUs poll instead of halting, which makes every DDS hop cheaper but on a "
+                 "CPU-quota VM gets the VM throttled, docs/performance.md); -1: leave the idle "
+                 "states alone")
       ->check(CLI::Range(-1, 100000))
-      ->default_val(0);
+      ->default_val(-1);
   app.add_flag("--expect-recorder", o.expect_recorder,
                "wait for a recorder to match before streaming (the launcher sets this)");
 }
@@ -156,7 +158,7 @@ void hold_idle_latency(int microseconds, spdlog::logger& log) {
   fd = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
   if (fd < 0) {
     log.warn("cannot open /dev/cpu_dma_latency ({}): idle CPUs may take long to wake, which adds "
-             "to the latency (--idle-latency-us -1 silences this)",
+             "to every DDS hop (--idle-latency-us -1 silences this)",
              std::strerror(errno));
     return;
   }
@@ -201,7 +203,7 @@ std::unique_ptr<Context> make_context(const CommonOptions& options,
       }
     }
   }
-  if (options.mode == Mode::realtime && options.idle_latency_us >= 0) {
+  if (options.idle_latency_us >= 0) {
     hold_idle_latency(options.idle_latency_us, *log);
   }
   try {

@@ -149,10 +149,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 98))
       ->default_val(40);
   app.add_option("--idle-latency-us", opt.idle_latency_us,
-                 "realtime: the CPU wake-up latency the processes hold while running "
+                 "the CPU wake-up latency the processes hold while running "
                  "(/dev/cpu_dma_latency; 0: idle CPUs poll; -1: leave the idle states alone)")
       ->check(CLI::Range(-1, 100000))
-      ->default_val(0);
+      ->default_val(-1);
   std::string cpus;
   app.add_option("--cpus", cpus,
                  "run every process (and the recorder) on these CPUs only, e.g. 0 or 0-1 "

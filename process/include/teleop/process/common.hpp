@@ -54,9 +54,9 @@ struct CommonOptions {
   // Realtime mode: SCHED_FIFO priority for the process (and the DDS threads
   // it creates, which inherit it); 0 keeps the normal scheduler.
   int rt_priority = 40;
-  // Realtime: the CPU wake-up latency (µs) this process asks the kernel for
-  // while it runs (/dev/cpu_dma_latency); -1 leaves the idle states alone.
-  int idle_latency_us = 0;
+  // The CPU wake-up latency (µs) this process asks the kernel for while it
+  // runs (/dev/cpu_dma_latency); -1 leaves the idle states alone.
+  int idle_latency_us = -1;
 };
 
 // Adds the options every process takes (scenario positional, --mode,
@@ -92,7 +92,7 @@ struct Context {
 // builds the Context; logs and returns nullptr on failure, with exit_code set.
 // Asks the kernel to keep CPU wake-up latency at most `microseconds` for the
 // rest of the process (a PM QoS request, /dev/cpu_dma_latency); warns when it
-// cannot. Realtime processes do this in make_context.
+// cannot. Every process does this in make_context (--idle-latency-us).
 void hold_idle_latency(int microseconds, spdlog::logger& log);
 
 std::unique_ptr<Context> make_context(const CommonOptions& options, const std::string& process_name,
