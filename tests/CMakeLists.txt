@@ -21,3 +21,13 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
+
+# The benchmark scripts as a smoke test in every test run: bench/run.sh
+# --quick (seconds-long runs, no targets judged, DDS domains 200-212).
+# Serial: it starts realtime runs and measures.
+if(TARGET teleop_bench)
+  add_test(NAME bench.quick
+           COMMAND bash ${PROJECT_SOURCE_DIR}/bench/run.sh ${PROJECT_BINARY_DIR} --quick
+                   --out ${PROJECT_BINARY_DIR}/bench/quick.json --domain-base 200)
+  set_tests_properties(bench.quick PROPERTIES LABELS bench TIMEOUT 400 RUN_SERIAL TRUE)
+endif()

@@ -435,7 +435,10 @@ void Supervisor::reap_ready() {
   for (std::size_t i = 0; i < children_.size(); ++i) reap(i, false);
 }
 
-void Supervisor::sample_rss() {
+void Supervisor::sample_rss(bool now) {
+  const Clock::time_point t = Clock::now();
+  if (!now && t - last_rss_sample_ < kRssSampleInterval) return;
+  last_rss_sample_ = t;
   for (auto& c : children_) {
     if (c.status.state != ChildState::running) continue;
     c.peak_rss_kib = std::max(c.peak_rss_kib, read_vmhwm_kib(c.status.pid));
@@ -518,7 +521,7 @@ void Supervisor::terminate_all(std::chrono::milliseconds grace) {
     if (children_[i].status.state == ChildState::running) running.push_back(i);
   }
   if (running.empty()) return;
-  sample_rss();
+  sample_rss(true);
 
   std::vector<pollfd> fds;
   for (std::size_t i : running) {

@@ -155,8 +155,10 @@ class Supervisor {
 
   // Peak resident set size in KiB: for a running child VmHWM from
   // /proc/<pid>/status (or the last sample if unreadable); after it ended, the
-  // last sample taken by poll()/wait_any()/terminate_all() during the run —
-  // so sample often enough (the launcher's loop does). 0 if never sampled.
+  // last sample taken by poll()/wait_any()/terminate_all() during the run
+  // (at most every kRssSampleInterval, plus one in terminate_all) — so a
+  // growth in the child's last quarter second can be missed; the processes
+  // report their own peak. 0 if never sampled.
   // (wait4's ru_maxrss is deliberately not used: it includes the launcher's
   // pages the child had mapped between fork and exec, i.e. the launcher's RSS.)
   long peak_rss_kib(std::size_t index) const;
@@ -181,8 +183,12 @@ class Supervisor {
   // Blocks until a running child's pidfd is readable, `deadline`, or *stop
   // (checked every kStopCheckInterval when given); reaps what ended.
   void wait_until(std::chrono::steady_clock::time_point deadline, const std::atomic<bool>* stop);
-  void sample_rss();
+  // Reads every running child's VmHWM, at most every kRssSampleInterval
+  // unless `now` (each read is an open/read/close of /proc).
+  void sample_rss(bool now = false);
   std::vector<std::size_t> take_pending();
+  static constexpr std::chrono::milliseconds kRssSampleInterval{250};
+  std::chrono::steady_clock::time_point last_rss_sample_{};
 
   std::vector<Child> children_;
   std::vector<std::size_t> pending_;  // ended, not yet reported by poll()/wait_any()
