@@ -288,6 +288,13 @@ def read_failures(work, name="failures.txt"):
         return []
 
 
+def efficiency(oneway_us, ticks_per_second):
+    """4 one-way hops against the measured tick time (None without both)."""
+    if not oneway_us or not ticks_per_second:
+        return None
+    return num(4.0 * oneway_us * ticks_per_second * 1e-6, 3)
+
+
 def assemble(args):
     if len(args) < 2:
         fail("usage: assemble WORK_DIR OUT_JSON [--quick]")
@@ -372,12 +379,9 @@ def assemble(args):
         res["lockstep_ticks_per_second"] = num(tps, 1)
     else:
         res["lockstep_ticks_per_second"], median_dir = None, None
-    if res["lockstep_ticks_per_second"] and res["ddsperf_oneway_median_us"]:
-        tick_us = 1e6 / res["lockstep_ticks_per_second"]
-        res["lockstep_tick_us"] = num(tick_us, 2)
-        res["lockstep_efficiency"] = num(4.0 * res["ddsperf_oneway_median_us"] / tick_us, 3)
-    else:
-        res["lockstep_efficiency"] = None
+    if res["lockstep_ticks_per_second"]:
+        res["lockstep_tick_us"] = num(1e6 / res["lockstep_ticks_per_second"], 2)
+    res["lockstep_efficiency"] = efficiency(res["ddsperf_oneway_median_us"], res["lockstep_ticks_per_second"])
     if median_dir:
         ages = node_ages(median_dir)
         if ages and res.get("lockstep_tick_us"):
@@ -388,20 +392,17 @@ def assemble(args):
             res["lockstep_breakdown"] = ages
     halt = load_json(os.path.join(work, "lockstep_halting", "summary.json"))
     res["lockstep_halting_ticks_per_second"] = num(halt.get("ticks_per_second"), 1) if halt else None
-    hd = res.get("ddsperf_halting_oneway_median_us")
-    if hd and res["lockstep_halting_ticks_per_second"]:
-        res["lockstep_halting_efficiency"] = num(4.0 * hd * res["lockstep_halting_ticks_per_second"] * 1e-6, 3)
     one = load_json(os.path.join(work, "lockstep_one_cpu", "summary.json"))
     res["lockstep_one_cpu_ticks_per_second"] = num(one.get("ticks_per_second"), 1) if one else None
-    # Like against like: the pinned lockstep run against ddsperf pinned to
-    # the same vCPU, the unpinned one against ddsperf across vCPUs.
-    same = res.get("ddsperf_same_cpu_oneway_median_us")
-    if same and res["lockstep_one_cpu_ticks_per_second"]:
-        res["lockstep_one_cpu_efficiency"] = num(
-            4.0 * same * res["lockstep_one_cpu_ticks_per_second"] * 1e-6, 3)
-    cross = res.get("ddsperf_cross_cpu_oneway_median_us")
-    if cross and res["lockstep_ticks_per_second"]:
-        res["lockstep_cross_cpu_efficiency"] = num(4.0 * cross * res["lockstep_ticks_per_second"] * 1e-6, 3)
+    # Like against like: the halting run against ddsperf halting, the pinned
+    # one against ddsperf pinned to one vCPU, the unpinned one against
+    # ddsperf across vCPUs.
+    for name, dds, tps in (("halting", "ddsperf_halting", "lockstep_halting"),
+                           ("one_cpu", "ddsperf_same_cpu", "lockstep_one_cpu"),
+                           ("cross_cpu", "ddsperf_cross_cpu", "lockstep")):
+        e = efficiency(res.get(dds + "_oneway_median_us"), res.get(tps + "_ticks_per_second"))
+        if e is not None:
+            res["lockstep_%s_efficiency" % name] = e
     prof = perf_profile(os.path.join(work, "profile"))
     if prof:
         res["lockstep_profile"] = prof
@@ -542,21 +543,15 @@ def table_rows(res, quick):
         add("lockstep plant->node / ->command / rest", b,
             "%s / %s / %s us" % (fmt(b["sensor_age_mean_us"]), fmt(b["state_to_command_us"]),
                                  fmt(b["actuation_to_next_sensor_us"])))
-    v = res.get("lockstep_halting_ticks_per_second")
-    if v is not None:
-        add("lockstep ticks/s, idle vCPUs halting", v, fmt(v))
-    v = res.get("lockstep_halting_efficiency")
-    if v is not None:
-        add("efficiency, halting (vs ddsperf halting)", v, fmt(v, "", 2))
-    v = res.get("lockstep_one_cpu_ticks_per_second")
-    if v is not None:
-        add("lockstep ticks/s, all on one vCPU", v, fmt(v))
-    v = res.get("lockstep_one_cpu_efficiency")
-    if v is not None:
-        add("efficiency, one vCPU (vs ddsperf on one)", v, fmt(v, "", 2))
-    v = res.get("lockstep_cross_cpu_efficiency")
-    if v is not None:
-        add("efficiency, unpinned (vs ddsperf across)", v, fmt(v, "", 2))
+    for key, label, digits in (
+            ("lockstep_halting_ticks_per_second", "lockstep ticks/s, idle vCPUs halting", 0),
+            ("lockstep_halting_efficiency", "efficiency, halting (vs ddsperf halting)", 2),
+            ("lockstep_one_cpu_ticks_per_second", "lockstep ticks/s, all on one vCPU", 0),
+            ("lockstep_one_cpu_efficiency", "efficiency, one vCPU (vs ddsperf on one)", 2),
+            ("lockstep_cross_cpu_efficiency", "efficiency, unpinned (vs ddsperf across)", 2)):
+        v = res.get(key)
+        if v is not None:
+            add(label, v, fmt(v, "", digits) if digits else fmt(v))
     p = res.get("lockstep_profile")
     if p:
         t = p["per_tick_total"]

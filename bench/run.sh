@@ -126,13 +126,12 @@ ddsperf_pair() {
 }
 
 # launch NAME SCENARIO DOMAIN SECONDS [teleop_launch args]: one distributed
-# run into $WORK/NAME (under "${LAUNCH_PREFIX[@]}", e.g. taskset).
-LAUNCH_PREFIX=()
+# run into $WORK/NAME.
 launch() {
   local name="$1" scenario="$2" domain="$3" secs="$4"
   shift 4
   timeout --kill-after=10 "$(python3 -c "print(int($secs * 4 + 90))")" \
-    "${LAUNCH_PREFIX[@]}" "$LAUNCH" "$scenario" --out "$WORK/$name" --duration "$secs" --no-plot -q \
+    "$LAUNCH" "$scenario" --out "$WORK/$name" --duration "$secs" --no-plot -q \
     --domain "$domain" "$@" >"$WORK/$name.log" 2>&1
   local rc=$?
   # A realtime run that could not keep up (exit 1 with a summary: ticks

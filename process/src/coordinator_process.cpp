@@ -169,12 +169,10 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   // Per-sample work, on the DDS receive thread (see LoopSync); the main
   // thread below does the timed work.
   LoopSync sync;
-  bool stopping = false;
   const std::int64_t slack_ns = ctx.period_ns / 10;
   const auto run_finished = [&] { return lockstep ? next_tick >= ctx.ticks : realtime_done; };
   std::int64_t gather_end = 0;  // realtime: when to compute with a missing state
   const auto service = [&] {
-    if (stopping) return;
     msg::ManipulatorState st{};
     transport::SampleInfo info;
     while (state_in.take(st, info) > 0) {
@@ -231,16 +229,11 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
     if (gather_end) sync.need_by(gather_end, slack_ns);
     if (run_finished()) sync.wake();
   };
-  const auto serviced = [&] {
-    const LoopSync::Lock lk = sync.lock();
-    service();
-  };
   std::optional<transport::DataListener> on_state;
-  on_state.emplace(state_in.node(), serviced);
+  on_state.emplace(state_in.node(), sync.locked(service));
 
   LoopSync::Lock lk = sync.lock();
   service();  // what arrived before the listener was installed
-  std::int64_t last_gather_end = 0;  // realtime: of the last round that had to wait
   while (!run_finished()) {
     if (transport::ShutdownSignal::requested()) {
       exit_code = runtime::kExitInterrupted;
@@ -256,20 +249,9 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
     }
     // Realtime: a state missing after half a period: compute without it.
     if (gather_end && monotonic_ns() >= gather_end) service();
-    const std::int64_t now = monotonic_ns();
-    std::int64_t until = now + 50'000'000;
-    if (gather_end) {
-      until = gather_end;
-      last_gather_end = gather_end;
-    } else if (!lockstep && last_gather_end > 0) {
-      // Expect the next round's gathering to end one period on.
-      while (last_gather_end <= now) last_gather_end += ctx.period_ns;
-      until = std::min(until, last_gather_end);
-    }
-    sync.sleep_until(lk, until);
+    sync.sleep_towards(lk, gather_end, lockstep ? 0 : ctx.period_ns);
   }
-  stopping = true;
-  lk.unlock();
+  sync.stop(lk);
   on_state.reset();
   status_queue.close();
   if (lockstep) (void)status_out.wait_for_acks(std::chrono::seconds(5));

@@ -152,10 +152,8 @@ int run_node(Context& ctx, std::size_t manipulator) {
   // Per-sample work, on the DDS receive thread (see LoopSync); the main
   // thread below does the timed work.
   LoopSync sync;
-  bool stopping = false;
   const std::int64_t slack_ns = ctx.period_ns / 10;
   const auto service = [&] {
-    if (stopping) return;
     // Sensor samples: in lockstep exactly the next tick; in realtime the
     // newest one (older ones are stale).
     msg::SensorSample sample{};
@@ -257,17 +255,12 @@ int run_node(Context& ctx, std::size_t manipulator) {
     }
     if (ticks_done >= ctx.ticks && !pending) sync.wake();
   };
-  const auto serviced = [&] {
-    const LoopSync::Lock lk = sync.lock();
-    service();
-  };
   std::optional<transport::DataListener> on_sensor, on_command;
-  on_sensor.emplace(sensor_in.node(), serviced);
-  on_command.emplace(accel_in.node(), serviced);
+  on_sensor.emplace(sensor_in.node(), sync.locked(service));
+  on_command.emplace(accel_in.node(), sync.locked(service));
 
   LoopSync::Lock lk = sync.lock();
   service();  // what arrived before the listeners were installed
-  std::int64_t last_deadline = 0;  // realtime: of the last tick with a command wait
   while (ticks_done < ctx.ticks || pending) {
     if (transport::ShutdownSignal::requested()) {
       exit_code = runtime::kExitInterrupted;
@@ -282,22 +275,11 @@ int run_node(Context& ctx, std::size_t manipulator) {
       exit_code = runtime::kExitFailure;
       break;
     }
-    const std::int64_t now = monotonic_ns();
     // Realtime: no fresh command within the wait: act on the newest one.
-    if (pending && !lockstep && now >= pending_deadline) actuate(false);
-    std::int64_t until = now + 50'000'000;
-    if (!lockstep && pending) {
-      until = pending_deadline;
-      last_deadline = pending_deadline;
-    } else if (!lockstep && last_deadline > 0) {
-      // Expect the next tick's deadline one period on.
-      while (last_deadline <= now) last_deadline += ctx.period_ns;
-      until = std::min(until, last_deadline);
-    }
-    sync.sleep_until(lk, until);
+    if (pending && !lockstep && monotonic_ns() >= pending_deadline) actuate(false);
+    sync.sleep_towards(lk, pending && !lockstep ? pending_deadline : 0, lockstep ? 0 : ctx.period_ns);
   }
-  stopping = true;
-  lk.unlock();
+  sync.stop(lk);
   on_sensor.reset();
   on_command.reset();
 

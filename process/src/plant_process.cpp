@@ -202,7 +202,6 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
   bool tick_open = false;      // collecting tick k's actuations
   bool tick_finished = true;   // finish(k) done
   bool run_done = false;       // lockstep: every tick finished
-  bool stopping = false;
   std::int64_t tick_began_ns = 0;
   std::int64_t tick_deadline_ns = 0;  // realtime
   std::int64_t wall_end = 0;
@@ -281,7 +280,6 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
 
   LoopSync sync;
   const auto service = [&] {
-    if (stopping) return;
     if (!lockstep && tick_open && monotonic_ns() >= tick_deadline_ns) tick_open = false;
     take_actuations(k, tick_open);
     if (!tick_open || !all_arrived()) return;
@@ -296,12 +294,8 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
       sync.wake();
     }
   };
-  const auto serviced = [&] {
-    const LoopSync::Lock lk = sync.lock();
-    service();
-  };
   std::optional<transport::DataListener> on_actuation;
-  on_actuation.emplace(actuation_in.node(), serviced);
+  on_actuation.emplace(actuation_in.node(), sync.locked(service));
 
   LoopSync::Lock lk = sync.lock();
   const auto beat = [&] {
@@ -331,7 +325,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
         break;
       }
       beat();
-      sync.sleep_until(lk, monotonic_ns() + 50'000'000);
+      sync.sleep_towards(lk, 0, 0);
     }
   } else {
     // Tick k is released at t0 + k·period. Its actuations are due by the
@@ -361,8 +355,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
     }
   }
   if (wall_end == 0) wall_end = monotonic_ns();
-  stopping = true;
-  lk.unlock();
+  sync.stop(lk);
   on_actuation.reset();
   const double wall_s = static_cast<double>(wall_end - wall_start) * 1e-9;
 

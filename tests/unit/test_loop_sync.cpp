@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <thread>
 
 #include "teleop/process/loop_sync.hpp"
@@ -69,4 +70,36 @@ TEST(LoopSync, AnEarlierDeadlineWakesALaterOneDoesNot) {
     sync.need_by(tp::monotonic_ns() + 200 * kMs, 200 * kMs);
   });
   EXPECT_GE(slept, 300 * kMs);
+}
+
+TEST(LoopSync, TheLockedCallbackRunsTheServiceUntilStop) {
+  tp::LoopSync sync;
+  int runs = 0;
+  const auto service = [&] { ++runs; };
+  const std::function<void()> callback = sync.locked(service);
+  callback();
+  EXPECT_EQ(runs, 1);
+  tp::LoopSync::Lock lk = sync.lock();
+  sync.stop(lk);
+  EXPECT_FALSE(lk.owns_lock());
+  callback();  // a listener after stop(): takes the lock, does nothing
+  EXPECT_EQ(runs, 1);
+}
+
+TEST(LoopSync, WithoutADeadlineTheNextIsExpectedOnePeriodAfterTheLast) {
+  tp::LoopSync sync;
+  tp::LoopSync::Lock lk = sync.lock();
+  // No deadline seen yet: the housekeeping interval (50 ms).
+  std::int64_t start = tp::monotonic_ns();
+  sync.sleep_towards(lk, 0, 20 * kMs);
+  EXPECT_GE(tp::monotonic_ns() - start, 50 * kMs);
+  // A deadline 10 ms ahead, then none: the next sleep ends one 20 ms period
+  // after that deadline, not at the 50 ms housekeeping interval.
+  const std::int64_t deadline = tp::monotonic_ns() + 10 * kMs;
+  sync.sleep_towards(lk, deadline, 20 * kMs);
+  EXPECT_GE(tp::monotonic_ns(), deadline);
+  sync.sleep_towards(lk, 0, 20 * kMs);
+  const std::int64_t woke = tp::monotonic_ns();
+  EXPECT_GE(woke, deadline + 20 * kMs);
+  EXPECT_LT(woke, deadline + 45 * kMs);
 }

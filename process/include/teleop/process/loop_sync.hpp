@@ -16,7 +16,9 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <mutex>
 
@@ -29,6 +31,41 @@ class LoopSync {
   using Lock = std::unique_lock<std::mutex>;
 
   [[nodiscard]] Lock lock() { return Lock(mutex_); }
+
+  // The listener callback for `service` (the per-sample work): takes the
+  // lock and runs it, unless stop() was called.
+  template <typename Service>
+  [[nodiscard]] std::function<void()> locked(Service& service) {
+    return [this, &service] {
+      const Lock lk = lock();
+      if (!stopped_) service();
+    };
+  }
+
+  // Main thread, holding `lk`: no listener runs `service` any more; unlocks
+  // (so that the listeners can then be removed without a deadlock).
+  void stop(Lock& lk) {
+    stopped_ = true;
+    lk.unlock();
+  }
+
+  // Main thread, holding `lk`: sleeps until `deadline_ns` when there is one
+  // (> 0: a realtime fallback is due then), else, given the run's period
+  // (realtime), until one period after the last deadline — the next one is
+  // expected at the same phase — and in any case at most 50 ms (the
+  // housekeeping interval).
+  void sleep_towards(Lock& lk, std::int64_t deadline_ns, std::int64_t period_ns) {
+    const std::int64_t now = monotonic_ns();
+    std::int64_t until = now + kHousekeepingNs;
+    if (deadline_ns > 0) {
+      until = deadline_ns;
+      expected_ = deadline_ns;
+    } else if (period_ns > 0 && expected_ > 0) {
+      while (expected_ <= now) expected_ += period_ns;
+      until = std::min(until, expected_);
+    }
+    sleep_until(lk, until);
+  }
 
   // Main thread, holding `lk`: sleeps until `until_ns` (CLOCK_MONOTONIC),
   // or until a listener calls wake() / need_by() with an earlier deadline.
@@ -55,10 +92,13 @@ class LoopSync {
 
  private:
   static constexpr std::int64_t kAwake = std::numeric_limits<std::int64_t>::min();
+  static constexpr std::int64_t kHousekeepingNs = 50'000'000;
   std::mutex mutex_;
   std::condition_variable cv_;
   std::int64_t sleeping_until_ = kAwake;
   bool woken_ = false;
+  bool stopped_ = false;
+  std::int64_t expected_ = 0;  // the predicted next deadline (sleep_towards)
 };
 
 }  // namespace teleop::process
