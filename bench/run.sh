@@ -218,20 +218,29 @@ if [ "$EXTRA_DDSPERF_S" -gt 0 ]; then
   log "lockstep default.yaml with idle CPUs halting (the default), ${LOCKSTEP_S} s simulated"
   launch lockstep_halting "$DEFAULT" "$((DOMAIN_BASE + 3))" "$LOCKSTEP_S"
 fi
-python3 "$TOOL" hold-idle-latency 0 "$WORK/idle_latency.txt" &
-HOLD_PID=$!
-for _ in $(seq 50); do [ -s "$WORK/idle_latency.txt" ] && break; sleep 0.1; done
+# The quick run (part of every test run) leaves the idle states alone: on a
+# VM with a CPU allowance, polling vCPUs use it up and the host then stalls
+# the VM, which would hit the realtime tests that follow.
+POLL=()
+if [ "$QUICK" = 0 ]; then
+  POLL=(--idle-latency-us 0)
+  python3 "$TOOL" hold-idle-latency 0 "$WORK/idle_latency.txt" &
+  HOLD_PID=$!
+  for _ in $(seq 50); do [ -s "$WORK/idle_latency.txt" ] && break; sleep 0.1; done
+else
+  echo "not held: quick run" >"$WORK/idle_latency.txt"
+fi
 log "idle-state request for ddsperf: $(cat "$WORK/idle_latency.txt" 2>/dev/null || echo unknown)"
 log "ddsperf ping/pong, ${DDSPERF_S} s (before)"
 ddsperf_pair ddsperf_before "$DOMAIN_BASE" "$DDSPERF_S"
 for i in $(seq 0 $((LOCKSTEP_RUNS - 1))); do
   log "lockstep default.yaml, ${LOCKSTEP_S} s simulated (run $((i + 1)) of $LOCKSTEP_RUNS)"
-  launch "lockstep$i" "$DEFAULT" "$((DOMAIN_BASE + 3))" "$LOCKSTEP_S" --idle-latency-us 0
+  launch "lockstep$i" "$DEFAULT" "$((DOMAIN_BASE + 3))" "$LOCKSTEP_S" "${POLL[@]}"
 done
 log "ddsperf ping/pong, ${DDSPERF_S} s (after)"
 ddsperf_pair ddsperf_after "$((DOMAIN_BASE + 1))" "$DDSPERF_S"
 log "lockstep default.yaml with every process on CPU 0, ${LOCKSTEP_S} s simulated"
-launch lockstep_one_cpu "$DEFAULT" "$((DOMAIN_BASE + 2))" "$LOCKSTEP_S" --cpus 0 --idle-latency-us 0
+launch lockstep_one_cpu "$DEFAULT" "$((DOMAIN_BASE + 2))" "$LOCKSTEP_S" --cpus 0 "${POLL[@]}"
 if [ "$EXTRA_DDSPERF_S" -gt 0 ]; then
   log "ddsperf ping/pong with waitsets, ${EXTRA_DDSPERF_S} s"
   ddsperf_pair ddsperf_waitset "$((DOMAIN_BASE + 2))" "$EXTRA_DDSPERF_S" waitset
@@ -243,7 +252,7 @@ if [ "$PROFILE" = 1 ]; then
   log "lockstep default.yaml under perf stat (per-tick costs)"
   profile_lockstep "$((DOMAIN_BASE + 3))"
 fi
-kill "$HOLD_PID" 2>/dev/null; wait "$HOLD_PID" 2>/dev/null; HOLD_PID=""
+if [ -n "$HOLD_PID" ]; then kill "$HOLD_PID" 2>/dev/null; wait "$HOLD_PID" 2>/dev/null; HOLD_PID=""; fi
 
 # 3. realtime at 1, 2, 5, 10 kHz -----------------------------------------------
 d=$((DOMAIN_BASE + 4))
