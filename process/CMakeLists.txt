@@ -7,6 +7,7 @@ add_library(teleop_process STATIC
   src/peers.cpp
   src/node_process.cpp
   src/coordinator_process.cpp
+  src/per_node_server.cpp
   src/plant_process.cpp
   src/recorder.cpp
 )

@@ -6,7 +6,9 @@
 
 #include "teleop/control/coordinator.hpp"
 #include "teleop/control/node_safety.hpp"
+#include "teleop/process/histogram.hpp"
 #include "teleop/process/loop_sync.hpp"
+#include "teleop/process/per_node_server.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
 #include "teleop/process/recording_queue.hpp"
@@ -59,67 +61,70 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
       8192, [&](const msg::FunctionStatus& f) { (void)status_out.write_deferred(f, ctx.tick_stamp_ns(f.tick)); },
       [&] { status_out.flush(); }, kRecordingBatch);
 
+  // Lockstep: the gathered tick, exactly as teleop_sim computes it (every
+  // node's state of tick k, then one step for all).
   struct Latest {
     bool valid = false;
     std::uint64_t tick = 0;
     double x = 0, v = 0, f = 0;
     std::int64_t sensor_ns = 0;
-    std::int64_t arrived_ns = 0;
-    bool used = false;  // realtime: already part of a computation
   };
   std::array<Latest, control::kMaxManipulators> latest{};
+  // Realtime: every node served at its own rhythm (see PerNodeServer).
+  std::optional<PerNodeServer> server;
+  if (!lockstep) {
+    server.emplace(coordinator, PerNodeServer::Config{n, s.period_s, s.safety.watchdog,
+                                                      s.safety.hold_after_s,
+                                                      s.safety.reengage_rate_m_per_s});
+  }
   RejectCounts rejected;
-  std::uint64_t next_tick = 0;     // lowest tick not yet computed
-  std::uint64_t stale_steps = 0;   // realtime: computed with a manipulator's older state
-  std::int64_t first_arrival = 0;  // realtime: when the first state of next_tick came
-  const std::int64_t gather_ns = ctx.period_ns / 2;
+  std::uint64_t next_tick = 0;     // lockstep: lowest tick not yet computed; realtime: served ticks
+  std::uint64_t serves = 0;        // realtime: commands computed
+  std::optional<std::uint64_t> last_status_tick;  // realtime: newest tick recorded
   const int ni = static_cast<int>(n);
   control::Vec x(ni), v(ni), f(ni);
   RunWatch watch(ctx, peers);
   bool started = false;  // a node state has been accepted
   int exit_code = runtime::kExitOk;
-
-  // Realtime watchdog on the node states: a state older than hold_after_s
-  // puts the system in HOLD (commands carry mode 1); when every state is
-  // fresh again the functions re-engage without a step.
-  bool holding = false;
-  std::uint64_t hold_episodes = 0;
-  bool computed_any = false;
   bool realtime_done = false;
-  const auto compute = [&](std::uint64_t tick) {
+
+  const auto status_of = [&](std::uint64_t tick, const control::CoordinatorOutput& o) {
+    msg::FunctionStatus fs{};
+    fs.coordinator_id = instance;
+    fs.tick = tick;
+    fs.n = static_cast<std::uint8_t>(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const int jj = static_cast<int>(j);
+      fs.eps[j] = o.eps(jj);
+      fs.eps_rate[j] = o.eps_rate(jj);
+      fs.v[j] = o.v(jj);
+    }
+    fs.eps_x = o.eps_x;
+    fs.eps_f = o.eps_f;
+    return fs;
+  };
+  const auto write_command = [&](std::size_t i, std::uint64_t tick, double accel, bool hold,
+                                 bool force_limited, std::int64_t sensor_ns) {
+    msg::AccelerationCommand cmd{};
+    cmd.manipulator = static_cast<std::uint8_t>(i);
+    cmd.tick = tick;
+    cmd.accel_m_s2 = accel;
+    cmd.mode = hold ? 1 : 0;
+    cmd.limit_flags = force_limited ? control::limit_force : 0u;
+    cmd.coordinator_id = instance;
+    cmd.sensor_publish_ns = sensor_ns;
+    const transport::Status st = lockstep ? accel_out.write_deferred(cmd, ctx.tick_stamp_ns(tick))
+                                          : accel_out.write_deferred(cmd);
+    if (!st) ctx.log->warn("command write for tick {} failed: {}", tick, st.text());
+  };
+
+  bool computed_any = false;
+  const auto compute_lockstep = [&](std::uint64_t tick) {
     if (!computed_any && tick > 0) {
-      // Joining a running system (a restart): take over from where the
-      // functions are, without a step.
       coordinator.begin_reengage(s.safety.reengage_rate_m_per_s);
       ctx.log->warn("joining a running system at tick {}: re-engaging", tick);
     }
     computed_any = true;
-    if (!lockstep && s.safety.watchdog) {
-      // Age by arrival time, not tick difference: sites whose plants tick
-      // with an offset are not stale.
-      const std::int64_t now_ns = monotonic_ns();
-      std::int64_t worst_ns = 0;
-      std::size_t who = 0;
-      for (std::size_t i = 0; i < n; ++i) {
-        const std::int64_t age = now_ns - latest[i].arrived_ns;
-        if (age > worst_ns) {
-          worst_ns = age;
-          who = i;
-        }
-      }
-      const std::uint64_t worst = static_cast<std::uint64_t>(worst_ns / ctx.period_ns);
-      const bool stale = static_cast<double>(worst_ns) > s.safety.hold_after_s * 1e9;
-      if (stale && !holding) {
-        holding = true;
-        ++hold_episodes;
-        ctx.log->warn("tick {}: state of {} is {} ticks old: system HOLD", tick,
-                      s.manipulators[who].id, worst);
-      } else if (!stale && holding) {
-        holding = false;
-        coordinator.begin_reengage(s.safety.reengage_rate_m_per_s);
-        ctx.log->warn("tick {}: every node fresh again: re-engaging", tick);
-      }
-    }
     for (std::size_t i = 0; i < n; ++i) {
       const int ii = static_cast<int>(i);
       x(ii) = latest[i].x;
@@ -128,50 +133,59 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
     }
     coordinator.step(static_cast<double>(tick) * s.period_s, x, v, f, out);
     for (std::size_t i = 0; i < n; ++i) {
-      msg::AccelerationCommand cmd{};
-      cmd.manipulator = static_cast<std::uint8_t>(i);
-      // Each node gets the command for the state it sent (sites may tick
-      // with an offset in realtime; in lockstep all ticks are equal).
-      cmd.tick = lockstep ? tick : latest[i].tick;
-      cmd.accel_m_s2 = out.a(static_cast<int>(i));
-      cmd.mode = holding ? 1 : 0;
-      cmd.limit_flags = out.force_limited ? control::limit_force : 0u;
-      cmd.coordinator_id = instance;
-      cmd.sensor_publish_ns = latest[i].sensor_ns;
-      const transport::Status st = lockstep ? accel_out.write_deferred(cmd, ctx.tick_stamp_ns(tick))
-                                            : accel_out.write_deferred(cmd);
-      if (!st) ctx.log->warn("command write for tick {} failed: {}", tick, st.text());
+      write_command(i, tick, out.a(static_cast<int>(i)), false, out.force_limited, latest[i].sensor_ns);
     }
     accel_out.flush();
-    msg::FunctionStatus fs{};
-    fs.coordinator_id = instance;
-    fs.tick = tick;
-    fs.n = static_cast<std::uint8_t>(n);
-    for (std::size_t j = 0; j < n; ++j) {
-      const int jj = static_cast<int>(j);
-      fs.eps[j] = out.eps(jj);
-      fs.eps_rate[j] = out.eps_rate(jj);
-      fs.v[j] = out.v(jj);
-    }
-    fs.eps_x = out.eps_x;
-    fs.eps_f = out.eps_f;
-    if (lockstep) {
-      status_queue.push(fs);
-    } else {
-      (void)status_queue.try_push(fs);
-    }
+    status_queue.push(status_of(tick, out));
     next_tick = tick + 1;
-    first_arrival = 0;
-    for (std::size_t i = 0; i < n; ++i) latest[i].used = true;
     watch.progress();
+  };
+
+  // Realtime: answers every node whose new state is in, each at once.
+  bool logged_join = false;
+  const auto serve_pending = [&] {
+    if (!server->ready()) return;
+    bool wrote = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!server->pending(i)) continue;
+      const PerNodeServer::Served r = server->serve(i, monotonic_ns());
+      write_command(i, r.tick, r.accel_m_s2, r.hold, r.force_limited, r.sensor_publish_ns);
+      wrote = true;
+      ++serves;
+      // One recorded status per tick: the first serve of each new tick.
+      if (!last_status_tick || r.tick > *last_status_tick) {
+        (void)status_queue.try_push(status_of(r.tick, server->output(i)));
+        last_status_tick = r.tick;
+      }
+      if (r.joined && !logged_join) {
+        logged_join = true;
+        ctx.log->warn("joining a running system at tick {}: re-engaging", r.tick);
+      }
+      if (r.event == PerNodeServer::Event::hold_began) {
+        ctx.log->warn("tick {}: state of {} is {:.1f} ms old: system HOLD", r.tick,
+                      s.manipulators[r.stale_node].id, static_cast<double>(r.stale_age_ns) * 1e-6);
+      } else if (r.event == PerNodeServer::Event::reengaged) {
+        ctx.log->warn("tick {}: every node fresh again: re-engaging", r.tick);
+      }
+    }
+    if (wrote) {
+      accel_out.flush();
+      watch.progress();
+    }
+    bool all_last = true;
+    std::uint64_t oldest = UINT64_MAX;
+    for (std::size_t i = 0; i < n; ++i) {
+      all_last = all_last && server->tick(i) + 1 >= ctx.ticks;
+      oldest = std::min(oldest, server->tick(i) + 1);
+    }
+    next_tick = oldest;
+    if (all_last) realtime_done = true;
   };
 
   // Per-sample work, on the DDS receive thread (see LoopSync); the main
   // thread below does the timed work.
   LoopSync sync;
-  const std::int64_t slack_ns = ctx.period_ns / 10;
   const auto run_finished = [&] { return lockstep ? next_tick >= ctx.ticks : realtime_done; };
-  std::int64_t gather_end = 0;  // realtime: when to compute with a missing state
   const auto service = [&] {
     msg::ManipulatorState st{};
     transport::SampleInfo info;
@@ -186,47 +200,36 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
         ++rejected.non_finite;
         continue;
       }
-      Latest& l = latest[st.manipulator];
-      if ((lockstep && st.tick < next_tick) || (l.valid && st.tick <= l.tick) || st.tick >= ctx.ticks) {
+      if (st.tick >= ctx.ticks) {
         ++rejected.stale_or_duplicate;
         continue;
       }
-      l = {true, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N, st.sensor_publish_ns,
-           monotonic_ns(), false};
-      if (!first_arrival) first_arrival = monotonic_ns();
+      if (!lockstep) {
+        if (!server->accept(st.manipulator, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N,
+                            st.sensor_publish_ns, monotonic_ns())) {
+          ++rejected.stale_or_duplicate;
+          continue;
+        }
+        started = true;
+        continue;
+      }
+      Latest& l = latest[st.manipulator];
+      if (st.tick < next_tick || (l.valid && st.tick <= l.tick)) {
+        ++rejected.stale_or_duplicate;
+        continue;
+      }
+      l = {true, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N, st.sensor_publish_ns};
       started = true;
     }
 
-    bool all_valid = true, all_new = true, any_new = false;
-    std::uint64_t newest = 0, oldest = UINT64_MAX;
-    for (std::size_t i = 0; i < n; ++i) {
-      all_valid = all_valid && latest[i].valid;
-      all_new = all_new && latest[i].valid && !latest[i].used;
-      any_new = any_new || (latest[i].valid && !latest[i].used);
-      newest = std::max(newest, latest[i].tick);
-      oldest = std::min(oldest, latest[i].tick);
+    if (lockstep) {
+      // Exactly the next tick, from every node.
+      bool all = true;
+      for (std::size_t i = 0; i < n; ++i) all = all && latest[i].valid && latest[i].tick == next_tick;
+      if (all) compute_lockstep(next_tick);
+    } else {
+      serve_pending();
     }
-    if (all_valid) {
-      if (lockstep) {
-        // Exactly the next tick, from every node.
-        if (oldest == newest && newest == next_tick) compute(newest);
-      } else if (all_new) {
-        compute(newest);
-      } else if (any_new && first_arrival && monotonic_ns() >= first_arrival + gather_ns) {
-        ++stale_steps;  // a node's state did not come within half a period
-        compute(newest);
-      }
-      if (!lockstep) {
-        bool all_last = true;
-        for (std::size_t i = 0; i < n; ++i) all_last = all_last && latest[i].tick + 1 >= ctx.ticks;
-        if (all_last) realtime_done = true;
-      }
-    }
-    // Realtime: some states of this round are in, others not yet: compute
-    // without them at the end of the gathering (never before every node has
-    // sent a first state).
-    gather_end = !lockstep && all_valid && first_arrival ? first_arrival + gather_ns : 0;
-    if (gather_end) sync.need_by(gather_end, slack_ns);
     if (run_finished()) sync.wake();
   };
   std::optional<transport::DataListener> on_state;
@@ -247,9 +250,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
       exit_code = runtime::kExitFailure;
       break;
     }
-    // Realtime: a state missing after half a period: compute without it.
-    if (gather_end && monotonic_ns() >= gather_end) service();
-    sync.sleep_towards(lk, gather_end, lockstep ? 0 : ctx.period_ns);
+    sync.sleep_towards(lk, 0, 0);
   }
   sync.stop(lk);
   on_state.reset();
@@ -259,15 +260,35 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, next_tick,
                  rejected.total());
   if (lockstep) (void)accel_out.wait_for_acks(std::chrono::seconds(2));
-  ctx.log->info("{} ticks computed, {} with a stale node state, {} samples rejected", next_tick,
-                stale_steps, rejected.total());
-  write_report(ctx, "function_coordinator",
-               {{"ticks", next_tick},
-                {"stale_state_ticks", stale_steps},
-                {"hold_episodes", hold_episodes},
-                {"rejected", rejected.to_json()},
-                {"rejected_samples", rejected.total()},
-                {"exit_code", exit_code}});
+  nlohmann::json report{{"ticks", next_tick},
+                        {"rejected", rejected.to_json()},
+                        {"rejected_samples", rejected.total()},
+                        {"exit_code", exit_code}};
+  if (lockstep) {
+    ctx.log->info("{} ticks computed, {} samples rejected", next_tick, rejected.total());
+  } else {
+    // What each node's commands saw of the other nodes: the age of the
+    // oldest other state, by arrival time.
+    nlohmann::json ages = nlohmann::json::object();
+    std::string line;
+    for (std::size_t i = 0; i < n && n > 1; ++i) {
+      const Histogram& h = server->other_age_us(i);
+      ages[s.manipulators[i].id] = {{"samples", h.count()},
+                                    {"p50_us", h.percentile(0.50)},
+                                    {"p99_us", h.percentile(0.99)},
+                                    {"max_us", static_cast<double>(h.max())}};
+      line += fmt::format("; {}: others' state age p50 {:.0f} us, p99 {:.0f} us, max {} us",
+                          s.manipulators[i].id, h.percentile(0.50), h.percentile(0.99), h.max());
+    }
+    report["serves"] = serves;
+    report["stale_state_ticks"] = server->stale_serves();
+    report["hold_episodes"] = server->hold_episodes();
+    report["other_state_age_us"] = ages;
+    ctx.log->info("{} commands computed, {} with another node's state older than a period, {} samples "
+                  "rejected{}",
+                  serves, server->stale_serves(), rejected.total(), line);
+  }
+  write_report(ctx, "function_coordinator", report);
   return exit_code;
 }
 

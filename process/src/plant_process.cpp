@@ -54,7 +54,7 @@ Role node_role(const runtime::Scenario& s, std::size_t i) {
 
 }  // namespace
 
-int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
+int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantClock& clock) {
   const runtime::Scenario& s = ctx.scenario;
   const std::size_t n = s.manipulators.size();
   const std::size_t nl = local.size();
@@ -107,6 +107,11 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
   if (!waited.ready()) return waited.exit_code;
   peers.announce(PeerState::running);
   ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks, to_string(ctx.options.mode));
+  if (clock.start_offset_s || clock.skew_ppm != 0.0) {
+    ctx.log->warn("test clock: start offset {} s, skew {} ppm (plant_sim test hooks)",
+                  clock.start_offset_s ? fmt::format("{}", *clock.start_offset_s) : "none",
+                  clock.skew_ppm);
+  }
 
   // The recording stream is written from its own thread (see RecordingQueue),
   // in batches: one message per kRecordingBatch ticks.
@@ -141,7 +146,16 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
   std::uint64_t k = 0;
   int exit_code = runtime::kExitOk;
   const std::int64_t margin_ns = ctx.period_ns / 20;  // left for integrating and publishing
-  const std::int64_t t0 = monotonic_ns() + 20'000'000;
+  std::int64_t t0 = monotonic_ns() + 20'000'000;
+  if (clock.start_offset_s) {
+    t0 = (t0 + ctx.period_ns - 1) / ctx.period_ns * ctx.period_ns +
+         std::llround(*clock.start_offset_s * 1e9);
+  }
+  // Release of tick k on this plant's clock (skewed when asked: a test hook).
+  const double scaled_period_ns = static_cast<double>(ctx.period_ns) * (1.0 + clock.skew_ppm * 1e-6);
+  const auto release_of = [&](std::uint64_t tick) {
+    return t0 + static_cast<std::int64_t>(std::llround(static_cast<double>(tick) * scaled_period_ns));
+  };
   const std::int64_t wall_start = monotonic_ns();
   std::int64_t next_beat = 0;
 
@@ -210,7 +224,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
     tick_open = true;
     tick_finished = false;
     tick_began_ns = monotonic_ns();
-    tick_deadline_ns = t0 + static_cast<std::int64_t>(tick + 1) * ctx.period_ns - margin_ns;
+    tick_deadline_ns = release_of(tick + 1) - margin_ns;
     for (std::size_t l = 0; l < nl; ++l) {
       applied[l].this_tick = false;
       msg::SensorSample out{};
@@ -333,7 +347,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
     // the listener has not finished by the next release missed it.
     for (std::uint64_t next = 0;; ++next) {
       lk.unlock();
-      const std::int64_t release = t0 + static_cast<std::int64_t>(next) * ctx.period_ns;
+      const std::int64_t release = release_of(next);
       sleep_until_ns(release);
       lk.lock();
       if (!tick_finished) {
@@ -373,6 +387,10 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local) {
   if (!lockstep) {
     const double ticks = std::max<double>(1.0, static_cast<double>(k));
     report["deadline_miss_fraction"] = static_cast<double>(missed_ticks) / ticks;
+    // Where tick 0 fell in the period of CLOCK_MONOTONIC, and the clock's
+    // skew: two sites' phases can be compared from their reports.
+    report["clock_phase_us"] = static_cast<double>(t0 % ctx.period_ns) * 1e-3;
+    report["clock_skew_ppm"] = clock.skew_ppm;
     report["deadline_missed_ticks"] = missed_ticks;
     report["plant_overruns"] = overruns;
     report["drive_watchdog_ticks"] = drive_watchdog_ticks;

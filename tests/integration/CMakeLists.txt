@@ -48,3 +48,9 @@ set_tests_properties(integration.two_host PROPERTIES LABELS integration TIMEOUT 
 add_test(NAME integration.security
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/security.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 188 10)
 set_tests_properties(integration.security PROPERTIES LABELS integration TIMEOUT 400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+
+# teleop_record, the recorder as a process of its own, records a run whose
+# processes were started on their own (tests/integration/record_standalone.sh).
+add_test(NAME integration.record_standalone
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/record_standalone.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 187)
+set_tests_properties(integration.record_standalone PROPERTIES LABELS integration TIMEOUT 120)

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,9 +27,25 @@ std::size_t select_manipulator(const runtime::Scenario& s, const std::string& id
 // get its commands only while the primary is silent (realtime mode).
 int run_coordinator(Context& ctx, std::uint32_t instance, bool standby = false);
 
+// Test hooks on plant_sim's realtime tick clock (plant_sim --start-offset-s,
+// --clock-skew-ppm), to run two sites whose clocks have a chosen phase and
+// rate between them; for tests only.
+struct PlantClock {
+  // When set, tick 0 is released at the first whole multiple of the period
+  // on CLOCK_MONOTONIC at least 20 ms ahead, plus this offset: on one
+  // machine (one CLOCK_MONOTONIC) two plant_sims with offsets a and b tick
+  // with a phase of (b − a) mod period between them. Unset: 20 ms after
+  // start-up, whatever the phase.
+  std::optional<double> start_offset_s;
+  // The period is scaled by (1 + ppm·10⁻⁶), as a crystal that far off
+  // would. Simulated time stays k·period_s.
+  double skew_ppm = 0.0;
+};
+
 // The plant simulator for a subset of the manipulators (scenario indices);
 // owns simulated time in lockstep and the period clock in realtime.
-int run_plant(Context& ctx, const std::vector<std::size_t>& manipulators);
+int run_plant(Context& ctx, const std::vector<std::size_t>& manipulators,
+              const PlantClock& clock = {});
 
 // Parses "master,slave" (ids) into scenario indices; empty means all.
 std::vector<std::size_t> parse_manipulator_list(const runtime::Scenario& s,

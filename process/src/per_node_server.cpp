@@ -1,0 +1,114 @@
+#include "teleop/process/per_node_server.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace teleop::process {
+
+PerNodeServer::PerNodeServer(const control::FunctionCoordinator& prototype, const Config& config)
+    : config_(config),
+      chains_(config.n, prototype),
+      out_(config.n, prototype.make_output()),
+      age_us_(config.n) {
+  if (config.n == 0 || config.n > static_cast<std::size_t>(control::kMaxManipulators) ||
+      config.n != prototype.size()) {
+    throw std::invalid_argument("PerNodeServer: n must match the coordinator's size (1 .. 8)");
+  }
+  if (!(std::isfinite(config.period_s) && config.period_s > 0.0)) {
+    throw std::invalid_argument("PerNodeServer: period_s must be positive");
+  }
+  if (config.watchdog && !(std::isfinite(config.hold_after_s) && config.hold_after_s > 0.0)) {
+    throw std::invalid_argument("PerNodeServer: hold_after_s must be positive");
+  }
+  period_ns_ = std::llround(config.period_s * 1e9);
+  hold_after_ns_ = std::llround(config.hold_after_s * 1e9);
+  const int n = static_cast<int>(config.n);
+  x_ = control::Vec::Zero(n);
+  v_ = control::Vec::Zero(n);
+  f_ = control::Vec::Zero(n);
+}
+
+bool PerNodeServer::accept(std::size_t i, std::uint64_t tick, double x_m, double v_m_s,
+                           double fhat_N, std::int64_t sensor_publish_ns,
+                           std::int64_t now_ns) noexcept {
+  if (i >= config_.n) return false;
+  State& s = states_[i];
+  if (s.valid && tick <= s.tick) return false;
+  const bool joining = s.valid ? s.joining : tick > 0;
+  s = {true, true, joining, tick, x_m, v_m_s, fhat_N, sensor_publish_ns, now_ns};
+  ++accepted_[i];
+  seen_[i] = accepted_;
+  return true;
+}
+
+bool PerNodeServer::ready() const noexcept {
+  for (std::size_t i = 0; i < config_.n; ++i) {
+    if (!states_[i].valid) return false;
+  }
+  return true;
+}
+
+PerNodeServer::Served PerNodeServer::serve(std::size_t i, std::int64_t now_ns) noexcept {
+  Served r;
+  State& me = states_[i];
+  me.pending = false;
+  r.tick = me.tick;
+  r.sensor_publish_ns = me.sensor_ns;
+
+  // Ages by arrival time: the other sites' states are as old as the time
+  // since they came, whatever their tick numbers (their clocks are their own).
+  std::int64_t worst_ns = 0;  // the oldest stale state
+  std::size_t worst = i;
+  for (std::size_t j = 0; j < config_.n; ++j) {
+    if (j == i) continue;
+    const std::int64_t age = now_ns - states_[j].arrived_ns;
+    r.other_age_ns = std::max(r.other_age_ns, age);
+    const bool overtaken = accepted_[i] - seen_[j][i] >= 2;
+    if (age > hold_after_ns_ && overtaken && age > worst_ns) {
+      worst_ns = age;
+      worst = j;
+    }
+  }
+  if (config_.n > 1) {
+    age_us_[i].add(static_cast<std::uint64_t>(std::max<std::int64_t>(0, r.other_age_ns) / 1000));
+    if (r.other_age_ns > period_ns_) ++stale_serves_;
+  }
+
+  control::FunctionCoordinator& chain = chains_[i];
+  if (!chain_started_[i] && me.joining) {
+    // Joining a running system (a restart): take over from where the
+    // functions are, without a step.
+    chain.begin_reengage(config_.reengage_rate_m_per_s);
+    r.joined = true;
+  }
+  chain_started_[i] = true;
+  if (config_.watchdog) {
+    const bool stale = worst_ns > 0;
+    if (stale && !holding_) {
+      holding_ = true;
+      ++hold_episodes_;
+      r.event = Event::hold_began;
+      r.stale_node = worst;
+      r.stale_age_ns = worst_ns;
+    } else if (!stale && holding_) {
+      holding_ = false;
+      for (auto& c : chains_) c.begin_reengage(config_.reengage_rate_m_per_s);
+      r.event = Event::reengaged;
+    }
+  }
+
+  for (std::size_t j = 0; j < config_.n; ++j) {
+    const int jj = static_cast<int>(j);
+    x_(jj) = states_[j].x;
+    v_(jj) = states_[j].v;
+    f_(jj) = states_[j].f;
+  }
+  control::CoordinatorOutput& out = out_[i];
+  (void)chain.step(static_cast<double>(me.tick) * config_.period_s, x_, v_, f_, out);
+  r.accel_m_s2 = out.a(static_cast<int>(i));
+  r.hold = holding_;
+  r.force_limited = out.force_limited;
+  return r;
+}
+
+}  // namespace teleop::process
