@@ -21,6 +21,7 @@ void Peers::announce(PeerState state, std::uint64_t tick, std::uint64_t rejected
   hb.tick = tick;
   hb.total_ticks = ctx_.ticks;
   hb.rejected_samples = rejected;
+  hb.manipulators = manipulators_;
   (void)writer_.write(hb);
 }
 
@@ -42,6 +43,7 @@ std::string Peers::poll() {
     p.state = static_cast<PeerState>(hb.state);
     p.tick = hb.tick;
     p.rejected_samples = hb.rejected_samples;
+    p.manipulators = hb.manipulators;
     p.alive = true;
     if (hb.scenario_hash != ctx_.scenario.content_hash && mismatch.empty()) {
       mismatch = fmt::format(

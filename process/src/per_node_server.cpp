@@ -36,8 +36,7 @@ bool PerNodeServer::accept(std::size_t i, std::uint64_t tick, double x_m, double
   if (s.valid && tick <= s.tick) return false;
   const bool joining = s.valid ? s.joining : tick > 0;
   s = {true, true, joining, tick, x_m, v_m_s, fhat_N, sensor_publish_ns, now_ns};
-  ++accepted_[i];
-  seen_[i] = accepted_;
+  suspect_since_[i] = 0;
   return true;
 }
 
@@ -63,8 +62,10 @@ PerNodeServer::Served PerNodeServer::serve(std::size_t i, std::int64_t now_ns) n
     if (j == i) continue;
     const std::int64_t age = now_ns - states_[j].arrived_ns;
     r.other_age_ns = std::max(r.other_age_ns, age);
-    const bool overtaken = accepted_[i] - seen_[j][i] >= 2;
-    if (age > hold_after_ns_ && overtaken && age > worst_ns) {
+    if (age <= hold_after_ns_) continue;
+    std::int64_t& since = suspect_since_[j];
+    if (since == 0) since = now_ns;
+    if (now_ns - since >= period_ns_ && age > worst_ns) {
       worst_ns = age;
       worst = j;
     }

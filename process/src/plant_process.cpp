@@ -70,6 +70,9 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   transport::Reader<msg::ActuationCommand> actuation_in(ctx.subscriber, topics.actuation);
   transport::Writer<msg::PlantTruth> truth_out(ctx.publisher, topics.plant_truth);
   Peers peers(ctx, Role::plant_sim, static_cast<std::uint32_t>(local.front()));
+  std::uint32_t local_mask = 0;
+  for (std::size_t g : local) local_mask |= 1u << g;
+  peers.set_manipulators(local_mask);
 
   const auto needed = static_cast<std::uint32_t>(nl);
   const auto nodes_ready = [&] {
@@ -105,6 +108,46 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
         return missing;
       });
   if (!waited.ready()) return waited.exit_code;
+  // Realtime with one plant_sim per site: a start barrier. Each waits READY
+  // until every manipulator's plant_sim is; the one that simulates
+  // manipulator 0 then starts the run, and the others start when they see
+  // it running, so tick k of every site is released within about a one-way
+  // heartbeat latency of the others' (before each clock's own phase and
+  // drift), and the trace's rows, which join the sites by tick, are of
+  // nearly the same instant.
+  if (!lockstep && nl < n) {
+    const bool leader = (local_mask & 1u) != 0;
+    const std::uint32_t all_mask = (1u << n) - 1u;
+    const auto plants_ready = [&] {
+      std::uint32_t seen = local_mask;
+      for (const auto& [key, p] : peers.all()) {
+        if (p.role == Role::plant_sim && p.alive &&
+            (p.state == PeerState::ready || p.state == PeerState::running)) {
+          seen |= p.manipulators;
+        }
+      }
+      return seen == all_mask;
+    };
+    const auto leader_running = [&] {
+      for (const auto& [key, p] : peers.all()) {
+        if (p.role == Role::plant_sim && p.alive && p.state == PeerState::running &&
+            (p.manipulators & 1u)) {
+          return true;
+        }
+      }
+      return false;
+    };
+    peers.announce(PeerState::ready);
+    const StartupResult barrier = wait_for(
+        ctx, peers, ctx.options.startup_timeout_s,
+        [&] { return leader ? plants_ready() : leader_running(); },
+        [&] {
+          return leader ? std::string("the other sites' plant_sims")
+                        : "the plant_sim of " + s.manipulators[0].id + " to start";
+        },
+        PeerState::ready);
+    if (!barrier.ready()) return barrier.exit_code;
+  }
   peers.announce(PeerState::running);
   ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks, to_string(ctx.options.mode));
   if (clock.start_offset_s || clock.skew_ppm != 0.0) {
@@ -134,6 +177,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   std::uint64_t late_actuations = 0;
   std::uint64_t missed_ticks = 0;     // realtime: some actuation did not arrive in its period
   std::uint64_t overruns = 0;         // realtime: the plant itself woke more than half a period late
+  std::uint64_t skipped_ticks = 0;    // realtime: woke after the tick's deadline: not published
   std::vector<std::uint64_t> first_misses;  // the first missed ticks, for diagnosis
   // The drive's own watchdog: no actuation for longer than safe_after_s, or
   // a node that announced SAFE, means zero current.
@@ -363,7 +407,23 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
         k = ctx.ticks;
         break;
       }
-      if (monotonic_ns() - release > ctx.period_ns / 2) ++overruns;
+      const std::int64_t woke = monotonic_ns();
+      if (woke - release > ctx.period_ns / 2) ++overruns;
+      if (woke >= release_of(next + 1) - margin_ns) {
+        // The plant's own machine stalled past this tick's deadline: the
+        // tick is integrated with the held current and not published.
+        // Publishing every passed tick at once would make each node act on
+        // each in turn before any command could come (and HOLD on the tick
+        // age); the nodes' observers take the gap in ticks.
+        k = next;
+        for (std::size_t l = 0; l < nl; ++l) applied[l].this_tick = false;
+        ++missed_ticks;
+        ++skipped_ticks;
+        if (first_misses.size() < 64) first_misses.push_back(k);
+        finish();
+        beat();
+        continue;
+      }
       begin_tick(next);
       beat();
     }
@@ -390,9 +450,11 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
     // Where tick 0 fell in the period of CLOCK_MONOTONIC, and the clock's
     // skew: two sites' phases can be compared from their reports.
     report["clock_phase_us"] = static_cast<double>(t0 % ctx.period_ns) * 1e-3;
+    report["clock_t0_ns"] = t0;  // tick k is released at t0 + round(k·period·(1 + skew))
     report["clock_skew_ppm"] = clock.skew_ppm;
     report["deadline_missed_ticks"] = missed_ticks;
     report["plant_overruns"] = overruns;
+    report["skipped_ticks"] = skipped_ticks;
     report["drive_watchdog_ticks"] = drive_watchdog_ticks;
     report["recording_dropped"] = truth_queue.dropped();
     report["first_missed_ticks"] = first_misses;

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# two_host.sh BUILD_DIR SOURCE_DIR DOMAIN [DURATION_S]
+# two_host.sh BUILD_DIR SOURCE_DIR DOMAIN [SECONDS]
 #
 # The two-site deployment of docs/deploy.md, with two network namespaces as
 # the two hosts: "master" and "slave", joined by a veth pair with
@@ -8,21 +8,37 @@
 # with deploy/cyclonedds/two-host.xml pinned to its veth end by name and the
 # two addresses as peers — multicast off, so discovery is the unicast the
 # real deployment uses:
-#   master: plant_sim --manipulators master, master_node, function_coordinator
+#   master: plant_sim --manipulators master, master_node, function_coordinator,
+#           and teleop_record (the trace, for the control-quality figures)
 #   slave:  plant_sim --manipulators slave, slave_node
 #
-#  1. lockstep, 3 s: every process completes every tick, no sample rejected;
-#  2. realtime at 1 kHz, DURATION_S (20): the same, and each site's plant_sim
-#     misses at most 1 % of its deadlines (one retry, as in realtime_default:
-#     a shared 2-vCPU VM sometimes wakes the plant late);
-#  3. for comparison, the same realtime run with both sites in one namespace
-#     on its loopback; the latency figures of both are printed.
-# There is no recorder here (the launcher's runs only on one host), so the
-# control-quality bars are not checked; the processes' own reports are.
+#  1. lockstep, 3 s: every process completes every tick, no sample rejected,
+#     and the recorded trace equals the in-process run byte for byte;
+#  2. realtime at 1 kHz with the two plants' tick clocks set apart by the
+#     plant_sim test hooks: phases of 0, 0.25, 0.5 and 0.9 of a period, then
+#     the slave's clock 200 ppm slow and 200 ppm fast (at 200 ppm the phase
+#     sweeps a whole period in 5 s), SECONDS each (default 10). Every case
+#     must pass; there is no retry;
+#  3. the baseline, before and after the cases: the launcher's single-plant
+#     topology (teleop_launch, one plant_sim for both manipulators, so no
+#     phase between site clocks) in the master namespace, SECONDS each.
+#
+# Bars for every case of 2, against the mean of the two baselines:
+#   - each site's latency p50 ≤ 1.3 × the baseline's;
+#   - each site's deadline misses ≤ 2 × the baseline's + 0.2 % (absolute);
+#   - each node's rejected samples ≤ 0.1 % of the ticks;
+#   - position, force and RFOB error rms ≤ 2 × the lockstep (in-process)
+#     errors of the same duration. The trace joins the two sites' states by
+#     tick, and the sites' ticks are released up to a period apart (their
+#     phase) and drift (the skew): the errors are taken at equal instants,
+#     the slave site's columns interpolated to the master site's release
+#     times (both namespaces share CLOCK_MONOTONIC; each plant_sim reports
+#     its tick-0 release and skew). The by-tick figures are printed beside.
+# Each figure is printed with the baseline's beside it.
 # Cleans up its namespaces whatever happens. Exit 77 (ctest: skipped) where
 # namespaces cannot be made (no root / CAP_NET_ADMIN, no iproute2).
 set -euo pipefail
-build=$1 src=$2 domain=$3 duration=${4:-20}
+build=$1 src=$2 domain=$3 seconds=${4:-10}
 
 skip() { echo "SKIP: $*"; exit 77; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -81,39 +97,45 @@ wait $udp || fail "the namespaces cannot reach each other over the veth pair: $(
 
 scenario="$src/scenarios/default.yaml"
 profile="$src/deploy/cyclonedds/two-host.xml"
+period_s=$(python3 -c "import sys,re; print(re.search(r'^period_s:\s*([0-9.eE+-]+)', open(sys.argv[1]).read(), re.M).group(1))" "$scenario")
 
-# run LABEL MODE SECONDS SPLIT: SPLIT=two puts the sites in their own
-# namespaces; one puts both in the master namespace on its loopback.
+# run LABEL MODE SECONDS [PLANT_MASTER_ARGS -- PLANT_SLAVE_ARGS]: the two
+# sites in their own namespaces and teleop_record on the master site.
 run() {
-  local label=$1 mode=$2 seconds=$3 split=$4 dir="$work/$1"
+  local label=$1 mode=$2 seconds=$3 dir="$work/$1"
+  shift 3
+  local pm_args=() ps_args=() side=m
+  for a in "$@"; do
+    if [ "$a" = -- ]; then side=s; continue; fi
+    if [ $side = m ]; then pm_args+=("$a"); else ps_args+=("$a"); fi
+  done
   mkdir -p "$dir"
   local m_env=(TELEOP_DDS_INTERFACE="$veth_m" TELEOP_PEER_MASTER="$addr_m" TELEOP_PEER_SLAVE="$addr_s")
   local s_env=(TELEOP_DDS_INTERFACE="$veth_s" TELEOP_PEER_MASTER="$addr_m" TELEOP_PEER_SLAVE="$addr_s")
-  local s_ns=$ns_s
-  if [ "$split" = one ]; then
-    m_env=(TELEOP_DDS_INTERFACE=lo TELEOP_PEER_MASTER=127.0.0.1 TELEOP_PEER_SLAVE=127.0.0.1)
-    s_env=("${m_env[@]}")
-    s_ns=$ns_m
-  fi
   local common=("$scenario" --mode "$mode" --domain "$domain" --duration "$seconds"
                 --dds-config "$profile" --startup-timeout 60)
   local names=() run_pids=()
-  start() {  # NAME master|slave PROGRAM [ARGS...]
+  start() {  # NAME master|slave PROGRAM_PATH [ARGS...]
     local name=$1 site=$2 program=$3 ns=$ns_m
     local -a site_env=("${m_env[@]}")
-    if [ "$site" = slave ]; then ns=$s_ns site_env=("${s_env[@]}"); fi
+    if [ "$site" = slave ]; then ns=$ns_s site_env=("${s_env[@]}"); fi
     shift 3
-    ip netns exec "$ns" env "${site_env[@]}" timeout $((seconds + 90)) "$build/$program/$program" \
+    ip netns exec "$ns" env "${site_env[@]}" timeout $((${seconds%.*} + 90)) "$program" \
       "${common[@]}" --report "$dir/$name.json" "$@" > "$dir/$name.log" 2>&1 &
     run_pids+=($!)
     pids+=($!)
     names+=("$name")
   }
-  start plant_master master plant_sim --manipulators master
-  start master_node master master_node
-  start function_coordinator master function_coordinator
-  start plant_slave slave plant_sim --manipulators slave
-  start slave_node slave slave_node
+  start recorder master "$build/tools/teleop_record/teleop_record" --out "$dir/rec" --no-plot -q
+  for _ in $(seq 300); do
+    grep -q '^teleop_record: recording ' "$dir/recorder.log" && break
+    sleep 0.05
+  done
+  start plant_master master "$build/plant_sim/plant_sim" --manipulators master --expect-recorder "${pm_args[@]}"
+  start master_node master "$build/master_node/master_node"
+  start function_coordinator master "$build/function_coordinator/function_coordinator" --expect-recorder
+  start plant_slave slave "$build/plant_sim/plant_sim" --manipulators slave --expect-recorder "${ps_args[@]}"
+  start slave_node slave "$build/slave_node/slave_node"
   local i rc
   for i in "${!names[@]}"; do
     rc=0
@@ -122,68 +144,151 @@ run() {
   done
 }
 
-# Checks LABEL's reports; prints the figures; rc 1 if a bar is missed.
-check() {
-  python3 - "$work/$1" "$2" "$3" <<'PY'
-import datetime, json, re, sys
-d, mode, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])
-ticks = round(seconds * 1000)
-good = True
-for name in ("plant_master", "plant_slave", "master_node", "slave_node", "function_coordinator"):
-    r = json.load(open("%s/%s.json" % (d, name)))
-    # A node counts the ticks it acted on: in realtime a tick can be lost
-    # (best-effort, keep-last 1), and a late duplicate is dropped and
-    # counted as rejected; the plant and the coordinator see every tick.
-    realtime = mode == "realtime"
-    need = int(0.99 * ticks) if realtime and name.endswith("_node") else ticks
-    max_rejected = ticks // 100 if realtime else 0
-    problems = []
-    if r["exit_code"] != 0:
-        problems.append("exit code %d" % r["exit_code"])
-    if r["ticks"] < need:
-        problems.append("ticks %d < %d" % (r["ticks"], need))
-    if r["rejected_samples"] > max_rejected:
-        problems.append("rejected %d > %d" % (r["rejected_samples"], max_rejected))
-    line = "%-20s ticks %d/%d, rejected %d" % (name, r["ticks"], ticks, r["rejected_samples"])
-    if "no_fresh_command_ticks" in r:
-        line += ", no fresh command %d" % r["no_fresh_command_ticks"]
-    if realtime and name.startswith("plant"):
-        if r["deadline_miss_fraction"] > 0.01:
-            problems.append("deadline misses %.4f > 0.01" % r["deadline_miss_fraction"])
-        line += ", deadline misses %.4f (overruns %d), latency p50 %.1f us, p99 %.1f us, max %.1f us" % (
-            r["deadline_miss_fraction"], r["plant_overruns"], r["latency_p50_us"], r["latency_p99_us"],
-            r["latency_max_us"])
-    print("  %s %s%s" % ("ok  " if not problems else "FAIL", line, "" if not problems else ": " + "; ".join(problems)))
-    good &= not problems
-# When each site's plant_sim released tick 0 (its "all peers ready" line).
-starts = {}
-for name in ("plant_master", "plant_slave"):
-    for l in open("%s/%s.log" % (d, name)):
-        if "all peers ready" in l:
-            starts[name] = datetime.datetime.strptime(l[:23], "%Y-%m-%d %H:%M:%S.%f")
-if len(starts) == 2:
-    offset_ms = (starts["plant_slave"] - starts["plant_master"]).total_seconds() * 1e3
-    print("  the two plant_sims started %.0f ms apart" % offset_ms)
-    if not good and mode == "realtime" and abs(offset_ms) >= 1:
-        print("  (each site's plant_sim starts its own tick clock: a start offset of a tick or more leaves the\n"
-              "   coordinator matching tick k of one site with an older one of the other)")
-sys.exit(0 if good else 1)
-PY
+# baseline LABEL SECONDS: the launcher's single-plant topology in the
+# master namespace (its own loopback configuration).
+baseline() {
+  local label=$1 seconds=$2
+  ip netns exec "$ns_m" timeout $((${seconds%.*} + 90)) "$build/tools/teleop_launch/teleop_launch" \
+    "$scenario" --out "$work/$label" --mode realtime --duration "$seconds" --domain "$domain" \
+    --no-plot -q > "$work/$label.log" 2>&1 || fail "baseline $label: teleop_launch failed ($(tail -n 3 "$work/$label.log"))"
+}
+
+# The lockstep errors of a duration, from the in-process run (identical to
+# lockstep over DDS, checked in step 1).
+lockstep_errors() {  # SECONDS
+  [ -f "$work/sim$1/summary.json" ] && return 0
+  "$build/tools/teleop_sim/teleop_sim" "$scenario" --out "$work/sim$1" --duration "$1" --no-plot -q
 }
 
 echo "two hosts: $ns_m ($veth_m $addr_m) <-> $ns_s ($veth_s $addr_s), domain $domain"
-run lockstep lockstep 3 two
-echo "lockstep across the namespaces, 3 s:"
-check lockstep lockstep 3 || fail "lockstep across the namespaces"
 
-for attempt in 1 2; do
-  run "realtime$attempt" realtime "$duration" two
-  echo "realtime across the namespaces, ${duration} s (attempt $attempt):"
-  if check "realtime$attempt" realtime "$duration"; then
-    run "one_host$attempt" realtime "$duration" one
-    echo "for comparison, both sites in one namespace on loopback, ${duration} s:"
-    check "one_host$attempt" realtime "$duration" || echo "  (the comparison run missed a bar: not a two-host failure)"
-    exit 0
-  fi
+run lockstep lockstep 3
+lockstep_errors 3
+cmp "$work/sim3/trace.csv" "$work/lockstep/rec/trace.csv" || fail "lockstep across the namespaces: the trace differs from the in-process run"
+python3 - "$work/lockstep" <<'PY' || fail "lockstep across the namespaces"
+import json, sys
+d = sys.argv[1]
+good = True
+for name in ("plant_master", "plant_slave", "master_node", "slave_node", "function_coordinator"):
+    r = json.load(open("%s/%s.json" % (d, name)))
+    ok = r["exit_code"] == 0 and r["ticks"] == 3000 and r["rejected_samples"] == 0
+    print("  %s %-20s ticks %d/3000, rejected %d" % ("ok  " if ok else "FAIL", name, r["ticks"], r["rejected_samples"]))
+    good &= ok
+sys.exit(0 if good else 1)
+PY
+echo "lockstep across the namespaces, 3 s: every tick, nothing rejected, trace identical to the in-process run"
+
+baseline base_before "$seconds"
+cases=()
+for phase in 0 0.25 0.5 0.9; do
+  offset=$(python3 -c "print(float('$phase') * float('$period_s'))")
+  run "phase_$phase" realtime "$seconds" --start-offset-s 0 -- --start-offset-s "$offset"
+  cases+=("phase_$phase:phase $phase of a period")
 done
-fail "the realtime run across the namespaces missed a bar twice"
+for skew in 200 -200; do
+  run "skew_$skew" realtime "$seconds" --start-offset-s 0 -- --start-offset-s 0 --clock-skew-ppm "$skew"
+  cases+=("skew_$skew:slave clock $skew ppm")
+done
+baseline base_after "$seconds"
+lockstep_errors "$seconds"
+
+python3 - "$work" "$period_s" "$seconds" "$scenario" "${cases[@]}" <<'PY'
+import csv, json, math, re, sys
+work, period_s, seconds, scenario, cases = sys.argv[1], float(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5:]
+settle_s = float(re.search(r"^settle_s:\s*([0-9.eE+-]+)", open(scenario).read(), re.M).group(1))
+load = lambda p: json.load(open(p))
+ticks = round(float(seconds) / period_s)
+bases = [load("%s/%s/summary.json" % (work, b)) for b in ("base_before", "base_after")]
+ls = load("%s/sim%s/summary.json" % (work, seconds))
+def base(key):
+    return sum(b[key] for b in bases) / len(bases)
+b_p50, b_miss = base("latency_p50_us"), base("deadline_miss_fraction")
+
+def equal_instant_errors(trace, pm, ps):
+    """Position, force and RFOB error rms as the metrics of summary.json
+    define them, with the slave site's columns taken at the master site's
+    release instants (linear interpolation between the slave's ticks)."""
+    rows = list(csv.DictReader(open(trace)))
+    col = lambda name: [float(r[name]) for r in rows]
+    xm, fop, xs, fenv, fhat_s = col("x_m"), col("f_op"), col("x_s"), col("f_env"), col("fhat_s")
+    contact = [r["contact"] in ("1", "true") for r in rows]
+    period_ns = period_s * 1e9
+    release = lambda p, k: p["clock_t0_ns"] + round(k * period_ns * (1 + p["clock_skew_ppm"] * 1e-6))
+    pos, force, rfob = [], [], []
+    for k in range(len(rows)):
+        if k * period_s < settle_s:
+            continue
+        u = (release(pm, k) - ps["clock_t0_ns"]) / (period_ns * (1 + ps["clock_skew_ppm"] * 1e-6))
+        j = math.floor(u)
+        if j < 0 or j + 1 >= len(rows):
+            continue
+        w = u - j
+        at = lambda c: (1 - w) * c[j] + w * c[j + 1]
+        pos.append(xm[k] - at(xs))
+        if contact[j if w < 0.5 else j + 1]:
+            force.append(fop[k] + at(fenv))
+    for k in range(len(rows)):
+        if k * period_s >= settle_s and contact[k]:
+            rfob.append(fhat_s[k] - fenv[k])
+    rms = lambda v: math.sqrt(sum(e * e for e in v) / len(v)) if v else float("nan")
+    return {"position_error_rms_m": rms(pos), "force_error_rms_N": rms(force), "rfob_error_rms_N": rms(rfob)}
+
+print("baseline: teleop_launch (one plant_sim for both sites), %s s before and after the cases:" % seconds)
+for label, b in zip(("before", "after"), bases):
+    print("  %-6s latency p50 %.1f us, deadline misses %.3f %%, rejected %d, position error rms %.2f um"
+          % (label, b["latency_p50_us"], 100 * b["deadline_miss_fraction"], b["rejected_samples"],
+             1e6 * b["position_error_rms_m"]))
+print("  mean   latency p50 %.1f us, deadline misses %.3f %%" % (b_p50, 100 * b_miss))
+print("lockstep (in-process), %s s: position error rms %.2f um, force %.4f N, RFOB %.4f N"
+      % (seconds, 1e6 * ls["position_error_rms_m"], ls["force_error_rms_N"], ls["rfob_error_rms_N"]))
+failed = []
+for case in cases:
+    label, what = case.split(":", 1)
+    d = "%s/%s" % (work, label)
+    rec = load("%s/rec/summary.json" % d)
+    good = True
+    lines = []
+    def check(ok, text):
+        global good
+        good &= bool(ok)
+        lines.append("    %s %s" % ("ok  " if ok else "FAIL", text))
+    plants = {site: load("%s/plant_%s.json" % (d, site)) for site in ("master", "slave")}
+    phase_us = (plants["slave"]["clock_phase_us"] - plants["master"]["clock_phase_us"]) % (period_s * 1e6)
+    start_ms = (plants["slave"]["clock_t0_ns"] - plants["master"]["clock_t0_ns"]) * 1e-6
+    for site, r in plants.items():
+        check(r["exit_code"] == 0 and r["ticks"] == ticks, "%s plant: %d/%d ticks" % (site, r["ticks"], ticks))
+        check(r["latency_p50_us"] <= 1.3 * b_p50,
+              "%s site latency p50 %.1f us <= 1.3 x baseline %.1f us (p99 %.1f, max %.1f)"
+              % (site, r["latency_p50_us"], b_p50, r["latency_p99_us"], r["latency_max_us"]))
+        check(r["deadline_miss_fraction"] <= 2 * b_miss + 0.002,
+              "%s site deadline misses %.3f %% <= 2 x baseline %.3f %% + 0.2 %% (plant overruns %d)"
+              % (site, 100 * r["deadline_miss_fraction"], 100 * b_miss, r["plant_overruns"]))
+    for node in ("master_node", "slave_node"):
+        r = load("%s/%s.json" % (d, node))
+        check(r["exit_code"] == 0 and r["ticks"] >= 0.99 * ticks, "%s: %d/%d ticks acted on" % (node, r["ticks"], ticks))
+        check(r["rejected_samples"] <= 0.001 * ticks,
+              "%s rejected %d <= 0.1 %% of %d ticks (baseline, all processes: %d, %d); no fresh command %d"
+              % (node, r["rejected_samples"], ticks, bases[0]["rejected_samples"], bases[1]["rejected_samples"],
+                 r["no_fresh_command_ticks"]))
+    c = load("%s/function_coordinator.json" % d)
+    ages = ", ".join("%s p50 %.0f / p99 %.0f / max %.0f us" % (k, v["p50_us"], v["p99_us"], v["max_us"])
+                     for k, v in c["other_state_age_us"].items())
+    lines.append("    .... other site's state age when a node is served: %s; hold episodes %d"
+                 % (ages, c["hold_episodes"]))
+    check(rec["complete"], "recorded %d/%d rows" % (rec["ticks"], ticks))
+    eq = equal_instant_errors("%s/rec/trace.csv" % d, plants["master"], plants["slave"])
+    for key, unit, scale in (("position_error_rms_m", "um", 1e6), ("force_error_rms_N", "N", 1),
+                             ("rfob_error_rms_N", "N", 1)):
+        check(eq[key] <= 2 * ls[key],
+              "%s %.4g %s <= 2 x lockstep %.4g (baseline %.4g; by tick %.4g)"
+              % (key, scale * eq[key], unit, scale * ls[key], scale * base(key), scale * (rec[key] or 0)))
+    print("%s %s, %s s (measured phase %.1f us; slave tick 0 %.3f ms after the master's):"
+          % ("ok  " if good else "FAIL", what, seconds, phase_us, start_ms))
+    print("\n".join(lines))
+    if not good:
+        failed.append(what)
+if failed:
+    print("FAIL: " + "; ".join(failed))
+    sys.exit(1)
+print("every case passed")
+PY

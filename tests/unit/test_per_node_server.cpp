@@ -225,8 +225,9 @@ TEST(PerNodeServer, ALostNodeHoldsTheSystemAfterHoldAfterAndItsReturnReengages) 
   };
   for (int i = 0; i < 10; ++i) EXPECT_FALSE(tick(true).first.hold);
   // The slave goes silent at tick 10: its state is 1, 2, 3 ms old at the
-  // master's ticks 10, 11, 12, and older than hold_after_s (3 ms) at 13.
-  for (int i = 0; i < 3; ++i) EXPECT_FALSE(tick(false).first.hold) << "tick " << k - 1;
+  // master's ticks 10, 11, 12, older than hold_after_s (3 ms) at 13 (it is
+  // suspect), and still not back a period later, at 14: HOLD.
+  for (int i = 0; i < 4; ++i) EXPECT_FALSE(tick(false).first.hold) << "tick " << k - 1;
   const auto [held, unused] = tick(false);
   EXPECT_TRUE(held.hold);
   EXPECT_EQ(held.event, PerNodeServer::Event::hold_began);
@@ -243,10 +244,11 @@ TEST(PerNodeServer, ALostNodeHoldsTheSystemAfterHoldAfterAndItsReturnReengages) 
   EXPECT_GT(server.stale_serves(), 20u);
 }
 
-TEST(PerNodeServer, ACoordinatorStallIsNotTakenForALostNode) {
-  // The coordinator's machine stops for 15 ms: afterwards the master's
-  // state comes first and finds the slave's 15 ms old, but the master has
-  // sent only one state since: no HOLD. The slave's comes right after.
+TEST(PerNodeServer, AMachineStallIsNotTakenForALostNode) {
+  // The machine stops for 15 ms. Afterwards the plant releases the missed
+  // ticks at once, and the slave's states of three ticks come before the
+  // master's first: the master's state is 15 ms old, but it comes within
+  // the period that confirms a loss. No HOLD.
   PerNodeServer server(bilateral(), config());
   for (std::uint64_t k = 0; k < 10; ++k) {
     const std::int64_t now = static_cast<std::int64_t>(k) * kMs;
@@ -256,14 +258,20 @@ TEST(PerNodeServer, ACoordinatorStallIsNotTakenForALostNode) {
     (void)server.serve(1, now + 1000);
   }
   const std::int64_t after = 25 * kMs;
-  ASSERT_TRUE(server.accept(0, 25, 0, 0, 0, 0, after));
-  const PerNodeServer::Served a = server.serve(0, after);
-  EXPECT_FALSE(a.hold);
-  EXPECT_GT(a.other_age_ns, 15 * kMs);
-  EXPECT_EQ(server.stale_serves(), 1u) << "counted as served with an old state";
-  ASSERT_TRUE(server.accept(1, 25, 0, 0, 0, 0, after + 1000));
-  EXPECT_FALSE(server.serve(1, after + 1000).hold);
+  for (std::uint64_t k = 25; k < 28; ++k) {
+    const std::int64_t now = after + static_cast<std::int64_t>(k - 25) * 50'000;
+    ASSERT_TRUE(server.accept(1, k, 0, 0, 0, 0, now));
+    const PerNodeServer::Served b = server.serve(1, now);
+    EXPECT_FALSE(b.hold);
+    EXPECT_GT(b.other_age_ns, 15 * kMs);
+  }
+  for (std::uint64_t k = 25; k < 28; ++k) {
+    const std::int64_t now = after + 200'000 + static_cast<std::int64_t>(k - 25) * 50'000;
+    ASSERT_TRUE(server.accept(0, k, 0, 0, 0, 0, now));
+    EXPECT_FALSE(server.serve(0, now).hold);
+  }
   EXPECT_EQ(server.hold_episodes(), 0u);
+  EXPECT_EQ(server.stale_serves(), 3u) << "the slave served three times with the old master state";
 }
 
 TEST(PerNodeServer, WithoutTheWatchdogNothingHolds) {

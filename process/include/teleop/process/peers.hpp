@@ -24,6 +24,7 @@ struct PeerInfo {
   PeerState state = PeerState::starting;
   std::uint64_t tick = 0;
   std::uint64_t rejected_samples = 0;
+  std::uint32_t manipulators = 0;  // plant_sim: the manipulators it simulates (bit per index)
   bool alive = true;
 };
 
@@ -33,6 +34,8 @@ class Peers {
 
   // Publishes our heartbeat (keeps our liveliness lease).
   void announce(PeerState state, std::uint64_t tick = 0, std::uint64_t rejected = 0);
+  // plant_sim: the manipulators it simulates, carried by every heartbeat.
+  void set_manipulators(std::uint32_t mask) noexcept { manipulators_ = mask; }
 
   // Takes pending heartbeats. Returns a mismatch message when a peer runs a
   // different scenario or run length (empty otherwise).
@@ -52,6 +55,7 @@ class Peers {
   Context& ctx_;
   Role self_;
   std::uint32_t instance_;
+  std::uint32_t manipulators_ = 0;
   transport::Topic<msg::Heartbeat> topic_;
   transport::Writer<msg::Heartbeat> writer_;
   transport::Reader<msg::Heartbeat> reader_;
@@ -67,10 +71,12 @@ struct StartupResult {
 };
 
 // Waits (polling heartbeats on a waitset, bounded by `timeout_s`) until
-// `ready()` returns true. On failure the message names what was missing or
-// the mismatch; the failure is logged and announced.
+// `ready()` returns true, announcing `state` meanwhile. On failure the
+// message names what was missing or the mismatch; the failure is logged and
+// announced.
 template <typename Ready, typename Missing>
-StartupResult wait_for(Context& ctx, Peers& peers, double timeout_s, Ready ready, Missing missing);
+StartupResult wait_for(Context& ctx, Peers& peers, double timeout_s, Ready ready, Missing missing,
+                       PeerState state = PeerState::starting);
 
 // The housekeeping every process loop does each iteration: a heartbeat at
 // 10 Hz (with the tick and rejected count), the end of the run when every

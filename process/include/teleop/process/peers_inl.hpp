@@ -5,7 +5,8 @@
 namespace teleop::process {
 
 template <typename Ready, typename Missing>
-StartupResult wait_for(Context& ctx, Peers& peers, double timeout_s, Ready ready, Missing missing) {
+StartupResult wait_for(Context& ctx, Peers& peers, double timeout_s, Ready ready, Missing missing,
+                       PeerState state) {
   transport::WaitSet ws;
   ws.attach(peers.read_condition());
   const std::int64_t deadline = monotonic_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
@@ -28,7 +29,7 @@ StartupResult wait_for(Context& ctx, Peers& peers, double timeout_s, Ready ready
       break;
     }
     if (now >= next_beat) {
-      peers.announce(PeerState::starting);
+      peers.announce(state);
       next_beat = now + 100'000'000;
     }
     (void)ws.wait(std::chrono::milliseconds(20));

@@ -17,13 +17,13 @@
 // what the gathered lockstep coordinator computes.
 //
 // The state watchdog is by arrival time, per node: when node i is served,
-// another node's state is stale when it is older than hold_after_s and
-// node i has sent at least two states since it came. A stale state puts
-// the whole system in HOLD; when every node is fresh again every chain
-// re-engages without a step. The second condition keeps a stall of the
-// coordinator's own machine (after which every node's state comes late,
-// one after the other) from being taken for a lost node: the first state
-// after the stall finds the others old but not yet overtaken.
+// another node's state older than hold_after_s makes that node suspect;
+// if it is still suspect (no newer state came) a period later, the whole
+// system goes to HOLD. When every node is fresh again every chain
+// re-engages without a step. The confirmation keeps a stall of the
+// machine (after which the plants release the missed ticks at once and
+// the nodes' states come in a burst, in any order) from being taken for a
+// lost node; a lost node is detected within hold_after_s plus two periods.
 //
 // Pure: no DDS, no clock of its own (times are passed in), no logging.
 // accept() and serve() are noexcept and allocate nothing.
@@ -116,10 +116,9 @@ class PerNodeServer {
   std::vector<Histogram> age_us_;
   std::array<State, control::kMaxManipulators> states_{};
   std::array<bool, control::kMaxManipulators> chain_started_{};
-  // accepted_[i]: states accepted from node i; seen_[j][i]: accepted_[i]
-  // when node j's held state came.
-  std::array<std::uint64_t, control::kMaxManipulators> accepted_{};
-  std::array<std::array<std::uint64_t, control::kMaxManipulators>, control::kMaxManipulators> seen_{};
+  // When node j's state was first found older than hold_after_s (0: not
+  // suspect); cleared by its next state.
+  std::array<std::int64_t, control::kMaxManipulators> suspect_since_{};
   control::Vec x_, v_, f_;
   bool holding_ = false;
   std::uint64_t hold_episodes_ = 0;
