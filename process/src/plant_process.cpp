@@ -177,6 +177,11 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   std::uint64_t late_actuations = 0;
   std::uint64_t missed_ticks = 0;     // realtime: some actuation did not arrive in its period
   std::uint64_t overruns = 0;         // realtime: the plant itself woke more than half a period late
+  // Realtime: missed ticks that the plant itself released on time (within
+  // half a period): the misses of the control path, net of the plant's own
+  // machine's lateness.
+  std::uint64_t missed_on_time = 0;
+  bool released_late = false;         // the tick in flight was released more than half a period late
   std::uint64_t skipped_ticks = 0;    // realtime: woke after the tick's deadline: not published
   std::vector<std::uint64_t> first_misses;  // the first missed ticks, for diagnosis
   // The drive's own watchdog: no actuation for longer than safe_after_s, or
@@ -396,6 +401,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
       lk.lock();
       if (!tick_finished) {
         ++missed_ticks;
+        if (!released_late) ++missed_on_time;
         if (first_misses.size() < 64) first_misses.push_back(k);
         finish();
       }
@@ -408,7 +414,8 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
         break;
       }
       const std::int64_t woke = monotonic_ns();
-      if (woke - release > ctx.period_ns / 2) ++overruns;
+      released_late = woke - release > ctx.period_ns / 2;
+      if (released_late) ++overruns;
       if (woke >= release_of(next + 1) - margin_ns) {
         // The plant's own machine stalled past this tick's deadline: the
         // tick is integrated with the held current and not published.
@@ -453,6 +460,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
     report["clock_t0_ns"] = t0;  // tick k is released at t0 + round(k·period·(1 + skew))
     report["clock_skew_ppm"] = clock.skew_ppm;
     report["deadline_missed_ticks"] = missed_ticks;
+    report["deadline_miss_on_time_fraction"] = static_cast<double>(missed_on_time) / ticks;
     report["plant_overruns"] = overruns;
     report["skipped_ticks"] = skipped_ticks;
     report["drive_watchdog_ticks"] = drive_watchdog_ticks;

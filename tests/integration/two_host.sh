@@ -25,7 +25,12 @@
 #
 # Bars for every case of 2, against the mean of the two baselines:
 #   - each site's latency p50 ≤ 1.3 × the baseline's;
-#   - each site's deadline misses ≤ 2 × the baseline's + 0.2 % (absolute);
+#   - each site's deadline misses ≤ 2 × the baseline's + 0.2 % (absolute),
+#     counted on the ticks the site's plant_sim released on time (within
+#     half a period; deadline_miss_on_time_fraction): a tick the plant's
+#     own timer woke late for is the machine's floor, measured by the plant
+#     in the same run as cyclictest would, and the host's stalls come
+#     minutes apart, not in step with the cases. All misses are printed;
 #   - each node's rejected samples ≤ 0.1 % of the ticks;
 #   - position, force and RFOB error rms ≤ 2 × the lockstep (in-process)
 #     errors of the same duration. The trace joins the two sites' states by
@@ -202,7 +207,8 @@ bases = [load("%s/%s/summary.json" % (work, b)) for b in ("base_before", "base_a
 ls = load("%s/sim%s/summary.json" % (work, seconds))
 def base(key):
     return sum(b[key] for b in bases) / len(bases)
-b_p50, b_miss = base("latency_p50_us"), base("deadline_miss_fraction")
+b_p50, b_miss = base("latency_p50_us"), base("deadline_miss_on_time_fraction")
+b_miss_all = base("deadline_miss_fraction")
 
 def equal_instant_errors(trace, pm, ps):
     """Position, force and RFOB error rms as the metrics of summary.json
@@ -235,10 +241,13 @@ def equal_instant_errors(trace, pm, ps):
 
 print("baseline: teleop_launch (one plant_sim for both sites), %s s before and after the cases:" % seconds)
 for label, b in zip(("before", "after"), bases):
-    print("  %-6s latency p50 %.1f us, deadline misses %.3f %%, rejected %d, position error rms %.2f um"
-          % (label, b["latency_p50_us"], 100 * b["deadline_miss_fraction"], b["rejected_samples"],
+    print("  %-6s latency p50 %.1f us, deadline misses %.3f %% on time (%.3f %% in all, plant overruns %d), "
+          "rejected %d, position error rms %.2f um"
+          % (label, b["latency_p50_us"], 100 * b["deadline_miss_on_time_fraction"],
+             100 * b["deadline_miss_fraction"], b["plant_overruns"], b["rejected_samples"],
              1e6 * b["position_error_rms_m"]))
-print("  mean   latency p50 %.1f us, deadline misses %.3f %%" % (b_p50, 100 * b_miss))
+print("  mean   latency p50 %.1f us, deadline misses %.3f %% on time (%.3f %% in all)"
+      % (b_p50, 100 * b_miss, 100 * b_miss_all))
 print("lockstep (in-process), %s s: position error rms %.2f um, force %.4f N, RFOB %.4f N"
       % (seconds, 1e6 * ls["position_error_rms_m"], ls["force_error_rms_N"], ls["rfob_error_rms_N"]))
 failed = []
@@ -260,9 +269,11 @@ for case in cases:
         check(r["latency_p50_us"] <= 1.3 * b_p50,
               "%s site latency p50 %.1f us <= 1.3 x baseline %.1f us (p99 %.1f, max %.1f)"
               % (site, r["latency_p50_us"], b_p50, r["latency_p99_us"], r["latency_max_us"]))
-        check(r["deadline_miss_fraction"] <= 2 * b_miss + 0.002,
-              "%s site deadline misses %.3f %% <= 2 x baseline %.3f %% + 0.2 %% (plant overruns %d)"
-              % (site, 100 * r["deadline_miss_fraction"], 100 * b_miss, r["plant_overruns"]))
+        check(r["deadline_miss_on_time_fraction"] <= 2 * b_miss + 0.002,
+              "%s site deadline misses %.3f %% on time <= 2 x baseline %.3f %% + 0.2 %% "
+              "(in all %.3f %%, baseline %.3f %%; plant overruns %d, skipped %d)"
+              % (site, 100 * r["deadline_miss_on_time_fraction"], 100 * b_miss,
+                 100 * r["deadline_miss_fraction"], 100 * b_miss_all, r["plant_overruns"], r["skipped_ticks"]))
     for node in ("master_node", "slave_node"):
         r = load("%s/%s.json" % (d, node))
         check(r["exit_code"] == 0 and r["ticks"] >= 0.99 * ticks, "%s: %d/%d ticks acted on" % (node, r["ticks"], ticks))

@@ -404,11 +404,18 @@ int main(int argc, char** argv) {
       no_fresh += rep.value("no_fresh_command_ticks", std::uint64_t{0});
       rss[name] = static_cast<double>(rep.value("peak_rss_kib", 0L)) / 1024.0;
       if (name == "plant_sim") {
-        for (const char* key : {"deadline_miss_fraction", "latency_p50_us", "latency_p99_us",
+        for (const char* key : {"deadline_miss_fraction", "deadline_miss_on_time_fraction",
+                                "latency_p50_us", "latency_p99_us",
                                 "latency_max_us", "late_actuations", "plant_overruns"}) {
           if (rep.contains(key)) extra[key] = rep[key];
         }
         if (rep.contains("ticks_per_second")) extra["ticks_per_second"] = rep["ticks_per_second"];
+      }
+      if (name == "function_coordinator") {
+        // Realtime: what each node's commands saw of the other nodes' states.
+        for (const char* key : {"other_state_age_us", "hold_episodes", "stale_state_ticks"}) {
+          if (rep.contains(key)) extra[key] = rep[key];
+        }
       }
     }
   }
