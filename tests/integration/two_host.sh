@@ -19,11 +19,14 @@
 #     the slave's clock 200 ppm slow and 200 ppm fast (at 200 ppm the phase
 #     sweeps a whole period in 5 s), SECONDS each (default 10). Every case
 #     must pass; there is no retry;
-#  3. the baseline, before and after the cases: the launcher's single-plant
-#     topology (teleop_launch, one plant_sim for both manipulators, so no
-#     phase between site clocks) in the master namespace, SECONDS each.
+#  3. the baseline, before the first case and after every case: the
+#     launcher's single-plant topology (teleop_launch, one plant_sim for both
+#     manipulators, so no phase between site clocks) in the master
+#     namespace, SECONDS each. The VM's own latency moves by half from one
+#     minute to the next, so each case is judged against the two baselines
+#     beside it, taken just before and just after it.
 #
-# Bars for every case of 2, against the mean of the two baselines:
+# Bars for every case of 2, against the mean of its two baselines:
 #   - each site's latency p50 ≤ 1.3 × the baseline's;
 #   - each site's deadline misses ≤ 2 × the baseline's + 0.2 % (absolute),
 #     counted on the ticks the site's plant_sim released on time (within
@@ -183,18 +186,22 @@ sys.exit(0 if good else 1)
 PY
 echo "lockstep across the namespaces, 3 s: every tick, nothing rejected, trace identical to the in-process run"
 
-baseline base_before "$seconds"
+baseline base_0 "$seconds"
 cases=()
+n=0
 for phase in 0 0.25 0.5 0.9; do
   offset=$(python3 -c "print(float('$phase') * float('$period_s'))")
   run "phase_$phase" realtime "$seconds" --start-offset-s 0 -- --start-offset-s "$offset"
-  cases+=("phase_$phase:phase $phase of a period")
+  n=$((n + 1))
+  baseline "base_$n" "$seconds"
+  cases+=("phase_$phase:base_$((n - 1)):base_$n:phase $phase of a period")
 done
 for skew in 200 -200; do
   run "skew_$skew" realtime "$seconds" --start-offset-s 0 -- --start-offset-s 0 --clock-skew-ppm "$skew"
-  cases+=("skew_$skew:slave clock $skew ppm")
+  n=$((n + 1))
+  baseline "base_$n" "$seconds"
+  cases+=("skew_$skew:base_$((n - 1)):base_$n:slave clock $skew ppm")
 done
-baseline base_after "$seconds"
 lockstep_errors "$seconds"
 
 python3 - "$work" "$period_s" "$seconds" "$scenario" "${cases[@]}" <<'PY'
@@ -203,12 +210,7 @@ work, period_s, seconds, scenario, cases = sys.argv[1], float(sys.argv[2]), sys.
 settle_s = float(re.search(r"^settle_s:\s*([0-9.eE+-]+)", open(scenario).read(), re.M).group(1))
 load = lambda p: json.load(open(p))
 ticks = round(float(seconds) / period_s)
-bases = [load("%s/%s/summary.json" % (work, b)) for b in ("base_before", "base_after")]
 ls = load("%s/sim%s/summary.json" % (work, seconds))
-def base(key):
-    return sum(b[key] for b in bases) / len(bases)
-b_p50, b_miss = base("latency_p50_us"), base("deadline_miss_on_time_fraction")
-b_miss_all = base("deadline_miss_fraction")
 
 def equal_instant_errors(trace, pm, ps):
     """Position, force and RFOB error rms as the metrics of summary.json
@@ -239,21 +241,22 @@ def equal_instant_errors(trace, pm, ps):
     rms = lambda v: math.sqrt(sum(e * e for e in v) / len(v)) if v else float("nan")
     return {"position_error_rms_m": rms(pos), "force_error_rms_N": rms(force), "rfob_error_rms_N": rms(rfob)}
 
-print("baseline: teleop_launch (one plant_sim for both sites), %s s before and after the cases:" % seconds)
-for label, b in zip(("before", "after"), bases):
-    print("  %-6s latency p50 %.1f us, deadline misses %.3f %% on time (%.3f %% in all, plant overruns %d), "
-          "rejected %d, position error rms %.2f um"
-          % (label, b["latency_p50_us"], 100 * b["deadline_miss_on_time_fraction"],
-             100 * b["deadline_miss_fraction"], b["plant_overruns"], b["rejected_samples"],
-             1e6 * b["position_error_rms_m"]))
-print("  mean   latency p50 %.1f us, deadline misses %.3f %% on time (%.3f %% in all)"
-      % (b_p50, 100 * b_miss, 100 * b_miss_all))
+def describe(label, b):
+    return ("%s: latency p50 %.1f us, deadline misses %.3f %% on time (%.3f %% in all, plant overruns %d), "
+            "rejected %d, position error rms %.2f um"
+            % (label, b["latency_p50_us"], 100 * b["deadline_miss_on_time_fraction"],
+               100 * b["deadline_miss_fraction"], b["plant_overruns"], b["rejected_samples"],
+               1e6 * b["position_error_rms_m"]))
 print("lockstep (in-process), %s s: position error rms %.2f um, force %.4f N, RFOB %.4f N"
       % (seconds, 1e6 * ls["position_error_rms_m"], ls["force_error_rms_N"], ls["rfob_error_rms_N"]))
 failed = []
 for case in cases:
-    label, what = case.split(":", 1)
+    label, before, after, what = case.split(":", 3)
     d = "%s/%s" % (work, label)
+    bases = [load("%s/%s/summary.json" % (work, b)) for b in (before, after)]
+    base = lambda key: sum(b[key] for b in bases) / len(bases)
+    b_p50, b_miss = base("latency_p50_us"), base("deadline_miss_on_time_fraction")
+    b_miss_all = base("deadline_miss_fraction")
     rec = load("%s/rec/summary.json" % d)
     good = True
     lines = []
@@ -295,6 +298,8 @@ for case in cases:
               % (key, scale * eq[key], unit, scale * ls[key], scale * base(key), scale * (rec[key] or 0)))
     print("%s %s, %s s (measured phase %.1f us; slave tick 0 %.3f ms after the master's):"
           % ("ok  " if good else "FAIL", what, seconds, phase_us, start_ms))
+    print("    baseline %s" % describe("before", bases[0]))
+    print("    baseline %s" % describe("after", bases[1]))
     print("\n".join(lines))
     if not good:
         failed.append(what)
