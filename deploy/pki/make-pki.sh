@@ -300,13 +300,13 @@ for spec in "${identities[@]}"; do
 EOF
       topics_xml $pub
       cat <<EOF
-          <partitions><partition>$partition</partition></partitions>
+          <partitions><partition>$partition</partition><partition>$partition.m*</partition></partitions>
         </publish>
         <subscribe>
 EOF
       topics_xml $sub
       cat <<EOF
-          <partitions><partition>$partition</partition></partitions>
+          <partitions><partition>$partition</partition><partition>$partition.m*</partition></partitions>
         </subscribe>
 EOF
       if [ -n "$others" ]; then

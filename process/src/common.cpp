@@ -151,6 +151,23 @@ Context::Context(CommonOptions opts, runtime::Scenario s, std::shared_ptr<spdlog
   transport::enable_write_batching();
 }
 
+namespace {
+std::vector<std::string> partitions_of(const std::string& system_id,
+                                       const std::vector<std::size_t>& manipulators) {
+  std::vector<std::string> out;
+  for (std::size_t i : manipulators) out.push_back(transport::partition_for(system_id, i));
+  return out;
+}
+}  // namespace
+
+transport::Publisher Context::publisher_for(const std::vector<std::size_t>& manipulators) const {
+  return transport::Publisher(participant, partitions_of(options.system_id, manipulators));
+}
+
+transport::Subscriber Context::subscriber_for(const std::vector<std::size_t>& manipulators) const {
+  return transport::Subscriber(participant, partitions_of(options.system_id, manipulators));
+}
+
 void hold_idle_latency(int microseconds, spdlog::logger& log) {
   // The request lasts while the file is open: for the rest of the process.
   static int fd = -1;

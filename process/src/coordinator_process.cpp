@@ -31,7 +31,20 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   if (ctx.options.mode == Mode::realtime) {
     accel_qos.exclusive_ownership(standby ? kStandbyStrength : kPrimaryStrength);
   }
-  transport::Writer<msg::AccelerationCommand> accel_out(ctx.publisher, topics.accel, accel_qos);
+  // Each node's commands in its manipulator's partition: to that node only.
+  std::vector<transport::Publisher> accel_pub;
+  std::vector<transport::Writer<msg::AccelerationCommand>> accel_out;
+  accel_pub.reserve(n);
+  accel_out.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    accel_pub.push_back(ctx.publisher_for({i}));
+    accel_out.emplace_back(accel_pub.back(), topics.accel, accel_qos);
+  }
+  const auto commands_matched = [&] {
+    std::uint32_t matched = 0;
+    for (const auto& w : accel_out) matched += w.matched().current_count >= 1 ? 1 : 0;
+    return matched;
+  };
   transport::Writer<msg::FunctionStatus> status_out(ctx.publisher, topics.function_status);
   Peers peers(ctx, Role::coordinator, instance);
 
@@ -39,13 +52,12 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   const StartupResult waited = wait_for(
       ctx, peers, ctx.options.startup_timeout_s,
       [&] {
-        return state_in.matched().current_count >= needed &&
-               accel_out.matched().current_count >= needed &&
+        return state_in.matched().current_count >= needed && commands_matched() >= needed &&
                (!ctx.options.expect_recorder || status_out.matched().current_count >= 1);
       },
       [&] {
         return fmt::format("{} nodes to match (state writers {}, command readers {}){}", n,
-                           state_in.matched().current_count, accel_out.matched().current_count,
+                           state_in.matched().current_count, commands_matched(),
                            ctx.options.expect_recorder && status_out.matched().current_count == 0
                                ? " and the recorder"
                                : "");
@@ -113,8 +125,8 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
     cmd.limit_flags = force_limited ? control::limit_force : 0u;
     cmd.coordinator_id = instance;
     cmd.sensor_publish_ns = sensor_ns;
-    const transport::Status st = lockstep ? accel_out.write_deferred(cmd, ctx.tick_stamp_ns(tick))
-                                          : accel_out.write_deferred(cmd);
+    const transport::Status st = lockstep ? accel_out[i].write(cmd, ctx.tick_stamp_ns(tick))
+                                          : accel_out[i].write(cmd);
     if (!st) ctx.log->warn("command write for tick {} failed: {}", tick, st.text());
   };
 
@@ -135,7 +147,6 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
     for (std::size_t i = 0; i < n; ++i) {
       write_command(i, tick, out.a(static_cast<int>(i)), false, out.force_limited, latest[i].sensor_ns);
     }
-    accel_out.flush();
     status_queue.push(status_of(tick, out));
     next_tick = tick + 1;
     watch.progress();
@@ -168,10 +179,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
         ctx.log->warn("tick {}: every node fresh again: re-engaging", r.tick);
       }
     }
-    if (wrote) {
-      accel_out.flush();
-      watch.progress();
-    }
+    if (wrote) watch.progress();
     bool all_last = true;
     std::uint64_t oldest = UINT64_MAX;
     for (std::size_t i = 0; i < n; ++i) {
@@ -259,7 +267,9 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
 
   peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, next_tick,
                  rejected.total());
-  if (lockstep) (void)accel_out.wait_for_acks(std::chrono::seconds(2));
+  if (lockstep) {
+    for (const auto& w : accel_out) (void)w.wait_for_acks(std::chrono::seconds(2));
+  }
   nlohmann::json report{{"ticks", next_tick},
                         {"rejected", rejected.to_json()},
                         {"rejected_samples", rejected.total()},

@@ -64,10 +64,14 @@ int run_node(Context& ctx, std::size_t manipulator) {
   if (!s.safety.watchdog) ctx.log->warn("safety.watchdog is off: this node will not HOLD or go SAFE on a lost coordinator");
   if (!s.safety.limits) ctx.log->warn("safety.limits is off: no workspace or velocity limit");
   Topics topics(ctx);
-  transport::Reader<msg::SensorSample> sensor_in(ctx.subscriber, topics.sensor);
-  transport::Reader<msg::AccelerationCommand> accel_in(ctx.subscriber, topics.accel);
+  // Sensor samples, commands and actuations of this manipulator only (its
+  // partition); the state goes to the coordinator in the system's.
+  const transport::Subscriber mine_in = ctx.subscriber_for({manipulator});
+  const transport::Publisher mine_out = ctx.publisher_for({manipulator});
+  transport::Reader<msg::SensorSample> sensor_in(mine_in, topics.sensor);
+  transport::Reader<msg::AccelerationCommand> accel_in(mine_in, topics.accel);
   transport::Writer<msg::ManipulatorState> state_out(ctx.publisher, topics.state);
-  transport::Writer<msg::ActuationCommand> actuation_out(ctx.publisher, topics.actuation);
+  transport::Writer<msg::ActuationCommand> actuation_out(mine_out, topics.actuation);
   Peers peers(ctx, role, static_cast<std::uint32_t>(manipulator));
 
   const StartupResult waited = wait_for(

@@ -66,8 +66,18 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   for (std::size_t l = 0; l < nl; ++l) local_of[local[l]] = static_cast<int>(l);
 
   Topics topics(ctx);
-  transport::Writer<msg::SensorSample> sensor_out(ctx.publisher, topics.sensor);
-  transport::Reader<msg::ActuationCommand> actuation_in(ctx.subscriber, topics.actuation);
+  // Each manipulator's sensor samples in its own partition (to its node
+  // only); the actuations of the local manipulators from theirs.
+  std::vector<transport::Publisher> sensor_pub;
+  std::vector<transport::Writer<msg::SensorSample>> sensor_out;
+  sensor_pub.reserve(nl);
+  sensor_out.reserve(nl);
+  for (std::size_t g : local) {
+    sensor_pub.push_back(ctx.publisher_for({g}));
+    sensor_out.emplace_back(sensor_pub.back(), topics.sensor);
+  }
+  const transport::Subscriber actuation_sub = ctx.subscriber_for(local);
+  transport::Reader<msg::ActuationCommand> actuation_in(actuation_sub, topics.actuation);
   transport::Writer<msg::PlantTruth> truth_out(ctx.publisher, topics.plant_truth);
   Peers peers(ctx, Role::plant_sim, static_cast<std::uint32_t>(local.front()));
   std::uint32_t local_mask = 0;
@@ -93,7 +103,8 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
       [&] {
         return nodes_ready() && peers.count(Role::coordinator, PeerState::ready) >= 1 &&
                (!ctx.options.expect_recorder || peers.count(Role::recorder, PeerState::ready) >= 1) &&
-               sensor_out.matched().current_count >= needed &&
+               std::all_of(sensor_out.begin(), sensor_out.end(),
+                           [](const auto& w) { return w.matched().current_count >= 1; }) &&
                actuation_in.matched().current_count >= needed &&
                (!ctx.options.expect_recorder || truth_out.matched().current_count >= 1);
       },
@@ -148,6 +159,13 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
         PeerState::ready);
     if (!barrier.ready()) return barrier.exit_code;
   }
+  // Tick 0 is released 20 ms from now (at the barrier: from when the run's
+  // first plant_sim announces it is running, plus the heartbeat's latency).
+  std::int64_t t0 = monotonic_ns() + 20'000'000;
+  if (clock.start_offset_s) {
+    t0 = (t0 + ctx.period_ns - 1) / ctx.period_ns * ctx.period_ns +
+         std::llround(*clock.start_offset_s * 1e9);
+  }
   peers.announce(PeerState::running);
   ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks, to_string(ctx.options.mode));
   if (clock.start_offset_s || clock.skew_ppm != 0.0) {
@@ -195,11 +213,6 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   std::uint64_t k = 0;
   int exit_code = runtime::kExitOk;
   const std::int64_t margin_ns = ctx.period_ns / 20;  // left for integrating and publishing
-  std::int64_t t0 = monotonic_ns() + 20'000'000;
-  if (clock.start_offset_s) {
-    t0 = (t0 + ctx.period_ns - 1) / ctx.period_ns * ctx.period_ns +
-         std::llround(*clock.start_offset_s * 1e9);
-  }
   // Release of tick k on this plant's clock (skewed when asked: a test hook).
   const double scaled_period_ns = static_cast<double>(ctx.period_ns) * (1.0 + clock.skew_ppm * 1e-6);
   const auto release_of = [&](std::uint64_t tick) {
@@ -283,11 +296,10 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
       out.applied_current_A = currents[l];
       out.publish_ns = monotonic_ns();
       published_ns[l] = out.publish_ns;
-      const transport::Status st = lockstep ? sensor_out.write_deferred(out, ctx.tick_stamp_ns(tick))
-                                            : sensor_out.write_deferred(out);
+      const transport::Status st = lockstep ? sensor_out[l].write(out, ctx.tick_stamp_ns(tick))
+                                            : sensor_out[l].write(out);
       if (!st) ctx.log->warn("sensor write for tick {} failed: {}", tick, st.text());
     }
-    sensor_out.flush();
   };
   const auto finish = [&] {
     const double t = static_cast<double>(k) * s.period_s;

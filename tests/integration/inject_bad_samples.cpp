@@ -32,13 +32,18 @@ int main(int argc, char** argv) {
   auto ctx = teleop::process::make_context(opt, "inject_bad_samples", rc);
   if (!ctx) return rc;
   teleop::process::Topics topics(*ctx);
-  teleop::transport::Writer<teleop::msg::SensorSample> sensor(ctx->publisher, topics.sensor);
-  teleop::transport::Writer<teleop::msg::AccelerationCommand> accel(ctx->publisher, topics.accel);
-  teleop::transport::Writer<teleop::msg::ActuationCommand> actuation(ctx->publisher, topics.actuation);
+  // Into every manipulator's partition, where the control streams travel.
+  std::vector<std::size_t> all(ctx->scenario.manipulators.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  const teleop::transport::Publisher pub = ctx->publisher_for(all);
+  const teleop::transport::Subscriber sub = ctx->subscriber_for(all);
+  teleop::transport::Writer<teleop::msg::SensorSample> sensor(pub, topics.sensor);
+  teleop::transport::Writer<teleop::msg::AccelerationCommand> accel(pub, topics.accel);
+  teleop::transport::Writer<teleop::msg::ActuationCommand> actuation(pub, topics.actuation);
   if (impersonate) {
-    teleop::transport::Reader<teleop::msg::SensorSample> sensors(ctx->subscriber, topics.sensor);
+    teleop::transport::Reader<teleop::msg::SensorSample> sensors(sub, topics.sensor);
     teleop::transport::Writer<teleop::msg::AccelerationCommand> strong(
-        ctx->publisher, topics.accel,
+        pub, topics.accel,
         strength >= 0 ? teleop::transport::qos::exclusive_ownership(topics.accel.qos(), strength)
                       : topics.accel.qos());
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);

@@ -194,13 +194,13 @@ for phase in 0 0.25 0.5 0.9; do
   run "phase_$phase" realtime "$seconds" --start-offset-s 0 -- --start-offset-s "$offset"
   n=$((n + 1))
   baseline "base_$n" "$seconds"
-  cases+=("phase_$phase:base_$((n - 1)):base_$n:phase $phase of a period")
+  cases+=("phase_$phase:base_$((n - 1)):base_$n:phase $phase of a period:$phase:0")
 done
 for skew in 200 -200; do
   run "skew_$skew" realtime "$seconds" --start-offset-s 0 -- --start-offset-s 0 --clock-skew-ppm "$skew"
   n=$((n + 1))
   baseline "base_$n" "$seconds"
-  cases+=("skew_$skew:base_$((n - 1)):base_$n:slave clock $skew ppm")
+  cases+=("skew_$skew:base_$((n - 1)):base_$n:slave clock $skew ppm:0:$skew")
 done
 lockstep_errors "$seconds"
 
@@ -251,7 +251,7 @@ print("lockstep (in-process), %s s: position error rms %.2f um, force %.4f N, RF
       % (seconds, 1e6 * ls["position_error_rms_m"], ls["force_error_rms_N"], ls["rfob_error_rms_N"]))
 failed = []
 for case in cases:
-    label, before, after, what = case.split(":", 3)
+    label, before, after, what, want_phase, want_skew = case.split(":")
     d = "%s/%s" % (work, label)
     bases = [load("%s/%s/summary.json" % (work, b)) for b in (before, after)]
     base = lambda key: sum(b[key] for b in bases) / len(bases)
@@ -267,6 +267,10 @@ for case in cases:
     plants = {site: load("%s/plant_%s.json" % (d, site)) for site in ("master", "slave")}
     phase_us = (plants["slave"]["clock_phase_us"] - plants["master"]["clock_phase_us"]) % (period_s * 1e6)
     start_ms = (plants["slave"]["clock_t0_ns"] - plants["master"]["clock_t0_ns"]) * 1e-6
+    check(abs(phase_us - float(want_phase) * period_s * 1e6) < 0.5 and
+          plants["slave"]["clock_skew_ppm"] == float(want_skew) and plants["master"]["clock_skew_ppm"] == 0,
+          "the clocks ran as asked: phase %.1f us, slave skew %g ppm"
+          % (phase_us, plants["slave"]["clock_skew_ppm"]))
     for site, r in plants.items():
         check(r["exit_code"] == 0 and r["ticks"] == ticks, "%s plant: %d/%d ticks" % (site, r["ticks"], ticks))
         check(r["latency_p50_us"] <= 1.3 * b_p50,

@@ -80,10 +80,19 @@ void validate_system_id(std::string_view system_id) {
   }
 }
 
-Qos partition_qos(const std::string& partition) {
+Qos partition_qos(const std::vector<std::string>& partitions) {
   Qos q;
-  dds_qset_partition1(q.get(), partition.c_str());
+  std::vector<const char*> names;
+  names.reserve(partitions.size());
+  for (const auto& p : partitions) names.push_back(p.c_str());
+  dds_qset_partition(q.get(), static_cast<uint32_t>(names.size()), names.data());
   return q;
+}
+
+std::string joined(const std::vector<std::string>& partitions) {
+  std::string out;
+  for (const auto& p : partitions) out += (out.empty() ? "" : ",") + p;
+  return out;
 }
 
 }  // namespace
@@ -91,6 +100,10 @@ Qos partition_qos(const std::string& partition) {
 std::string partition_for(std::string_view system_id) {
   validate_system_id(system_id);
   return "teleop." + std::string(system_id);
+}
+
+std::string partition_for(std::string_view system_id, std::size_t manipulator) {
+  return partition_for(system_id) + ".m" + std::to_string(manipulator);
 }
 
 Participant::Participant(std::uint32_t domain_id, std::optional<std::string> config) : domain_id_(domain_id) {
@@ -126,18 +139,26 @@ Status Participant::set_deafmute(bool deaf, bool mute, std::chrono::nanoseconds 
 }
 
 Publisher::Publisher(const Participant& participant, std::string_view system_id)
-    : partition_(partition_for(system_id)) {
+    : Publisher(participant, std::vector<std::string>{partition_for(system_id)}) {}
+
+Publisher::Publisher(const Participant& participant, const std::vector<std::string>& partitions)
+    : partition_(joined(partitions)) {
   const std::string who = "Publisher(" + partition_ + ")";
-  const Qos q = partition_qos(partition_);
+  if (partitions.empty()) detail::fail(who, "dds_create_publisher", DDS_RETCODE_BAD_PARAMETER, "no partition");
+  const Qos q = partition_qos(partitions);
   const dds_entity_t pub = detail::check(dds_create_publisher(participant.handle(), q.get(), nullptr), who,
                                          "dds_create_publisher");
   node_ = detail::make_node(pub, participant.node(), nullptr, who);
 }
 
 Subscriber::Subscriber(const Participant& participant, std::string_view system_id)
-    : partition_(partition_for(system_id)) {
+    : Subscriber(participant, std::vector<std::string>{partition_for(system_id)}) {}
+
+Subscriber::Subscriber(const Participant& participant, const std::vector<std::string>& partitions)
+    : partition_(joined(partitions)) {
   const std::string who = "Subscriber(" + partition_ + ")";
-  const Qos q = partition_qos(partition_);
+  if (partitions.empty()) detail::fail(who, "dds_create_subscriber", DDS_RETCODE_BAD_PARAMETER, "no partition");
+  const Qos q = partition_qos(partitions);
   const dds_entity_t sub = detail::check(dds_create_subscriber(participant.handle(), q.get(), nullptr), who,
                                          "dds_create_subscriber");
   node_ = detail::make_node(sub, participant.node(), nullptr, who);

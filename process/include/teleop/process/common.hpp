@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/logger.h>
@@ -86,6 +87,14 @@ struct Context {
   std::int64_t tick_stamp_ns(std::uint64_t tick) const noexcept {
     return static_cast<std::int64_t>(tick) * period_ns;
   }
+  // The control streams addressed to one manipulator (sensor samples,
+  // acceleration commands, actuations) travel in that manipulator's
+  // partition, teleop.<id>.m<i>, so that each reaches only the processes
+  // that handle it: with one site per machine, nothing of one site's tick
+  // crosses to the other but the state and the command. A publisher or
+  // subscriber for the given manipulators (scenario indices).
+  transport::Publisher publisher_for(const std::vector<std::size_t>& manipulators) const;
+  transport::Subscriber subscriber_for(const std::vector<std::size_t>& manipulators) const;
 };
 
 // Loads the scenario (ScenarioError → exit 2 with its one-line message) and

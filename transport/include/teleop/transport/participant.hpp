@@ -2,10 +2,12 @@
 // Domain participant and the partition-scoped publisher/subscriber.
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "teleop/transport/entity.hpp"
 #include "teleop/transport/error.hpp"
@@ -20,6 +22,9 @@ inline constexpr std::uint32_t default_domain = 0xFFFFFFFFu;
 /// partition wildcard pattern ('*', '?') or collide via '.'; throws
 /// TransportError otherwise.
 [[nodiscard]] std::string partition_for(std::string_view system_id);
+/// The partition of one manipulator's control streams within a system:
+/// "teleop.<system_id>.m<manipulator>".
+[[nodiscard]] std::string partition_for(std::string_view system_id, std::size_t manipulator);
 
 /// Write batching for every writer of every domain in this process, now and
 /// later (Cyclone's Internal/WriteBatch, global in this version): a sample
@@ -67,6 +72,8 @@ class Participant {
 class Publisher {
  public:
   Publisher(const Participant& participant, std::string_view system_id);
+  /// In these partitions (at least one; full names, e.g. from partition_for).
+  Publisher(const Participant& participant, const std::vector<std::string>& partitions);
   [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
   [[nodiscard]] const std::string& partition() const noexcept { return partition_; }
   [[nodiscard]] const detail::NodePtr& node() const noexcept { return node_; }
@@ -80,6 +87,7 @@ class Publisher {
 class Subscriber {
  public:
   Subscriber(const Participant& participant, std::string_view system_id);
+  Subscriber(const Participant& participant, const std::vector<std::string>& partitions);
   [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
   [[nodiscard]] const std::string& partition() const noexcept { return partition_; }
   [[nodiscard]] const detail::NodePtr& node() const noexcept { return node_; }
