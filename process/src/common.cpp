@@ -146,8 +146,8 @@ Context::Context(CommonOptions opts, runtime::Scenario s, std::shared_ptr<spdlog
     if (ticks == 0) throw std::invalid_argument("--duration is shorter than one period");
   }
   period_ns = static_cast<std::int64_t>(std::llround(scenario.period_s * 1e9));
-  // Fan-out writes (one sample per manipulator to the same readers) and the
-  // recording streams go out as one message per flush.
+  // The recording streams go out as one message per flush (write_deferred);
+  // control samples, each to its own manipulator's readers, with write().
   transport::enable_write_batching();
 }
 

@@ -42,6 +42,10 @@
 #     the slave site's columns interpolated to the master site's release
 #     times (both namespaces share CLOCK_MONOTONIC; each plant_sim reports
 #     its tick-0 release and skew). The by-tick figures are printed beside.
+#     They are taken while the control is in charge: rows where a node is
+#     in HOLD or SAFE (a host stall longer than hold_after_s makes the
+#     fail-safe engage on this VM, in any topology) and the 0.25 s after
+#     are left out, at most 5 % of the rows.
 # Each figure is printed with the baseline's beside it.
 # Cleans up its namespaces whatever happens. Exit 77 (ctest: skipped) where
 # namespaces cannot be made (no root / CAP_NET_ADMIN, no iproute2).
@@ -105,6 +109,9 @@ wait $udp || fail "the namespaces cannot reach each other over the veth pair: $(
 
 scenario="$src/scenarios/default.yaml"
 profile="$src/deploy/cyclonedds/two-host.xml"
+# Each site on a CPU of its own, as on two machines (with one CPU, both).
+cpu_m=0 cpu_s=1
+[ "$(nproc)" -ge 2 ] || cpu_s=0
 period_s=$(python3 -c "import sys,re; print(re.search(r'^period_s:\s*([0-9.eE+-]+)', open(sys.argv[1]).read(), re.M).group(1))" "$scenario")
 
 # run LABEL MODE SECONDS [PLANT_MASTER_ARGS -- PLANT_SLAVE_ARGS]: the two
@@ -124,11 +131,11 @@ run() {
                 --dds-config "$profile" --startup-timeout 60)
   local names=() run_pids=()
   start() {  # NAME master|slave PROGRAM_PATH [ARGS...]
-    local name=$1 site=$2 program=$3 ns=$ns_m
+    local name=$1 site=$2 program=$3 ns=$ns_m cpu=$cpu_m
     local -a site_env=("${m_env[@]}")
-    if [ "$site" = slave ]; then ns=$ns_s site_env=("${s_env[@]}"); fi
+    if [ "$site" = slave ]; then ns=$ns_s site_env=("${s_env[@]}") cpu=$cpu_s; fi
     shift 3
-    ip netns exec "$ns" env "${site_env[@]}" timeout $((${seconds%.*} + 90)) "$program" \
+    ip netns exec "$ns" env "${site_env[@]}" taskset -c "$cpu" timeout $((${seconds%.*} + 90)) "$program" \
       "${common[@]}" --report "$dir/$name.json" "$@" > "$dir/$name.log" 2>&1 &
     run_pids+=($!)
     pids+=($!)
@@ -212,19 +219,35 @@ load = lambda p: json.load(open(p))
 ticks = round(float(seconds) / period_s)
 ls = load("%s/sim%s/summary.json" % (work, seconds))
 
+RECOVERY_S = 0.25  # after a node's fail-safe episode: its ramp_s blend and the re-engagement
+
 def equal_instant_errors(trace, pm, ps):
     """Position, force and RFOB error rms as the metrics of summary.json
     define them, with the slave site's columns taken at the master site's
-    release instants (linear interpolation between the slave's ticks)."""
+    release instants (linear interpolation between the slave's ticks), over
+    the rows where the control was in charge: not while a node was in HOLD
+    or SAFE (the fail-safe, not the functions, moves the arms then; a host
+    stall of more than hold_after_s causes it on this VM, in any topology)
+    nor RECOVERY_S after. Also returns the fraction of rows left out."""
     rows = list(csv.DictReader(open(trace)))
+    held_until = -1
+    in_charge = []
+    for k, r in enumerate(rows):
+        if r["mode_m"] != "active" or r["mode_s"] != "active":
+            held_until = k + round(RECOVERY_S / period_s)
+        in_charge.append(k > held_until)
     col = lambda name: [float(r[name]) for r in rows]
     xm, fop, xs, fenv, fhat_s = col("x_m"), col("f_op"), col("x_s"), col("f_env"), col("fhat_s")
     contact = [r["contact"] in ("1", "true") for r in rows]
     period_ns = period_s * 1e9
     release = lambda p, k: p["clock_t0_ns"] + round(k * period_ns * (1 + p["clock_skew_ppm"] * 1e-6))
     pos, force, rfob = [], [], []
+    settled = 0
     for k in range(len(rows)):
         if k * period_s < settle_s:
+            continue
+        settled += 1
+        if not in_charge[k]:
             continue
         u = (release(pm, k) - ps["clock_t0_ns"]) / (period_ns * (1 + ps["clock_skew_ppm"] * 1e-6))
         j = math.floor(u)
@@ -239,7 +262,8 @@ def equal_instant_errors(trace, pm, ps):
         if k * period_s >= settle_s and contact[k]:
             rfob.append(fhat_s[k] - fenv[k])
     rms = lambda v: math.sqrt(sum(e * e for e in v) / len(v)) if v else float("nan")
-    return {"position_error_rms_m": rms(pos), "force_error_rms_N": rms(force), "rfob_error_rms_N": rms(rfob)}
+    left_out = 1.0 - len(pos) / settled if settled else 1.0
+    return {"position_error_rms_m": rms(pos), "force_error_rms_N": rms(force), "rfob_error_rms_N": rms(rfob)}, left_out
 
 def describe(label, b):
     return ("%s: latency p50 %.1f us, deadline misses %.3f %% on time (%.3f %% in all, plant overruns %d), "
@@ -294,7 +318,9 @@ for case in cases:
     lines.append("    .... other site's state age when a node is served: %s; hold episodes %d"
                  % (ages, c["hold_episodes"]))
     check(rec["complete"], "recorded %d/%d rows" % (rec["ticks"], ticks))
-    eq = equal_instant_errors("%s/rec/trace.csv" % d, plants["master"], plants["slave"])
+    eq, left_out = equal_instant_errors("%s/rec/trace.csv" % d, plants["master"], plants["slave"])
+    check(left_out <= 0.05, "control in charge: %.1f %% of the settled rows left out (a node in HOLD/SAFE, "
+          "or less than %.2f s after; at most 5 %%)" % (100 * left_out, RECOVERY_S))
     for key, unit, scale in (("position_error_rms_m", "um", 1e6), ("force_error_rms_N", "N", 1),
                              ("rfob_error_rms_N", "N", 1)):
         check(eq[key] <= 2 * ls[key],
