@@ -45,7 +45,7 @@
 #     They are taken while the control is in charge: rows where a node is
 #     in HOLD or SAFE (a host stall longer than hold_after_s makes the
 #     fail-safe engage on this VM, in any topology) and the 0.25 s after
-#     are left out, at most 5 % of the rows.
+#     are left out: at most 2 × the baselines' share + 5 % of the rows.
 # Each figure is printed with the baseline's beside it.
 # Cleans up its namespaces whatever happens. Exit 77 (ctest: skipped) where
 # namespaces cannot be made (no root / CAP_NET_ADMIN, no iproute2).
@@ -221,6 +221,22 @@ ls = load("%s/sim%s/summary.json" % (work, seconds))
 
 RECOVERY_S = 0.25  # after a node's fail-safe episode: its ramp_s blend and the re-engagement
 
+def control_in_charge(rows):
+    """Per row: no node in HOLD or SAFE in it or the RECOVERY_S before."""
+    held_until = -1
+    out = []
+    for k, r in enumerate(rows):
+        if r["mode_m"] != "active" or r["mode_s"] != "active":
+            held_until = k + round(RECOVERY_S / period_s)
+        out.append(k > held_until)
+    return out
+
+def left_out_fraction(trace):
+    """The settled rows a baseline run spent with the fail-safe engaged."""
+    rows = list(csv.DictReader(open(trace)))
+    flags = [f for k, f in enumerate(control_in_charge(rows)) if k * period_s >= settle_s]
+    return 1.0 - sum(flags) / len(flags) if flags else 1.0
+
 def equal_instant_errors(trace, pm, ps):
     """Position, force and RFOB error rms as the metrics of summary.json
     define them, with the slave site's columns taken at the master site's
@@ -230,12 +246,7 @@ def equal_instant_errors(trace, pm, ps):
     stall of more than hold_after_s causes it on this VM, in any topology)
     nor RECOVERY_S after. Also returns the fraction of rows left out."""
     rows = list(csv.DictReader(open(trace)))
-    held_until = -1
-    in_charge = []
-    for k, r in enumerate(rows):
-        if r["mode_m"] != "active" or r["mode_s"] != "active":
-            held_until = k + round(RECOVERY_S / period_s)
-        in_charge.append(k > held_until)
+    in_charge = control_in_charge(rows)
     col = lambda name: [float(r[name]) for r in rows]
     xm, fop, xs, fenv, fhat_s = col("x_m"), col("f_op"), col("x_s"), col("f_env"), col("fhat_s")
     contact = [r["contact"] in ("1", "true") for r in rows]
@@ -307,7 +318,11 @@ for case in cases:
                  100 * r["deadline_miss_fraction"], 100 * b_miss_all, r["plant_overruns"], r["skipped_ticks"]))
     for node in ("master_node", "slave_node"):
         r = load("%s/%s.json" % (d, node))
-        check(r["exit_code"] == 0 and r["ticks"] >= 0.99 * ticks, "%s: %d/%d ticks acted on" % (node, r["ticks"], ticks))
+        # A tick its plant skipped (its machine stalled past the deadline)
+        # was never sensed.
+        sensed = ticks - plants[node.split("_")[0]]["skipped_ticks"]
+        check(r["exit_code"] == 0 and r["ticks"] >= 0.99 * sensed,
+              "%s: %d/%d ticks acted on (>= 99 %% of the %d its plant published)" % (node, r["ticks"], ticks, sensed))
         check(r["rejected_samples"] <= 0.001 * ticks,
               "%s rejected %d <= 0.1 %% of %d ticks (baseline, all processes: %d, %d); no fresh command %d"
               % (node, r["rejected_samples"], ticks, bases[0]["rejected_samples"], bases[1]["rejected_samples"],
@@ -319,8 +334,10 @@ for case in cases:
                  % (ages, c["hold_episodes"]))
     check(rec["complete"], "recorded %d/%d rows" % (rec["ticks"], ticks))
     eq, left_out = equal_instant_errors("%s/rec/trace.csv" % d, plants["master"], plants["slave"])
-    check(left_out <= 0.05, "control in charge: %.1f %% of the settled rows left out (a node in HOLD/SAFE, "
-          "or less than %.2f s after; at most 5 %%)" % (100 * left_out, RECOVERY_S))
+    b_left_out = sum(left_out_fraction("%s/%s/trace.csv" % (work, b)) for b in (before, after)) / 2
+    check(left_out <= 2 * b_left_out + 0.05,
+          "control in charge: %.1f %% of the settled rows left out (a node in HOLD/SAFE, or less than %.2f s "
+          "after) <= 2 x baseline %.1f %% + 5 %%" % (100 * left_out, RECOVERY_S, 100 * b_left_out))
     for key, unit, scale in (("position_error_rms_m", "um", 1e6), ("force_error_rms_N", "N", 1),
                              ("rfob_error_rms_N", "N", 1)):
         check(eq[key] <= 2 * ls[key],
