@@ -10,6 +10,6 @@ get_filename_component(TELEOP_BENCH_ROOT ${CMAKE_CURRENT_SOURCE_DIR} DIRECTORY)
 
 file(GLOB TELEOP_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(teleop_bench ${TELEOP_BENCH_SOURCES})
-target_link_libraries(teleop_bench PRIVATE teleop_runtime teleop_control benchmark::benchmark
+target_link_libraries(teleop_bench PRIVATE teleop_loops teleop_control benchmark::benchmark
                       teleop_warnings)
 target_compile_definitions(teleop_bench PRIVATE TELEOP_SOURCE_DIR="${TELEOP_BENCH_ROOT}")

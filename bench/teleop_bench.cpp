@@ -6,7 +6,7 @@
 //                          operator + environment, its plant_substeps)
 //   BM_CoordinatorStepN/n  the coordinator step for n manipulators: a translation row of
 //                          ones plus difference rows x1 − xi, smc controllers
-//   BM_InprocessLoop/ticks runtime::run_inprocess over default.yaml with a no-op sink
+//   BM_InprocessLoop/ticks process::run_inprocess over default.yaml with a no-op sink
 //
 // Every step benchmark counts global operator new calls, both over a
 // verification pass before timing and over the timed loop itself, and fails
@@ -29,8 +29,9 @@
 #include "teleop/control/coordinator.hpp"
 #include "teleop/control/node_controller.hpp"
 #include "teleop/control/plant.hpp"
-#include "teleop/runtime/scenario.hpp"
-#include "teleop/runtime/system.hpp"
+#include "teleop/scenario/scenario.hpp"
+#include "teleop/process/inprocess.hpp"
+#include "teleop/scenario/builders.hpp"
 
 // ---- allocation counting (as tests/unit/alloc_counter.hpp) -----------------
 // The replacements pair malloc with free on purpose; GCC 12 sees new/free
@@ -69,7 +70,9 @@ void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); 
 namespace {
 
 namespace ctl = teleop::control;
-namespace rt = teleop::runtime;
+namespace scenario = teleop::scenario;
+namespace record = teleop::record;
+namespace process = teleop::process;
 
 long allocations() { return g_allocations.load(std::memory_order_relaxed); }
 
@@ -84,12 +87,12 @@ void require_no_allocations(benchmark::State& state, long in_check, long in_loop
   }
 }
 
-const rt::Scenario& scenario() {
-  static const rt::Scenario s = [] {
+const scenario::Scenario& bench_scenario() {
+  static const scenario::Scenario s = [] {
     const char* env = std::getenv("TELEOP_BENCH_SCENARIO");
     const std::string path =
         env && *env ? std::string(env) : std::string(TELEOP_SOURCE_DIR) + "/scenarios/default.yaml";
-    return rt::load_scenario(path);
+    return scenario::load_scenario(path);
   }();
   return s;
 }
@@ -122,7 +125,7 @@ const Inputs& inputs() {
 // ---- node -------------------------------------------------------------------
 
 void BM_NodeTick(benchmark::State& state) {
-  ctl::NodeController node(rt::node_config(scenario(), 0));
+  ctl::NodeController node(scenario::node_config(bench_scenario(), 0));
   const Inputs& in = inputs();
   double current = 0.0;
   std::size_t k = 0;
@@ -174,8 +177,8 @@ void run_coordinator(benchmark::State& state, ctl::FunctionCoordinator& coordina
 }
 
 void BM_CoordinatorStep(benchmark::State& state) {
-  ctl::FunctionCoordinator coordinator = rt::make_coordinator(scenario());
-  run_coordinator(state, coordinator, scenario().period_s);
+  ctl::FunctionCoordinator coordinator = scenario::make_coordinator(bench_scenario());
+  run_coordinator(state, coordinator, bench_scenario().period_s);
 }
 BENCHMARK(BM_CoordinatorStep);
 
@@ -220,8 +223,8 @@ BENCHMARK(BM_CoordinatorStepN)->Arg(2)->Arg(3)->Arg(4)->Arg(8);
 // ---- plant ------------------------------------------------------------------
 
 void BM_PlantAdvance(benchmark::State& state) {
-  const rt::Scenario& s = scenario();
-  ctl::PlantSimulator plant(rt::plant_config(s, rt::all_manipulators(s)));
+  const scenario::Scenario& s = bench_scenario();
+  ctl::PlantSimulator plant(scenario::plant_config(s, scenario::all_manipulators(s)));
   const Inputs& in = inputs();
   std::array<double, ctl::kMaxManipulators> currents{};
   std::size_t k = 0;
@@ -248,28 +251,28 @@ BENCHMARK(BM_PlantAdvance);
 // ---- the whole in-process loop without a trace ------------------------------
 
 void BM_InprocessLoop(benchmark::State& state) {
-  const rt::Scenario& s = scenario();
-  rt::InProcessOptions options;
+  const scenario::Scenario& s = bench_scenario();
+  process::InProcessOptions options;
   options.ticks = static_cast<std::uint64_t>(state.range(0));
-  const std::function<void(const rt::TickRecord&)> sink = [](const rt::TickRecord& r) {
+  const std::function<void(const record::TickRecord&)> sink = [](const record::TickRecord& r) {
     benchmark::DoNotOptimize(&r);
   };
   // Per-tick allocations: the difference between a run of 2N and one of N
   // ticks (the set-up allocates, the loop must not).
-  rt::InProcessOptions probe;
+  process::InProcessOptions probe;
   probe.ticks = 1000;
   long a0 = allocations();
-  (void)rt::run_inprocess(s, probe, sink);
+  (void)process::run_inprocess(s, probe, sink);
   const long short_run = allocations() - a0;
   probe.ticks = 2000;
   a0 = allocations();
-  (void)rt::run_inprocess(s, probe, sink);
+  (void)process::run_inprocess(s, probe, sink);
   const long long_run = allocations() - a0;
   const double per_tick = static_cast<double>(long_run - short_run) / 1000.0;
 
   std::uint64_t ticks = 0;
   for (auto _ : state) {
-    const rt::InProcessResult r = rt::run_inprocess(s, options, sink);
+    const process::InProcessResult r = process::run_inprocess(s, options, sink);
     ticks += r.ticks;
   }
   state.counters["ticks_per_second"] =

@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
       },
       [&](teleop::process::Context& ctx) {
         const std::size_t index = teleop::process::select_manipulator(
-            ctx.scenario, manipulator, teleop::runtime::Role::slave);
+            ctx.scenario, manipulator, teleop::scenario::Role::slave);
         return teleop::process::run_node(ctx, index);
       });
 }

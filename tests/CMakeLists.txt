@@ -8,7 +8,7 @@ file(GLOB TELEOP_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/t
 foreach(src ${TELEOP_UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE teleop_runtime teleop_control GTest::gtest GTest::gtest_main
+  target_link_libraries(${name} PRIVATE teleop_loops teleop_launcher teleop_control GTest::gtest GTest::gtest_main
                         teleop_warnings)
   if(TARGET teleop_transport)
     target_link_libraries(${name} PRIVATE teleop_transport)

@@ -19,8 +19,8 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include "teleop/runtime/cli.hpp"
-#include "teleop/runtime/metrics.hpp"
+#include "teleop/launch/cli.hpp"
+#include "teleop/record/metrics.hpp"
 #include "teleop/transport/security.hpp"
 
 namespace teleop::process {
@@ -100,7 +100,7 @@ int parse_command_line(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? runtime::kExitOk : runtime::kExitUsage;
+    return app.exit(e) == 0 ? launch::kExitOk : launch::kExitUsage;
   }
   return -1;
 }
@@ -133,7 +133,7 @@ std::optional<std::string> participant_config(const CommonOptions& o) {
 
 }  // namespace
 
-Context::Context(CommonOptions opts, runtime::Scenario s, std::shared_ptr<spdlog::logger> logger)
+Context::Context(CommonOptions opts, scenario::Scenario s, std::shared_ptr<spdlog::logger> logger)
     : options(std::move(opts)),
       scenario(std::move(s)),
       log(std::move(logger)),
@@ -194,12 +194,12 @@ std::unique_ptr<Context> make_context(const CommonOptions& options,
   auto log = spdlog::stderr_color_mt(process_name);
   log->set_pattern("%Y-%m-%d %H:%M:%S.%e %n %^%l%$: %v");
   log->set_level(spdlog::level::from_str(options.log_level));
-  runtime::Scenario scenario;
+  scenario::Scenario scenario;
   try {
-    scenario = runtime::load_scenario(options.scenario_path);
+    scenario = scenario::load_scenario(options.scenario_path);
   } catch (const std::exception& e) {
     log->error("{}", e.what());
-    exit_code = runtime::kExitUsage;
+    exit_code = launch::kExitUsage;
     return nullptr;
   }
   if (options.mode == Mode::realtime && options.rt_priority > 0) {
@@ -237,7 +237,7 @@ std::unique_ptr<Context> make_context(const CommonOptions& options,
     return ctx;
   } catch (const std::exception& e) {
     log->error("{}", e.what());
-    exit_code = runtime::kExitUsage;
+    exit_code = launch::kExitUsage;
     return nullptr;
   }
 }
@@ -282,7 +282,7 @@ void write_report(const Context& ctx, const std::string& process_name, nlohmann:
   report["scenario_hash"] = ctx.scenario.content_hash;
   if (ctx.options.report_path.empty()) return;
   try {
-    runtime::write_json_atomic(ctx.options.report_path, report);
+    record::write_json_atomic(ctx.options.report_path, report);
   } catch (const std::exception& e) {
     ctx.log->error("cannot write report: {}", e.what());
   }
@@ -318,14 +318,14 @@ int process_main(int argc, char** argv, const std::string& name, const std::stri
       return run(*ctx);
     } catch (const std::invalid_argument& e) {
       ctx->log->error("{}", e.what());
-      return runtime::kExitUsage;
+      return launch::kExitUsage;
     } catch (const std::exception& e) {
       ctx->log->error("{}", e.what());
-      return runtime::kExitFailure;
+      return launch::kExitFailure;
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
-    return runtime::kExitFailure;
+    return launch::kExitFailure;
   }
 }
 

@@ -11,18 +11,18 @@
 #include "teleop/process/per_node_server.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
-#include "teleop/process/recording_queue.hpp"
+#include "teleop/record/recording_queue.hpp"
 #include "teleop/process/topics.hpp"
-#include "teleop/runtime/cli.hpp"
-#include "teleop/runtime/system.hpp"
+#include "teleop/launch/cli.hpp"
+#include "teleop/scenario/builders.hpp"
 
 namespace teleop::process {
 
 int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
-  const runtime::Scenario& s = ctx.scenario;
+  const scenario::Scenario& s = ctx.scenario;
   const std::size_t n = s.manipulators.size();
   const bool lockstep = ctx.options.mode == Mode::lockstep;
-  control::FunctionCoordinator coordinator = runtime::make_coordinator(s);
+  control::FunctionCoordinator coordinator = scenario::make_coordinator(s);
   control::CoordinatorOutput out = coordinator.make_output();
 
   Topics topics(ctx);
@@ -69,7 +69,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
 
   // The recording stream is written from its own thread (see RecordingQueue),
   // in batches: one message per kRecordingBatch ticks.
-  RecordingQueue<msg::FunctionStatus> status_queue(
+  record::RecordingQueue<msg::FunctionStatus> status_queue(
       8192, [&](const msg::FunctionStatus& f) { (void)status_out.write_deferred(f, ctx.tick_stamp_ns(f.tick)); },
       [&] { status_out.flush(); }, kRecordingBatch);
 
@@ -97,7 +97,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   control::Vec x(ni), v(ni), f(ni);
   RunWatch watch(ctx, peers);
   bool started = false;  // a node state has been accepted
-  int exit_code = runtime::kExitOk;
+  int exit_code = launch::kExitOk;
   bool realtime_done = false;
 
   const auto status_of = [&](std::uint64_t tick, const control::CoordinatorOutput& o) {
@@ -247,7 +247,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   service();  // what arrived before the listener was installed
   while (!run_finished()) {
     if (transport::ShutdownSignal::requested()) {
-      exit_code = runtime::kExitInterrupted;
+      exit_code = launch::kExitInterrupted;
       break;
     }
     const RunWatch::Verdict verdict = watch.check(next_tick, rejected.total(), started);
@@ -255,7 +255,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
     if (verdict == RunWatch::Verdict::stalled) {
       ctx.log->error("no progress for {} s waiting for the node states of tick {}: giving up",
                      watch.stall_limit_s(started), next_tick);
-      exit_code = runtime::kExitFailure;
+      exit_code = launch::kExitFailure;
       break;
     }
     sync.sleep_towards(lk, 0, 0);
@@ -265,7 +265,7 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   status_queue.close();
   if (lockstep) (void)status_out.wait_for_acks(std::chrono::seconds(5));
 
-  peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, next_tick,
+  peers.announce(exit_code == launch::kExitOk ? PeerState::done : PeerState::failed, next_tick,
                  rejected.total());
   if (lockstep) {
     for (const auto& w : accel_out) (void)w.wait_for_acks(std::chrono::seconds(2));

@@ -9,13 +9,13 @@
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
 #include "teleop/process/topics.hpp"
-#include "teleop/runtime/cli.hpp"
-#include "teleop/runtime/system.hpp"
+#include "teleop/launch/cli.hpp"
+#include "teleop/scenario/builders.hpp"
 
 namespace teleop::process {
 
-std::size_t select_manipulator(const runtime::Scenario& s, const std::string& id,
-                               runtime::Role role) {
+std::size_t select_manipulator(const scenario::Scenario& s, const std::string& id,
+                               scenario::Role role) {
   if (!id.empty()) {
     const auto index = s.find(id);
     if (!index) {
@@ -49,18 +49,18 @@ bool finite(const msg::AccelerationCommand& c) { return std::isfinite(c.accel_m_
 }  // namespace
 
 int run_node(Context& ctx, std::size_t manipulator) {
-  const runtime::Scenario& s = ctx.scenario;
+  const scenario::Scenario& s = ctx.scenario;
   const std::size_t n = s.manipulators.size();
   const auto me = static_cast<std::uint8_t>(manipulator);
   const bool lockstep = ctx.options.mode == Mode::lockstep;
   const Role role =
-      s.manipulators[manipulator].role == runtime::Role::master ? Role::master_node : Role::slave_node;
+      s.manipulators[manipulator].role == scenario::Role::master ? Role::master_node : Role::slave_node;
 
-  control::NodeController node(runtime::node_config(s, manipulator));
-  control::NodeSafety safety(runtime::node_safety_config(s, manipulator));
+  control::NodeController node(scenario::node_config(s, manipulator));
+  control::NodeSafety safety(scenario::node_safety_config(s, manipulator));
   // The largest acceleration the scenario's coordinator can send this
   // manipulator: Σ_j |T⁻¹_ij| · limit_j (plus rounding room).
-  const double max_command_accel = runtime::max_command_accel(s, manipulator) * (1.0 + 1e-9);
+  const double max_command_accel = scenario::max_command_accel(s, manipulator) * (1.0 + 1e-9);
   if (!s.safety.watchdog) ctx.log->warn("safety.watchdog is off: this node will not HOLD or go SAFE on a lost coordinator");
   if (!s.safety.limits) ctx.log->warn("safety.limits is off: no workspace or velocity limit");
   Topics topics(ctx);
@@ -110,7 +110,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
   bool started = false;  // a sensor sample has been accepted
   std::int64_t sensor_age_sum_ns = 0, cmd_age_sum_ns = 0;
   std::uint64_t sensor_age_count = 0, cmd_age_count = 0;
-  int exit_code = runtime::kExitOk;
+  int exit_code = launch::kExitOk;
 
   std::optional<std::uint64_t> first_sensed;
   std::optional<std::uint64_t> last_observed;  // tick of the last observed sensor sample
@@ -122,7 +122,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
     const std::uint64_t age_ticks =
         have_cmd ? k - newest_cmd.tick : k - first_sensed.value_or(k) + 1;
     const double age_s = static_cast<double>(age_ticks) * s.period_s;
-    const runtime::NodeActuation act = runtime::actuate_node(
+    const scenario::NodeActuation act = scenario::actuate_node(
         node, safety, static_cast<double>(k) * s.period_s, age_s, have_cmd && newest_cmd.mode == 1,
         have_cmd ? newest_cmd.accel_m_s2 : 0.0, have_cmd ? newest_cmd.limit_flags : 0u, est);
     if (act.mode != last_mode) {
@@ -267,7 +267,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
   service();  // what arrived before the listeners were installed
   while (ticks_done < ctx.ticks || pending) {
     if (transport::ShutdownSignal::requested()) {
-      exit_code = runtime::kExitInterrupted;
+      exit_code = launch::kExitInterrupted;
       break;
     }
     const RunWatch::Verdict verdict = watch.check(ticks_done, rejected.total(), started);
@@ -276,7 +276,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
       ctx.log->error("no progress for {} s at tick {} (waiting for {}): giving up",
                      watch.stall_limit_s(started), next_sensor_tick,
                      pending ? "an acceleration command" : "a sensor sample");
-      exit_code = runtime::kExitFailure;
+      exit_code = launch::kExitFailure;
       break;
     }
     // Realtime: no fresh command within the wait: act on the newest one.
@@ -287,7 +287,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
   on_sensor.reset();
   on_command.reset();
 
-  if (exit_code != runtime::kExitOk) {
+  if (exit_code != launch::kExitOk) {
     // Leaving abnormally (signal, stall): tell the drive to hold zero
     // current now instead of waiting for its own watchdog.
     msg::ActuationCommand safe{};
@@ -300,7 +300,7 @@ int run_node(Context& ctx, std::size_t manipulator) {
     (void)actuation_out.wait_for_acks(std::chrono::milliseconds(200));
     ctx.log->warn("sent SAFE (zero current) to the drive");
   }
-  peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, ticks_done,
+  peers.announce(exit_code == launch::kExitOk ? PeerState::done : PeerState::failed, ticks_done,
                  rejected.total());
   if (lockstep) (void)actuation_out.wait_for_acks(std::chrono::seconds(2));
   ctx.log->info("{} ticks, {} without a fresh command, {} samples rejected", ticks_done,

@@ -10,16 +10,16 @@
 #include "teleop/process/loop_sync.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
-#include "teleop/process/recording_queue.hpp"
+#include "teleop/record/recording_queue.hpp"
 #include "teleop/process/topics.hpp"
-#include "teleop/runtime/cli.hpp"
-#include "teleop/runtime/system.hpp"
+#include "teleop/launch/cli.hpp"
+#include "teleop/scenario/builders.hpp"
 
 namespace teleop::process {
 
-std::vector<std::size_t> parse_manipulator_list(const runtime::Scenario& s,
+std::vector<std::size_t> parse_manipulator_list(const scenario::Scenario& s,
                                                 const std::string& list) {
-  if (list.empty()) return runtime::all_manipulators(s);
+  if (list.empty()) return scenario::all_manipulators(s);
   std::vector<std::size_t> out;
   std::size_t start = 0;
   while (start <= list.size()) {
@@ -48,8 +48,8 @@ double percentile(std::vector<float>& v, double p) {
   return v[k];
 }
 
-Role node_role(const runtime::Scenario& s, std::size_t i) {
-  return s.manipulators[i].role == runtime::Role::master ? Role::master_node : Role::slave_node;
+Role node_role(const scenario::Scenario& s, std::size_t i) {
+  return s.manipulators[i].role == scenario::Role::master ? Role::master_node : Role::slave_node;
 }
 
 // Realtime with one plant_sim per site: a start barrier. Each waits READY
@@ -109,11 +109,11 @@ std::int64_t first_release_ns(const Context& ctx, const PlantClock& clock) {
 }  // namespace
 
 int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantClock& clock) {
-  const runtime::Scenario& s = ctx.scenario;
+  const scenario::Scenario& s = ctx.scenario;
   const std::size_t n = s.manipulators.size();
   const std::size_t nl = local.size();
   const bool lockstep = ctx.options.mode == Mode::lockstep;
-  control::PlantSimulator plant(runtime::plant_config(s, local));
+  control::PlantSimulator plant(scenario::plant_config(s, local));
   // Scenario index → local index (or −1 when another plant_sim simulates it).
   std::array<int, control::kMaxManipulators> local_of{};
   local_of.fill(-1);
@@ -188,7 +188,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
 
   // The recording stream is written from its own thread (see RecordingQueue),
   // in batches: one message per kRecordingBatch ticks.
-  RecordingQueue<msg::PlantTruth> truth_queue(
+  record::RecordingQueue<msg::PlantTruth> truth_queue(
       8192, [&](const msg::PlantTruth& t) { (void)truth_out.write_deferred(t, ctx.tick_stamp_ns(t.tick)); },
       [&] { truth_out.flush(); }, kRecordingBatch * nl);
 
@@ -223,7 +223,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   std::uint64_t drive_watchdog_ticks = 0;
   first_misses.reserve(64);
   std::uint64_t k = 0;
-  int exit_code = runtime::kExitOk;
+  int exit_code = launch::kExitOk;
   const std::int64_t margin_ns = ctx.period_ns / 20;  // left for integrating and publishing
   // Release of tick k on this plant's clock (skewed when asked: a test hook).
   const double scaled_period_ns = static_cast<double>(ctx.period_ns) * (1.0 + clock.skew_ppm * 1e-6);
@@ -398,7 +398,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
     const auto stall_ns = static_cast<std::int64_t>(ctx.options.stall_timeout_s * 1e9);
     while (!run_done) {
       if (transport::ShutdownSignal::requested()) {
-        exit_code = runtime::kExitInterrupted;
+        exit_code = launch::kExitInterrupted;
         break;
       }
       if (monotonic_ns() - tick_began_ns > stall_ns) {
@@ -408,7 +408,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
         }
         ctx.log->error("no actuation for tick {} from {} within {} s: giving up", k, who,
                        ctx.options.stall_timeout_s);
-        exit_code = runtime::kExitFailure;
+        exit_code = launch::kExitFailure;
         break;
       }
       beat();
@@ -430,7 +430,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
         finish();
       }
       if (transport::ShutdownSignal::requested()) {
-        exit_code = runtime::kExitInterrupted;
+        exit_code = launch::kExitInterrupted;
         break;
       }
       if (next == ctx.ticks) {
@@ -466,7 +466,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
 
   truth_queue.close();
   (void)truth_out.wait_for_acks(std::chrono::seconds(5));
-  peers.announce(exit_code == runtime::kExitOk ? PeerState::done : PeerState::failed, k,
+  peers.announce(exit_code == launch::kExitOk ? PeerState::done : PeerState::failed, k,
                  rejected.total());
 
   nlohmann::json report{{"ticks", k},

@@ -11,7 +11,7 @@ Recorder::Recorder(Context& ctx, const std::filesystem::path& trace_path)
       truth_in_(ctx.subscriber, topics_.plant_truth),
       status_in_(ctx.subscriber, topics_.function_status),
       peers_(ctx, Role::recorder, 0),
-      trace_(trace_path, runtime::make_trace_layout(ctx.scenario)),
+      trace_(trace_path, record::make_trace_layout(ctx.scenario)),
       metrics_(trace_.layout(), ctx.scenario.settle_s) {
   all_truths_ = (1u << ctx.scenario.manipulators.size()) - 1u;
   peers_.announce(PeerState::ready);
@@ -33,7 +33,7 @@ void Recorder::take() {
       continue;
     }
     p.truths |= bit;
-    runtime::TickRecord& r = p.record;
+    record::TickRecord& r = p.record;
     const std::size_t i = t.manipulator;
     r.tick = t.tick;
     r.t_s = static_cast<double>(t.tick) * ctx_.scenario.period_s;
@@ -80,7 +80,7 @@ void Recorder::take() {
 }
 
 void Recorder::emit(Partial& p) {
-  runtime::TickRecord& r = p.record;
+  record::TickRecord& r = p.record;
   if (p.status) {
     last_eps_ = r.eps;
     last_eps_x_ = r.eps_x;

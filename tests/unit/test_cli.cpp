@@ -6,21 +6,21 @@
 #include <string>
 #include <vector>
 
-#include "teleop/runtime/cli.hpp"
+#include "teleop/launch/cli.hpp"
 
-namespace rt = teleop::runtime;
+namespace launch = teleop::launch;
 
 TEST(CpuList, SinglesRangesSortedWithoutDuplicates) {
-  EXPECT_EQ(rt::parse_cpu_list("0"), (std::vector<int>{0}));
-  EXPECT_EQ(rt::parse_cpu_list("3,1"), (std::vector<int>{1, 3}));
-  EXPECT_EQ(rt::parse_cpu_list("0-3,6"), (std::vector<int>{0, 1, 2, 3, 6}));
-  EXPECT_EQ(rt::parse_cpu_list("2-2,2,1-2"), (std::vector<int>{1, 2}));
+  EXPECT_EQ(launch::parse_cpu_list("0"), (std::vector<int>{0}));
+  EXPECT_EQ(launch::parse_cpu_list("3,1"), (std::vector<int>{1, 3}));
+  EXPECT_EQ(launch::parse_cpu_list("0-3,6"), (std::vector<int>{0, 1, 2, 3, 6}));
+  EXPECT_EQ(launch::parse_cpu_list("2-2,2,1-2"), (std::vector<int>{1, 2}));
 }
 
 TEST(CpuList, BadItemsAreNamed) {
   const auto message = [](const std::string& list) {
     try {
-      (void)rt::parse_cpu_list(list);
+      (void)launch::parse_cpu_list(list);
     } catch (const std::invalid_argument& e) {
       return std::string(e.what());
     }
@@ -45,14 +45,14 @@ TEST(CpuList, PinningToTheCurrentSetWorksAndAForeignCpuIsRefused) {
     if (CPU_ISSET(c, &before)) mine.push_back(c);
   }
   ASSERT_FALSE(mine.empty());
-  EXPECT_NO_THROW(rt::pin_to_cpus({mine.front()}));
+  EXPECT_NO_THROW(launch::pin_to_cpus({mine.front()}));
   cpu_set_t now;
   CPU_ZERO(&now);
   ASSERT_EQ(sched_getaffinity(0, sizeof(now), &now), 0);
   EXPECT_EQ(CPU_COUNT(&now), 1);
   EXPECT_TRUE(CPU_ISSET(mine.front(), &now));
   try {
-    rt::pin_to_cpus({1023});
+    launch::pin_to_cpus({1023});
     ADD_FAILURE() << "CPU 1023 accepted";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("may use CPUs " + std::to_string(mine.front())),

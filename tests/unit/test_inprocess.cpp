@@ -6,23 +6,26 @@
 #include <cmath>
 #include <string>
 
-#include "teleop/runtime/metrics.hpp"
-#include "teleop/runtime/scenario.hpp"
-#include "teleop/runtime/system.hpp"
+#include "teleop/record/metrics.hpp"
+#include "teleop/scenario/scenario.hpp"
+#include "teleop/process/inprocess.hpp"
+#include "teleop/scenario/builders.hpp"
 
-namespace rt = teleop::runtime;
+namespace scenario = teleop::scenario;
+namespace record = teleop::record;
+namespace process = teleop::process;
 
 namespace {
 
-rt::Scenario load(const std::string& name) {
-  return rt::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
+scenario::Scenario load(const std::string& name) {
+  return scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
 }
 
-rt::Metrics run(const rt::Scenario& s) {
-  rt::validate(s);
-  const rt::TraceLayout layout = rt::make_trace_layout(s);
-  rt::MetricsAccumulator metrics(layout, s.settle_s);
-  rt::run_inprocess(s, {}, [&](const rt::TickRecord& r) { metrics.add(r); });
+record::Metrics run(const scenario::Scenario& s) {
+  scenario::validate(s);
+  const record::TraceLayout layout = record::make_trace_layout(s);
+  record::MetricsAccumulator metrics(layout, s.settle_s);
+  process::run_inprocess(s, {}, [&](const record::TickRecord& r) { metrics.add(r); });
   return metrics.result();
 }
 
@@ -37,9 +40,9 @@ const char* name_of(Perturbation p) {
   return "?";
 }
 
-rt::Scenario perturb(rt::Scenario s, Perturbation p) {
+scenario::Scenario perturb(scenario::Scenario s, Perturbation p) {
   for (auto& m : s.manipulators) {
-    if (p == Perturbation::heavy_slave && m.role == rt::Role::slave) {
+    if (p == Perturbation::heavy_slave && m.role == scenario::Role::slave) {
       m.plant.mass_kg = 1.5 * m.nominal.mass_kg;
     }
     if (p == Perturbation::unmodelled_coulomb) {
@@ -55,7 +58,7 @@ rt::Scenario perturb(rt::Scenario s, Perturbation p) {
 // ≤ 0.5 % of the master's motion; with contact, force error rms and RFOB
 // error rms ≤ 5 % of the peak contact force. The force bars do not apply
 // with unmodelled friction (the operator then feels it, by design).
-void expect_bars(const rt::Metrics& m, Perturbation p, const std::string& what) {
+void expect_bars(const record::Metrics& m, Perturbation p, const std::string& what) {
   SCOPED_TRACE(what + " / " + name_of(p));
   ASSERT_TRUE(m.finite);
   ASSERT_TRUE(m.position_error_rms_m && m.master_motion_p2p_m);
@@ -77,7 +80,7 @@ class BilateralScenario
 
 TEST_P(BilateralScenario, MeetsTheQualityBars) {
   const auto& [name, p] = GetParam();
-  const rt::Metrics m = run(perturb(load(name), p));
+  const record::Metrics m = run(perturb(load(name), p));
   expect_bars(m, p, name);
   if (name != "thesis_position_control") {
     ASSERT_TRUE(m.contact_fraction);
@@ -102,10 +105,10 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 TEST(RigidCoupling, EachArmSettlesWithinOnePercentOfHalfTheCommand) {
-  const rt::Scenario s = load("thesis_rigid_coupling");
+  const scenario::Scenario s = load("thesis_rigid_coupling");
   double worst = 0.0;
   std::uint64_t checked = 0;
-  rt::run_inprocess(s, {}, [&](const rt::TickRecord& r) {
+  process::run_inprocess(s, {}, [&](const record::TickRecord& r) {
     if (r.t_s < 2.0) return;
     ++checked;
     for (int i = 0; i < 2; ++i) worst = std::max(worst, std::abs(r.x[i] - 0.05));
@@ -115,24 +118,24 @@ TEST(RigidCoupling, EachArmSettlesWithinOnePercentOfHalfTheCommand) {
 }
 
 TEST(InProcess, SameScenarioGivesBitIdenticalRecords) {
-  rt::Scenario s = load("default");
+  scenario::Scenario s = load("default");
   s.duration_s = 2.0;
   std::vector<double> a, b;
-  rt::InProcessOptions o;
+  process::InProcessOptions o;
   o.ticks = 2000;
-  rt::run_inprocess(s, o, [&](const rt::TickRecord& r) { a.push_back(r.x[1] + r.fhat[0]); });
-  rt::run_inprocess(s, o, [&](const rt::TickRecord& r) { b.push_back(r.x[1] + r.fhat[0]); });
+  process::run_inprocess(s, o, [&](const record::TickRecord& r) { a.push_back(r.x[1] + r.fhat[0]); });
+  process::run_inprocess(s, o, [&](const record::TickRecord& r) { b.push_back(r.x[1] + r.fhat[0]); });
   ASSERT_EQ(a.size(), 2000u);
   EXPECT_EQ(a, b);
 }
 
 TEST(InProcess, StopFlagEndsTheRunEarly) {
-  rt::Scenario s = load("default");
+  scenario::Scenario s = load("default");
   std::atomic<bool> stop{false};
-  rt::InProcessOptions o;
+  process::InProcessOptions o;
   o.stop = &stop;
   std::uint64_t seen = 0;
-  const rt::InProcessResult r = rt::run_inprocess(s, o, [&](const rt::TickRecord&) {
+  const process::InProcessResult r = process::run_inprocess(s, o, [&](const record::TickRecord&) {
     if (++seen == 100) stop = true;
   });
   EXPECT_TRUE(r.interrupted);
@@ -141,9 +144,9 @@ TEST(InProcess, StopFlagEndsTheRunEarly) {
 
 TEST(ThreeLegged, TranslationTracksItsReferenceAndRotationsStayZero) {
   // Thesis §5.6: eps = x1 + x2 + x3 follows 2 µm sin(t); eps12, eps13 held at 0.
-  const rt::Scenario s = load("thesis_three_legged");
+  const scenario::Scenario s = load("thesis_three_legged");
   double worst_translation = 0.0, worst_rotation = 0.0;
-  rt::run_inprocess(s, {}, [&](const rt::TickRecord& r) {
+  process::run_inprocess(s, {}, [&](const record::TickRecord& r) {
     if (r.t_s < s.settle_s) return;
     worst_translation = std::max(worst_translation, std::abs(r.eps[0] - 2e-6 * std::sin(r.t_s)));
     worst_rotation = std::max({worst_rotation, std::abs(r.eps[1]), std::abs(r.eps[2])});

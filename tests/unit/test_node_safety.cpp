@@ -9,7 +9,7 @@
 #include "alloc_counter.hpp"
 #include "teleop/control/coordinator.hpp"
 #include "teleop/control/plant.hpp"
-#include "teleop/runtime/system.hpp"
+#include "teleop/scenario/builders.hpp"
 
 using namespace teleop::control;
 
@@ -201,14 +201,14 @@ TEST(ForceLimit, ClampsTheForceErrorAndFlagsIt) {
 
 TEST(NodeSafety, PerManipulatorWorkspaceOverridesTheSafetyDefault) {
   // manipulators[i].workspace_max_m narrows the wall for that manipulator only.
-  teleop::runtime::Scenario s = teleop::runtime::load_scenario(std::string(TELEOP_SOURCE_DIR) +
+  teleop::scenario::Scenario s = teleop::scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) +
                                                                "/scenarios/default.yaml");
   s.manipulators[1].workspace_max_m = 0.03;
-  teleop::runtime::validate(s);
-  const NodeSafetyConfig slave = teleop::runtime::node_safety_config(s, 1);
-  const NodeSafetyConfig master = teleop::runtime::node_safety_config(s, 0);
+  teleop::scenario::validate(s);
+  const NodeSafetyConfig slave = teleop::scenario::node_safety_config(s, 1);
+  const NodeSafetyConfig master = teleop::scenario::node_safety_config(s, 0);
   EXPECT_DOUBLE_EQ(slave.workspace_max_m, 0.03);
   EXPECT_DOUBLE_EQ(master.workspace_max_m, s.safety.workspace_max_m);
   s.manipulators[1].workspace_max_m = -2.0;  // below the minimum
-  EXPECT_THROW(teleop::runtime::validate(s), teleop::runtime::ScenarioError);
+  EXPECT_THROW(teleop::scenario::validate(s), teleop::scenario::ScenarioError);
 }

@@ -1,4 +1,4 @@
-// Unit tests for teleop::runtime::write_plot (runtime/src/plot.cpp).
+// Unit tests for teleop::launch::write_plot (launch/src/plot.cpp).
 // Each test writes a synthetic run directory under a fresh temp dir.
 // Tests that render need gnuplot on PATH and are skipped without it.
 #include <gtest/gtest.h>
@@ -19,12 +19,12 @@
 #include <string>
 #include <vector>
 
-#include "teleop/runtime/plot.hpp"
+#include "teleop/launch/plot.hpp"
 
 namespace fs = std::filesystem;
-using teleop::runtime::PlotError;
-using teleop::runtime::PlotOptions;
-using teleop::runtime::write_plot;
+using teleop::launch::PlotError;
+using teleop::launch::PlotOptions;
+using teleop::launch::write_plot;
 
 namespace {
 

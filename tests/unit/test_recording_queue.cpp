@@ -1,7 +1,7 @@
-// Unit tests for teleop::runtime::RecordingQueue
-// (runtime/include/teleop/runtime/recording_queue.hpp): order, the drained
+// Unit tests for teleop::record::RecordingQueue
+// (record/include/teleop/record/recording_queue.hpp): order, the drained
 // callback, close() and the realtime producer's drops.
-#include "teleop/runtime/recording_queue.hpp"
+#include "teleop/record/recording_queue.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 #include <thread>
 #include <vector>
 
-using teleop::runtime::RecordingQueue;
+using teleop::record::RecordingQueue;
 
 namespace {
 

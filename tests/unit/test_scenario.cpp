@@ -14,9 +14,9 @@
 #include <string_view>
 #include <vector>
 
-#include "teleop/runtime/scenario.hpp"
+#include "teleop/scenario/scenario.hpp"
 
-namespace teleop::runtime {
+namespace teleop::scenario {
 namespace {
 
 using control::ControllerType;
@@ -897,4 +897,4 @@ TEST(ScenarioFiles, EveryShippedScenarioLoads) {
 }
 
 }  // namespace
-}  // namespace teleop::runtime
+}  // namespace teleop::scenario

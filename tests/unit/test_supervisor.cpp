@@ -2,7 +2,7 @@
 // temporary directory. The tests never sleep to synchronise with a child:
 // they block in the supervisor, or on a FIFO the child writes to once it has
 // reached the state under test (e.g. after `trap '' TERM`).
-#include "teleop/runtime/supervisor.hpp"
+#include "teleop/launch/supervisor.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -29,9 +29,9 @@
 namespace {
 
 namespace fs = std::filesystem;
-using teleop::runtime::ChildSpec;
-using teleop::runtime::ChildState;
-using teleop::runtime::Supervisor;
+using teleop::launch::ChildSpec;
+using teleop::launch::ChildState;
+using teleop::launch::Supervisor;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 

@@ -1,7 +1,7 @@
-// Unit tests for teleop::runtime::TraceWriter (runtime/src/trace.cpp): the
+// Unit tests for teleop::record::TraceWriter (record/src/trace.cpp): the
 // block-buffered mode writes the same bytes as the row-by-row one, flush()
 // makes rows visible, and interrupted or partial writes lose nothing.
-#include "teleop/runtime/trace.hpp"
+#include "teleop/record/trace.hpp"
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -22,23 +22,26 @@
 #include <thread>
 #include <vector>
 
-#include "teleop/runtime/scenario.hpp"
-#include "teleop/runtime/system.hpp"
+#include "teleop/scenario/scenario.hpp"
+#include "teleop/process/inprocess.hpp"
+#include "teleop/scenario/builders.hpp"
 
 namespace fs = std::filesystem;
-namespace rt = teleop::runtime;
+namespace scenario = teleop::scenario;
+namespace record = teleop::record;
+namespace process = teleop::process;
 
 namespace {
 
-rt::Scenario load(const std::string& name) {
-  return rt::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
+scenario::Scenario load(const std::string& name) {
+  return scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
 }
 
-std::vector<rt::TickRecord> records(const rt::Scenario& s, std::uint64_t ticks) {
-  std::vector<rt::TickRecord> out;
-  rt::InProcessOptions o;
+std::vector<record::TickRecord> records(const scenario::Scenario& s, std::uint64_t ticks) {
+  std::vector<record::TickRecord> out;
+  process::InProcessOptions o;
   o.ticks = ticks;
-  rt::run_inprocess(s, o, [&](const rt::TickRecord& r) { out.push_back(r); });
+  process::run_inprocess(s, o, [&](const record::TickRecord& r) { out.push_back(r); });
   return out;
 }
 
@@ -62,11 +65,11 @@ class TraceTest : public ::testing::Test {
   }
 
   // The bytes of a trace of `rs` written in `mode`.
-  std::string written(const rt::Scenario& s, const std::vector<rt::TickRecord>& rs,
-                      rt::TraceBuffering mode) {
+  std::string written(const scenario::Scenario& s, const std::vector<record::TickRecord>& rs,
+                      record::TraceBuffering mode) {
     const fs::path p = dir_ / "written.csv";
     {
-      rt::TraceWriter w(p, rt::make_trace_layout(s), mode);
+      record::TraceWriter w(p, record::make_trace_layout(s), mode);
       for (const auto& r : rs) EXPECT_TRUE(w.write(r));
       w.close();
       EXPECT_TRUE(w.ok());
@@ -74,8 +77,8 @@ class TraceTest : public ::testing::Test {
     return contents(p);
   }
   // Row by row, as the reference.
-  std::string per_row(const rt::Scenario& s, const std::vector<rt::TickRecord>& rs) {
-    return written(s, rs, rt::TraceBuffering::per_row);
+  std::string per_row(const scenario::Scenario& s, const std::vector<record::TickRecord>& rs) {
+    return written(s, rs, record::TraceBuffering::per_row);
   }
 
   fs::path dir_;
@@ -87,21 +90,21 @@ TEST_F(TraceTest, BlocksGiveTheSameBytesAsRowByRow) {
   // Bilateral and general layouts, over several 64 KiB blocks.
   for (const char* name : {"default", "thesis_three_legged"}) {
     SCOPED_TRACE(name);
-    const rt::Scenario s = load(name);
-    const std::vector<rt::TickRecord> rs = records(s, 3000);
+    const scenario::Scenario s = load(name);
+    const std::vector<record::TickRecord> rs = records(s, 3000);
     const std::string expected = per_row(s, rs);
-    ASSERT_GT(expected.size(), 3 * rt::TraceWriter::kBlockBytes);
-    EXPECT_EQ(written(s, rs, rt::TraceBuffering::blocks), expected);
+    ASSERT_GT(expected.size(), 3 * record::TraceWriter::kBlockBytes);
+    EXPECT_EQ(written(s, rs, record::TraceBuffering::blocks), expected);
   }
 }
 
 TEST_F(TraceTest, RowsOfABlockAreOnDiskAfterFlushOrOnceTheBlockIsFull) {
-  const rt::Scenario s = load("default");
-  const std::vector<rt::TickRecord> rs = records(s, 1000);
+  const scenario::Scenario s = load("default");
+  const std::vector<record::TickRecord> rs = records(s, 1000);
   const std::string expected = per_row(s, rs);
   const std::size_t header = expected.find('\n') + 1;
   const fs::path p = dir_ / "blocks.csv";
-  rt::TraceWriter w(p, rt::make_trace_layout(s), rt::TraceBuffering::blocks);
+  record::TraceWriter w(p, record::make_trace_layout(s), record::TraceBuffering::blocks);
   EXPECT_EQ(fs::file_size(p), header);
   for (int k = 0; k < 3; ++k) ASSERT_TRUE(w.write(rs[k]));
   EXPECT_EQ(fs::file_size(p), header) << "three rows stay in the block";
@@ -115,7 +118,7 @@ TEST_F(TraceTest, RowsOfABlockAreOnDiskAfterFlushOrOnceTheBlockIsFull) {
   // Enough rows for a full block: written without a flush.
   std::size_t k = 3;
   while (k < rs.size() && fs::file_size(p) == end) ASSERT_TRUE(w.write(rs[k++]));
-  EXPECT_GE(fs::file_size(p), end + rt::TraceWriter::kBlockBytes);
+  EXPECT_GE(fs::file_size(p), end + record::TraceWriter::kBlockBytes);
   EXPECT_EQ(contents(p), expected.substr(0, fs::file_size(p)));
   for (; k < rs.size(); ++k) ASSERT_TRUE(w.write(rs[k]));
   w.close();
@@ -124,19 +127,19 @@ TEST_F(TraceTest, RowsOfABlockAreOnDiskAfterFlushOrOnceTheBlockIsFull) {
 }
 
 TEST_F(TraceTest, RowByRowRowsAreOnDiskAtOnce) {
-  const rt::Scenario s = load("default");
-  const std::vector<rt::TickRecord> rs = records(s, 3);
+  const scenario::Scenario s = load("default");
+  const std::vector<record::TickRecord> rs = records(s, 3);
   const std::string expected = per_row(s, rs);
   const fs::path p = dir_ / "rows.csv";
-  rt::TraceWriter w(p, rt::make_trace_layout(s));
+  record::TraceWriter w(p, record::make_trace_layout(s));
   for (const auto& r : rs) ASSERT_TRUE(w.write(r));
   EXPECT_EQ(contents(p), expected);
 }
 
 TEST_F(TraceTest, FailedHeaderWriteThrows) {
   if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
-  const rt::Scenario s = load("default");
-  EXPECT_THROW(rt::TraceWriter("/dev/full", rt::make_trace_layout(s)), std::runtime_error);
+  const scenario::Scenario s = load("default");
+  EXPECT_THROW(record::TraceWriter("/dev/full", record::make_trace_layout(s)), std::runtime_error);
 }
 
 namespace {
@@ -153,11 +156,11 @@ TEST_F(TraceTest, InterruptedAndPartialWritesToAPipeLoseNothing) {
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;
   ASSERT_EQ(::sigaction(SIGUSR1, &sa, &old), 0);
-  const rt::Scenario s = load("default");
-  const std::vector<rt::TickRecord> rs = records(s, 2000);
+  const scenario::Scenario s = load("default");
+  const std::vector<record::TickRecord> rs = records(s, 2000);
   const std::string expected = per_row(s, rs);
-  for (const auto mode : {rt::TraceBuffering::per_row, rt::TraceBuffering::blocks}) {
-    SCOPED_TRACE(mode == rt::TraceBuffering::blocks ? "blocks" : "per_row");
+  for (const auto mode : {record::TraceBuffering::per_row, record::TraceBuffering::blocks}) {
+    SCOPED_TRACE(mode == record::TraceBuffering::blocks ? "blocks" : "per_row");
     const fs::path fifo = dir_ / "fifo";
     fs::remove(fifo);
     ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
@@ -179,7 +182,7 @@ TEST_F(TraceTest, InterruptedAndPartialWritesToAPipeLoseNothing) {
     std::atomic<bool> writing{true};
     std::thread interrupter;
     try {
-      rt::TraceWriter w(fifo, rt::make_trace_layout(s), mode);
+      record::TraceWriter w(fifo, record::make_trace_layout(s), mode);
       // The signals start once the FIFO is open (the reader's open() would
       // otherwise wait for ever after an interrupted one here).
       const pthread_t writer_thread = pthread_self();

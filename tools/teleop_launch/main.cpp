@@ -23,16 +23,18 @@
 #include <spdlog/spdlog.h>
 
 #include "teleop/process/recorder.hpp"
-#include "teleop/runtime/cli.hpp"
-#include "teleop/runtime/metrics.hpp"
-#include "teleop/runtime/plot.hpp"
-#include "teleop/runtime/report.hpp"
-#include "teleop/runtime/supervisor.hpp"
-#include "teleop/runtime/system.hpp"
+#include "teleop/launch/cli.hpp"
+#include "teleop/record/metrics.hpp"
+#include "teleop/launch/plot.hpp"
+#include "teleop/record/report.hpp"
+#include "teleop/launch/supervisor.hpp"
+#include "teleop/scenario/builders.hpp"
 #include "teleop/transport/config.hpp"
 
 namespace fs = std::filesystem;
-namespace rt = teleop::runtime;
+namespace scenario = teleop::scenario;
+namespace record = teleop::record;
+namespace launch = teleop::launch;
 namespace tp = teleop::process;
 
 namespace {
@@ -47,13 +49,13 @@ struct Planned {
 
 // plant_sim, one node per manipulator (master_node / slave_node by role,
 // named <program>.<id> when the role is not unique), function_coordinator.
-std::vector<Planned> plan_processes(const rt::Scenario& s, bool standby) {
+std::vector<Planned> plan_processes(const scenario::Scenario& s, bool standby) {
   std::vector<Planned> plan{{"plant_sim", "plant_sim", {}}};
   std::size_t masters = 0;
-  for (const auto& m : s.manipulators) masters += m.role == rt::Role::master ? 1 : 0;
+  for (const auto& m : s.manipulators) masters += m.role == scenario::Role::master ? 1 : 0;
   const std::size_t slaves = s.manipulators.size() - masters;
   for (const auto& m : s.manipulators) {
-    const bool master = m.role == rt::Role::master;
+    const bool master = m.role == scenario::Role::master;
     const std::string program = master ? "master_node" : "slave_node";
     const bool unique = (master ? masters : slaves) == 1;
     plan.push_back({unique ? program : program + "." + m.id, program, {"--manipulator", m.id}});
@@ -166,24 +168,24 @@ int main(int argc, char** argv) {
   log->set_pattern("teleop_launch: %^%l%$: %v");
 
   // Validate everything before touching the disk.
-  rt::Scenario scenario;
+  scenario::Scenario scenario;
   try {
-    scenario = rt::load_scenario(opt.scenario_path);
-    (void)rt::make_coordinator(scenario);
+    scenario = scenario::load_scenario(opt.scenario_path);
+    (void)scenario::make_coordinator(scenario);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_launch: %s\n", e.what());
-    return rt::kExitUsage;
+    return launch::kExitUsage;
   }
   if (standby && opt.mode != tp::Mode::realtime) {
     std::fprintf(stderr, "teleop_launch: --standby-coordinator needs --mode realtime\n");
-    return rt::kExitUsage;
+    return launch::kExitUsage;
   }
   if (!cpus.empty()) {
     try {
-      rt::pin_to_cpus(rt::parse_cpu_list(cpus));
+      launch::pin_to_cpus(launch::parse_cpu_list(cpus));
     } catch (const std::exception& e) {
       std::fprintf(stderr, "teleop_launch: --cpus: %s\n", e.what());
-      return rt::kExitUsage;
+      return launch::kExitUsage;
     }
   }
   std::vector<Planned> plan = plan_processes(scenario, standby);
@@ -200,7 +202,7 @@ int main(int argc, char** argv) {
         for (const auto& p : plan) names += (names.empty() ? "" : ",") + p.name;
         std::fprintf(stderr, "teleop_launch: --start-order: no process '%s' in this run (have %s)\n",
                      item.c_str(), names.c_str());
-        return rt::kExitUsage;
+        return launch::kExitUsage;
       }
       ordered.push_back(*it);
       plan.erase(it);
@@ -208,7 +210,7 @@ int main(int argc, char** argv) {
     if (!plan.empty()) {
       std::fprintf(stderr, "teleop_launch: --start-order must name every process once (missing %s)\n",
                    plan.front().name.c_str());
-      return rt::kExitUsage;
+      return launch::kExitUsage;
     }
     plan = std::move(ordered);
   }
@@ -217,16 +219,16 @@ int main(int argc, char** argv) {
     for (const auto& p : plan) executables.push_back(find_executable(bin_dir, p.program));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_launch: %s\n", e.what());
-    return rt::kExitFailure;
+    return launch::kExitFailure;
   }
 
   const fs::path dir(out_dir);
   try {
-    rt::prepare_output_dir(dir, force);
+    launch::prepare_output_dir(dir, force);
     fs::create_directories(dir / "logs");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_launch: %s\n", e.what());
-    return rt::kExitUsage;
+    return launch::kExitUsage;
   }
   // The launcher's own log goes to the terminal and to logs/teleop_launch.log.
   log->sinks().push_back(
@@ -244,7 +246,7 @@ int main(int argc, char** argv) {
     out << xml;
   }
   opt.dds_config = config.string();
-  const std::atomic<bool>& interrupted = rt::install_stop_signals();
+  const std::atomic<bool>& interrupted = launch::install_stop_signals();
 
   std::unique_ptr<tp::Context> ctx;
   std::unique_ptr<tp::Recorder> recorder;
@@ -257,14 +259,14 @@ int main(int argc, char** argv) {
     recorder = std::make_unique<tp::Recorder>(*ctx, dir / "trace.csv");
   } catch (const std::exception& e) {
     log->error("{}", e.what());
-    return rt::kExitFailure;
+    return launch::kExitFailure;
   }
 
-  rt::Supervisor sup;
+  launch::Supervisor sup;
   std::vector<std::size_t> index_of(plan.size());
   for (std::size_t i = 0; i < plan.size(); ++i) {
     const std::string& name = plan[i].name;
-    rt::ChildSpec spec;
+    launch::ChildSpec spec;
     spec.name = name;
     spec.executable = executables[i];
     spec.args = {fs::absolute(opt.scenario_path).string(),
@@ -295,16 +297,16 @@ int main(int argc, char** argv) {
   std::atomic<bool> stop_recorder{false};
   std::thread recording([&] { recorder->run(stop_recorder); });
   const auto wall_start = std::chrono::steady_clock::now();
-  int exit_code = rt::kExitOk;
+  int exit_code = launch::kExitOk;
   std::string failure;
   try {
     sup.start_all();
   } catch (const std::exception& e) {
     failure = e.what();
-    exit_code = rt::kExitFailure;
+    exit_code = launch::kExitFailure;
   }
 
-  rt::ProgressBar bar(quiet ? std::string() : scenario.name + " (" + tp::to_string(opt.mode) + ")");
+  launch::ProgressBar bar(quiet ? std::string() : scenario.name + " (" + tp::to_string(opt.mode) + ")");
   // Stops the run: the nodes first (they command zero current on SIGTERM),
   // then everything else.
   const auto stop_all = [&] {
@@ -329,13 +331,13 @@ int main(int argc, char** argv) {
     if (interrupted.load()) {
       bar.finish();
       log->warn("interrupted: putting the nodes in SAFE and stopping the processes");
-      exit_code = rt::kExitInterrupted;
+      exit_code = launch::kExitInterrupted;
       stopping = true;
       break;
     }
     for (std::size_t idx : ended) {
-      const rt::ChildStatus& st = sup.status(idx);
-      const bool clean = st.state == rt::ChildState::exited && st.exit_code == 0;
+      const launch::ChildStatus& st = sup.status(idx);
+      const bool clean = st.state == launch::ChildState::exited && st.exit_code == 0;
       if (clean) continue;
       const std::size_t i = static_cast<std::size_t>(
           std::find(index_of.begin(), index_of.end(), idx) - index_of.begin());
@@ -351,7 +353,7 @@ int main(int argc, char** argv) {
         continue;
       }
       failure = sup.describe(idx);
-      exit_code = rt::kExitFailure;
+      exit_code = launch::kExitFailure;
       stopping = true;
     }
     const auto now = std::chrono::steady_clock::now();
@@ -370,10 +372,10 @@ int main(int argc, char** argv) {
     }
     // The run ends when the plant ends; nodes or a coordinator that are
     // still up after it are told to stop.
-    const rt::ChildStatus& plant_status = sup.status(index_of[static_cast<std::size_t>(
+    const launch::ChildStatus& plant_status = sup.status(index_of[static_cast<std::size_t>(
         std::find_if(plan.begin(), plan.end(), [](const Planned& p) { return p.program == "plant_sim"; }) -
         plan.begin())]);
-    if (plant_status.state != rt::ChildState::running && plant_status.state != rt::ChildState::not_started &&
+    if (plant_status.state != launch::ChildState::running && plant_status.state != launch::ChildState::not_started &&
         restarts.empty()) {
       if (!sup.wait_all(std::chrono::milliseconds(3000))) sup.terminate_all(std::chrono::milliseconds(2000));
       break;
@@ -381,9 +383,9 @@ int main(int argc, char** argv) {
     if (sup.wait_all(std::chrono::milliseconds(0)) && restarts.empty()) break;
   }
   if (stopping) stop_all();
-  if (exit_code == rt::kExitOk && !faults.empty()) exit_code = rt::kExitFaults;
+  if (exit_code == launch::kExitOk && !faults.empty()) exit_code = launch::kExitFaults;
   // Give the recorder what is still in flight, then stop it.
-  if (exit_code != rt::kExitOk) stop_recorder = true;
+  if (exit_code != launch::kExitOk) stop_recorder = true;
   recording.join();
   bar.finish();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -424,34 +426,34 @@ int main(int argc, char** argv) {
   extra["peak_rss_mib"] = rss;
   extra["processes"] = processes;
   extra["recorder"] = recorder->stats();
-  extra["interrupted"] = exit_code == rt::kExitInterrupted;
+  extra["interrupted"] = exit_code == launch::kExitInterrupted;
   extra["faults"] = faults;
   extra["complete"] = recorder->rows() == ctx->ticks;
   extra["domain"] = opt.domain;
   extra["system_id"] = opt.system_id;
-  nlohmann::json summary = rt::make_summary(scenario, tp::to_string(opt.mode), recorder->metrics(), wall, extra);
+  nlohmann::json summary = record::make_summary(scenario, tp::to_string(opt.mode), recorder->metrics(), wall, extra);
   try {
-    rt::write_json_atomic(dir / "summary.json", summary);
+    record::write_json_atomic(dir / "summary.json", summary);
   } catch (const std::exception& e) {
     log->error("{}", e.what());
-    exit_code = rt::kExitFailure;
+    exit_code = launch::kExitFailure;
   }
   std::string plot_error;
   if (!no_plot && recorder->rows() > 0) {
     try {
-      rt::write_plot(dir);
+      launch::write_plot(dir);
     } catch (const std::exception& e) {
       plot_error = e.what();
       log->error("plot failed: {}", plot_error);
     }
   }
   if (!quiet) {
-    rt::print_summary(std::cout, summary, dir, no_plot ? "" : "plot.png", plot_error);
+    record::print_summary(std::cout, summary, dir, no_plot ? "" : "plot.png", plot_error);
     std::cout << "logs:    " << (dir / "logs").string() << "\n";
   }
-  if ((exit_code == rt::kExitOk || exit_code == rt::kExitFaults) && recorder->rows() != ctx->ticks) {
+  if ((exit_code == launch::kExitOk || exit_code == launch::kExitFaults) && recorder->rows() != ctx->ticks) {
     log->error("recorded {} of {} ticks", recorder->rows(), ctx->ticks);
-    exit_code = rt::kExitFailure;
+    exit_code = launch::kExitFailure;
   }
   return exit_code;
 }

@@ -1,5 +1,5 @@
 // teleop_plot: renders a run directory's trace.csv to a PNG (see
-// teleop/runtime/plot.hpp for the figure and the atomic-write contract).
+// teleop/launch/plot.hpp for the figure and the atomic-write contract).
 // Exit status: 0 plot written, 1 plotting failed (one-line message on
 // stderr), 2 bad command line.
 #include <CLI/CLI.hpp>
@@ -9,7 +9,7 @@
 #include <iostream>
 #include <string>
 
-#include "teleop/runtime/plot.hpp"
+#include "teleop/launch/plot.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -37,14 +37,14 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
-  teleop::runtime::PlotOptions options;
+  teleop::launch::PlotOptions options;
   options.out_png = out;
   options.keep_script = keep_script;
   options.max_points_per_series = max_points;
   const std::filesystem::path png =
       out.empty() ? std::filesystem::path(dir) / "plot.png" : std::filesystem::path(out);
   try {
-    teleop::runtime::write_plot(dir, options);
+    teleop::launch::write_plot(dir, options);
   } catch (const std::exception& e) {
     std::cerr << "teleop_plot: " << e.what() << '\n';
     return 1;

@@ -16,14 +16,16 @@
 #include <spdlog/spdlog.h>
 
 #include "teleop/process/recorder.hpp"
-#include "teleop/runtime/cli.hpp"
-#include "teleop/runtime/metrics.hpp"
-#include "teleop/runtime/plot.hpp"
-#include "teleop/runtime/report.hpp"
-#include "teleop/runtime/system.hpp"
+#include "teleop/launch/cli.hpp"
+#include "teleop/record/metrics.hpp"
+#include "teleop/launch/plot.hpp"
+#include "teleop/record/report.hpp"
+#include "teleop/scenario/builders.hpp"
 
 namespace fs = std::filesystem;
-namespace rt = teleop::runtime;
+namespace scenario = teleop::scenario;
+namespace record = teleop::record;
+namespace launch = teleop::launch;
 namespace tp = teleop::process;
 
 namespace {
@@ -51,7 +53,7 @@ struct Outcome {
 // on SIGINT/SIGTERM, and when no row arrived within the startup timeout (the
 // recorder alone would wait for ever); either way it then writes out the
 // rows that are complete.
-Outcome record(tp::Recorder& recorder, const tp::Context& ctx, const Options& o,
+Outcome record_run(tp::Recorder& recorder, const tp::Context& ctx, const Options& o,
                const std::atomic<bool>& interrupted) {
   Outcome out;
   std::atomic<bool> stop{false};
@@ -68,7 +70,7 @@ Outcome record(tp::Recorder& recorder, const tp::Context& ctx, const Options& o,
   const auto started = Clock::now();
   const auto startup_timeout = std::chrono::duration<double>(o.common.startup_timeout_s);
   Clock::time_point first_row{};
-  rt::ProgressBar bar(o.quiet ? std::string()
+  launch::ProgressBar bar(o.quiet ? std::string()
                               : ctx.scenario.name + " (" + tp::to_string(o.common.mode) + ")");
   while (!finished.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -129,49 +131,49 @@ int main(int argc, char** argv) {
   // output directory is touched.
   std::unique_ptr<tp::Context> ctx;
   try {
-    rt::Scenario scenario = rt::load_scenario(o.common.scenario_path);
-    (void)rt::make_coordinator(scenario);
+    scenario::Scenario scenario = scenario::load_scenario(o.common.scenario_path);
+    (void)scenario::make_coordinator(scenario);
     ctx = std::make_unique<tp::Context>(o.common, std::move(scenario), log);
   } catch (const std::exception& e) {
     log->error("{}", e.what());
-    return rt::kExitUsage;
+    return launch::kExitUsage;
   }
   const fs::path dir(o.out_dir);
   try {
-    rt::prepare_output_dir(dir, o.force);
+    launch::prepare_output_dir(dir, o.force);
   } catch (const std::exception& e) {
     log->error("{}", e.what());
-    return rt::kExitUsage;
+    return launch::kExitUsage;
   }
-  const std::atomic<bool>& interrupted = rt::install_stop_signals();
+  const std::atomic<bool>& interrupted = launch::install_stop_signals();
   std::unique_ptr<tp::Recorder> recorder;
   try {
     recorder = std::make_unique<tp::Recorder>(*ctx, dir / "trace.csv");
   } catch (const std::exception& e) {
     log->error("{}", e.what());
-    return rt::kExitFailure;
+    return launch::kExitFailure;
   }
   std::cout << fmt::format("teleop_record: recording {} on domain {} into {}", ctx->scenario.name,
                            o.common.domain, dir.string())
             << std::endl;
 
-  const Outcome outcome = record(*recorder, *ctx, o, interrupted);
+  const Outcome outcome = record_run(*recorder, *ctx, o, interrupted);
   const std::uint64_t rows = recorder->rows();
   const bool complete = rows == ctx->ticks;
-  int exit_code = rt::kExitOk;
+  int exit_code = launch::kExitOk;
   if (!outcome.error.empty()) {
     log->error("{}", outcome.error);
-    exit_code = rt::kExitFailure;
+    exit_code = launch::kExitFailure;
   }
   if (outcome.no_plant) {
     log->error("no plant data within {} s: is every process started with the same --domain, "
                "--system-id and --mode?",
                o.common.startup_timeout_s);
-    exit_code = rt::kExitFailure;
+    exit_code = launch::kExitFailure;
   }
   if (!recorder->trace_ok()) {
     log->error("cannot write {}", (dir / "trace.csv").string());
-    exit_code = rt::kExitFailure;
+    exit_code = launch::kExitFailure;
   }
 
   nlohmann::json extra;
@@ -180,24 +182,24 @@ int main(int argc, char** argv) {
   extra["interrupted"] = outcome.interrupted;
   extra["domain"] = o.common.domain;
   extra["system_id"] = o.common.system_id;
-  const nlohmann::json summary = rt::make_summary(ctx->scenario, tp::to_string(o.common.mode),
+  const nlohmann::json summary = record::make_summary(ctx->scenario, tp::to_string(o.common.mode),
                                                   recorder->metrics(), outcome.wall_s, extra);
   try {
-    rt::write_json_atomic(dir / "summary.json", summary);
+    record::write_json_atomic(dir / "summary.json", summary);
   } catch (const std::exception& e) {
     log->error("{}", e.what());
-    exit_code = rt::kExitFailure;
+    exit_code = launch::kExitFailure;
   }
   std::string plot_error;
   if (!o.no_plot && rows > 0) {
     try {
-      rt::write_plot(dir);
+      launch::write_plot(dir);
     } catch (const std::exception& e) {
       plot_error = e.what();
       log->error("plot failed: {}", plot_error);
     }
   }
-  if (!o.quiet) rt::print_summary(std::cout, summary, dir, o.no_plot ? "" : "plot.png", plot_error);
+  if (!o.quiet) record::print_summary(std::cout, summary, dir, o.no_plot ? "" : "plot.png", plot_error);
   if (!o.common.report_path.empty()) {
     tp::write_report(*ctx, "teleop_record", {{"rows", rows}, {"ticks", ctx->ticks},
                                              {"complete", complete},
@@ -206,7 +208,7 @@ int main(int argc, char** argv) {
   }
 
   if (!complete) log->error("recorded {} of {} ticks", rows, ctx->ticks);
-  if (outcome.interrupted) return rt::kExitInterrupted;
-  if (!complete && exit_code == rt::kExitOk) exit_code = rt::kExitFailure;
+  if (outcome.interrupted) return launch::kExitInterrupted;
+  if (!complete && exit_code == launch::kExitOk) exit_code = launch::kExitFailure;
   return exit_code;
 }

@@ -9,16 +9,20 @@
 #include <filesystem>
 #include <iostream>
 
-#include "teleop/runtime/cli.hpp"
-#include "teleop/runtime/metrics.hpp"
-#include "teleop/runtime/plot.hpp"
-#include "teleop/runtime/recording_queue.hpp"
-#include "teleop/runtime/report.hpp"
-#include "teleop/runtime/scenario.hpp"
-#include "teleop/runtime/system.hpp"
-#include "teleop/runtime/trace.hpp"
+#include "teleop/launch/cli.hpp"
+#include "teleop/record/metrics.hpp"
+#include "teleop/launch/plot.hpp"
+#include "teleop/record/recording_queue.hpp"
+#include "teleop/record/report.hpp"
+#include "teleop/scenario/scenario.hpp"
+#include "teleop/process/inprocess.hpp"
+#include "teleop/scenario/builders.hpp"
+#include "teleop/record/trace.hpp"
 
-namespace rt = teleop::runtime;
+namespace scenario = teleop::scenario;
+namespace record = teleop::record;
+namespace launch = teleop::launch;
+namespace process = teleop::process;
 
 namespace {
 // Ticks the simulation may run ahead of the trace writer.
@@ -57,18 +61,18 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? rt::kExitOk : rt::kExitUsage;
+    return app.exit(e) == 0 ? launch::kExitOk : launch::kExitUsage;
   }
 
-  rt::Scenario scenario;
+  scenario::Scenario scenario;
   try {
-    scenario = rt::load_scenario(scenario_path);
+    scenario = scenario::load_scenario(scenario_path);
     // Build everything once before touching the disk, so bad parameters
     // leave no output directory behind.
-    (void)rt::make_coordinator(scenario);
+    (void)scenario::make_coordinator(scenario);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_sim: %s\n", e.what());
-    return rt::kExitUsage;
+    return launch::kExitUsage;
   }
   std::uint64_t ticks = scenario.ticks();
   if (duration_s > 0.0) {
@@ -76,25 +80,25 @@ int main(int argc, char** argv) {
     if (ticks == 0) {
       std::fprintf(stderr, "teleop_sim: --duration %g is shorter than one period (%g s)\n",
                    duration_s, scenario.period_s);
-      return rt::kExitUsage;
+      return launch::kExitUsage;
     }
   }
 
   const std::filesystem::path dir(out_dir);
   try {
-    rt::prepare_output_dir(dir, force);
+    launch::prepare_output_dir(dir, force);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_sim: %s\n", e.what());
-    return rt::kExitUsage;
+    return launch::kExitUsage;
   }
 
-  const std::atomic<bool>& stop = rt::install_stop_signals();
+  const std::atomic<bool>& stop = launch::install_stop_signals();
   try {
-    const rt::TraceLayout layout = rt::make_trace_layout(scenario);
-    rt::TraceWriter trace(dir / "trace.csv", layout, rt::TraceBuffering::blocks);
-    rt::MetricsAccumulator metrics(layout, scenario.settle_s);
-    rt::ProgressBar bar(quiet ? std::string() : scenario.name);
-    rt::InProcessOptions options;
+    const record::TraceLayout layout = record::make_trace_layout(scenario);
+    record::TraceWriter trace(dir / "trace.csv", layout, record::TraceBuffering::blocks);
+    record::MetricsAccumulator metrics(layout, scenario.settle_s);
+    launch::ProgressBar bar(quiet ? std::string() : scenario.name);
+    process::InProcessOptions options;
     options.ticks = ticks;
     options.stop = &stop;
     if (!quiet) options.progress = [&](std::uint64_t d, std::uint64_t t) { bar.update(d, t); };
@@ -102,16 +106,16 @@ int main(int argc, char** argv) {
     // The rows are formatted, written and measured on the queue's writer
     // thread. push() waits for room, so no tick is lost; close() (also on
     // an exception, from the destructor) writes out everything queued.
-    rt::RecordingQueue<rt::TickRecord> records(
+    record::RecordingQueue<record::TickRecord> records(
         kQueuedTicks,
-        [&](const rt::TickRecord& r) {
+        [&](const record::TickRecord& r) {
           trace.write(r);
           metrics.add(r);
         },
         [&] { trace.flush(); }, kWakeBatch);
     const auto start = std::chrono::steady_clock::now();
-    const rt::InProcessResult result =
-        rt::run_inprocess(scenario, options, [&](const rt::TickRecord& r) { records.push(r); });
+    const process::InProcessResult result =
+        process::run_inprocess(scenario, options, [&](const record::TickRecord& r) { records.push(r); });
     records.close();
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -120,30 +124,30 @@ int main(int argc, char** argv) {
     if (!trace.ok()) {
       std::fprintf(stderr, "teleop_sim: writing %s failed: %s\n",
                    (dir / "trace.csv").c_str(), std::strerror(trace.error()));
-      return rt::kExitFailure;
+      return launch::kExitFailure;
     }
 
     nlohmann::json extra;
     extra["interrupted"] = result.interrupted;
     const nlohmann::json summary =
-        rt::make_summary(scenario, "inprocess", metrics.result(), wall, extra);
-    rt::write_json_atomic(dir / "summary.json", summary);
+        record::make_summary(scenario, "inprocess", metrics.result(), wall, extra);
+    record::write_json_atomic(dir / "summary.json", summary);
     std::string plot_note;
     if (!no_plot) {
       try {
-        rt::write_plot(dir);
+        launch::write_plot(dir);
       } catch (const std::exception& e) {
         plot_note = e.what();
       }
     }
-    if (!quiet) rt::print_summary(std::cout, summary, dir, no_plot ? "" : "plot.png", plot_note);
+    if (!quiet) record::print_summary(std::cout, summary, dir, no_plot ? "" : "plot.png", plot_note);
     if (!plot_note.empty()) {
       std::fprintf(stderr, "teleop_sim: plot failed: %s\n", plot_note.c_str());
-      return rt::kExitFailure;
+      return launch::kExitFailure;
     }
-    return result.interrupted ? rt::kExitInterrupted : rt::kExitOk;
+    return result.interrupted ? launch::kExitInterrupted : launch::kExitOk;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_sim: %s\n", e.what());
-    return rt::kExitFailure;
+    return launch::kExitFailure;
   }
 }

@@ -14,7 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/logger.h>
 
-#include "teleop/runtime/scenario.hpp"
+#include "teleop/scenario/scenario.hpp"
 #include "teleop/transport/transport.hpp"
 
 namespace teleop::process {
@@ -73,7 +73,7 @@ int parse_command_line(CLI::App& app, int argc, char** argv);
 // setup error: the scenario, the DDS config, the partition).
 struct Context {
   CommonOptions options;
-  runtime::Scenario scenario;
+  scenario::Scenario scenario;
   std::uint64_t ticks = 0;
   std::int64_t period_ns = 0;
   std::shared_ptr<spdlog::logger> log;
@@ -81,7 +81,7 @@ struct Context {
   transport::Publisher publisher;
   transport::Subscriber subscriber;
 
-  Context(CommonOptions opts, runtime::Scenario s, std::shared_ptr<spdlog::logger> logger);
+  Context(CommonOptions opts, scenario::Scenario s, std::shared_ptr<spdlog::logger> logger);
   // Simulated source timestamp of tick k (lockstep writers stamp with it:
   // monotone per instance and identical in every run).
   std::int64_t tick_stamp_ns(std::uint64_t tick) const noexcept {

@@ -1,6 +1,6 @@
 // The loops of the distributed system's processes (DESIGN.md §3). Each runs
 // until its run ends, a fatal error, or SIGINT/SIGTERM, and returns the
-// process's exit code (runtime::kExit*). The mains only parse and call these.
+// process's exit code (launch::kExit*). The mains only parse and call these.
 #pragma once
 
 #include <cstddef>
@@ -19,8 +19,8 @@ int run_node(Context& ctx, std::size_t manipulator);
 
 // Finds the manipulator a node process drives: `id` if given, else the only
 // one with `role`. Throws std::invalid_argument with a clear message.
-std::size_t select_manipulator(const runtime::Scenario& s, const std::string& id,
-                               runtime::Role role);
+std::size_t select_manipulator(const scenario::Scenario& s, const std::string& id,
+                               scenario::Role role);
 
 // The function coordinator: T, per-function controllers, back-transform.
 // A standby coordinator runs hot with a lower ownership strength: the nodes
@@ -48,7 +48,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& manipulators,
               const PlantClock& clock = {});
 
 // Parses "master,slave" (ids) into scenario indices; empty means all.
-std::vector<std::size_t> parse_manipulator_list(const runtime::Scenario& s,
+std::vector<std::size_t> parse_manipulator_list(const scenario::Scenario& s,
                                                 const std::string& list);
 
 }  // namespace teleop::process

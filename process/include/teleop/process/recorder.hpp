@@ -19,8 +19,8 @@
 #include "teleop/process/common.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/topics.hpp"
-#include "teleop/runtime/metrics.hpp"
-#include "teleop/runtime/trace.hpp"
+#include "teleop/record/metrics.hpp"
+#include "teleop/record/trace.hpp"
 
 namespace teleop::process {
 
@@ -34,14 +34,14 @@ class Recorder {
   void run(const std::atomic<bool>& stop, double drain_s = 2.0);
 
   std::uint64_t rows() const noexcept { return rows_.load(); }
-  runtime::Metrics metrics() const { return metrics_.result(); }
+  record::Metrics metrics() const { return metrics_.result(); }
   // Recorder counters for summary.json.
   nlohmann::json stats() const;
   bool trace_ok() const noexcept { return trace_.ok(); }
 
  private:
   struct Partial {
-    runtime::TickRecord record;
+    record::TickRecord record;
     std::uint32_t truths = 0;  // bit per manipulator
     bool status = false;
   };
@@ -54,8 +54,8 @@ class Recorder {
   transport::Reader<msg::PlantTruth> truth_in_;
   transport::Reader<msg::FunctionStatus> status_in_;
   Peers peers_;
-  runtime::TraceWriter trace_;
-  runtime::MetricsAccumulator metrics_;
+  record::TraceWriter trace_;
+  record::MetricsAccumulator metrics_;
   std::map<std::uint64_t, Partial> pending_;
   std::uint64_t next_row_ = 0;
   std::atomic<std::uint64_t> rows_{0};

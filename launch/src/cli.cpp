@@ -1,4 +1,4 @@
-#include "teleop/runtime/cli.hpp"
+#include "teleop/launch/cli.hpp"
 
 #include <sched.h>
 #include <unistd.h>
@@ -13,7 +13,7 @@
 #include <string_view>
 #include <system_error>
 
-namespace teleop::runtime {
+namespace teleop::launch {
 namespace {
 
 std::atomic<bool> g_stop{false};
@@ -144,4 +144,4 @@ void pin_to_cpus(const std::vector<int>& cpus) {
                            "); this process may use CPUs " + have);
 }
 
-}  // namespace teleop::runtime
+}  // namespace teleop::launch

@@ -14,7 +14,7 @@
 #include "teleop/control/params.hpp"
 #include "teleop/control/signal.hpp"
 
-namespace teleop::runtime {
+namespace teleop::scenario {
 
 enum class Role { master, slave };
 
@@ -126,4 +126,13 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& source_
 // Throws ScenarioError with file "<scenario>".
 void validate(const Scenario& scenario);
 
-}  // namespace teleop::runtime
+// A bilateral pair: exactly two manipulators, one master and one slave
+// (their indices). The trace names their columns _m/_s and the coordinator
+// reports ε_x and ε_F for them; any other set has no pair.
+struct BilateralPair {
+  std::size_t master = 0;
+  std::size_t slave = 1;
+};
+std::optional<BilateralPair> bilateral_pair(const Scenario& scenario) noexcept;
+
+}  // namespace teleop::scenario

@@ -8,7 +8,7 @@
 //   2. check_scenario: the value rules (ranges, uniqueness, T's rank, tick
 //      count). validate() runs it with no origins; loading runs it with the
 //      parser's origins so that errors name the file's line and spelling.
-#include "teleop/runtime/scenario.hpp"
+#include "teleop/scenario/scenario.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -25,7 +25,7 @@
 #include <unordered_map>
 #include <utility>
 
-namespace teleop::runtime {
+namespace teleop::scenario {
 namespace {
 
 using control::ControllerConfig;
@@ -1236,4 +1236,10 @@ void validate(const Scenario& scenario) {
   check_scenario(Reporter(kCodeSource, nullptr), scenario);
 }
 
-}  // namespace teleop::runtime
+std::optional<BilateralPair> bilateral_pair(const Scenario& s) noexcept {
+  if (s.manipulators.size() != 2 || s.manipulators[0].role == s.manipulators[1].role) return std::nullopt;
+  const std::size_t master = s.manipulators[0].role == Role::master ? 0 : 1;
+  return BilateralPair{master, 1 - master};
+}
+
+}  // namespace teleop::scenario

@@ -1,4 +1,4 @@
-#include "teleop/runtime/trace.hpp"
+#include "teleop/record/trace.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -9,15 +9,15 @@
 #include <cstring>
 #include <stdexcept>
 
-namespace teleop::runtime {
+namespace teleop::record {
 
 TraceLayout make_trace_layout(const Scenario& s) {
   TraceLayout l;
   l.n = s.manipulators.size();
-  if (l.n == 2 && s.manipulators[0].role != s.manipulators[1].role) {
+  if (const auto pair = scenario::bilateral_pair(s)) {
     l.bilateral = true;
-    l.master = s.manipulators[0].role == Role::master ? 0 : 1;
-    l.slave = 1 - l.master;
+    l.master = pair->master;
+    l.slave = pair->slave;
   }
   for (std::size_t i = 0; i < l.n; ++i) {
     if (l.bilateral) {
@@ -249,4 +249,4 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
   return static_cast<std::size_t>(p - out);
 }
 
-}  // namespace teleop::runtime
+}  // namespace teleop::record

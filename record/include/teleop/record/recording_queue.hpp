@@ -23,7 +23,7 @@
 #include <thread>
 #include <vector>
 
-namespace teleop::runtime {
+namespace teleop::record {
 
 template <typename T>
 class RecordingQueue {
@@ -167,4 +167,4 @@ class RecordingQueue {
   alignas(kLine) std::thread thread_;
 };
 
-}  // namespace teleop::runtime
+}  // namespace teleop::record

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace teleop::runtime {
+namespace teleop::launch {
 
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
@@ -54,4 +54,4 @@ std::vector<int> parse_cpu_list(const std::string& list);
 // may use when the kernel refuses (a CPU that is offline or not ours).
 void pin_to_cpus(const std::vector<int>& cpus);
 
-}  // namespace teleop::runtime
+}  // namespace teleop::launch

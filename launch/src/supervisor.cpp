@@ -1,4 +1,4 @@
-#include "teleop/runtime/supervisor.hpp"
+#include "teleop/launch/supervisor.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -23,7 +23,7 @@
 
 extern char** environ;
 
-namespace teleop::runtime {
+namespace teleop::launch {
 namespace {
 
 namespace fs = std::filesystem;
@@ -579,4 +579,4 @@ long Supervisor::peak_rss_kib(std::size_t index) const {
   return c.peak_rss_kib;
 }
 
-}  // namespace teleop::runtime
+}  // namespace teleop::launch

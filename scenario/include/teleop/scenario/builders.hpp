@@ -13,10 +13,9 @@
 #include "teleop/control/node_controller.hpp"
 #include "teleop/control/node_safety.hpp"
 #include "teleop/control/plant.hpp"
-#include "teleop/runtime/scenario.hpp"
-#include "teleop/runtime/trace.hpp"
+#include "teleop/scenario/scenario.hpp"
 
-namespace teleop::runtime {
+namespace teleop::scenario {
 
 control::NodeConfig node_config(const Scenario& scenario, std::size_t manipulator);
 control::NodeSafetyConfig node_safety_config(const Scenario& scenario, std::size_t manipulator);
@@ -43,26 +42,4 @@ control::PlantConfig plant_config(const Scenario& scenario,
                                   const std::vector<std::size_t>& manipulators);
 std::vector<std::size_t> all_manipulators(const Scenario& scenario);
 
-// Fills the plant-side fields of a tick record (truth of manipulator
-// `global`, local index `local` in `plant`) at time t.
-void record_truth(const control::PlantSimulator& plant, std::size_t local, std::size_t global,
-                  double t_s, TickRecord& record) noexcept;
-
-struct InProcessOptions {
-  std::uint64_t ticks = 0;  // 0: the scenario's own tick count
-  const std::atomic<bool>* stop = nullptr;  // polled every tick
-  std::function<void(std::uint64_t done, std::uint64_t total)> progress;  // ~10 Hz of ticks
-};
-
-struct InProcessResult {
-  std::uint64_t ticks = 0;
-  bool interrupted = false;
-};
-
-// Runs plant, nodes and coordinator in one thread with the tick order of the
-// distributed system (DESIGN.md §3): sense(k) → observe → coordinate →
-// actuate → record → integrate to k+1. `sink` sees every tick's record.
-InProcessResult run_inprocess(const Scenario& scenario, const InProcessOptions& options,
-                              const std::function<void(const TickRecord&)>& sink);
-
-}  // namespace teleop::runtime
+}  // namespace teleop::scenario

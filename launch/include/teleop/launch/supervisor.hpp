@@ -62,7 +62,7 @@
 #include <utility>
 #include <vector>
 
-namespace teleop::runtime {
+namespace teleop::launch {
 
 struct ChildSpec {
   std::string name;                  // e.g. "plant_sim": used in messages
@@ -194,4 +194,4 @@ class Supervisor {
   std::vector<std::size_t> pending_;  // ended, not yet reported by poll()/wait_any()
 };
 
-}  // namespace teleop::runtime
+}  // namespace teleop::launch

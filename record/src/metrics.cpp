@@ -1,4 +1,4 @@
-#include "teleop/runtime/metrics.hpp"
+#include "teleop/record/metrics.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <system_error>
 
-namespace teleop::runtime {
+namespace teleop::record {
 
 MetricsAccumulator::MetricsAccumulator(const TraceLayout& layout, double settle_s)
     : layout_(layout), settle_s_(settle_s) {}
@@ -120,4 +120,4 @@ void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& 
   if (ec) throw std::runtime_error("cannot rename " + tmp.string() + ": " + ec.message());
 }
 
-}  // namespace teleop::runtime
+}  // namespace teleop::record

@@ -34,7 +34,7 @@
 #include <filesystem>
 #include <stdexcept>
 
-namespace teleop::runtime {
+namespace teleop::launch {
 
 // Any failure to produce the plot: gnuplot not found or failed (the message
 // carries its stderr), trace.csv missing / empty / without header / without
@@ -71,4 +71,4 @@ void write_plot(const std::filesystem::path& run_dir, const PlotOptions& options
 // Same, with default options; out_png empty: <run_dir>/plot.png.
 void write_plot(const std::filesystem::path& run_dir, const std::filesystem::path& out_png = {});
 
-}  // namespace teleop::runtime
+}  // namespace teleop::launch

@@ -32,9 +32,12 @@
 #include <vector>
 
 #include "teleop/control/function_space.hpp"
-#include "teleop/runtime/scenario.hpp"
+#include "teleop/scenario/scenario.hpp"
 
-namespace teleop::runtime {
+namespace teleop::record {
+
+using scenario::Role;
+using scenario::Scenario;
 
 using control::kMaxManipulators;
 
@@ -130,4 +133,4 @@ class TraceWriter {
 // Appends the shortest round-trip text of `value` to `out` (no allocation).
 char* format_double(char* out, char* end, double value) noexcept;
 
-}  // namespace teleop::runtime
+}  // namespace teleop::record

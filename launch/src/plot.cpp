@@ -6,7 +6,7 @@
 //   3. drop series without data / without operator or environment;
 //   4. emit a self-contained gnuplot script (data as a datablock);
 //   5. run gnuplot on a temporary output, verify, rename into place.
-#include "teleop/runtime/plot.hpp"
+#include "teleop/launch/plot.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -39,7 +39,7 @@
 
 extern char** environ;  // POSIX: the process environment, passed to gnuplot
 
-namespace teleop::runtime {
+namespace teleop::launch {
 namespace {
 
 namespace fs = std::filesystem;
@@ -922,4 +922,4 @@ void write_plot(const fs::path& run_dir, const fs::path& out_png) {
   write_plot(run_dir, options);
 }
 
-}  // namespace teleop::runtime
+}  // namespace teleop::launch

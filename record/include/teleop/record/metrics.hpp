@@ -9,9 +9,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "teleop/runtime/trace.hpp"
+#include "teleop/record/trace.hpp"
 
-namespace teleop::runtime {
+namespace teleop::record {
 
 struct Metrics {
   std::uint64_t ticks = 0;
@@ -57,4 +57,4 @@ nlohmann::json make_summary(const Scenario& scenario, const std::string& mode,
 // Writes JSON atomically (temporary file in the same directory, then rename).
 void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& value);
 
-}  // namespace teleop::runtime
+}  // namespace teleop::record

@@ -1,9 +1,9 @@
-#include "teleop/runtime/report.hpp"
+#include "teleop/record/report.hpp"
 
 #include <cstdio>
 #include <string>
 
-namespace teleop::runtime {
+namespace teleop::record {
 namespace {
 
 std::string fmt(const nlohmann::json& v, double scale, const char* unit, int precision = 3) {
@@ -53,4 +53,4 @@ void print_summary(std::ostream& out, const nlohmann::json& s, const std::filesy
   }
 }
 
-}  // namespace teleop::runtime
+}  // namespace teleop::record

@@ -1,0 +1,39 @@
+// The in-process simulator: plant, nodes and coordinator in one thread,
+// with the tick order of the distributed system. No DDS: teleop_sim, the
+// tests and the benchmarks run it.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+
+#include "teleop/control/plant.hpp"
+#include "teleop/record/trace.hpp"
+#include "teleop/scenario/scenario.hpp"
+
+namespace teleop::process {
+
+// Fills the plant-side fields of a tick record (truth of manipulator
+// `global`, local index `local` in `plant`) at time t.
+void record_truth(const control::PlantSimulator& plant, std::size_t local, std::size_t global,
+                  double t_s, record::TickRecord& record) noexcept;
+
+struct InProcessOptions {
+  std::uint64_t ticks = 0;  // 0: the scenario's own tick count
+  const std::atomic<bool>* stop = nullptr;  // polled every tick
+  std::function<void(std::uint64_t done, std::uint64_t total)> progress;  // ~10 Hz of ticks
+};
+
+struct InProcessResult {
+  std::uint64_t ticks = 0;
+  bool interrupted = false;
+};
+
+// Runs plant, nodes and coordinator in one thread with the tick order of the
+// distributed system (DESIGN.md §3): sense(k) → observe → coordinate →
+// actuate → record → integrate to k+1. `sink` sees every tick's record.
+InProcessResult run_inprocess(const scenario::Scenario& scenario, const InProcessOptions& options,
+                              const std::function<void(const record::TickRecord&)>& sink);
+
+}  // namespace teleop::process

@@ -1,0 +1,102 @@
+#include "teleop/process/inprocess.hpp"
+
+#include <array>
+
+#include "teleop/scenario/builders.hpp"
+
+namespace teleop::process {
+
+using record::TickRecord;
+using scenario::Scenario;
+using control::kMaxManipulators;
+
+void record_truth(const control::PlantSimulator& plant, std::size_t local, std::size_t global,
+                  double t_s, TickRecord& r) noexcept {
+  const control::PlantTruthSample truth = plant.truth(local, t_s);
+  r.x[global] = truth.x_m;
+  r.v[global] = truth.v_m_s;
+  if (truth.has_operator) {
+    r.has_operator = true;
+    r.x_h = truth.op.x_h_m;
+    r.f_op = truth.op.f_op_N;
+  }
+  if (truth.has_environment) {
+    r.has_environment = true;
+    r.x_e = truth.env.x_e_m;
+    r.f_env = truth.env.f_env_N;
+    r.contact = truth.env.contact;
+  }
+}
+
+InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options,
+                              const std::function<void(const TickRecord&)>& sink) {
+  const std::size_t n = s.manipulators.size();
+  const std::vector<std::size_t> all = scenario::all_manipulators(s);
+  control::PlantSimulator plant(scenario::plant_config(s, all));
+  std::vector<control::NodeController> nodes;
+  std::vector<control::NodeSafety> safety;
+  nodes.reserve(n);
+  safety.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    nodes.emplace_back(scenario::node_config(s, i));
+    safety.emplace_back(scenario::node_safety_config(s, i));
+  }
+  std::array<control::NodeEstimate, kMaxManipulators> estimates{};
+  control::FunctionCoordinator coordinator = scenario::make_coordinator(s);
+  control::CoordinatorOutput out = coordinator.make_output();
+
+  const std::uint64_t total = options.ticks ? options.ticks : s.ticks();
+  const std::uint64_t progress_every = total / 100 + 1;
+  const int ni = static_cast<int>(n);
+  control::Vec x(ni), v(ni), f(ni);
+  std::array<double, kMaxManipulators> current{};
+  TickRecord r;
+  InProcessResult result;
+
+  for (std::uint64_t k = 0; k < total; ++k) {
+    if (options.stop && options.stop->load(std::memory_order_relaxed)) {
+      result.interrupted = true;
+      break;
+    }
+    const double t = static_cast<double>(k) * s.period_s;
+    for (std::size_t i = 0; i < n; ++i) {
+      // The plant held exactly the commanded current: the applied current
+      // the distributed plant reports is the same double.
+      const control::NodeEstimate e = nodes[i].observe(plant.measured_position(i), current[i]);
+      estimates[i] = e;
+      const int ii = static_cast<int>(i);
+      x(ii) = e.x_m;
+      v(ii) = e.v_m_s;
+      f(ii) = e.fhat_ext_N;
+      r.fhat[i] = e.fhat_ext_N;
+      r.fdis[i] = e.fhat_dis_N;
+    }
+    coordinator.step(t, x, v, f, out);
+    for (std::size_t i = 0; i < n; ++i) {
+      const int ii = static_cast<int>(i);
+      // In process every command is fresh (age 0) and no HOLD is requested.
+      const scenario::NodeActuation act = scenario::actuate_node(nodes[i], safety[i], t, 0.0, false, out.a(ii),
+                                             out.force_limited ? control::limit_force : 0u,
+                                             estimates[i]);
+      current[i] = act.current_A;
+      r.current[i] = act.current_A;
+      r.accel[i] = act.accel_m_s2;
+      r.mode[i] = static_cast<std::uint8_t>(act.mode);
+      r.limits[i] = act.limits;
+      r.eps[i] = out.eps(ii);
+    }
+    r.tick = k;
+    r.t_s = t;
+    r.eps_x = out.eps_x;
+    r.eps_f = out.eps_f;
+    for (std::size_t i = 0; i < n; ++i) record_truth(plant, i, i, t, r);
+    sink(r);
+    plant.advance(t, current.data());
+    result.ticks = k + 1;
+    if (options.progress && (k + 1) % progress_every == 0) options.progress(k + 1, total);
+  }
+  if (options.progress) options.progress(result.ticks, total);
+  return result;
+}
+
+}  // namespace teleop::process

@@ -1,0 +1,97 @@
+#include "teleop/scenario/builders.hpp"
+
+#include <cmath>
+
+namespace teleop::scenario {
+
+control::NodeConfig node_config(const Scenario& s, std::size_t i) {
+  const ManipulatorSpec& m = s.manipulators.at(i);
+  control::NodeConfig c;
+  c.nominal = m.nominal;
+  c.cutoffs = m.observer;
+  c.period_s = s.period_s;
+  c.current_limit_A = m.current_limit_A;
+  c.initial_position_m = m.initial_position_m;
+  return c;
+}
+
+control::NodeSafetyConfig node_safety_config(const Scenario& s, std::size_t i) {
+  const SafetySpec& f = s.safety;
+  control::NodeSafetyConfig c;
+  c.watchdog = f.watchdog;
+  c.hold_after_s = f.hold_after_s;
+  c.safe_after_s = f.safe_after_s;
+  c.master = s.manipulators.at(i).role == Role::master;
+  c.hold_kp_per_s2 = f.hold_stiffness_per_s2;
+  c.hold_kd_per_s = f.hold_damping_per_s;
+  c.ramp_s = f.ramp_s;
+  c.limits = f.limits;
+  c.workspace_min_m = s.manipulators.at(i).workspace_min_m.value_or(f.workspace_min_m);
+  c.workspace_max_m = s.manipulators.at(i).workspace_max_m.value_or(f.workspace_max_m);
+  c.velocity_max_m_per_s = f.velocity_max_m_per_s;
+  c.wall_kp_per_s2 = f.wall_stiffness_per_s2;
+  c.wall_kd_per_s = f.wall_damping_per_s;
+  c.nominal_mass_kg = s.manipulators.at(i).nominal.mass_kg;
+  return c;
+}
+
+double max_command_accel(const Scenario& s, std::size_t i) {
+  const control::FunctionSpace fs = control::build_function_space(s.functions, s.manipulators.size());
+  double sum = 0.0;
+  for (std::size_t j = 0; j < s.functions.size(); ++j) {
+    sum += std::abs(fs.T_inv(static_cast<int>(i), static_cast<int>(j))) * s.functions[j].controller.limit;
+  }
+  return sum;
+}
+
+control::FunctionCoordinator make_coordinator(const Scenario& s) {
+  const auto pair = bilateral_pair(s);
+  const int master = pair ? static_cast<int>(pair->master) : -1;
+  const int slave = pair ? static_cast<int>(pair->slave) : -1;
+  control::FunctionCoordinator c(s.functions, s.manipulators.size(), s.period_s, master, slave);
+  if (s.safety.limits) c.set_force_limit(s.safety.force_limit_N);
+  return c;
+}
+
+NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& safety, double t_s,
+                           double command_age_s, bool hold_requested, double a_cmd,
+                           std::uint32_t command_limits,
+                           const control::NodeEstimate& estimate) noexcept {
+  const control::SafetyDecision d =
+      safety.step(t_s, command_age_s, hold_requested, a_cmd, estimate);
+  NodeActuation out;
+  out.mode = d.mode;
+  out.accel_m_s2 = d.zero_current ? 0.0 : d.accel_m_s2;
+  out.current_A = d.zero_current ? node.actuate_zero() : node.actuate(d.accel_m_s2);
+  out.limits = d.limits | command_limits;
+  if (std::abs(out.current_A) >= node.config().current_limit_A) out.limits |= control::limit_current;
+  return out;
+}
+
+std::vector<std::size_t> all_manipulators(const Scenario& s) {
+  std::vector<std::size_t> all(s.manipulators.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  return all;
+}
+
+control::PlantConfig plant_config(const Scenario& s, const std::vector<std::size_t>& subset) {
+  control::PlantConfig c;
+  c.period_s = s.period_s;
+  c.substeps = s.plant_substeps;
+  for (std::size_t local = 0; local < subset.size(); ++local) {
+    const ManipulatorSpec& m = s.manipulators.at(subset[local]);
+    c.manipulators.push_back({m.plant, m.initial_position_m, m.encoder_resolution_m});
+    if (s.op && s.op->manipulator == subset[local]) {
+      c.operator_on = local;
+      c.op = {s.op->stiffness_N_per_m, s.op->damping_Ns_per_m, s.op->intent};
+    }
+    if (s.environment && s.environment->manipulator == subset[local]) {
+      c.environment_on = local;
+      c.environment = {s.environment->stiffness_N_per_m, s.environment->damping_Ns_per_m,
+                       s.environment->obstacle};
+    }
+  }
+  return c;
+}
+
+}  // namespace teleop::scenario
