@@ -14,6 +14,11 @@ target_link_libraries(teleop_loops PUBLIC teleop_scenario teleop_recording PRIVA
 
 add_library(teleop_process STATIC
   src/common.cpp
+  src/wire.cpp
+  src/service.cpp
+  src/node_loop.cpp
+  src/coordinator_loop.cpp
+  src/plant_loop.cpp
   src/topics.cpp
   src/peers.cpp
   src/node_process.cpp

@@ -256,15 +256,6 @@ void sleep_until_ns(std::int64_t deadline_ns) noexcept {
   }
 }
 
-nlohmann::json RejectCounts::to_json() const {
-  return {{"non_finite", non_finite},
-          {"unknown_manipulator", unknown_manipulator},
-          {"stale_or_duplicate", stale_or_duplicate},
-          {"foreign_writer", foreign_writer},
-          {"implausible", implausible},
-          {"total", total()}};
-}
-
 long peak_rss_kib() noexcept {
   std::ifstream in("/proc/self/status");
   std::string line;

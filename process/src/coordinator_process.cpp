@@ -1,304 +1,190 @@
-#include <array>
-#include <cmath>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
-#include "teleop/control/coordinator.hpp"
-#include "teleop/control/node_safety.hpp"
+#include "teleop/launch/cli.hpp"
+#include "teleop/process/coordinator_loop.hpp"
 #include "teleop/process/histogram.hpp"
 #include "teleop/process/loop_sync.hpp"
-#include "teleop/process/per_node_server.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
-#include "teleop/record/recording_queue.hpp"
+#include "teleop/process/service.hpp"
 #include "teleop/process/topics.hpp"
-#include "teleop/launch/cli.hpp"
-#include "teleop/scenario/builders.hpp"
+#include "teleop/record/recording_queue.hpp"
 
 namespace teleop::process {
 
-int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
-  const scenario::Scenario& s = ctx.scenario;
-  const std::size_t n = s.manipulators.size();
-  const bool lockstep = ctx.options.mode == Mode::lockstep;
-  control::FunctionCoordinator coordinator = scenario::make_coordinator(s);
-  control::CoordinatorOutput out = coordinator.make_output();
+namespace {
 
-  Topics topics(ctx);
-  transport::Reader<msg::ManipulatorState> state_in(ctx.subscriber, topics.state);
-  transport::Qos accel_qos = topics.accel.qos();
-  if (ctx.options.mode == Mode::realtime) {
-    accel_qos.exclusive_ownership(standby ? kStandbyStrength : kPrimaryStrength);
+// The coordinator's DDS side: the states in, one command writer per node
+// (each node's commands in its manipulator's partition: to that node only),
+// and the recorded status.
+struct CoordinatorIo {
+  CoordinatorIo(Context& ctx, bool standby) : topics(ctx), state_in(ctx.subscriber, topics.state),
+                                               status_out(ctx.publisher, topics.function_status) {
+    const std::size_t n = ctx.scenario.manipulators.size();
+    transport::Qos accel_qos = topics.accel.qos();
+    if (ctx.options.mode == Mode::realtime) {
+      accel_qos.exclusive_ownership(standby ? kStandbyStrength : kPrimaryStrength);
+    }
+    accel_pub.reserve(n);
+    accel_out.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      accel_pub.push_back(ctx.publisher_for({i}));
+      accel_out.emplace_back(accel_pub.back(), topics.accel, accel_qos);
+    }
   }
-  // Each node's commands in its manipulator's partition: to that node only.
-  std::vector<transport::Publisher> accel_pub;
-  std::vector<transport::Writer<msg::AccelerationCommand>> accel_out;
-  accel_pub.reserve(n);
-  accel_out.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    accel_pub.push_back(ctx.publisher_for({i}));
-    accel_out.emplace_back(accel_pub.back(), topics.accel, accel_qos);
-  }
-  const auto commands_matched = [&] {
+  std::uint32_t commands_matched() const {
     std::uint32_t matched = 0;
     for (const auto& w : accel_out) matched += w.matched().current_count >= 1 ? 1 : 0;
     return matched;
-  };
-  transport::Writer<msg::FunctionStatus> status_out(ctx.publisher, topics.function_status);
-  Peers peers(ctx, Role::coordinator, instance);
+  }
 
+  Topics topics;
+  transport::Reader<msg::ManipulatorState> state_in;
+  std::vector<transport::Publisher> accel_pub;
+  std::vector<transport::Writer<msg::AccelerationCommand>> accel_out;
+  transport::Writer<msg::FunctionStatus> status_out;
+};
+
+StartupResult wait_for_nodes(Context& ctx, Peers& peers, const CoordinatorIo& io) {
+  const std::size_t n = ctx.scenario.manipulators.size();
   const auto needed = static_cast<std::uint32_t>(n);
-  const StartupResult waited = wait_for(
+  const bool recorder = ctx.options.expect_recorder;
+  return wait_for(
       ctx, peers, ctx.options.startup_timeout_s,
       [&] {
-        return state_in.matched().current_count >= needed && commands_matched() >= needed &&
-               (!ctx.options.expect_recorder || status_out.matched().current_count >= 1);
+        return io.state_in.matched().current_count >= needed && io.commands_matched() >= needed &&
+               (!recorder || io.status_out.matched().current_count >= 1);
       },
       [&] {
         return fmt::format("{} nodes to match (state writers {}, command readers {}){}", n,
-                           state_in.matched().current_count, commands_matched(),
-                           ctx.options.expect_recorder && status_out.matched().current_count == 0
+                           io.state_in.matched().current_count, io.commands_matched(),
+                           recorder && io.status_out.matched().current_count == 0
                                ? " and the recorder"
                                : "");
       });
+}
+
+// The per-sample work (on the DDS receive thread, under LoopSync's lock).
+class CoordinatorService {
+ public:
+  CoordinatorService(Context& ctx, CoordinatorIo& io, CoordinatorLoop& loop, LoopSync& sync,
+                     RunWatch& watch, record::RecordingQueue<msg::FunctionStatus>& statuses)
+      : ctx_(ctx), io_(io), loop_(loop), sync_(sync), watch_(watch), statuses_(statuses) {}
+
+  void operator()() {
+    msg::ManipulatorState st{};
+    transport::SampleInfo info;
+    while (io_.state_in.take(st, info) > 0) {
+      if (info.valid_data) (void)loop_.on_state(st, monotonic_ns());
+    }
+    const CoordinatorLoop::Out& out = loop_.serve(monotonic_ns());
+    const bool lockstep = ctx_.options.mode == Mode::lockstep;
+    for (std::size_t c = 0; c < out.command_count; ++c) {
+      const msg::AccelerationCommand& cmd = out.commands[c];
+      auto& w = io_.accel_out[cmd.manipulator];
+      const transport::Status rc = lockstep ? w.write(cmd, ctx_.tick_stamp_ns(cmd.tick)) : w.write(cmd);
+      if (!rc) {
+        loop_.events().push({.kind = EventKind::write_failed, .tick = cmd.tick,
+                             .who = static_cast<std::uint32_t>(StreamId::command), .code = rc.code()});
+      }
+    }
+    for (std::size_t i = 0; i < out.status_count; ++i) {
+      // Lockstep records every tick; realtime never waits for the recorder.
+      if (lockstep) {
+        statuses_.push(out.statuses[i]);
+      } else {
+        (void)statuses_.try_push(out.statuses[i]);
+      }
+    }
+    if (out.command_count > 0) watch_.progress();
+    if (loop_.finished()) sync_.wake();
+  }
+
+ private:
+  Context& ctx_;
+  CoordinatorIo& io_;
+  CoordinatorLoop& loop_;
+  LoopSync& sync_;
+  RunWatch& watch_;
+  record::RecordingQueue<msg::FunctionStatus>& statuses_;
+};
+
+// Realtime: what each node's commands saw of the other nodes (the age of
+// the oldest other state, by arrival time), for the report and the log.
+void report_ages(const Context& ctx, const PerNodeServer& server, std::uint64_t serves,
+                 std::uint64_t rejected, nlohmann::json& report) {
+  const scenario::Scenario& s = ctx.scenario;
+  const std::size_t n = s.manipulators.size();
+  nlohmann::json ages = nlohmann::json::object();
+  std::string line;
+  for (std::size_t i = 0; i < n && n > 1; ++i) {
+    const Histogram& h = server.other_age_us(i);
+    ages[s.manipulators[i].id] = {{"samples", h.count()},
+                                  {"p50_us", h.percentile(0.50)},
+                                  {"p99_us", h.percentile(0.99)},
+                                  {"max_us", static_cast<double>(h.max())}};
+    line += fmt::format("; {}: others' state age p50 {:.0f} us, p99 {:.0f} us, max {} us",
+                        s.manipulators[i].id, h.percentile(0.50), h.percentile(0.99), h.max());
+  }
+  report["serves"] = serves;
+  report["stale_state_ticks"] = server.stale_serves();
+  report["hold_episodes"] = server.hold_episodes();
+  report["other_state_age_us"] = ages;
+  ctx.log->info("{} commands computed, {} with another node's state older than a period, {} samples "
+                "rejected{}",
+                serves, server.stale_serves(), rejected, line);
+}
+
+}  // namespace
+
+int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
+  const scenario::Scenario& s = ctx.scenario;
+  const bool lockstep = ctx.options.mode == Mode::lockstep;
+  CoordinatorLoop loop(s, ctx.ticks, lockstep, instance);
+  CoordinatorIo io(ctx, standby);
+  Peers peers(ctx, Role::coordinator, instance);
+  const StartupResult waited = wait_for_nodes(ctx, peers, io);
   if (!waited.ready()) return waited.exit_code;
   peers.announce(PeerState::ready);
   ctx.log->info("function coordinator{} ready: {} functions over {} manipulators",
-                standby ? " (hot standby)" : "", n, n);
+                standby ? " (hot standby)" : "", s.functions.size(), s.manipulators.size());
 
   // The recording stream is written from its own thread (see RecordingQueue),
   // in batches: one message per kRecordingBatch ticks.
   record::RecordingQueue<msg::FunctionStatus> status_queue(
-      8192, [&](const msg::FunctionStatus& f) { (void)status_out.write_deferred(f, ctx.tick_stamp_ns(f.tick)); },
-      [&] { status_out.flush(); }, kRecordingBatch);
-
-  // Lockstep: the gathered tick, exactly as teleop_sim computes it (every
-  // node's state of tick k, then one step for all).
-  struct Latest {
-    bool valid = false;
-    std::uint64_t tick = 0;
-    double x = 0, v = 0, f = 0;
-    std::int64_t sensor_ns = 0;
-  };
-  std::array<Latest, control::kMaxManipulators> latest{};
-  // Realtime: every node served at its own rhythm (see PerNodeServer).
-  std::optional<PerNodeServer> server;
-  if (!lockstep) {
-    server.emplace(coordinator, PerNodeServer::Config{n, s.period_s, s.safety.watchdog,
-                                                      s.safety.hold_after_s,
-                                                      s.safety.reengage_rate_m_per_s});
-  }
-  RejectCounts rejected;
-  std::uint64_t next_tick = 0;     // lockstep: lowest tick not yet computed; realtime: served ticks
-  std::uint64_t serves = 0;        // realtime: commands computed
-  std::optional<std::uint64_t> last_status_tick;  // realtime: newest tick recorded
-  const int ni = static_cast<int>(n);
-  control::Vec x(ni), v(ni), f(ni);
+      8192, [&](const msg::FunctionStatus& f) { (void)io.status_out.write_deferred(f, ctx.tick_stamp_ns(f.tick)); },
+      [&] { io.status_out.flush(); }, kRecordingBatch);
   RunWatch watch(ctx, peers);
-  bool started = false;  // a node state has been accepted
-  int exit_code = launch::kExitOk;
-  bool realtime_done = false;
-
-  const auto status_of = [&](std::uint64_t tick, const control::CoordinatorOutput& o) {
-    msg::FunctionStatus fs{};
-    fs.coordinator_id = instance;
-    fs.tick = tick;
-    fs.n = static_cast<std::uint8_t>(n);
-    for (std::size_t j = 0; j < n; ++j) {
-      const int jj = static_cast<int>(j);
-      fs.eps[j] = o.eps(jj);
-      fs.eps_rate[j] = o.eps_rate(jj);
-      fs.v[j] = o.v(jj);
-    }
-    fs.eps_x = o.eps_x;
-    fs.eps_f = o.eps_f;
-    return fs;
-  };
-  const auto write_command = [&](std::size_t i, std::uint64_t tick, double accel, bool hold,
-                                 bool force_limited, std::int64_t sensor_ns) {
-    msg::AccelerationCommand cmd{};
-    cmd.manipulator = static_cast<std::uint8_t>(i);
-    cmd.tick = tick;
-    cmd.accel_m_s2 = accel;
-    cmd.mode = hold ? 1 : 0;
-    cmd.limit_flags = force_limited ? control::limit_force : 0u;
-    cmd.coordinator_id = instance;
-    cmd.sensor_publish_ns = sensor_ns;
-    const transport::Status st = lockstep ? accel_out[i].write(cmd, ctx.tick_stamp_ns(tick))
-                                          : accel_out[i].write(cmd);
-    if (!st) ctx.log->warn("command write for tick {} failed: {}", tick, st.text());
-  };
-
-  bool computed_any = false;
-  const auto compute_lockstep = [&](std::uint64_t tick) {
-    if (!computed_any && tick > 0) {
-      coordinator.begin_reengage(s.safety.reengage_rate_m_per_s);
-      ctx.log->warn("joining a running system at tick {}: re-engaging", tick);
-    }
-    computed_any = true;
-    for (std::size_t i = 0; i < n; ++i) {
-      const int ii = static_cast<int>(i);
-      x(ii) = latest[i].x;
-      v(ii) = latest[i].v;
-      f(ii) = latest[i].f;
-    }
-    coordinator.step(static_cast<double>(tick) * s.period_s, x, v, f, out);
-    for (std::size_t i = 0; i < n; ++i) {
-      write_command(i, tick, out.a(static_cast<int>(i)), false, out.force_limited, latest[i].sensor_ns);
-    }
-    status_queue.push(status_of(tick, out));
-    next_tick = tick + 1;
-    watch.progress();
-  };
-
-  // Realtime: answers every node whose new state is in, each at once.
-  bool logged_join = false;
-  const auto serve_pending = [&] {
-    if (!server->ready()) return;
-    bool wrote = false;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!server->pending(i)) continue;
-      const PerNodeServer::Served r = server->serve(i, monotonic_ns());
-      write_command(i, r.tick, r.accel_m_s2, r.hold, r.force_limited, r.sensor_publish_ns);
-      wrote = true;
-      ++serves;
-      // One recorded status per tick: the first serve of each new tick.
-      if (!last_status_tick || r.tick > *last_status_tick) {
-        (void)status_queue.try_push(status_of(r.tick, server->output(i)));
-        last_status_tick = r.tick;
-      }
-      if (r.joined && !logged_join) {
-        logged_join = true;
-        ctx.log->warn("joining a running system at tick {}: re-engaging", r.tick);
-      }
-      if (r.event == PerNodeServer::Event::hold_began) {
-        ctx.log->warn("tick {}: state of {} is {:.1f} ms old: system HOLD", r.tick,
-                      s.manipulators[r.stale_node].id, static_cast<double>(r.stale_age_ns) * 1e-6);
-      } else if (r.event == PerNodeServer::Event::reengaged) {
-        ctx.log->warn("tick {}: every node fresh again: re-engaging", r.tick);
-      }
-    }
-    if (wrote) watch.progress();
-    bool all_last = true;
-    std::uint64_t oldest = UINT64_MAX;
-    for (std::size_t i = 0; i < n; ++i) {
-      all_last = all_last && server->tick(i) + 1 >= ctx.ticks;
-      oldest = std::min(oldest, server->tick(i) + 1);
-    }
-    next_tick = oldest;
-    if (all_last) realtime_done = true;
-  };
-
-  // Per-sample work, on the DDS receive thread (see LoopSync); the main
-  // thread below does the timed work.
   LoopSync sync;
-  const auto run_finished = [&] { return lockstep ? next_tick >= ctx.ticks : realtime_done; };
-  const auto service = [&] {
-    msg::ManipulatorState st{};
-    transport::SampleInfo info;
-    while (state_in.take(st, info) > 0) {
-      if (!info.valid_data) continue;
-      if (st.manipulator >= n) {
-        ++rejected.unknown_manipulator;
-        continue;
-      }
-      if (!std::isfinite(st.position_m) || !std::isfinite(st.velocity_m_s) ||
-          !std::isfinite(st.fhat_ext_N)) {
-        ++rejected.non_finite;
-        continue;
-      }
-      if (st.tick >= ctx.ticks) {
-        ++rejected.stale_or_duplicate;
-        continue;
-      }
-      if (!lockstep) {
-        if (!server->accept(st.manipulator, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N,
-                            st.sensor_publish_ns, monotonic_ns())) {
-          ++rejected.stale_or_duplicate;
-          continue;
-        }
-        started = true;
-        continue;
-      }
-      Latest& l = latest[st.manipulator];
-      if (st.tick < next_tick || (l.valid && st.tick <= l.tick)) {
-        ++rejected.stale_or_duplicate;
-        continue;
-      }
-      l = {true, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N, st.sensor_publish_ns};
-      started = true;
-    }
-
-    if (lockstep) {
-      // Exactly the next tick, from every node.
-      bool all = true;
-      for (std::size_t i = 0; i < n; ++i) all = all && latest[i].valid && latest[i].tick == next_tick;
-      if (all) compute_lockstep(next_tick);
-    } else {
-      serve_pending();
-    }
-    if (run_finished()) sync.wake();
-  };
+  EventLogger events(ctx, loop.events());
+  CoordinatorService service(ctx, io, loop, sync, watch, status_queue);
   std::optional<transport::DataListener> on_state;
-  on_state.emplace(state_in.node(), sync.locked(service));
+  on_state.emplace(io.state_in.node(), sync.locked(service));
 
   LoopSync::Lock lk = sync.lock();
   service();  // what arrived before the listener was installed
-  while (!run_finished()) {
-    if (transport::ShutdownSignal::requested()) {
-      exit_code = launch::kExitInterrupted;
-      break;
-    }
-    const RunWatch::Verdict verdict = watch.check(next_tick, rejected.total(), started);
-    if (verdict == RunWatch::Verdict::plants_finished) break;
-    if (verdict == RunWatch::Verdict::stalled) {
-      ctx.log->error("no progress for {} s waiting for the node states of tick {}: giving up",
-                     watch.stall_limit_s(started), next_tick);
-      exit_code = launch::kExitFailure;
-      break;
-    }
-    sync.sleep_towards(lk, 0, 0);
-  }
+  const MainLoopHooks hooks{.finished = [&] { return loop.finished(); },
+                            .tick = [&] { return loop.next_tick(); },
+                            .started = [&] { return loop.started(); },
+                            .waiting_for = [] { return std::string("the node states"); },
+                            .timed = nullptr,
+                            .period_ns = 0};
+  const int exit_code = run_main_loop(ctx, watch, sync, lk, events, loop.rejected(), hooks);
   sync.stop(lk);
   on_state.reset();
   status_queue.close();
-  if (lockstep) (void)status_out.wait_for_acks(std::chrono::seconds(5));
-
-  peers.announce(exit_code == launch::kExitOk ? PeerState::done : PeerState::failed, next_tick,
-                 rejected.total());
   if (lockstep) {
-    for (const auto& w : accel_out) (void)w.wait_for_acks(std::chrono::seconds(2));
+    (void)io.status_out.wait_for_acks(std::chrono::seconds(5));
+    for (const auto& w : io.accel_out) (void)w.wait_for_acks(std::chrono::seconds(2));
+    ctx.log->info("{} ticks computed, {} samples rejected", loop.next_tick(), loop.rejected().total());
   }
-  nlohmann::json report{{"ticks", next_tick},
-                        {"rejected", rejected.to_json()},
-                        {"rejected_samples", rejected.total()},
-                        {"exit_code", exit_code}};
-  if (lockstep) {
-    ctx.log->info("{} ticks computed, {} samples rejected", next_tick, rejected.total());
-  } else {
-    // What each node's commands saw of the other nodes: the age of the
-    // oldest other state, by arrival time.
-    nlohmann::json ages = nlohmann::json::object();
-    std::string line;
-    for (std::size_t i = 0; i < n && n > 1; ++i) {
-      const Histogram& h = server->other_age_us(i);
-      ages[s.manipulators[i].id] = {{"samples", h.count()},
-                                    {"p50_us", h.percentile(0.50)},
-                                    {"p99_us", h.percentile(0.99)},
-                                    {"max_us", static_cast<double>(h.max())}};
-      line += fmt::format("; {}: others' state age p50 {:.0f} us, p99 {:.0f} us, max {} us",
-                          s.manipulators[i].id, h.percentile(0.50), h.percentile(0.99), h.max());
-    }
-    report["serves"] = serves;
-    report["stale_state_ticks"] = server->stale_serves();
-    report["hold_episodes"] = server->hold_episodes();
-    report["other_state_age_us"] = ages;
-    ctx.log->info("{} commands computed, {} with another node's state older than a period, {} samples "
-                  "rejected{}",
-                  serves, server->stale_serves(), rejected.total(), line);
-  }
-  write_report(ctx, "function_coordinator", report);
+  nlohmann::json report = nlohmann::json::object();
+  if (!lockstep) report_ages(ctx, loop.server(), loop.serves(), loop.rejected().total(), report);
+  end_run(ctx, peers, "function_coordinator", exit_code, loop.next_tick(), loop.rejected(), report);
   return exit_code;
 }
 

@@ -8,6 +8,8 @@
 #include "teleop/control/node_safety.hpp"
 #include "teleop/control/plant.hpp"
 #include "teleop/process/loop_sync.hpp"
+#include "teleop/process/plant_loop.hpp"
+#include "teleop/process/service.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/processes.hpp"
 #include "teleop/record/recording_queue.hpp"
@@ -40,13 +42,6 @@ std::vector<std::size_t> parse_manipulator_list(const scenario::Scenario& s,
 }
 
 namespace {
-
-double percentile(std::vector<float>& v, double p) {
-  if (v.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
 
 Role node_role(const scenario::Scenario& s, std::size_t i) {
   return s.manipulators[i].role == scenario::Role::master ? Role::master_node : Role::slave_node;
@@ -106,78 +101,256 @@ std::int64_t first_release_ns(const Context& ctx, const PlantClock& clock) {
   return t0;
 }
 
-}  // namespace
-
-int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantClock& clock) {
-  const scenario::Scenario& s = ctx.scenario;
-  const std::size_t n = s.manipulators.size();
-  const std::size_t nl = local.size();
-  const bool lockstep = ctx.options.mode == Mode::lockstep;
-  control::PlantSimulator plant(scenario::plant_config(s, local));
-  // Scenario index → local index (or −1 when another plant_sim simulates it).
-  std::array<int, control::kMaxManipulators> local_of{};
-  local_of.fill(-1);
-  for (std::size_t l = 0; l < nl; ++l) local_of[local[l]] = static_cast<int>(l);
-
-  Topics topics(ctx);
-  // Each manipulator's sensor samples in its own partition (to its node
-  // only); the actuations of the local manipulators from theirs.
+// plant_sim's DDS side: each manipulator's sensor samples in its own
+// partition (to its node only); the actuations of the local manipulators
+// from theirs; the recorded truth.
+struct PlantIo {
+  PlantIo(Context& ctx, const std::vector<std::size_t>& local)
+      : topics(ctx),
+        actuation_sub(ctx.subscriber_for(local)),
+        actuation_in(actuation_sub, topics.actuation),
+        truth_out(ctx.publisher, topics.plant_truth) {
+    sensor_pub.reserve(local.size());
+    sensor_out.reserve(local.size());
+    for (std::size_t g : local) {
+      sensor_pub.push_back(ctx.publisher_for({g}));
+      sensor_out.emplace_back(sensor_pub.back(), topics.sensor);
+    }
+  }
+  Topics topics;
   std::vector<transport::Publisher> sensor_pub;
   std::vector<transport::Writer<msg::SensorSample>> sensor_out;
-  sensor_pub.reserve(nl);
-  sensor_out.reserve(nl);
-  for (std::size_t g : local) {
-    sensor_pub.push_back(ctx.publisher_for({g}));
-    sensor_out.emplace_back(sensor_pub.back(), topics.sensor);
-  }
-  const transport::Subscriber actuation_sub = ctx.subscriber_for(local);
-  transport::Reader<msg::ActuationCommand> actuation_in(actuation_sub, topics.actuation);
-  transport::Writer<msg::PlantTruth> truth_out(ctx.publisher, topics.plant_truth);
-  Peers peers(ctx, Role::plant_sim, static_cast<std::uint32_t>(local.front()));
-  std::uint32_t local_mask = 0;
-  for (std::size_t g : local) local_mask |= 1u << g;
-  peers.set_manipulators(local_mask);
+  transport::Subscriber actuation_sub;
+  transport::Reader<msg::ActuationCommand> actuation_in;
+  transport::Writer<msg::PlantTruth> truth_out;
+};
 
-  const auto needed = static_cast<std::uint32_t>(nl);
+// Waits until this site's nodes, the coordinator (and the recorder) are ready.
+StartupResult wait_for_site(Context& ctx, Peers& peers, const PlantIo& io,
+                            const std::vector<std::size_t>& local) {
+  const scenario::Scenario& s = ctx.scenario;
+  const bool recorder = ctx.options.expect_recorder;
   const auto nodes_ready = [&] {
-    for (std::size_t g : local) {
-      bool found = false;
-      for (const auto& [key, p] : peers.all()) {
-        if (p.role == node_role(s, g) && p.instance == g && p.alive &&
-            (p.state == PeerState::ready || p.state == PeerState::running)) {
-          found = true;
-        }
-      }
-      if (!found) return false;
-    }
-    return true;
+    return std::all_of(local.begin(), local.end(), [&](std::size_t g) {
+      return std::any_of(peers.all().begin(), peers.all().end(), [&](const auto& entry) {
+        const PeerInfo& p = entry.second;
+        return p.role == node_role(s, g) && p.instance == g && p.alive &&
+               (p.state == PeerState::ready || p.state == PeerState::running);
+      });
+    });
   };
-  const StartupResult waited = wait_for(
+  const auto needed = static_cast<std::uint32_t>(local.size());
+  return wait_for(
       ctx, peers, ctx.options.startup_timeout_s,
       [&] {
         return nodes_ready() && peers.count(Role::coordinator, PeerState::ready) >= 1 &&
-               (!ctx.options.expect_recorder || peers.count(Role::recorder, PeerState::ready) >= 1) &&
-               std::all_of(sensor_out.begin(), sensor_out.end(),
+               (!recorder || peers.count(Role::recorder, PeerState::ready) >= 1) &&
+               std::all_of(io.sensor_out.begin(), io.sensor_out.end(),
                            [](const auto& w) { return w.matched().current_count >= 1; }) &&
-               actuation_in.matched().current_count >= needed &&
-               (!ctx.options.expect_recorder || truth_out.matched().current_count >= 1);
+               io.actuation_in.matched().current_count >= needed &&
+               (!recorder || io.truth_out.matched().current_count >= 1);
       },
       [&] {
         std::string missing;
         if (!nodes_ready()) missing += "the node(s) of";
         for (std::size_t g : local) missing += " " + s.manipulators[g].id;
         if (peers.count(Role::coordinator, PeerState::ready) == 0) missing += "; the function coordinator";
-        if (ctx.options.expect_recorder && peers.count(Role::recorder, PeerState::ready) == 0) {
-          missing += "; the recorder";
-        }
+        if (recorder && peers.count(Role::recorder, PeerState::ready) == 0) missing += "; the recorder";
         return missing;
       });
-  if (!waited.ready()) return waited.exit_code;
-  if (!lockstep && nl < n) {
+}
+
+// The per-sample work (on the DDS receive thread, under LoopSync's lock) and
+// the writes of what the PlantLoop returns. Tick k's sensor samples go out;
+// its actuations are collected until every local node's has come (lockstep)
+// or the deadline passed (realtime); then finish() applies them.
+class PlantService {
+ public:
+  PlantService(Context& ctx, PlantIo& io, PlantLoop& loop, LoopSync& sync, RunWatch& watch,
+               record::RecordingQueue<msg::PlantTruth>& truths, ReleaseClock clock)
+      : ctx_(ctx), io_(io), loop_(loop), sync_(sync), watch_(watch), truths_(truths),
+        clock_(clock), lockstep_(ctx.options.mode == Mode::lockstep) {}
+
+  void operator()() {
+    loop_.close_if_due(monotonic_ns());
+    msg::ActuationCommand a{};
+    transport::SampleInfo info;
+    while (io_.actuation_in.take(a, info) > 0) {
+      if (info.valid_data) loop_.on_actuation(a, monotonic_ns());
+    }
+    if (!loop_.complete()) return;
+    finish();
+    if (!lockstep_) return;
+    if (loop_.tick() + 1 < ctx_.ticks) {
+      begin_tick(loop_.tick() + 1);
+    } else {
+      loop_.end(ctx_.ticks);
+      done_ = true;
+      wall_end_ns_ = monotonic_ns();
+      sync_.wake();
+    }
+  }
+
+  void begin_tick(std::uint64_t tick) {
+    // Its actuations are due a twentieth of a period before the next release.
+    loop_.begin_tick(tick, clock_.release_of(tick + 1) - ctx_.period_ns / 20);
+    watch_.progress();
+    for (std::size_t l = 0; l < loop_.local_count(); ++l) {
+      const msg::SensorSample out = loop_.sensor_sample(l, monotonic_ns());
+      const auto& w = io_.sensor_out[l];
+      const transport::Status st = lockstep_ ? w.write(out, ctx_.tick_stamp_ns(tick)) : w.write(out);
+      if (!st) {
+        loop_.events().push({.kind = EventKind::write_failed, .tick = tick,
+                             .who = static_cast<std::uint32_t>(StreamId::sensor), .code = st.code()});
+      }
+    }
+  }
+
+  void finish() {
+    loop_.finish();
+    for (std::size_t l = 0; l < loop_.local_count(); ++l) {
+      // Lockstep records every tick; realtime never waits for the recorder.
+      if (lockstep_) {
+        truths_.push(loop_.truths()[l]);
+      } else {
+        (void)truths_.try_push(loop_.truths()[l]);
+      }
+    }
+  }
+
+  bool done() const noexcept { return done_; }
+  std::int64_t wall_end_ns() const noexcept { return wall_end_ns_; }
+
+ private:
+  Context& ctx_;
+  PlantIo& io_;
+  PlantLoop& loop_;
+  LoopSync& sync_;
+  RunWatch& watch_;
+  record::RecordingQueue<msg::PlantTruth>& truths_;
+  ReleaseClock clock_;
+  bool lockstep_;
+  bool done_ = false;
+  std::int64_t wall_end_ns_ = 0;
+};
+
+// Lockstep: the plant owns simulated time; the run ends when every tick is
+// finished (or on a stall: no actuation within --stall-timeout).
+int run_lockstep(Context& ctx, PlantLoop& loop, PlantService& service,
+                 RunWatch& watch, LoopSync& sync, LoopSync::Lock& lk) {
+  EventLogger events(ctx, loop.events());
+  service.begin_tick(0);
+  service();  // what arrived before the listener was installed
+  const MainLoopHooks hooks{
+      .finished = [&] { return service.done(); },
+      .tick = [&] { return loop.tick(); },
+      .started = [] { return true; },
+      .waiting_for = [&] {
+        std::string who;
+        for (std::size_t g : loop.missing()) who += (who.empty() ? "" : ", ") + ctx.scenario.manipulators[g].id;
+        return "the actuation of " + who;
+      },
+      .timed = nullptr,
+      .period_ns = 0};
+  return run_main_loop(ctx, watch, sync, lk, events, loop.rejected(), hooks);
+}
+
+// Realtime: tick k is released at t0 + k·period on this plant's clock. Its
+// actuations are due by the deadline; a tick the listener has not finished
+// by the next release missed it.
+int run_realtime(Context& ctx, Peers& peers, PlantLoop& loop, PlantService& service,
+                 const ReleaseClock& clock, LoopSync::Lock& lk) {
+  EventLogger events(ctx, loop.events());
+  std::int64_t next_beat = 0;
+  int exit_code = launch::kExitOk;
+  for (std::uint64_t next = 0;; ++next) {
+    lk.unlock();
+    const std::int64_t release = clock.release_of(next);
+    sleep_until_ns(release);
+    lk.lock();
+    if (!loop.finished_tick()) {
+      loop.count_missed();
+      service.finish();
+    }
+    if (transport::ShutdownSignal::requested()) {
+      exit_code = launch::kExitInterrupted;
+      break;
+    }
+    if (next == ctx.ticks) {
+      loop.end(ctx.ticks);
+      break;
+    }
+    const std::int64_t woke = monotonic_ns();
+    loop.note_release(woke - release > ctx.period_ns / 2);
+    if (woke >= clock.release_of(next + 1) - ctx.period_ns / 20) {
+      // The plant's own machine stalled past this tick's deadline: the tick
+      // is integrated with the held current and not published. Publishing
+      // every passed tick at once would make each node act on each in turn
+      // before any command could come (and HOLD on the tick age); the
+      // nodes' observers take the gap in ticks.
+      loop.skip(next);
+      service.finish();
+    } else {
+      service.begin_tick(next);
+    }
+    if (woke >= next_beat) {
+      peers.announce(PeerState::running, loop.tick(), loop.rejected().total());
+      next_beat = woke + 100'000'000;
+    }
+    events.drain(woke);
+  }
+  events.flush();
+  return exit_code;
+}
+
+nlohmann::json realtime_report(const Context& ctx, const PlantLoop& loop, const ReleaseClock& clock,
+                               double skew_ppm, std::uint64_t recording_dropped) {
+  const PlantLoop::Stats& st = loop.stats();
+  const double ticks = std::max<double>(1.0, static_cast<double>(loop.tick()));
+  const Histogram& lat = loop.latency_ns();
+  nlohmann::json r{
+      {"deadline_miss_fraction", static_cast<double>(st.missed_ticks) / ticks},
+      // Where tick 0 fell in the period of CLOCK_MONOTONIC, and the clock's
+      // skew: two sites' phases can be compared from their reports.
+      {"clock_phase_us", static_cast<double>(clock.t0_ns % ctx.period_ns) * 1e-3},
+      {"clock_t0_ns", clock.t0_ns},  // tick k is released at t0 + round(k·period·(1 + skew))
+      {"clock_skew_ppm", skew_ppm},
+      {"deadline_missed_ticks", st.missed_ticks},
+      {"deadline_miss_on_time_fraction", static_cast<double>(st.missed_on_time) / ticks},
+      {"plant_overruns", st.overruns},
+      {"skipped_ticks", st.skipped_ticks},
+      {"drive_watchdog_ticks", st.drive_watchdog_ticks},
+      {"recording_dropped", recording_dropped},
+      {"first_missed_ticks", st.first_misses},
+      {"late_actuations", st.late_actuations},
+      {"latency_samples", lat.count()},
+      {"latency_p50_us", lat.percentile(0.50) * 1e-3},
+      {"latency_p99_us", lat.percentile(0.99) * 1e-3},
+      {"latency_max_us", static_cast<double>(lat.max()) * 1e-3}};
+  ctx.log->info("deadline misses {} of {} ticks; latency p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us",
+                st.missed_ticks, loop.tick(), r["latency_p50_us"].get<double>(),
+                r["latency_p99_us"].get<double>(), r["latency_max_us"].get<double>());
+  return r;
+}
+
+}  // namespace
+
+int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantClock& clock) {
+  const bool lockstep = ctx.options.mode == Mode::lockstep;
+  PlantLoop loop(ctx.scenario, local, ctx.ticks, lockstep);
+  PlantIo io(ctx, local);
+  Peers peers(ctx, Role::plant_sim, static_cast<std::uint32_t>(local.front()));
+  std::uint32_t local_mask = 0;
+  for (std::size_t g : local) local_mask |= 1u << g;
+  peers.set_manipulators(local_mask);
+  if (const StartupResult w = wait_for_site(ctx, peers, io, local); !w.ready()) return w.exit_code;
+  if (!lockstep && local.size() < ctx.scenario.manipulators.size()) {
     const StartupResult barrier = wait_at_start_barrier(ctx, peers, local_mask);
     if (!barrier.ready()) return barrier.exit_code;
   }
-  const std::int64_t t0 = first_release_ns(ctx, clock);
+  // Release of tick k on this plant's clock (skewed when asked: a test hook).
+  const ReleaseClock release{first_release_ns(ctx, clock),
+                             static_cast<double>(ctx.period_ns) * (1.0 + clock.skew_ppm * 1e-6)};
   peers.announce(PeerState::running);
   ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks, to_string(ctx.options.mode));
   if (clock.start_offset_s || clock.skew_ppm != 0.0) {
@@ -189,321 +362,34 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   // The recording stream is written from its own thread (see RecordingQueue),
   // in batches: one message per kRecordingBatch ticks.
   record::RecordingQueue<msg::PlantTruth> truth_queue(
-      8192, [&](const msg::PlantTruth& t) { (void)truth_out.write_deferred(t, ctx.tick_stamp_ns(t.tick)); },
-      [&] { truth_out.flush(); }, kRecordingBatch * nl);
-
-  struct Applied {
-    msg::ActuationCommand cmd{};
-    bool have = false;
-    bool this_tick = false;
-    std::int64_t received_ns = 0;
-  };
-  std::array<Applied, control::kMaxManipulators> applied{};
-  std::array<double, control::kMaxManipulators> currents{};
-  std::array<std::int64_t, control::kMaxManipulators> published_ns{};
-  std::vector<float> latencies_us;
-  latencies_us.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(ctx.ticks, 20'000'000)) * nl);
-  RejectCounts rejected;
-  std::uint64_t late_actuations = 0;
-  std::uint64_t missed_ticks = 0;     // realtime: some actuation did not arrive in its period
-  std::uint64_t overruns = 0;         // realtime: the plant itself woke more than half a period late
-  // Realtime: missed ticks that the plant itself released on time (within
-  // half a period): the misses of the control path, net of the plant's own
-  // machine's lateness.
-  std::uint64_t missed_on_time = 0;
-  bool released_late = false;         // the tick in flight was released more than half a period late
-  std::uint64_t skipped_ticks = 0;    // realtime: woke after the tick's deadline: not published
-  std::vector<std::uint64_t> first_misses;  // the first missed ticks, for diagnosis
-  // The drive's own watchdog: no actuation for longer than safe_after_s, or
-  // a node that announced SAFE, means zero current.
-  std::array<bool, control::kMaxManipulators> safe_latched{};
-  std::array<std::uint64_t, control::kMaxManipulators> last_on_time{};
-  const auto drive_timeout_ticks = static_cast<std::uint64_t>(
-      std::ceil(s.safety.safe_after_s / s.period_s - 1e-9));
-  std::uint64_t drive_watchdog_ticks = 0;
-  first_misses.reserve(64);
-  std::uint64_t k = 0;
-  int exit_code = launch::kExitOk;
-  const std::int64_t margin_ns = ctx.period_ns / 20;  // left for integrating and publishing
-  // Release of tick k on this plant's clock (skewed when asked: a test hook).
-  const double scaled_period_ns = static_cast<double>(ctx.period_ns) * (1.0 + clock.skew_ppm * 1e-6);
-  const auto release_of = [&](std::uint64_t tick) {
-    return t0 + static_cast<std::int64_t>(std::llround(static_cast<double>(tick) * scaled_period_ns));
-  };
-  const std::int64_t wall_start = monotonic_ns();
-  std::int64_t next_beat = 0;
-
-  // `open`: realtime, the tick's deadline has not passed yet (an actuation
-  // for it arriving later is late, not applied).
-  const auto take_actuations = [&](std::uint64_t tick, bool open) {
-    msg::ActuationCommand a{};
-    transport::SampleInfo info;
-    while (actuation_in.take(a, info) > 0) {
-      if (!info.valid_data) continue;
-      if (a.manipulator >= n) {
-        ++rejected.unknown_manipulator;
-        continue;
-      }
-      const int l = local_of[a.manipulator];
-      if (l < 0) continue;  // simulated by another plant_sim
-      if (!std::isfinite(a.current_A)) {
-        ++rejected.non_finite;
-        continue;
-      }
-      Applied& slot = applied[static_cast<std::size_t>(l)];
-      if (a.mode == static_cast<std::uint8_t>(control::NodeMode::safe) && a.current_A == 0.0) {
-        // A node going SAFE: zero current at once, whatever the tick.
-        if (!safe_latched[static_cast<std::size_t>(l)]) {
-          ctx.log->warn("tick {}: {} went SAFE: holding zero current", tick,
-                        s.manipulators[a.manipulator].id);
-        }
-        safe_latched[static_cast<std::size_t>(l)] = true;
-        continue;
-      }
-      if (a.tick != tick || slot.this_tick || !open) {
-        if (!lockstep && (a.tick < tick || (a.tick == tick && !open && !slot.this_tick))) {
-          ++late_actuations;
-        } else {
-          ++rejected.stale_or_duplicate;
-        }
-        continue;
-      }
-      slot.cmd = a;
-      slot.have = true;
-      slot.this_tick = true;
-      safe_latched[static_cast<std::size_t>(l)] = false;
-      last_on_time[static_cast<std::size_t>(l)] = tick;
-      slot.received_ns = monotonic_ns();
-    }
-  };
-  const auto all_arrived = [&] {
-    for (std::size_t l = 0; l < nl; ++l) {
-      if (!applied[l].this_tick) return false;
-    }
-    return true;
-  };
-
-  // Tick k's sensor samples go out; its actuations are collected (on the
-  // DDS receive thread, see LoopSync) until every local node's has come
-  // (lockstep) or the deadline passed (realtime); then finish(k) applies
-  // them and integrates to k + 1.
-  bool tick_open = false;      // collecting tick k's actuations
-  bool tick_finished = true;   // finish(k) done
-  bool run_done = false;       // lockstep: every tick finished
-  std::int64_t tick_began_ns = 0;
-  std::int64_t tick_deadline_ns = 0;  // realtime
-  std::int64_t wall_end = 0;
-  const auto begin_tick = [&](std::uint64_t tick) {
-    k = tick;
-    tick_open = true;
-    tick_finished = false;
-    tick_began_ns = monotonic_ns();
-    tick_deadline_ns = release_of(tick + 1) - margin_ns;
-    for (std::size_t l = 0; l < nl; ++l) {
-      applied[l].this_tick = false;
-      msg::SensorSample out{};
-      out.manipulator = static_cast<std::uint8_t>(local[l]);
-      out.tick = tick;
-      out.position_m = plant.measured_position(l);
-      out.applied_current_A = currents[l];
-      out.publish_ns = monotonic_ns();
-      published_ns[l] = out.publish_ns;
-      const transport::Status st = lockstep ? sensor_out[l].write(out, ctx.tick_stamp_ns(tick))
-                                            : sensor_out[l].write(out);
-      if (!st) ctx.log->warn("sensor write for tick {} failed: {}", tick, st.text());
-    }
-  };
-  const auto finish = [&] {
-    const double t = static_cast<double>(k) * s.period_s;
-    tick_open = false;
-    tick_finished = true;
-    for (std::size_t l = 0; l < nl; ++l) {
-      Applied& a = applied[l];
-      // Realtime: a missing actuation holds the previous current (ZOH),
-      // up to the drive watchdog.
-      currents[l] = a.have ? a.cmd.current_A : 0.0;
-      const bool starved = !lockstep && s.safety.watchdog && a.have &&
-                           k - last_on_time[l] > drive_timeout_ticks;
-      if (safe_latched[l] || starved) {
-        currents[l] = 0.0;
-        if (starved) ++drive_watchdog_ticks;
-      }
-      if (a.this_tick) {
-        latencies_us.push_back(static_cast<float>(static_cast<double>(a.received_ns - published_ns[l]) * 1e-3));
-      }
-      const control::PlantTruthSample truth = plant.truth(l, t);
-      msg::PlantTruth out{};
-      out.manipulator = static_cast<std::uint8_t>(local[l]);
-      out.tick = k;
-      out.position_m = truth.x_m;
-      out.velocity_m_s = truth.v_m_s;
-      out.current_A = currents[l];
-      out.external_force_N = truth.f_ext_N;
-      out.has_operator = truth.has_operator;
-      out.x_h_m = truth.op.x_h_m;
-      out.f_op_N = truth.op.f_op_N;
-      out.has_environment = truth.has_environment;
-      out.x_e_m = truth.env.x_e_m;
-      out.f_env_N = truth.env.f_env_N;
-      out.contact = truth.env.contact;
-      out.applied_tick = a.have ? a.cmd.tick : 0;
-      out.accel_m_s2 = a.have ? a.cmd.accel_m_s2 : 0.0;
-      out.fhat_ext_N = a.have ? a.cmd.fhat_ext_N : 0.0;
-      out.fhat_dis_N = a.have ? a.cmd.fhat_dis_N : 0.0;
-      out.node_mode = a.have ? a.cmd.mode : 0;
-      if (safe_latched[l] || starved) out.node_mode = static_cast<std::uint8_t>(control::NodeMode::safe);
-      out.limit_flags = a.have ? a.cmd.limit_flags : 0u;
-      out.command_tick = a.have ? a.cmd.command_tick : 0u;
-      out.actuation_on_time = a.this_tick;
-      out.latency_us = a.this_tick ? static_cast<double>(a.received_ns - published_ns[l]) * 1e-3 : -1.0;
-      if (lockstep) {
-        truth_queue.push(out);
-      } else {
-        (void)truth_queue.try_push(out);
-      }
-    }
-    plant.advance(t, currents.data());
-  };
-
+      8192, [&](const msg::PlantTruth& t) { (void)io.truth_out.write_deferred(t, ctx.tick_stamp_ns(t.tick)); },
+      [&] { io.truth_out.flush(); }, kRecordingBatch * local.size());
+  RunWatch watch(ctx, peers);
   LoopSync sync;
-  const auto service = [&] {
-    if (!lockstep && tick_open && monotonic_ns() >= tick_deadline_ns) tick_open = false;
-    take_actuations(k, tick_open);
-    if (!tick_open || !all_arrived()) return;
-    finish();
-    if (!lockstep) return;
-    if (k + 1 < ctx.ticks) {
-      begin_tick(k + 1);
-    } else {
-      k = ctx.ticks;
-      run_done = true;
-      wall_end = monotonic_ns();
-      sync.wake();
-    }
-  };
+  PlantService service(ctx, io, loop, sync, watch, truth_queue, release);
   std::optional<transport::DataListener> on_actuation;
-  on_actuation.emplace(actuation_in.node(), sync.locked(service));
-
+  on_actuation.emplace(io.actuation_in.node(), sync.locked(service));
+  const std::int64_t wall_start = monotonic_ns();
   LoopSync::Lock lk = sync.lock();
-  const auto beat = [&] {
-    const std::int64_t now = monotonic_ns();
-    if (now >= next_beat) {
-      peers.announce(PeerState::running, k, rejected.total());
-      next_beat = now + 100'000'000;
-    }
-  };
-  if (lockstep) {
-    begin_tick(0);
-    service();  // what arrived before the listener was installed
-    const auto stall_ns = static_cast<std::int64_t>(ctx.options.stall_timeout_s * 1e9);
-    while (!run_done) {
-      if (transport::ShutdownSignal::requested()) {
-        exit_code = launch::kExitInterrupted;
-        break;
-      }
-      if (monotonic_ns() - tick_began_ns > stall_ns) {
-        std::string who;
-        for (std::size_t l = 0; l < nl; ++l) {
-          if (!applied[l].this_tick) who += (who.empty() ? "" : ", ") + s.manipulators[local[l]].id;
-        }
-        ctx.log->error("no actuation for tick {} from {} within {} s: giving up", k, who,
-                       ctx.options.stall_timeout_s);
-        exit_code = launch::kExitFailure;
-        break;
-      }
-      beat();
-      sync.sleep_towards(lk, 0, 0);
-    }
-  } else {
-    // Tick k is released at t0 + k·period. Its actuations are due by the
-    // deadline (a twentieth of a period before the next release); a tick
-    // the listener has not finished by the next release missed it.
-    for (std::uint64_t next = 0;; ++next) {
-      lk.unlock();
-      const std::int64_t release = release_of(next);
-      sleep_until_ns(release);
-      lk.lock();
-      if (!tick_finished) {
-        ++missed_ticks;
-        if (!released_late) ++missed_on_time;
-        if (first_misses.size() < 64) first_misses.push_back(k);
-        finish();
-      }
-      if (transport::ShutdownSignal::requested()) {
-        exit_code = launch::kExitInterrupted;
-        break;
-      }
-      if (next == ctx.ticks) {
-        k = ctx.ticks;
-        break;
-      }
-      const std::int64_t woke = monotonic_ns();
-      released_late = woke - release > ctx.period_ns / 2;
-      if (released_late) ++overruns;
-      if (woke >= release_of(next + 1) - margin_ns) {
-        // The plant's own machine stalled past this tick's deadline: the
-        // tick is integrated with the held current and not published.
-        // Publishing every passed tick at once would make each node act on
-        // each in turn before any command could come (and HOLD on the tick
-        // age); the nodes' observers take the gap in ticks.
-        k = next;
-        for (std::size_t l = 0; l < nl; ++l) applied[l].this_tick = false;
-        ++missed_ticks;
-        ++skipped_ticks;
-        if (first_misses.size() < 64) first_misses.push_back(k);
-        finish();
-        beat();
-        continue;
-      }
-      begin_tick(next);
-      beat();
-    }
-  }
-  if (wall_end == 0) wall_end = monotonic_ns();
+  const int exit_code = lockstep ? run_lockstep(ctx, loop, service, watch, sync, lk)
+                                 : run_realtime(ctx, peers, loop, service, release, lk);
+  const std::int64_t wall_end = service.wall_end_ns() != 0 ? service.wall_end_ns() : monotonic_ns();
   sync.stop(lk);
   on_actuation.reset();
   const double wall_s = static_cast<double>(wall_end - wall_start) * 1e-9;
-
   truth_queue.close();
-  (void)truth_out.wait_for_acks(std::chrono::seconds(5));
-  peers.announce(exit_code == launch::kExitOk ? PeerState::done : PeerState::failed, k,
-                 rejected.total());
+  (void)io.truth_out.wait_for_acks(std::chrono::seconds(5));
 
-  nlohmann::json report{{"ticks", k},
-                        {"wall_time_s", wall_s},
-                        {"ticks_per_second", wall_s > 0 ? static_cast<double>(k) / wall_s : 0.0},
-                        {"rejected", rejected.to_json()},
-                        {"rejected_samples", rejected.total()},
-                        {"exit_code", exit_code}};
-  if (!lockstep) {
-    const double ticks = std::max<double>(1.0, static_cast<double>(k));
-    report["deadline_miss_fraction"] = static_cast<double>(missed_ticks) / ticks;
-    // Where tick 0 fell in the period of CLOCK_MONOTONIC, and the clock's
-    // skew: two sites' phases can be compared from their reports.
-    report["clock_phase_us"] = static_cast<double>(t0 % ctx.period_ns) * 1e-3;
-    report["clock_t0_ns"] = t0;  // tick k is released at t0 + round(k·period·(1 + skew))
-    report["clock_skew_ppm"] = clock.skew_ppm;
-    report["deadline_missed_ticks"] = missed_ticks;
-    report["deadline_miss_on_time_fraction"] = static_cast<double>(missed_on_time) / ticks;
-    report["plant_overruns"] = overruns;
-    report["skipped_ticks"] = skipped_ticks;
-    report["drive_watchdog_ticks"] = drive_watchdog_ticks;
-    report["recording_dropped"] = truth_queue.dropped();
-    report["first_missed_ticks"] = first_misses;
-    report["late_actuations"] = late_actuations;
-    report["latency_samples"] = latencies_us.size();
-    report["latency_p50_us"] = percentile(latencies_us, 0.50);
-    report["latency_p99_us"] = percentile(latencies_us, 0.99);
-    report["latency_max_us"] =
-        latencies_us.empty() ? 0.0 : *std::max_element(latencies_us.begin(), latencies_us.end());
-    ctx.log->info("deadline misses {} of {} ticks; latency p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us",
-                  missed_ticks, k, report["latency_p50_us"].get<double>(),
-                  report["latency_p99_us"].get<double>(), report["latency_max_us"].get<double>());
-  } else {
-    ctx.log->info("{} ticks in {:.3f} s ({:.0f} ticks/s)", k, wall_s,
-                  wall_s > 0 ? static_cast<double>(k) / wall_s : 0.0);
+  const auto ticks = loop.tick();
+  nlohmann::json report = lockstep ? nlohmann::json::object()
+                                   : realtime_report(ctx, loop, release, clock.skew_ppm, truth_queue.dropped());
+  report["wall_time_s"] = wall_s;
+  report["ticks_per_second"] = wall_s > 0 ? static_cast<double>(ticks) / wall_s : 0.0;
+  if (lockstep) {
+    ctx.log->info("{} ticks in {:.3f} s ({:.0f} ticks/s)", ticks, wall_s,
+                  wall_s > 0 ? static_cast<double>(ticks) / wall_s : 0.0);
   }
-  write_report(ctx, "plant_sim", report);
+  end_run(ctx, peers, "plant_sim", exit_code, ticks, loop.rejected(), report);
   return exit_code;
 }
 

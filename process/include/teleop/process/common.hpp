@@ -15,6 +15,7 @@
 #include <spdlog/logger.h>
 
 #include "teleop/scenario/scenario.hpp"
+#include "teleop/process/wire.hpp"
 #include "teleop/transport/transport.hpp"
 
 namespace teleop::process {
@@ -110,19 +111,6 @@ std::unique_ptr<Context> make_context(const CommonOptions& options, const std::s
 std::int64_t monotonic_ns() noexcept;
 // Sleeps until the CLOCK_MONOTONIC instant (absolute, no drift).
 void sleep_until_ns(std::int64_t deadline_ns) noexcept;
-
-// Why incoming samples were dropped instead of applied.
-struct RejectCounts {
-  std::uint64_t non_finite = 0;
-  std::uint64_t unknown_manipulator = 0;
-  std::uint64_t stale_or_duplicate = 0;
-  std::uint64_t foreign_writer = 0;
-  std::uint64_t implausible = 0;  // finite but beyond what a peer can legitimately send
-  std::uint64_t total() const noexcept {
-    return non_finite + unknown_manipulator + stale_or_duplicate + foreign_writer + implausible;
-  }
-  nlohmann::json to_json() const;
-};
 
 // Peak resident set size of this process (VmHWM), KiB; 0 if unknown.
 long peak_rss_kib() noexcept;

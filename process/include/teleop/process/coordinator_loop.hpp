@@ -1,0 +1,88 @@
+// The function coordinator's loop as a plain class: T, one controller per
+// function and the back-transform, driven by the node states it is given
+// and returning the commands and the recorded status to write. No DDS,
+// clock or logging inside (coordinator_process.cpp is the adapter).
+//
+// Lockstep: the gathered tick, exactly as teleop_sim computes it — every
+// node's state of tick k, then one step for all. Realtime: every node served
+// at its own rhythm (PerNodeServer), from its own state and the newest held
+// state of the others, with the state watchdog by arrival time.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+
+#include "teleop/control/coordinator.hpp"
+#include "teleop/process/events.hpp"
+#include "teleop/process/per_node_server.hpp"
+#include "teleop/process/wire.hpp"
+#include "teleop/scenario/scenario.hpp"
+
+namespace teleop::process {
+
+class CoordinatorLoop {
+ public:
+  CoordinatorLoop(const scenario::Scenario& s, std::uint64_t ticks, bool lockstep,
+                  std::uint32_t instance);
+
+  // What to write after serve(): one command per node answered, and the
+  // statuses to record (one per tick).
+  struct Out {
+    std::array<msg::AccelerationCommand, control::kMaxManipulators> commands{};
+    std::size_t command_count = 0;
+    std::array<msg::FunctionStatus, control::kMaxManipulators> statuses{};
+    std::size_t status_count = 0;
+  };
+
+  // Takes one node state; false when it is rejected (and counted).
+  bool on_state(const msg::ManipulatorState& state, std::int64_t now_ns);
+  // After the states at hand are taken: computes what is due.
+  const Out& serve(std::int64_t now_ns);
+
+  bool finished() const noexcept { return finished_; }
+  bool started() const noexcept { return started_; }
+  // Lockstep: the lowest tick not yet computed; realtime: the oldest next tick of any node.
+  std::uint64_t next_tick() const noexcept { return next_tick_; }
+  std::uint64_t serves() const noexcept { return serves_; }
+  // Realtime: the per-node service (ages, HOLD episodes); throws in lockstep.
+  const PerNodeServer& server() const { return server_.value(); }
+  const RejectCounts& rejected() const noexcept { return gate_.counts(); }
+  EventLog& events() noexcept { return events_; }
+
+ private:
+  void compute_gathered(std::uint64_t tick);
+  void serve_each(std::int64_t now_ns);
+
+  struct Latest {
+    bool valid = false;
+    std::uint64_t tick = 0;
+    double x = 0, v = 0, f = 0;
+    std::int64_t sensor_ns = 0;
+  };
+
+  std::size_t n_;
+  std::uint64_t ticks_;
+  double period_s_;
+  bool lockstep_;
+  std::uint32_t instance_;
+  double reengage_rate_;
+  control::FunctionCoordinator coordinator_;
+  control::CoordinatorOutput output_;
+  std::optional<PerNodeServer> server_;
+  SampleGate gate_;
+  EventLog events_;
+  Out out_;
+  std::array<Latest, control::kMaxManipulators> latest_{};
+  control::Vec x_, v_, f_;
+  std::uint64_t next_tick_ = 0;
+  std::uint64_t serves_ = 0;
+  std::optional<std::uint64_t> last_status_tick_;
+  bool started_ = false;
+  bool finished_ = false;
+  bool computed_any_ = false;
+  bool logged_join_ = false;
+};
+
+}  // namespace teleop::process

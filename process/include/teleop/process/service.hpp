@@ -1,0 +1,67 @@
+// The service skeleton every process adapter shares (node, coordinator,
+// plant in lockstep): the main thread's loop — Ctrl-C, heartbeats, the end of
+// the run when the plants finish, the stall check, the realtime fallbacks,
+// logging the per-sample path's events — and the end of a run: the final
+// heartbeat and the report. The per-sample work runs in DDS listeners
+// through LoopSync; the loop classes (node_loop.hpp, …) hold the state.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "teleop/process/events.hpp"
+#include "teleop/process/loop_sync.hpp"
+#include "teleop/process/peers.hpp"
+#include "teleop/process/wire.hpp"
+
+namespace teleop::process {
+
+// One line per event, as the main thread logs it.
+std::string describe(const Event& e, const scenario::Scenario& s);
+
+// Main thread: logs what a loop's EventLog holds, each kind at most
+// kPerSecond lines a second; what it leaves out is counted and said with the
+// next line of that kind, and at the end (flush).
+class EventLogger {
+ public:
+  static constexpr int kPerSecond = 5;
+  EventLogger(Context& ctx, EventLog& events) : ctx_(ctx), events_(events) {}
+  void drain(std::int64_t now_ns);
+  void flush();
+
+ private:
+  Context& ctx_;
+  EventLog& events_;
+  std::uint64_t lost_said_ = 0;
+  std::array<std::int64_t, kEventKinds> window_start_{};
+  std::array<int, kEventKinds> in_window_{};
+  std::array<std::uint64_t, kEventKinds> suppressed_{};
+};
+
+// What the main thread's loop asks of a process loop.
+struct MainLoopHooks {
+  std::function<bool()> finished;
+  std::function<std::uint64_t()> tick;  // progress, for heartbeats and messages
+  std::function<bool()> started;        // an input has been accepted
+  std::function<std::string()> waiting_for;  // for the stall message
+  // Realtime fallbacks due now; returns the next deadline (0: none).
+  std::function<std::int64_t(std::int64_t now_ns)> timed;
+  std::int64_t period_ns = 0;  // realtime: the main thread wakes once a period
+};
+
+// Runs the main thread until hooks.finished(), Ctrl-C (exit 130), the end
+// of every plant (realtime), or a stall (exit 1). Holds `lk` except while
+// asleep. Returns the exit code.
+int run_main_loop(Context& ctx, RunWatch& watch, LoopSync& sync, LoopSync::Lock& lk,
+                  EventLogger& events, const RejectCounts& rejected, const MainLoopHooks& hooks);
+
+// The end of a run: the final heartbeat (done or failed, with the tick and
+// rejected count) and the report with the keys every process writes.
+void end_run(Context& ctx, Peers& peers, const std::string& process_name, int exit_code,
+             std::uint64_t ticks, const RejectCounts& rejected, nlohmann::json report);
+
+}  // namespace teleop::process

@@ -1,0 +1,119 @@
+#include "teleop/process/node_loop.hpp"
+
+#include <cmath>
+
+#include "teleop/scenario/builders.hpp"
+
+namespace teleop::process {
+
+NodeLoop::NodeLoop(const scenario::Scenario& s, std::size_t manipulator, std::uint64_t ticks,
+                   bool lockstep)
+    : me_(manipulator),
+      ticks_(ticks),
+      period_s_(s.period_s),
+      lockstep_(lockstep),
+      command_wait_ns_(static_cast<std::int64_t>(std::llround(s.period_s * 1e9)) * 6 / 10),
+      // The largest acceleration the scenario's coordinator can send this
+      // manipulator: Σ_j |T⁻¹_ij| · limit_j (plus rounding room).
+      max_command_accel_(scenario::max_command_accel(s, manipulator) * (1.0 + 1e-9)),
+      node_(scenario::node_config(s, manipulator)),
+      safety_(scenario::node_safety_config(s, manipulator)),
+      gate_(s.manipulators.size(), 1u << manipulator) {}
+
+bool NodeLoop::acceptable(const msg::SensorSample& sample) {
+  if (!gate_.admit(sample)) return false;
+  // In lockstep exactly the next tick; in realtime the newest (older ones are stale).
+  if (sample.tick < next_sensor_tick_ || (pending_ && sample.tick <= *pending_) ||
+      sample.tick >= ticks_) {
+    return gate_.stale();
+  }
+  return true;
+}
+
+NodeLoop::Out NodeLoop::on_sensor(const msg::SensorSample& sample, std::int64_t now_ns) {
+  Out out;
+  if (!acceptable(sample)) return out;
+  // Realtime: a newer sample arrived before the command; act now on what we
+  // have for the old tick, then take the new one.
+  if (pending_) out.actuation = actuate(false);
+  stats_.sensor_age_sum_ns += now_ns - sample.publish_ns;
+  ++stats_.sensor_age_count;
+  if (!first_sensed_ && sample.tick > 0) {
+    // Joining a running system (a restart): start the observers from the
+    // present state, and HOLD until fresh commands blend in.
+    node_.start_at(sample.position_m, sample.applied_current_A);
+    safety_.start_in_hold(sample.position_m);
+    events_.push({.kind = EventKind::joined_in_hold, .tick = sample.tick, .who = static_cast<std::uint32_t>(me_)});
+  }
+  const std::uint64_t elapsed = last_observed_ ? sample.tick - *last_observed_ : 1;
+  estimate_ = node_.observe(sample.position_m, sample.applied_current_A, elapsed);
+  last_observed_ = sample.tick;
+  out.state = state_sample(me_, sample.tick, estimate_, safety_.mode(), sample.publish_ns);
+  pending_ = sample.tick;
+  if (!first_sensed_) first_sensed_ = sample.tick;
+  pending_sensor_ns_ = sample.publish_ns;
+  deadline_ns_ = now_ns + command_wait_ns_;
+  return out;
+}
+
+bool NodeLoop::acceptable(const msg::AccelerationCommand& cmd) {
+  if (!gate_.admit(cmd)) return false;
+  if (std::abs(cmd.accel_m_s2) > max_command_accel_) {
+    return gate_.implausible();  // more than the coordinator can ever ask for
+  }
+  if (newest_ && cmd.tick <= newest_->tick) return gate_.stale();
+  // A command must be for a tick this node has sensed (none yet: none).
+  const bool sensed =
+      pending_ ? cmd.tick <= *pending_ : (next_sensor_tick_ > 0 && cmd.tick < next_sensor_tick_);
+  if (!sensed || cmd.tick >= ticks_) return gate_.stale();
+  return true;
+}
+
+NodeLoop::Out NodeLoop::on_command(const msg::AccelerationCommand& cmd, std::int64_t now_ns) {
+  Out out;
+  if (!acceptable(cmd)) return out;
+  newest_ = cmd;
+  if (pending_ && cmd.tick == *pending_) {
+    stats_.command_age_sum_ns += now_ns - pending_sensor_ns_;
+    ++stats_.command_age_count;
+    out.actuation = actuate(true);
+  }
+  return out;
+}
+
+NodeLoop::Out NodeLoop::on_deadline(std::int64_t now_ns) {
+  Out out;
+  if (pending_ && !lockstep_ && now_ns >= deadline_ns_) out.actuation = actuate(false);
+  return out;
+}
+
+msg::ActuationCommand NodeLoop::actuate(bool fresh) {
+  const std::uint64_t k = *pending_;
+  // Command age in ticks of the run's period; without any command yet, the
+  // time since the first sensor sample.
+  const std::uint64_t age_ticks = newest_ ? k - newest_->tick : k - first_sensed_.value_or(k) + 1;
+  const double age_s = static_cast<double>(age_ticks) * period_s_;
+  const bool hold_requested = newest_ && newest_->mode == 1;
+  const scenario::NodeActuation act = scenario::actuate_node(
+      node_, safety_, static_cast<double>(k) * period_s_, age_s, hold_requested,
+      newest_ ? newest_->accel_m_s2 : 0.0, newest_ ? newest_->limit_flags : 0u, estimate_);
+  if (act.mode != last_mode_) {
+    events_.push({.kind = EventKind::mode_change,
+                  .tick = k,
+                  .who = static_cast<std::uint32_t>(me_),
+                  .from = static_cast<std::uint8_t>(last_mode_),
+                  .to = static_cast<std::uint8_t>(act.mode),
+                  .flag = hold_requested,
+                  .value = age_s});
+    last_mode_ = act.mode;
+  }
+  const msg::ActuationCommand out = actuation_sample(
+      me_, k, act, estimate_, fresh, newest_ ? &*newest_ : nullptr, pending_sensor_ns_);
+  if (!fresh) ++stats_.no_fresh_command;
+  ++ticks_done_;
+  next_sensor_tick_ = k + 1;
+  pending_.reset();
+  return out;
+}
+
+}  // namespace teleop::process

@@ -1,0 +1,126 @@
+#include "teleop/process/service.hpp"
+
+#include <fmt/format.h>
+
+#include "teleop/control/node_safety.hpp"
+#include "teleop/launch/cli.hpp"
+#include "teleop/transport/transport.hpp"
+
+namespace teleop::process {
+
+const char* to_string(StreamId stream) noexcept {
+  switch (stream) {
+    case StreamId::sensor: return "sensor";
+    case StreamId::state: return "state";
+    case StreamId::command: return "command";
+    case StreamId::actuation: return "actuation";
+  }
+  return "?";
+}
+
+namespace {
+const char* mode_name(std::uint8_t m) noexcept {
+  return control::to_string(static_cast<control::NodeMode>(m));
+}
+std::string id_of(const scenario::Scenario& s, std::uint32_t i) {
+  return i < s.manipulators.size() ? s.manipulators[i].id : std::to_string(i);
+}
+}  // namespace
+
+std::string describe(const Event& e, const scenario::Scenario& s) {
+  switch (e.kind) {
+    case EventKind::mode_change:
+      return fmt::format("tick {}: {} -> {} (command age {:.1f} ms{})", e.tick, mode_name(e.from),
+                         mode_name(e.to), e.value * 1e3,
+                         e.flag ? ", coordinator requests HOLD" : "");
+    case EventKind::joined_in_hold:
+      return fmt::format("joining a running system at tick {}: starting in HOLD", e.tick);
+    case EventKind::joined_reengaging:
+      return fmt::format("joining a running system at tick {}: re-engaging", e.tick);
+    case EventKind::hold_began:
+      return fmt::format("tick {}: state of {} is {:.1f} ms old: system HOLD", e.tick,
+                         id_of(s, e.who), e.value * 1e3);
+    case EventKind::reengaged:
+      return fmt::format("tick {}: every node fresh again: re-engaging", e.tick);
+    case EventKind::went_safe:
+      return fmt::format("tick {}: {} went SAFE: holding zero current", e.tick, id_of(s, e.who));
+    case EventKind::write_failed:
+      return fmt::format("{} write for tick {} failed: {}",
+                         to_string(static_cast<StreamId>(e.who)), e.tick,
+                         transport::retcode_text(e.code));
+  }
+  return "?";
+}
+
+void EventLogger::drain(std::int64_t now_ns) {
+  events_.drain([&](const Event& e) {
+    const auto k = static_cast<std::size_t>(e.kind);
+    if (now_ns - window_start_[k] >= 1'000'000'000) {
+      window_start_[k] = now_ns;
+      in_window_[k] = 0;
+    }
+    if (in_window_[k] >= kPerSecond) {
+      ++suppressed_[k];
+      return;
+    }
+    ++in_window_[k];
+    if (suppressed_[k] > 0) {
+      ctx_.log->warn("{} (and {} more like it not logged)", describe(e, ctx_.scenario), suppressed_[k]);
+      suppressed_[k] = 0;
+    } else {
+      ctx_.log->warn("{}", describe(e, ctx_.scenario));
+    }
+  });
+  if (events_.lost() > lost_said_) {
+    ctx_.log->warn("{} events not logged (the event log was full)", events_.lost() - lost_said_);
+    lost_said_ = events_.lost();
+  }
+}
+
+void EventLogger::flush() {
+  drain(0);
+  for (std::size_t k = 0; k < kEventKinds; ++k) {
+    if (suppressed_[k] == 0) continue;
+    ctx_.log->warn("{} more events of the kind above not logged (at most {} a second)",
+                   suppressed_[k], kPerSecond);
+    suppressed_[k] = 0;
+  }
+}
+
+int run_main_loop(Context& ctx, RunWatch& watch, LoopSync& sync, LoopSync::Lock& lk,
+                  EventLogger& events, const RejectCounts& rejected, const MainLoopHooks& hooks) {
+  int exit_code = launch::kExitOk;
+  while (!hooks.finished()) {
+    events.drain(monotonic_ns());
+    if (transport::ShutdownSignal::requested()) {
+      exit_code = launch::kExitInterrupted;
+      break;
+    }
+    const bool started = hooks.started();
+    const RunWatch::Verdict verdict = watch.check(hooks.tick(), rejected.total(), started);
+    if (verdict == RunWatch::Verdict::plants_finished) break;
+    if (verdict == RunWatch::Verdict::stalled) {
+      ctx.log->error("no progress for {} s at tick {} (waiting for {}): giving up",
+                     watch.stall_limit_s(started), hooks.tick(), hooks.waiting_for());
+      exit_code = launch::kExitFailure;
+      break;
+    }
+    const std::int64_t deadline = hooks.timed ? hooks.timed(monotonic_ns()) : 0;
+    sync.sleep_towards(lk, deadline, hooks.period_ns);
+  }
+  events.flush();
+  return exit_code;
+}
+
+void end_run(Context& ctx, Peers& peers, const std::string& process_name, int exit_code,
+             std::uint64_t ticks, const RejectCounts& rejected, nlohmann::json report) {
+  peers.announce(exit_code == launch::kExitOk ? PeerState::done : PeerState::failed, ticks,
+                 rejected.total());
+  report["ticks"] = ticks;
+  report["rejected"] = rejected.to_json();
+  report["rejected_samples"] = rejected.total();
+  report["exit_code"] = exit_code;
+  write_report(ctx, process_name, std::move(report));
+}
+
+}  // namespace teleop::process

@@ -1,0 +1,325 @@
+// The process loops as plain classes (process/node_loop.hpp,
+// coordinator_loop.hpp, plant_loop.hpp), driven with synthetic samples and
+// no DDS: the node's HOLD on command silence and its rejections, the
+// coordinator's gathered tick and its HOLD on a stale state, the plant's
+// zero-order hold, drive watchdog and SAFE latch — and the three wired by
+// hand in lockstep reproduce the in-process simulator bit for bit.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "teleop/process/coordinator_loop.hpp"
+#include "teleop/process/inprocess.hpp"
+#include "teleop/process/node_loop.hpp"
+#include "teleop/process/plant_loop.hpp"
+#include "teleop/scenario/builders.hpp"
+
+using teleop::control::NodeMode;
+using teleop::process::CoordinatorLoop;
+using teleop::process::EventKind;
+using teleop::process::NodeLoop;
+using teleop::process::PlantLoop;
+namespace msg = teleop::msg;
+namespace scenario = teleop::scenario;
+
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+
+scenario::Scenario default_scenario() {
+  return scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/default.yaml");
+}
+
+msg::SensorSample sensor(std::size_t m, std::uint64_t tick, double x = 0.0, double i = 0.0) {
+  msg::SensorSample s{};
+  s.manipulator = static_cast<std::uint8_t>(m);
+  s.tick = tick;
+  s.position_m = x;
+  s.applied_current_A = i;
+  s.publish_ns = static_cast<std::int64_t>(tick) * kMs;
+  return s;
+}
+
+msg::AccelerationCommand command(std::size_t m, std::uint64_t tick, double a = 0.0, bool hold = false) {
+  return teleop::process::command_sample(m, tick, a, hold, false, 0, static_cast<std::int64_t>(tick) * kMs);
+}
+
+msg::ManipulatorState state(std::size_t m, std::uint64_t tick, double x = 0.0) {
+  msg::ManipulatorState s{};
+  s.manipulator = static_cast<std::uint8_t>(m);
+  s.tick = tick;
+  s.position_m = x;
+  return s;
+}
+
+msg::ActuationCommand actuation(std::size_t m, std::uint64_t tick, double current) {
+  msg::ActuationCommand a{};
+  a.manipulator = static_cast<std::uint8_t>(m);
+  a.tick = tick;
+  a.current_A = current;
+  return a;
+}
+
+// ---- node ------------------------------------------------------------------
+
+TEST(NodeLoop, AnswersASensorSampleWithItsStateAndTheCommandWithItsActuation) {
+  const scenario::Scenario s = default_scenario();
+  NodeLoop node(s, 1, 100, true);
+  const NodeLoop::Out a = node.on_sensor(sensor(1, 0, 1e-3), 0);
+  ASSERT_TRUE(a.state);
+  EXPECT_FALSE(a.actuation);
+  EXPECT_EQ(a.state->tick, 0u);
+  EXPECT_EQ(a.state->position_m, 1e-3);
+  EXPECT_TRUE(node.waiting_for_command());
+  const NodeLoop::Out b = node.on_command(command(1, 0, 2.0), 0);
+  ASSERT_TRUE(b.actuation);
+  EXPECT_EQ(b.actuation->tick, 0u);
+  EXPECT_TRUE(b.actuation->fresh_command);
+  EXPECT_EQ(b.actuation->accel_m_s2, 2.0);
+  EXPECT_EQ(node.ticks_done(), 1u);
+  EXPECT_EQ(node.next_sensor_tick(), 1u);
+}
+
+TEST(NodeLoop, RejectsADuplicateAFutureAndAForeignTick) {
+  const scenario::Scenario s = default_scenario();
+  NodeLoop node(s, 1, 10, true);
+  (void)node.on_sensor(sensor(1, 0), 0);
+  (void)node.on_command(command(1, 0), 0);
+  EXPECT_FALSE(node.on_sensor(sensor(1, 0), 0).any());   // the tick again
+  EXPECT_FALSE(node.on_sensor(sensor(1, 10), 0).any());  // beyond the run
+  EXPECT_EQ(node.rejected().stale_or_duplicate, 2u);
+  EXPECT_FALSE(node.on_command(command(1, 0), 0).any());  // a command for a tick done
+  EXPECT_FALSE(node.on_command(command(1, 5), 0).any());  // for a tick not sensed yet
+  EXPECT_EQ(node.rejected().stale_or_duplicate, 4u);
+  EXPECT_FALSE(node.on_sensor(sensor(0, 1), 0).any());  // the master's: not ours, not counted
+  EXPECT_FALSE(node.on_sensor(sensor(7, 1), 0).any());  // no such manipulator
+  EXPECT_EQ(node.rejected().unknown_manipulator, 1u);
+  EXPECT_FALSE(node.on_sensor(sensor(1, 1, std::nan("")), 0).any());
+  EXPECT_EQ(node.rejected().non_finite, 1u);
+  (void)node.on_sensor(sensor(1, 1), 0);
+  EXPECT_FALSE(node.on_command(command(1, 1, 1e12), 0).any());  // more than T⁻¹·limits allows
+  EXPECT_EQ(node.rejected().implausible, 1u);
+  EXPECT_EQ(node.rejected().total(), 7u);
+}
+
+TEST(NodeLoop, HoldsAfterHoldAfterSOfCommandSilenceInRealtime) {
+  const scenario::Scenario s = default_scenario();
+  ASSERT_DOUBLE_EQ(s.safety.hold_after_s, 0.003);
+  NodeLoop node(s, 1, 100, false);
+  std::vector<std::uint8_t> modes;
+  for (std::uint64_t k = 0; k < 8; ++k) {
+    const std::int64_t t = static_cast<std::int64_t>(k) * kMs;
+    (void)node.on_sensor(sensor(1, k), t);
+    EXPECT_EQ(node.deadline_ns(), t + 6 * kMs / 10);
+    NodeLoop::Out out = k < 2 ? node.on_command(command(1, k), t) : node.on_deadline(t + kMs / 2);
+    if (k >= 2) {
+      EXPECT_FALSE(out.actuation) << "acted before the wait ended, tick " << k;
+      out = node.on_deadline(node.deadline_ns());
+    }
+    ASSERT_TRUE(out.actuation);
+    modes.push_back(out.actuation->mode);
+  }
+  // The newest command is of tick 1: its age at tick k is (k − 1) ms; HOLD
+  // once it exceeds 3 ms.
+  const auto hold = static_cast<std::uint8_t>(NodeMode::hold);
+  const auto active = static_cast<std::uint8_t>(NodeMode::active);
+  EXPECT_EQ(modes, (std::vector<std::uint8_t>{active, active, active, active, active, hold, hold, hold}));
+  EXPECT_EQ(node.events().count(EventKind::mode_change), 1u);
+  EXPECT_EQ(node.stats().no_fresh_command, 6u);
+}
+
+TEST(NodeLoop, LockstepNeverActsWithoutItsCommand) {
+  const scenario::Scenario s = default_scenario();
+  NodeLoop node(s, 0, 100, true);
+  (void)node.on_sensor(sensor(0, 0), 0);
+  EXPECT_EQ(node.deadline_ns(), 0);
+  EXPECT_FALSE(node.on_deadline(std::numeric_limits<std::int64_t>::max()).any());
+  EXPECT_TRUE(node.waiting_for_command());
+}
+
+TEST(NodeLoop, ANewerSampleBeforeTheCommandActsOnTheOldTickFirst) {
+  const scenario::Scenario s = default_scenario();
+  NodeLoop node(s, 1, 100, false);
+  (void)node.on_sensor(sensor(1, 0), 0);
+  const NodeLoop::Out out = node.on_sensor(sensor(1, 1), kMs);
+  ASSERT_TRUE(out.actuation);
+  ASSERT_TRUE(out.state);
+  EXPECT_EQ(out.actuation->tick, 0u);
+  EXPECT_FALSE(out.actuation->fresh_command);
+  EXPECT_EQ(out.state->tick, 1u);
+}
+
+TEST(NodeLoop, JoiningARunningSystemStartsInHold) {
+  const scenario::Scenario s = default_scenario();
+  NodeLoop node(s, 1, 1000, false);
+  const NodeLoop::Out out = node.on_sensor(sensor(1, 500, 2e-3), 0);
+  ASSERT_TRUE(out.state);
+  EXPECT_EQ(out.state->mode, static_cast<std::uint8_t>(NodeMode::hold));
+  EXPECT_EQ(out.state->position_m, 2e-3);
+  EXPECT_EQ(node.events().count(EventKind::joined_in_hold), 1u);
+  const msg::ActuationCommand safe = node.abort_actuation();
+  EXPECT_EQ(safe.mode, static_cast<std::uint8_t>(NodeMode::safe));
+  EXPECT_EQ(safe.current_A, 0.0);
+}
+
+// ---- coordinator -------------------------------------------------------------
+
+TEST(CoordinatorLoop, LockstepComputesOnceEveryStateOfTheTickIsIn) {
+  const scenario::Scenario s = default_scenario();
+  CoordinatorLoop coord(s, 100, true, 0);
+  EXPECT_TRUE(coord.on_state(state(0, 0, 1e-3), 0));
+  EXPECT_EQ(coord.serve(0).command_count, 0u);
+  EXPECT_TRUE(coord.on_state(state(1, 0), 0));
+  const CoordinatorLoop::Out& out = coord.serve(0);
+  ASSERT_EQ(out.command_count, 2u);
+  EXPECT_EQ(out.status_count, 1u);
+  EXPECT_EQ(out.commands[0].manipulator, 0u);
+  EXPECT_EQ(out.commands[1].manipulator, 1u);
+  EXPECT_EQ(out.statuses[0].eps_x, 1e-3);  // x_m − x_s as it saw them
+  EXPECT_EQ(coord.next_tick(), 1u);
+  EXPECT_FALSE(coord.on_state(state(0, 0), 0));  // a computed tick again
+  EXPECT_FALSE(coord.on_state(state(1, 100), 0));  // beyond the run
+  EXPECT_EQ(coord.rejected().stale_or_duplicate, 2u);
+}
+
+TEST(CoordinatorLoop, RealtimeHoldsOnAStaleStateAndReengagesWhenFresh) {
+  const scenario::Scenario s = default_scenario();
+  CoordinatorLoop coord(s, 1000, false, 0);
+  bool held = false;
+  for (std::uint64_t k = 0; k < 12; ++k) {
+    const std::int64_t t = static_cast<std::int64_t>(k) * kMs;
+    ASSERT_TRUE(coord.on_state(state(0, k), t));
+    if (k == 0) {
+      ASSERT_TRUE(coord.on_state(state(1, 0), t));  // the slave falls silent after tick 0
+    }
+    const CoordinatorLoop::Out& out = coord.serve(t);
+    ASSERT_GE(out.command_count, 1u);
+    held = out.commands[0].mode == 1;
+    if (k <= 3) {
+      EXPECT_FALSE(held) << "tick " << k;
+    }
+  }
+  EXPECT_TRUE(held);
+  EXPECT_EQ(coord.events().count(EventKind::hold_began), 1u);
+  EXPECT_EQ(coord.server().hold_episodes(), 1u);
+  // The slave is back: every state fresh, the HOLD ends.
+  for (std::uint64_t k = 12; k < 16; ++k) {
+    const std::int64_t t = static_cast<std::int64_t>(k) * kMs;
+    ASSERT_TRUE(coord.on_state(state(1, k), t));
+    ASSERT_TRUE(coord.on_state(state(0, k), t));
+    (void)coord.serve(t);
+  }
+  EXPECT_EQ(coord.events().count(EventKind::reengaged), 1u);
+}
+
+// ---- plant -------------------------------------------------------------------
+
+TEST(PlantLoop, HoldsTheLastCurrentOnAMissingActuationUpToTheDriveWatchdog) {
+  const scenario::Scenario s = default_scenario();
+  const std::vector<std::size_t> local{1};
+  PlantLoop plant(s, local, 1000, false);
+  plant.begin_tick(0, kMs);
+  plant.on_actuation(actuation(1, 0, 0.25), kMs / 2);
+  EXPECT_TRUE(plant.complete());
+  plant.finish();
+  EXPECT_EQ(plant.truths()[0].current_A, 0.25);
+  EXPECT_TRUE(plant.truths()[0].actuation_on_time);
+  const auto timeout = static_cast<std::uint64_t>(std::ceil(s.safety.safe_after_s / s.period_s - 1e-9));
+  for (std::uint64_t k = 1; k <= timeout + 1; ++k) {
+    plant.begin_tick(k, static_cast<std::int64_t>(k + 1) * kMs);
+    plant.close_if_due(static_cast<std::int64_t>(k + 1) * kMs);  // nothing came by the deadline
+    EXPECT_FALSE(plant.complete());
+    plant.finish();
+    EXPECT_FALSE(plant.truths()[0].actuation_on_time);
+    EXPECT_EQ(plant.truths()[0].current_A, k <= timeout ? 0.25 : 0.0) << "tick " << k;
+  }
+  EXPECT_EQ(plant.stats().drive_watchdog_ticks, 1u);
+}
+
+TEST(PlantLoop, ALateActuationIsCountedNotApplied) {
+  const scenario::Scenario s = default_scenario();
+  PlantLoop plant(s, {0}, 100, false);
+  plant.begin_tick(0, kMs);
+  plant.close_if_due(kMs);
+  plant.on_actuation(actuation(0, 0, 1.0), kMs);
+  plant.finish();
+  EXPECT_EQ(plant.truths()[0].current_A, 0.0);
+  EXPECT_EQ(plant.stats().late_actuations, 1u);
+}
+
+TEST(PlantLoop, ANodeGoingSafeLatchesZeroCurrent) {
+  const scenario::Scenario s = default_scenario();
+  PlantLoop plant(s, {0, 1}, 100, true);
+  plant.begin_tick(0, 0);
+  plant.on_actuation(actuation(0, 0, 0.5), 0);
+  EXPECT_FALSE(plant.complete());  // lockstep: every local actuation
+  plant.on_actuation(actuation(1, 0, 0.5), 0);
+  ASSERT_TRUE(plant.complete());
+  plant.finish();
+  plant.begin_tick(1, 0);
+  plant.on_actuation(teleop::process::safe_actuation(1, 7), 0);
+  plant.on_actuation(actuation(0, 1, 0.5), 0);
+  EXPECT_FALSE(plant.complete());
+  EXPECT_EQ(plant.missing(), std::vector<std::size_t>{1});
+  plant.finish();
+  EXPECT_EQ(plant.truths()[0].current_A, 0.5);
+  EXPECT_EQ(plant.truths()[1].current_A, 0.0);
+  EXPECT_EQ(plant.truths()[1].node_mode, static_cast<std::uint8_t>(NodeMode::safe));
+  EXPECT_EQ(plant.events().count(EventKind::went_safe), 1u);
+}
+
+// ---- the three together ------------------------------------------------------
+
+// Plant, nodes and coordinator wired by hand in lockstep, with samples passed
+// as the DDS adapters pass them, against run_inprocess: the same doubles.
+TEST(Loops, WiredInLockstepTheyReproduceTheInProcessRunBitForBit) {
+  for (const char* name : {"default", "thesis_force_control", "thesis_three_legged"}) {
+    const scenario::Scenario s =
+        scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
+    const std::uint64_t ticks = std::min<std::uint64_t>(s.ticks(), 1500);
+    const std::size_t n = s.manipulators.size();
+    std::vector<teleop::record::TickRecord> expected;
+    teleop::process::InProcessOptions o;
+    o.ticks = ticks;
+    (void)teleop::process::run_inprocess(s, o, [&](const teleop::record::TickRecord& r) { expected.push_back(r); });
+
+    PlantLoop plant(s, scenario::all_manipulators(s), ticks, true);
+    CoordinatorLoop coord(s, ticks, true, 0);
+    std::vector<NodeLoop> nodes;
+    for (std::size_t i = 0; i < n; ++i) nodes.emplace_back(s, i, ticks, true);
+    for (std::uint64_t k = 0; k < ticks; ++k) {
+      plant.begin_tick(k, 0);
+      for (std::size_t i = 0; i < n; ++i) {
+        const NodeLoop::Out st = nodes[i].on_sensor(plant.sensor_sample(i, 0), 0);
+        ASSERT_TRUE(st.state);
+        ASSERT_TRUE(coord.on_state(*st.state, 0));
+      }
+      const CoordinatorLoop::Out& out = coord.serve(0);
+      ASSERT_EQ(out.command_count, n);
+      ASSERT_EQ(out.status_count, 1u);
+      const msg::FunctionStatus status = out.statuses[0];
+      for (std::size_t c = 0; c < n; ++c) {
+        const msg::AccelerationCommand cmd = out.commands[c];
+        const NodeLoop::Out act = nodes[cmd.manipulator].on_command(cmd, 0);
+        ASSERT_TRUE(act.actuation);
+        plant.on_actuation(*act.actuation, 0);
+      }
+      ASSERT_TRUE(plant.complete());
+      plant.finish();
+      const teleop::record::TickRecord& r = expected[k];
+      for (std::size_t i = 0; i < n; ++i) {
+        ASSERT_EQ(plant.truths()[i].position_m, r.x[i]) << name << " tick " << k;
+        ASSERT_EQ(plant.truths()[i].velocity_m_s, r.v[i]) << name << " tick " << k;
+        ASSERT_EQ(plant.truths()[i].current_A, r.current[i]) << name << " tick " << k;
+        ASSERT_EQ(plant.truths()[i].fhat_ext_N, r.fhat[i]) << name << " tick " << k;
+        ASSERT_EQ(status.eps[i], r.eps[i]) << name << " tick " << k;
+      }
+      ASSERT_EQ(status.eps_x, r.eps_x) << name << " tick " << k;
+    }
+  }
+}
+
+}  // namespace
