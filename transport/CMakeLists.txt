@@ -16,4 +16,4 @@ add_library(teleop_transport STATIC
 target_include_directories(teleop_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(teleop_transport
   PUBLIC teleop_idl CycloneDDS::ddsc
-  PRIVATE Threads::Threads teleop_warnings)
+  PRIVATE teleop_stop_signals Threads::Threads teleop_warnings)

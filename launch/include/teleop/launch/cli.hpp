@@ -1,15 +1,17 @@
-// Small pieces shared by the executables' mains: stop signals, a terminal
-// progress bar, output-directory preparation and the exit-code convention
+// Small pieces shared by the executables' mains: a terminal progress bar,
+// output-directory preparation, CPU pinning and the exit-code convention
 // (0 success, 1 run failure, 2 bad input / usage, 3 completed with faults,
-// 130 interrupted).
+// 130 interrupted). The stop signals (install_stop_signals(), stop_signal())
+// are in stop_signals.hpp, included here for the mains.
 #pragma once
 
-#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include "teleop/launch/stop_signals.hpp"
 
 namespace teleop::launch {
 
@@ -19,11 +21,6 @@ inline constexpr int kExitUsage = 2;
 // The run completed, but a process died on the way (--keep-going / --restart).
 inline constexpr int kExitFaults = 3;
 inline constexpr int kExitInterrupted = 130;
-
-// Installs SIGINT/SIGTERM handlers that set the returned flag (async-signal-safe).
-const std::atomic<bool>& install_stop_signals();
-// The signal that set the flag (0 if none).
-int stop_signal() noexcept;
 
 // Progress on stderr, drawn only when stderr is a terminal.
 class ProgressBar {
