@@ -2,9 +2,6 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <sys/prctl.h>
-#include <sys/resource.h>
-#include <sys/stat.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -17,11 +14,10 @@
 #include <ctime>
 #include <fstream>
 #include <stdexcept>
-#include <string_view>
 #include <system_error>
 #include <thread>
 
-extern char** environ;
+#include "teleop/launch/spawn.hpp"
 
 namespace teleop::launch {
 namespace {
@@ -30,131 +26,6 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 std::string errno_text(int err) { return std::generic_category().message(err); }
-
-// Owns a file descriptor; closes it on scope exit.
-class Fd {
- public:
-  explicit Fd(int fd = -1) noexcept : fd_(fd) {}
-  ~Fd() { reset(); }
-  Fd(const Fd&) = delete;
-  Fd& operator=(const Fd&) = delete;
-  int get() const noexcept { return fd_; }
-  void reset() noexcept {
-    if (fd_ >= 0) ::close(fd_);
-    fd_ = -1;
-  }
-
- private:
-  int fd_;
-};
-
-// Moves `fd` to a number >= 3 (close-on-exec), so that the dup2() calls onto
-// 0/1/2 in the child can never clobber one of the descriptors they copy from,
-// even when the launcher runs with stdin/stdout/stderr closed. Returns -1 with
-// errno set on failure (and closes `fd`).
-int above_stdio(int fd) noexcept {
-  if (fd < 0 || fd > 2) return fd;
-  const int moved = ::fcntl(fd, F_DUPFD_CLOEXEC, 3);
-  const int saved = errno;
-  ::close(fd);
-  errno = saved;
-  return moved;
-}
-
-// Everything the child needs between fork and exec, prepared beforehand:
-// after fork() in a (possibly multi-threaded) process only async-signal-safe
-// calls are allowed, so nothing in exec_child() may allocate.
-struct ExecPlan {
-  const char* path = nullptr;
-  char* const* argv = nullptr;
-  char* const* envp = nullptr;
-  int devnull = -1;
-  int log = -1;
-  int err_pipe = -1;  // write end, close-on-exec: EOF in the parent means exec succeeded
-  pid_t parent = 0;
-  int max_fd = 1024;  // for the close loop if close_range() is unavailable
-};
-
-[[noreturn]] void child_fail(const ExecPlan& plan, int err) noexcept {
-  // A short write to a pipe of this size is atomic; nothing to do on failure.
-  [[maybe_unused]] const ssize_t n = ::write(plan.err_pipe, &err, sizeof err);
-  ::_exit(127);
-}
-
-// Runs in the child between fork and exec. Async-signal-safe calls only.
-[[noreturn]] void exec_child(const ExecPlan& plan) noexcept {
-  // The parent blocked every signal around fork(), so none of its handlers can
-  // run here. Reset the dispositions first (ignored signals would survive exec,
-  // handlers would run parent code in the child), unblock last.
-  struct sigaction dfl {};
-  dfl.sa_handler = SIG_DFL;
-  sigemptyset(&dfl.sa_mask);
-  for (int s = 1; s < NSIG; ++s) {
-    if (s == SIGKILL || s == SIGSTOP) continue;
-    ::sigaction(s, &dfl, nullptr);  // EINVAL for libc-reserved signals: harmless
-  }
-
-  // Own process group: terminal signals (Ctrl-C) reach only the launcher. The
-  // parent does the same setpgid() so it holds as soon as start() returns.
-  ::setpgid(0, 0);
-
-  // Die with the launcher. If it died before prctl() took effect we would
-  // never get the signal: our parent is then no longer the pid that forked us.
-  if (::prctl(PR_SET_PDEATHSIG, SIGTERM) != 0) child_fail(plan, errno);
-  if (::getppid() != plan.parent) ::_exit(128 + SIGTERM);
-
-  if (::dup2(plan.devnull, STDIN_FILENO) < 0) child_fail(plan, errno);
-  if (::dup2(plan.log, STDOUT_FILENO) < 0) child_fail(plan, errno);
-  if (::dup2(plan.log, STDERR_FILENO) < 0) child_fail(plan, errno);
-
-  // No inherited descriptors beyond 0-2, whatever flags they were opened with.
-  // Marking them close-on-exec (rather than closing) keeps err_pipe usable
-  // until execve() succeeds.
-  if (::close_range(3, ~0U, CLOSE_RANGE_CLOEXEC) != 0) {
-    for (int fd = 3; fd < plan.max_fd; ++fd) {
-      if (fd != plan.err_pipe) ::close(fd);
-    }
-  }
-
-  sigset_t none;
-  sigemptyset(&none);
-  ::sigprocmask(SIG_SETMASK, &none, nullptr);
-
-  ::execve(plan.path, plan.argv, plan.envp);
-  child_fail(plan, errno);
-}
-
-// The launcher's environment with `overrides` applied (a later override of the
-// same name wins).
-std::vector<std::string> build_environment(
-    const std::vector<std::pair<std::string, std::string>>& overrides) {
-  auto overridden = [&](std::string_view key) {
-    return std::any_of(overrides.begin(), overrides.end(),
-                       [&](const auto& kv) { return kv.first == key; });
-  };
-  std::vector<std::string> env;
-  for (char** e = environ; e != nullptr && *e != nullptr; ++e) {
-    const std::string_view entry(*e);
-    const auto eq = entry.find('=');
-    if (eq != std::string_view::npos && overridden(entry.substr(0, eq))) continue;
-    env.emplace_back(entry);
-  }
-  for (std::size_t i = 0; i < overrides.size(); ++i) {
-    const bool superseded =
-        std::any_of(overrides.begin() + static_cast<std::ptrdiff_t>(i) + 1, overrides.end(),
-                    [&](const auto& kv) { return kv.first == overrides[i].first; });
-    if (!superseded) env.push_back(overrides[i].first + "=" + overrides[i].second);
-  }
-  return env;
-}
-
-std::vector<char*> pointers(std::vector<std::string>& strings) {
-  std::vector<char*> out;
-  out.reserve(strings.size() + 1);
-  for (auto& s : strings) out.push_back(s.data());
-  out.push_back(nullptr);
-  return out;
-}
 
 // VmHWM of a live process in KiB; 0 if unreadable (gone, zombie, no access).
 long read_vmhwm_kib(pid_t pid) {
@@ -194,6 +65,24 @@ Clock::time_point deadline_after(std::chrono::milliseconds timeout) {
   return Clock::now() + std::clamp(timeout, std::chrono::milliseconds::zero(), kMax);
 }
 
+// The child's log, opened for appending (created 0644, parent directories
+// created).
+UniqueFd open_log(const fs::path& log_file) {
+  std::error_code ec;
+  if (log_file.has_parent_path()) {
+    fs::create_directories(log_file.parent_path(), ec);
+    if (ec) {
+      throw std::runtime_error("cannot create log directory " + log_file.parent_path().string() +
+                               ": " + ec.message());
+    }
+  }
+  UniqueFd log(::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644));
+  if (log.get() < 0) {
+    throw std::runtime_error("cannot open log file " + log_file.string() + ": " + errno_text(errno));
+  }
+  return log;
+}
+
 std::string local_time_now() {
   const std::time_t t = std::time(nullptr);
   std::tm tm{};
@@ -216,8 +105,7 @@ Supervisor::~Supervisor() {
     for (auto& c : children_) {
       if (c.status.state != ChildState::running) continue;
       send_signal(c.status.pid, SIGKILL);
-      while (::waitpid(c.status.pid, nullptr, 0) < 0 && errno == EINTR) {
-      }
+      (void)reap_child(c.status.pid);
     }
   }
   for (auto& c : children_) {
@@ -289,93 +177,29 @@ void Supervisor::start_all() {
 void Supervisor::spawn(std::size_t index) {
   Child& c = children_[index];
   const ChildSpec& spec = c.spec;
-  const std::string exe = spec.executable.string();
-  auto fail = [&](const std::string& what) {
-    return std::runtime_error("cannot start " + spec.name + ": " + what);
-  };
-
-  // Check the executable here so the message is precise (exec would say the
-  // same, but only after the log file was created and a process forked).
-  struct stat st {};
-  if (::stat(exe.c_str(), &st) != 0) throw fail(exe + ": " + errno_text(errno));
-  if (!S_ISREG(st.st_mode)) throw fail(exe + ": not a regular file");
-  if (::access(exe.c_str(), X_OK) != 0) throw fail(exe + ": " + errno_text(errno));
-
-  std::error_code ec;
-  if (spec.log_file.has_parent_path()) {
-    fs::create_directories(spec.log_file.parent_path(), ec);
-    if (ec) {
-      throw fail("cannot create log directory " + spec.log_file.parent_path().string() + ": " +
-                 ec.message());
+  pid_t pid = 0;
+  try {
+    // Checked before the log is created (spawn() checks again).
+    check_executable(spec.executable);
+    const UniqueFd log = open_log(spec.log_file);
+    if (c.runs > 0) {
+      // Separator so that the runs can be told apart in the shared log.
+      const std::string line = "\n===== supervisor: restarting " + spec.name + " at " +
+                               local_time_now() + " (start #" + std::to_string(c.runs + 1) +
+                               "; previous run: " + describe(index) + ") =====\n";
+      [[maybe_unused]] const ssize_t n = ::write(log.get(), line.data(), line.size());
     }
-  }
-  const Fd log(above_stdio(
-      ::open(spec.log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644)));
-  if (log.get() < 0) {
-    throw fail("cannot open log file " + spec.log_file.string() + ": " + errno_text(errno));
-  }
-  const Fd devnull(above_stdio(::open("/dev/null", O_RDONLY | O_CLOEXEC)));
-  if (devnull.get() < 0) throw fail("cannot open /dev/null: " + errno_text(errno));
-  int pipe_fds[2];
-  if (::pipe2(pipe_fds, O_CLOEXEC) != 0) throw fail("pipe2: " + errno_text(errno));
-  Fd err_read(pipe_fds[0]);
-  Fd err_write(above_stdio(pipe_fds[1]));
-  if (err_write.get() < 0) throw fail("fcntl: " + errno_text(errno));
-
-  if (c.runs > 0) {
-    // Separator so that the runs can be told apart in the shared log.
-    const std::string line = "\n===== supervisor: restarting " + spec.name + " at " +
-                             local_time_now() + " (start #" + std::to_string(c.runs + 1) +
-                             "; previous run: " + describe(index) + ") =====\n";
-    [[maybe_unused]] const ssize_t n = ::write(log.get(), line.data(), line.size());
-  }
-
-  std::vector<std::string> argv_storage;
-  argv_storage.reserve(spec.args.size() + 1);
-  argv_storage.push_back(exe);
-  argv_storage.insert(argv_storage.end(), spec.args.begin(), spec.args.end());
-  std::vector<char*> argv = pointers(argv_storage);
-  std::vector<std::string> env_storage = build_environment(spec.env);
-  std::vector<char*> envp = pointers(env_storage);
-
-  ExecPlan plan;
-  plan.path = exe.c_str();
-  plan.argv = argv.data();
-  plan.envp = envp.data();
-  plan.devnull = devnull.get();
-  plan.log = log.get();
-  plan.err_pipe = err_write.get();
-  plan.parent = ::getpid();
-  rlimit rl{};
-  if (::getrlimit(RLIMIT_NOFILE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY) {
-    plan.max_fd = static_cast<int>(std::min<rlim_t>(rl.rlim_cur, 1 << 20));
-  }
-
-  // Block every signal across fork() so the child cannot run one of the
-  // launcher's handlers before it has reset the dispositions.
-  sigset_t all;
-  sigset_t old;
-  sigfillset(&all);
-  pthread_sigmask(SIG_SETMASK, &all, &old);
-  const pid_t pid = ::fork();
-  if (pid == 0) exec_child(plan);
-  const int fork_errno = errno;
-  pthread_sigmask(SIG_SETMASK, &old, nullptr);
-  err_write.reset();
-  if (pid < 0) throw fail("fork: " + errno_text(fork_errno));
-
-  ::setpgid(pid, pid);  // EACCES once the child has exec'd: it did it itself then
-
-  // Blocks until the child exec'd (EOF) or reported why it could not.
-  int child_errno = 0;
-  ssize_t n = 0;
-  do {
-    n = ::read(err_read.get(), &child_errno, sizeof child_errno);
-  } while (n < 0 && errno == EINTR);
-  if (n == static_cast<ssize_t>(sizeof child_errno)) {
-    while (::waitpid(pid, nullptr, 0) < 0 && errno == EINTR) {
-    }
-    throw fail("exec " + exe + ": " + errno_text(child_errno));
+    SpawnSpec s;
+    s.executable = spec.executable;
+    s.args = spec.args;
+    s.env = spec.env;
+    s.stdout_fd = log.get();
+    s.stderr_fd = log.get();
+    s.own_process_group = true;
+    s.parent_death_signal = SIGTERM;
+    pid = launch::spawn(s);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("cannot start " + spec.name + ": " + e.what());
   }
 
   // Race-free: the child is ours and unreaped, so `pid` cannot be reused yet.
@@ -383,9 +207,9 @@ void Supervisor::spawn(std::size_t index) {
   if (pidfd < 0) {
     const int e = errno;
     send_signal(pid, SIGKILL);
-    while (::waitpid(pid, nullptr, 0) < 0 && errno == EINTR) {
-    }
-    throw fail("pidfd_open: " + errno_text(e) + " (Linux >= 5.3 required)");
+    (void)reap_child(pid);
+    throw std::runtime_error("cannot start " + spec.name + ": pidfd_open: " + errno_text(e) +
+                             " (Linux >= 5.3 required)");
   }
 
   // An unreported end of the previous run is stale now: the caller restarted it.

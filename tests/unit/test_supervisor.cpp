@@ -4,6 +4,9 @@
 // reached the state under test (e.g. after `trap '' TERM`).
 #include "teleop/launch/supervisor.hpp"
 
+#include "teleop/launch/spawn.hpp"
+#include "teleop/launch/stop_signals.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/stat.h>
@@ -179,12 +182,18 @@ TEST(Supervisor, LogIsAppendedAndDirectoriesCreated) {
   EXPECT_EQ(slurp(dir / "other" / "b.log"), "b-content\n");
 }
 
+// Adds the child, starts it and waits (bounded) until it has ended.
+std::size_t run_to_end(Supervisor& sup, ChildSpec spec) {
+  const auto i = sup.add(std::move(spec));
+  sup.start(i);
+  EXPECT_TRUE(sup.wait_all(milliseconds(20000)));
+  return i;
+}
+
 TEST(Supervisor, ExitCodeIsDescribed) {
   TempDir dir;
   Supervisor sup;
-  const auto i = sup.add(sh("slave_node", "exit 3", dir / "slave.log"));
-  sup.start(i);
-  ASSERT_TRUE(sup.wait_all(milliseconds(20000)));
+  const auto i = run_to_end(sup, sh("slave_node", "exit 3", dir / "slave.log"));
   EXPECT_EQ(sup.status(i).state, ChildState::exited);
   EXPECT_EQ(sup.status(i).exit_code, 3);
   EXPECT_EQ(sup.describe(i), "slave_node exited with status 3");
@@ -217,69 +226,57 @@ TEST(Supervisor, ExternalKillIsNoticed) {
   EXPECT_NE(sup.describe(i).find("signal 9"), std::string::npos);
 }
 
-TEST(Supervisor, MissingExecutableThrowsWithPath) {
-  TempDir dir;
+// start() must throw for this spec; returns what() and checks that the
+// child was left unstarted.
+std::string start_error(const ChildSpec& spec) {
   Supervisor sup;
-  ChildSpec spec;
-  spec.name = "ghost";
-  spec.executable = dir / "no_such_binary";
-  spec.log_file = dir / "ghost.log";
   const auto i = sup.add(spec);
+  std::string what = "(start() did not throw)";
   try {
     sup.start(i);
-    FAIL() << "start() did not throw";
   } catch (const std::runtime_error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("ghost"), std::string::npos) << what;
-    EXPECT_NE(what.find((dir / "no_such_binary").string()), std::string::npos) << what;
-    EXPECT_NE(what.find("No such file or directory"), std::string::npos) << what;
+    what = e.what();
   }
   EXPECT_EQ(sup.status(i).state, ChildState::not_started);
-  EXPECT_FALSE(fs::exists(dir / "ghost.log"));
   EXPECT_TRUE(sup.poll().empty());
+  return what;
+}
+
+ChildSpec program(const std::string& name, const fs::path& executable, const fs::path& log) {
+  ChildSpec spec;
+  spec.name = name;
+  spec.executable = executable;
+  spec.log_file = log;
+  return spec;
+}
+
+TEST(Supervisor, MissingExecutableThrowsWithPath) {
+  TempDir dir;
+  const std::string what = start_error(program("ghost", dir / "no_such_binary", dir / "ghost.log"));
+  EXPECT_NE(what.find("ghost"), std::string::npos) << what;
+  EXPECT_NE(what.find((dir / "no_such_binary").string()), std::string::npos) << what;
+  EXPECT_NE(what.find("No such file or directory"), std::string::npos) << what;
+  EXPECT_FALSE(fs::exists(dir / "ghost.log"));
 }
 
 TEST(Supervisor, NonExecutableFileThrows) {
   TempDir dir;
   { std::ofstream(dir / "plain.txt") << "not a program\n"; }
   fs::permissions(dir / "plain.txt", fs::perms::owner_read | fs::perms::owner_write);
-  Supervisor sup;
-  ChildSpec spec;
-  spec.name = "plain";
-  spec.executable = dir / "plain.txt";
-  spec.log_file = dir / "plain.log";
-  const auto i = sup.add(spec);
-  try {
-    sup.start(i);
-    FAIL() << "start() did not throw";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("plain.txt"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("Permission denied"), std::string::npos) << e.what();
-  }
-  EXPECT_EQ(sup.status(i).state, ChildState::not_started);
+  const std::string what = start_error(program("plain", dir / "plain.txt", dir / "plain.log"));
+  EXPECT_NE(what.find("plain.txt"), std::string::npos) << what;
+  EXPECT_NE(what.find("Permission denied"), std::string::npos) << what;
 }
 
 TEST(Supervisor, ExecFailureInChildIsReported) {
   // Passes the pre-checks (regular, executable) but execve fails (ENOEXEC):
-  // the error must come back from the child through the supervisor's pipe.
+  // the error must come back from the child through the spawner's pipe.
   TempDir dir;
   { std::ofstream(dir / "garbage") << "\x01\x02 no shebang, no ELF\n"; }
   fs::permissions(dir / "garbage", fs::perms::owner_all);
-  Supervisor sup;
-  ChildSpec spec;
-  spec.name = "garbage";
-  spec.executable = dir / "garbage";
-  spec.log_file = dir / "garbage.log";
-  const auto i = sup.add(spec);
-  try {
-    sup.start(i);
-    FAIL() << "start() did not throw";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("Exec format error"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("garbage"), std::string::npos) << e.what();
-  }
-  EXPECT_EQ(sup.status(i).state, ChildState::not_started);
-  EXPECT_TRUE(sup.poll().empty());
+  const std::string what = start_error(program("garbage", dir / "garbage", dir / "garbage.log"));
+  EXPECT_NE(what.find("Exec format error"), std::string::npos) << what;
+  EXPECT_NE(what.find("garbage"), std::string::npos) << what;
 }
 
 TEST(Supervisor, BadUseThrows) {
@@ -374,34 +371,24 @@ TEST(Supervisor, StopFlagSetByAnotherThreadEndsWaitAnyEarly) {
   EXPECT_EQ(sup.status(0).state, ChildState::running);
 }
 
-std::atomic<bool> g_usr1_stop{false};
-extern "C" void on_usr1(int) { g_usr1_stop.store(true); }
-
-TEST(Supervisor, StopSignalHandlerEndsWaitAnyEarly) {
-  // Like the launcher's SIGINT/SIGTERM handlers: a handler (no SA_RESTART)
-  // sets an atomic flag. Here the child itself sends the signal to us.
-  struct sigaction sa {};
-  struct sigaction old {};
-  sa.sa_handler = on_usr1;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;
-  ASSERT_EQ(::sigaction(SIGUSR1, &sa, &old), 0);
-  g_usr1_stop = false;
-
+TEST(Supervisor, StopSignalEndsWaitAnyEarly) {
+  // As in the launcher: the stop handlers (launch::StopSignals, here on
+  // SIGUSR1) set the stop flag; the child itself sends the signal to us.
+  const teleop::launch::StopSignals stop_signals({SIGUSR1});
   TempDir dir;
   {
     Supervisor sup;
     sup.add(sh("signaller", "sleep 0.3; kill -USR1 $PPID; exec sleep 30", dir / "s.log"));
     sup.start_all();
     const auto t0 = Clock::now();
-    const auto ended = sup.wait_any(milliseconds(20000), &g_usr1_stop);
+    const auto ended = sup.wait_any(milliseconds(20000), &teleop::launch::stop_flag());
     const long ms = elapsed_ms(t0);
     EXPECT_TRUE(ended.empty());
-    EXPECT_TRUE(g_usr1_stop.load());
+    EXPECT_TRUE(teleop::launch::stop_requested());
+    EXPECT_EQ(teleop::launch::stop_signal(), SIGUSR1);
     EXPECT_LT(ms, 10000);
     EXPECT_EQ(sup.status(0).state, ChildState::running);
   }
-  ::sigaction(SIGUSR1, &old, nullptr);
 }
 
 TEST(Supervisor, TerminateAllKillsChildIgnoringSigterm) {
@@ -477,9 +464,7 @@ TEST(Supervisor, TerminateAllAlsoKillsStragglersInTheChildsGroup) {
 TEST(Supervisor, RestartAppendsToSameLog) {
   TempDir dir;
   Supervisor sup;
-  const auto i = sup.add(sh("flaky", "echo run-output; exit 3", dir / "flaky.log"));
-  sup.start(i);
-  ASSERT_TRUE(sup.wait_all(milliseconds(20000)));
+  const auto i = run_to_end(sup, sh("flaky", "echo run-output; exit 3", dir / "flaky.log"));
   ASSERT_EQ(sup.poll(), std::vector<std::size_t>{i});
   sup.restart(i);
   EXPECT_EQ(sup.status(i).state, ChildState::running);
@@ -657,6 +642,36 @@ TEST(Supervisor, ChildHasItsOwnProcessGroup) {
   const pid_t pid = sup.status(i).pid;
   EXPECT_EQ(::getpgid(pid), pid);
   EXPECT_NE(::getpgid(pid), ::getpgrp());
+}
+
+// The spawner by itself, as the plot uses it: the caller's descriptors as
+// stdout/stderr, and the caller's process group.
+TEST(Spawn, GivenDescriptorsAndTheCallersProcessGroup) {
+  int out[2];
+  ASSERT_EQ(::pipe2(out, O_CLOEXEC), 0);
+  teleop::launch::UniqueFd read_end(out[0]);
+  teleop::launch::UniqueFd write_end(out[1]);
+  teleop::launch::SpawnSpec spec;
+  spec.executable = "/bin/sh";
+  // Field 5 of /proc/<pid>/stat is the process group.
+  spec.args = {"-c", "echo to-stdout; echo to-stderr >&2; set -- $(cat /proc/$$/stat); "
+                     "echo \"group $5\" >&2; exit 4"};
+  spec.stdout_fd = write_end.get();
+  spec.stderr_fd = write_end.get();
+  const pid_t pid = teleop::launch::spawn(spec);
+  write_end.reset();
+  std::string got;
+  char buf[256];
+  for (ssize_t n = 0; (n = ::read(read_end.get(), buf, sizeof buf)) != 0;) {
+    if (n > 0) got.append(buf, static_cast<std::size_t>(n));
+    if (n < 0 && errno != EINTR) break;
+  }
+  const int status = teleop::launch::reap_child(pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 4);
+  EXPECT_NE(got.find("to-stdout\nto-stderr\n"), std::string::npos) << got;
+  EXPECT_NE(got.find("group " + std::to_string(::getpgrp()) + "\n"), std::string::npos) << got;
+  EXPECT_EQ(teleop::launch::reap_child(pid), -1);  // reaped once only
 }
 
 TEST(Supervisor, ChildDiesWithTheLauncher) {

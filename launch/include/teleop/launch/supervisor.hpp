@@ -2,23 +2,16 @@
 // processes (plant_sim, master_node, slave_node, function_coordinator), notices
 // when they end, and stops them — never leaving orphans behind.
 //
-// Per child, start() does fork + execve (not posix_spawn: PR_SET_PDEATHSIG and
-// close_range have to run between fork and exec). The child
-//   * gets stdin from /dev/null and stdout+stderr appended to spec.log_file
+// Each child is started by launch::spawn() (spawn.hpp: fork + execve, no
+// inherited descriptors, signal dispositions reset, exec failures reported)
+// with
+//   * stdin from /dev/null and stdout+stderr appended to spec.log_file
 //     (created 0644, parent directories created);
-//   * inherits no other file descriptor (close_range(3, ~0, CLOSE_RANGE_CLOEXEC)
-//     right before exec, so even descriptors opened without O_CLOEXEC or by
-//     other threads are not leaked);
-//   * runs in its own process group (pgid == pid), so a Ctrl-C on the terminal
+//   * its own process group (pgid == pid), so a Ctrl-C on the terminal
 //     reaches only the launcher, which decides how to stop the children;
-//   * has PR_SET_PDEATHSIG(SIGTERM), so it is terminated when the launcher dies
-//     even by SIGKILL (checked against getppid() for the fork/prctl race);
-//   * starts with every signal disposition at SIG_DFL and an empty signal mask,
-//     whatever the launcher ignores or blocks;
-//   * sees the launcher's environment plus spec.env (which overrides).
-// exec failures (ENOENT, EACCES, ENOEXEC, ...) are reported back through a
-// close-on-exec pipe, so start() throws instead of leaving a child that exits
-// 127 a moment later.
+//   * PR_SET_PDEATHSIG(SIGTERM), so it is terminated when the launcher dies
+//     even by SIGKILL;
+//   * the launcher's environment plus spec.env (which overrides).
 //
 // Waiting: one pidfd per running child (pidfd_open, Linux >= 5.3), waited on
 // with poll(2). A pidfd becomes readable when its process ends; the child is
@@ -27,8 +20,8 @@
 // process-wide signal state: the program's own SIGINT/SIGTERM handlers, other
 // code that spawns and waits for its own children (e.g. the plot's gnuplot),
 // and other threads are unaffected. The stop flag given to wait_any() is seen
-//   * at once when the setting signal interrupts the poll (EINTR — install the
-//     handler without SA_RESTART; poll(2) is never restarted anyway), and
+//   * at once when the setting signal interrupts the poll (EINTR: poll(2) is
+//     never restarted, SA_RESTART or not), and
 //   * otherwise within kStopCheckInterval, because with a stop flag the poll is
 //     done in slices of that length (a flag set by another thread, or a signal
 //     delivered to another thread, cannot interrupt it). That is a 20 Hz
