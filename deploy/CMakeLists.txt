@@ -1,6 +1,7 @@
 # Installation of what a deployment needs besides the executables (each
 # process's own CMakeLists installs those into ${CMAKE_INSTALL_BINDIR}):
 #   share/teleop/scenarios/*.yaml       the scenarios
+#   share/teleop/teleop_plot.gp         the plot's gnuplot script (launch/plot.hpp)
 #   share/teleop/cyclonedds/*.xml       the Cyclone DDS profiles
 #   share/teleop/pki/make-pki.sh        the DDS Security PKI script
 #   share/teleop/systemd/site.env.example
@@ -19,6 +20,7 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenarios/ DESTINATION ${teleop_share}/s
 file(GLOB teleop_profiles CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cyclonedds/*.xml)
 install(FILES ${teleop_profiles} DESTINATION ${teleop_share}/cyclonedds)
 install(PROGRAMS pki/make-pki.sh DESTINATION ${teleop_share}/pki)
+install(FILES ${PROJECT_SOURCE_DIR}/launch/plot/teleop_plot.gp DESTINATION ${teleop_share})
 install(FILES systemd/site.env.example DESTINATION ${teleop_share}/systemd)
 install(FILES ${PROJECT_SOURCE_DIR}/docs/deploy.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 

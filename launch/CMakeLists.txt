@@ -14,3 +14,11 @@ target_include_directories(teleop_launcher PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(teleop_launcher
   PUBLIC teleop_stop_signals teleop_recording spdlog::spdlog Threads::Threads
   PRIVATE teleop_warnings)
+
+# The plot's gnuplot script: installed under share/teleop (deploy/), found at
+# run time there, relative to the executable, or else in this source tree.
+file(RELATIVE_PATH teleop_plot_script_from_bin
+     /prefix/${CMAKE_INSTALL_BINDIR} /prefix/${CMAKE_INSTALL_DATADIR}/teleop/teleop_plot.gp)
+target_compile_definitions(teleop_launcher PRIVATE
+  TELEOP_PLOT_SCRIPT_FROM_BIN="${teleop_plot_script_from_bin}"
+  TELEOP_PLOT_SCRIPT_IN_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}/plot/teleop_plot.gp")

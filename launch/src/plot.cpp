@@ -1,16 +1,18 @@
-// Run plot: trace.csv (+ summary.json) → gnuplot script → plot.png.
-// See plot.hpp for the contract. Structure:
+// Run plot: trace.csv (+ summary.json) → data file + variables →
+// teleop_plot.gp (gnuplot) → plot.png. See plot.hpp for the contract.
+// Structure:
 //   1. read the trace header, plan candidate series from the column names;
 //   2. stream the trace once, keeping every stride-th row of the needed
 //      columns (plus the last row);
 //   3. drop series without data / without operator or environment;
-//   4. emit a self-contained gnuplot script (data as a datablock);
-//   5. run gnuplot on a temporary output, verify, rename into place.
+//   4. write the plotted series to a temporary data file, and the panels,
+//      series, labels and title as gnuplot variables;
+//   5. run gnuplot on the figure script with a temporary output, verify,
+//      rename into place.
 #include "teleop/launch/plot.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
-#include <spawn.h>
 #include <spdlog/spdlog.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -37,7 +39,7 @@
 #include <utility>
 #include <vector>
 
-extern char** environ;  // POSIX: the process environment, passed to gnuplot
+#include "teleop/launch/spawn.hpp"
 
 namespace teleop::launch {
 namespace {
@@ -148,20 +150,21 @@ std::string fmt3(double v) {
 // ---------------------------------------------------------------- the plan
 
 enum class Axis { y1, y2 };
-enum class Style { line, band };
 // Series that only make sense when the trace shows that actor.
 enum class Needs { nothing, op, environment, contact };
 
+// One curve (or, kind "contact", the shaded band). How a kind looks is the
+// script's business (teleop_plot.gp, its style table).
 struct Series {
-  std::string title;   // enhanced text
+  std::string key;     // key entry, enhanced text
   std::size_t column;  // trace column index
   double scale;        // plotted value = scale × trace value
   Axis axis = Axis::y1;
-  Style style = Style::line;
-  std::string spec;  // gnuplot line / fill properties
+  std::string kind;
+  std::size_t colour = 0;  // palette colour (1, 2, …) of the palette kinds
   Needs needs = Needs::nothing;
-  // Drawing order (low first = underneath); the key keeps declaration order.
-  int layer = 2;
+
+  bool band() const { return kind == "contact"; }
 };
 
 struct Panel {
@@ -169,16 +172,6 @@ struct Panel {
   std::string y2label;  // enhanced text; used only with y2 series
   std::vector<Series> series;
 };
-
-struct Plan {
-  bool bilateral = false;
-  std::size_t t_column = 0;
-  std::optional<std::size_t> x_h, x_e, f_op, f_env, contact;  // presence detection
-  std::vector<Panel> panels;
-};
-
-constexpr std::array<const char*, 8> kPalette = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
-                                                 "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
 
 struct Header {
   std::vector<std::string> names;
@@ -188,6 +181,13 @@ struct Header {
     }
     return std::nullopt;
   }
+};
+
+struct Plan {
+  bool bilateral = false;
+  std::size_t t_column = 0;
+  std::optional<std::size_t> x_h, x_e, f_op, f_env, contact;  // presence detection
+  std::vector<Panel> panels;
 };
 
 // kind of function error column eps_<name>: true when force-kind.
@@ -203,6 +203,79 @@ bool is_force_function(std::string_view name, const nlohmann::json* summary) {
   return name.find("force") != std::string_view::npos;
 }
 
+void add(Panel& p, std::optional<std::size_t> column, Series s) {
+  if (!column) return;
+  s.column = *column;
+  p.series.push_back(std::move(s));
+}
+
+// Calls f(column, name without the prefix) for every column <prefix><name>.
+template <class F>
+void for_each_prefixed(const Header& h, std::string_view prefix, F&& f) {
+  for (std::size_t c = 0; c < h.names.size(); ++c) {
+    const std::string_view name = h.names[c];
+    if (name.starts_with(prefix) && name.size() > prefix.size()) f(c, name.substr(prefix.size()));
+  }
+}
+
+Panel position_panel(const Header& h, const Plan& plan) {
+  Panel pos{"position [mm]", "", {}};
+  if (plan.bilateral) {
+    add(pos, h.find("x_m"), {"x_m  master", 0, 1e3, Axis::y1, "master"});
+    add(pos, h.find("x_s"), {"x_s  slave", 0, 1e3, Axis::y1, "slave"});
+  } else {
+    std::size_t n = 0;
+    for_each_prefixed(h, "x_", [&](std::size_t c, std::string_view id) {
+      if (id == "h" || id == "e") return;  // operator intent, obstacle
+      add(pos, c, {"x_{" + enh_escape(id) + "}", 0, 1e3, Axis::y1, "position", ++n});
+    });
+  }
+  add(pos, plan.x_e, {"x_e  obstacle", 0, 1e3, Axis::y1, "obstacle", 0, Needs::environment});
+  add(pos, plan.x_h, {"x_h  operator intent", 0, 1e3, Axis::y1, "intent", 0, Needs::op});
+  return pos;
+}
+
+Panel force_panel(const Header& h, const Plan& plan) {
+  // f_op and −f_env overlap when the system is transparent.
+  Panel force{"force [N]", "", {}};
+  add(force, plan.f_op, {"f_{op}  operator", 0, 1.0, Axis::y1, "operator", 0, Needs::op});
+  add(force, plan.f_env,
+      {"−f_{env}  environment", 0, -1.0, Axis::y1, "environment", 0, Needs::environment});
+  if (plan.bilateral) {
+    add(force, h.find("fhat_m"), {"f̂_m  RFOB", 0, 1.0, Axis::y1, "rfob_master"});
+    add(force, h.find("fhat_s"), {"−f̂_s  RFOB", 0, -1.0, Axis::y1, "rfob_slave"});
+  } else {
+    std::size_t n = 0;
+    for_each_prefixed(h, "fhat_", [&](std::size_t c, std::string_view id) {
+      add(force, c, {"f̂_{" + enh_escape(id) + "}  RFOB", 0, 1.0, Axis::y1, "rfob", ++n});
+    });
+  }
+  // Contact ticks as a shaded band behind the forces (y2 scaled to [0:1]).
+  add(force, plan.contact, {"contact", 0, 1.0, Axis::y2, "contact", 0, Needs::contact});
+  return force;
+}
+
+// Function errors: position-kind in mm on y1, force-kind in N on y2.
+Panel error_panel(const Header& h, const Plan& plan, const nlohmann::json* summary) {
+  if (plan.bilateral) {
+    Panel err{"ε_x^−  [mm]", "ε_F^+  [N]", {}};
+    add(err, h.find("eps_x"), {"ε_x^− = x_m − x_s  [mm, left]", 0, 1e3, Axis::y1, "eps_x"});
+    add(err, h.find("eps_f"), {"ε_F^+ = f̂_m + f̂_s  [N, right]", 0, 1.0, Axis::y2, "eps_f"});
+    return err;
+  }
+  Panel err{"position error [mm]", "force error [N]", {}};
+  std::size_t n = 0;
+  for_each_prefixed(h, "eps_", [&](std::size_t c, std::string_view fn) {
+    const std::string key = "ε_{" + enh_escape(fn) + "}";
+    if (is_force_function(fn, summary)) {
+      add(err, c, {key + "  [N, right]", 0, 1.0, Axis::y2, "error_force", ++n});
+    } else {
+      add(err, c, {key + "  [mm, left]", 0, 1e3, Axis::y1, "error_position", ++n});
+    }
+  });
+  return err;
+}
+
 Plan make_plan(const Header& h, const nlohmann::json* summary) {
   Plan plan;
   plan.t_column = *h.find("t");
@@ -211,96 +284,10 @@ Plan make_plan(const Header& h, const nlohmann::json* summary) {
   plan.f_op = h.find("f_op");
   plan.f_env = h.find("f_env");
   plan.contact = h.find("contact");
-  const auto x_m = h.find("x_m");
-  const auto x_s = h.find("x_s");
-  plan.bilateral = x_m && x_s;
-
-  Panel pos{"position [mm]", "", {}};
-  Panel force{"force [N]", "", {}};
-  Panel err;
-
-  // Layers: 0 shading, 1 references / estimates / noisy force errors, 2 the
-  // measured trajectories, drawn last so they stay visible.
-  const auto add = [](Panel& p, std::optional<std::size_t> col, std::string title, double scale,
-                      Axis axis, std::string spec, Needs needs, int layer) {
-    if (!col) return;
-    p.series.push_back(
-        {std::move(title), *col, scale, axis, Style::line, std::move(spec), needs, layer});
-  };
-  const auto color = [](std::size_t i) {
-    return std::string("lc rgb '") + kPalette[i % kPalette.size()] + "'";
-  };
-
-  if (plan.bilateral) {
-    add(pos, x_m, "x_m  master", 1e3, Axis::y1, "lc rgb '#1f77b4' lw 2.5", Needs::nothing, 2);
-    add(pos, x_s, "x_s  slave", 1e3, Axis::y1, "lc rgb '#d62728' lw 1.5", Needs::nothing, 2);
-  } else {
-    std::size_t xi = 0;
-    for (std::size_t c = 0; c < h.names.size(); ++c) {
-      const std::string_view name = h.names[c];
-      if (name.starts_with("x_") && name.size() > 2 && name != "x_h" && name != "x_e") {
-        add(pos, c, "x_{" + enh_escape(name.substr(2)) + "}", 1e3, Axis::y1, color(xi++) + " lw 2",
-            Needs::nothing, 2);
-      }
-    }
-  }
-  add(pos, plan.x_e, "x_e  obstacle", 1e3, Axis::y1, "lc rgb '#000000' lw 1.5 dt (9,5)",
-      Needs::environment, 1);
-  add(pos, plan.x_h, "x_h  operator intent", 1e3, Axis::y1, "lc rgb '#8c8c8c' lw 1", Needs::op, 1);
-
-  // Forces: f_op and −f_env overlap when the system is transparent.
-  add(force, plan.f_op, "f_{op}  operator", 1.0, Axis::y1, "lc rgb '#1f77b4' lw 2.5", Needs::op, 2);
-  add(force, plan.f_env, "−f_{env}  environment", -1.0, Axis::y1, "lc rgb '#d62728' lw 1.5",
-      Needs::environment, 2);
-  if (plan.bilateral) {
-    add(force, h.find("fhat_m"), "f̂_m  RFOB", 1.0, Axis::y1, "lc rgb '#6baed6' lw 1 dt (5,3)",
-        Needs::nothing, 1);
-    add(force, h.find("fhat_s"), "−f̂_s  RFOB", -1.0, Axis::y1, "lc rgb '#fb9a60' lw 1 dt (5,3)",
-        Needs::nothing, 1);
-  } else {
-    std::size_t fi = 0;
-    for (std::size_t c = 0; c < h.names.size(); ++c) {
-      const std::string_view name = h.names[c];
-      if (name.starts_with("fhat_") && name.size() > 5) {
-        add(force, c, "f̂_{" + enh_escape(name.substr(5)) + "}  RFOB", 1.0, Axis::y1,
-            color(fi++) + " lw 1 dt (5,3)", Needs::nothing, 1);
-      }
-    }
-  }
-  // Contact ticks as a shaded band behind the forces (y2 scaled to [0:1]).
-  if (plan.contact) {
-    force.series.push_back({"contact", *plan.contact, 1.0, Axis::y2, Style::band,
-                            "fs transparent solid 0.14 noborder lc rgb '#f0a030'", Needs::contact,
-                            0});
-  }
-
-  // Function errors: position-kind in mm on y1, force-kind in N on y2.
-  if (plan.bilateral) {
-    err.ylabel = "ε_x^−  [mm]";
-    err.y2label = "ε_F^+  [N]";
-    add(err, h.find("eps_x"), "ε_x^− = x_m − x_s  [mm, left]", 1e3, Axis::y1,
-        "lc rgb '#6a3d9a' lw 1.5", Needs::nothing, 2);
-    add(err, h.find("eps_f"), "ε_F^+ = f̂_m + f̂_s  [N, right]", 1.0, Axis::y2,
-        "lc rgb '#33a02c' lw 1", Needs::nothing, 1);
-  } else {
-    err.ylabel = "position error [mm]";
-    err.y2label = "force error [N]";
-    std::size_t ei = 0;
-    for (std::size_t c = 0; c < h.names.size(); ++c) {
-      const std::string_view name = h.names[c];
-      if (name.starts_with("eps_") && name.size() > 4) {
-        const std::string_view fn = name.substr(4);
-        const bool is_force = is_force_function(fn, summary);
-        add(err, c, "ε_{" + enh_escape(fn) + "}" + (is_force ? "  [N, right]" : "  [mm, left]"),
-            is_force ? 1.0 : 1e3, is_force ? Axis::y2 : Axis::y1,
-            color(ei++) + (is_force ? " lw 1" : " lw 1.5"), Needs::nothing, is_force ? 1 : 2);
-      }
-    }
-  }
-
-  plan.panels.push_back(std::move(pos));
-  plan.panels.push_back(std::move(force));
-  plan.panels.push_back(std::move(err));
+  plan.bilateral = h.find("x_m") && h.find("x_s");
+  plan.panels.push_back(position_panel(h, plan));
+  plan.panels.push_back(force_panel(h, plan));
+  plan.panels.push_back(error_panel(h, plan, summary));
   return plan;
 }
 
@@ -449,66 +436,66 @@ std::optional<fs::path> find_on_path(const std::string& exe) {
 }
 
 struct RunResult {
-  int status = -1;  // exit code, or -1 if killed by a signal / timed out
+  int status = -1;  // exit code, or -1 if killed by a signal / timed out / stopped
   bool timed_out = false;
+  bool stopped = false;
   std::string err;  // stderr
 };
 
+// Collects the child's stderr until it closes it (exits), the deadline
+// passes or *stop; in the last two cases the child is killed.
+void collect_stderr(pid_t pid, int fd, double timeout_s, const std::atomic<bool>* stop,
+                    RunResult& result) {
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(timeout_s));
+  std::array<char, 4096> buf{};
+  for (;;) {
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    result.timed_out = left.count() <= 0;
+    result.stopped = stop != nullptr && stop->load();
+    if (result.timed_out || result.stopped) {
+      ::kill(pid, SIGKILL);
+      return;
+    }
+    pollfd p{fd, POLLIN, 0};
+    const int pr = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 100)));
+    if (pr <= 0) continue;  // timeout slice, or EINTR: look at the clock and the flag
+    const ssize_t n = ::read(fd, buf.data(), buf.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return;  // EOF: gnuplot closed stderr (exited)
+    if (result.err.size() < (1u << 20)) result.err.append(buf.data(), static_cast<std::size_t>(n));
+  }
+}
+
 // Runs exe with args, stdin/stdout on /dev/null, capturing stderr.
-RunResult run_process(const fs::path& exe, const std::vector<std::string>& args, double timeout_s) {
+RunResult run_process(const fs::path& exe, const std::vector<std::string>& args, double timeout_s,
+                      const std::atomic<bool>* stop) {
   int pipefd[2];
   if (::pipe2(pipefd, O_CLOEXEC) != 0) {
     throw PlotError(std::string("pipe failed: ") + std::strerror(errno));
   }
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_adddup2(&actions, pipefd[1], 2);
-
-  std::vector<std::string> argv_storage;
-  argv_storage.push_back(exe.string());
-  argv_storage.insert(argv_storage.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_storage) argv.push_back(a.data());
-  argv.push_back(nullptr);
-
+  const UniqueFd err_read(pipefd[0]);
+  UniqueFd err_write(pipefd[1]);
+  SpawnSpec spec;
+  spec.executable = exe;
+  spec.args = args;
+  spec.stderr_fd = err_write.get();
+  spec.parent_death_signal = SIGKILL;  // no gnuplot outlives a killed caller
   pid_t pid = 0;
-  const int rc = ::posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  ::close(pipefd[1]);
-  if (rc != 0) {
-    ::close(pipefd[0]);
-    throw PlotError("cannot start " + exe.string() + ": " + std::strerror(rc));
+  try {
+    pid = spawn(spec);
+  } catch (const std::exception& e) {
+    throw PlotError(std::string("cannot start gnuplot: ") + e.what());
   }
-
+  err_write.reset();
   RunResult result;
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                            std::chrono::duration<double>(timeout_s));
-  std::array<char, 4096> buf{};
-  while (true) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-        deadline - std::chrono::steady_clock::now());
-    if (left.count() <= 0) {
-      result.timed_out = true;
-      ::kill(pid, SIGKILL);
-      break;
-    }
-    pollfd p{pipefd[0], POLLIN, 0};
-    const int pr = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
-    if (pr < 0 && errno == EINTR) continue;
-    if (pr <= 0) continue;
-    const ssize_t n = ::read(pipefd[0], buf.data(), buf.size());
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;  // EOF: gnuplot closed stderr (exited)
-    if (result.err.size() < (1u << 20)) result.err.append(buf.data(), static_cast<std::size_t>(n));
+  collect_stderr(pid, err_read.get(), timeout_s, stop, result);
+  const int wstatus = reap_child(pid);
+  if (!result.timed_out && !result.stopped && wstatus >= 0 && WIFEXITED(wstatus)) {
+    result.status = WEXITSTATUS(wstatus);
   }
-  ::close(pipefd[0]);
-  int wstatus = 0;
-  while (::waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
-  }
-  if (!result.timed_out && WIFEXITED(wstatus)) result.status = WEXITSTATUS(wstatus);
   return result;
 }
 
@@ -596,7 +583,7 @@ std::string make_title(const std::optional<nlohmann::json>& summary, const fs::p
   return title;
 }
 
-// ---------------------------------------------------------------- script
+// ---------------------------------------------------------------- pruning
 
 struct ColumnStats {
   bool any_finite = false;
@@ -642,14 +629,14 @@ void prune(Plan& plan, const Samples& s) {
       return false;
     });
     const bool any_y1 = std::any_of(panel.series.begin(), panel.series.end(), [](const Series& x) {
-      return x.axis == Axis::y1 && x.style == Style::line;
+      return x.axis == Axis::y1 && !x.band();
     });
     const bool any_y2 = std::any_of(panel.series.begin(), panel.series.end(), [](const Series& x) {
-      return x.axis == Axis::y2 && x.style == Style::line;
+      return x.axis == Axis::y2 && !x.band();
     });
     if (!any_y1 && any_y2) {
       for (auto& x : panel.series) {
-        if (x.style == Style::line) x.axis = Axis::y1;
+        if (!x.band()) x.axis = Axis::y1;
       }
       panel.ylabel = panel.y2label;
       panel.y2label.clear();
@@ -657,7 +644,7 @@ void prune(Plan& plan, const Samples& s) {
   }
   std::erase_if(plan.panels, [](const Panel& p) {
     return std::none_of(p.series.begin(), p.series.end(),
-                        [](const Series& x) { return x.style == Style::line; });
+                        [](const Series& x) { return !x.band(); });
   });
 }
 
@@ -674,42 +661,45 @@ std::string decimation_note(const Samples& s) {
   return note + ", every " + std::to_string(n) + suffix + " plotted";
 }
 
-std::string make_script(const Plan& plan, const Samples& s, const std::string& title,
-                        const fs::path& trace, const fs::path& default_out) {
-  std::ostringstream o;
-  o.imbue(std::locale::classic());
+// ---------------------------------------------------------------- data and variables
 
-  // Datablock columns: 1 = t, then one per series in panel order.
-  double t_min = std::numeric_limits<double>::infinity();
-  double t_max = -std::numeric_limits<double>::infinity();
-  const std::size_t t_slot = s.slot(plan.t_column);
-  for (std::size_t r = 0; r < s.rows; ++r) {
-    const double t = s.at(r, t_slot);
+struct TimeRange {
+  double min = 0.0;
+  double max = 1.0;
+};
+
+TimeRange time_range(const Samples& s, std::size_t t_slot) {
+  TimeRange r{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (std::size_t row = 0; row < s.rows; ++row) {
+    const double t = s.at(row, t_slot);
     if (std::isfinite(t)) {
-      t_min = std::min(t_min, t);
-      t_max = std::max(t_max, t);
+      r.min = std::min(r.min, t);
+      r.max = std::max(r.max, t);
     }
   }
-  if (!(t_max > t_min)) t_max = t_min + 1.0;  // one row: any non-empty range
+  if (!(r.max > r.min)) r.max = r.min + 1.0;  // one row: any non-empty range
+  return r;
+}
 
-  o << "# teleop_plot: generated from " << trace.string() << "\n"
-    << "# " << decimation_note(s) << " (and the last row).\n"
-    << "# Re-render: gnuplot " << default_out.stem().string()
-    << ".gp   (or: gnuplot -e \"outfile='x.png'\" " << default_out.stem().string() << ".gp)\n"
-    << "if (!exists(\"outfile\")) outfile = " << gp_quote(default_out.string()) << "\n"
-    << "set encoding utf8\n"
-    << "set terminal pngcairo enhanced size 1400,1100 font 'Sans,11' linewidth 1.0\n"
-    << "set output outfile\n";
-
-  o << "$data << EOD\n";
+// The data file: column 1 = t, then one column per series in panel order,
+// scaled to the panel's unit; rows without a finite t are left out.
+std::string make_data(const Plan& plan, const Samples& s, const Header& h, const fs::path& trace) {
+  std::ostringstream o;
+  o.imbue(std::locale::classic());
   std::vector<std::size_t> slots;
-  for (const auto& panel : plan.panels) {
-    for (const auto& ser : panel.series) slots.push_back(s.slot(ser.column));
-  }
   std::vector<double> scales;
+  o << "# teleop_plot: from " << trace.string() << ", " << decimation_note(s)
+    << " (and the last row)\n# columns: t [s]";
   for (const auto& panel : plan.panels) {
-    for (const auto& ser : panel.series) scales.push_back(ser.scale);
+    for (const auto& ser : panel.series) {
+      slots.push_back(s.slot(ser.column));
+      scales.push_back(ser.scale);
+      const char* unit = ser.band() ? "" : std::abs(ser.scale) == 1e3 ? " [mm]" : " [N]";
+      o << ", " << (ser.scale < 0 ? "-" : "") << h.names[ser.column] << unit;
+    }
   }
+  o << '\n';
+  const std::size_t t_slot = s.slot(plan.t_column);
   for (std::size_t r = 0; r < s.rows; ++r) {
     const double t = s.at(r, t_slot);
     if (!std::isfinite(t)) continue;
@@ -720,80 +710,59 @@ std::string make_script(const Plan& plan, const Samples& s, const std::string& t
     }
     o << '\n';
   }
-  o << "EOD\n\n";
-
-  o << "set xrange [" << num(t_min, 12) << ":" << num(t_max, 12) << "]\n"
-    << "set grid xtics ytics lc rgb '#d9d9d9' lw 1 dt 1\n"
-    << "set border lw 1.2\n"
-    << "set tics out nomirror\n"
-    // Key in one row just above each panel's top-right corner, off the data.
-    << "set key at graph 1, graph 1.005 bottom right horizontal maxrows 1 nobox noopaque "
-       "samplen 2.5 width 1.5 font ',10.5'\n"
-    << "set multiplot layout " << plan.panels.size() << ",1 title " << gp_quote(title)
-    << " noenhanced font ',14' margins 0.075,0.925,0.065,0.935 spacing 0,0.045\n";
-
-  std::size_t data_col = 2;
-  for (std::size_t p = 0; p < plan.panels.size(); ++p) {
-    const Panel& panel = plan.panels[p];
-    const bool last = p + 1 == plan.panels.size();
-    const bool lines_on_y2 =
-        std::any_of(panel.series.begin(), panel.series.end(),
-                    [](const auto& x) { return x.axis == Axis::y2 && x.style == Style::line; });
-    const bool band = std::any_of(panel.series.begin(), panel.series.end(),
-                                  [](const auto& x) { return x.style == Style::band; });
-    o << "\n# panel " << p + 1 << "\n"
-      << "set ylabel " << gp_quote(panel.ylabel) << " offset 1,0\n"
-      << "set ytics nomirror\n"
-      << "set autoscale y\n";
-    if (lines_on_y2) {
-      o << "set y2label " << gp_quote(panel.y2label) << " offset -1,0\n"
-        << "set y2tics\nset autoscale y2\n";
-    } else {
-      o << "unset y2label\nunset y2tics\n";
-      if (band) o << "set y2range [0:1]\n";
-    }
-    if (last) {
-      o << "set format x '%g'\nset xlabel 'time t [s]'\n"
-        << "set label 99 " << gp_quote(decimation_note(s))
-        << " at screen 0.995,0.008 right noenhanced font ',8' tc rgb '#888888'\n";
-    } else {
-      o << "set format x ''\nunset xlabel\n";
-    }
-    o << "set xzeroaxis lt 1 lc rgb '#999999' lw 1\n";
-    // Curves in layer order without titles, then the key as keyentry items
-    // in declaration order (so the key reads f_op, −f_env, … whatever the
-    // drawing order).
-    std::vector<std::size_t> order(panel.series.size());
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      return panel.series[a].layer < panel.series[b].layer;
-    });
-    const auto with = [](const Series& ser) {
-      return ser.style == Style::band ? std::string(" with fillsteps ")
-                                      : std::string(" with lines ");
-    };
-    o << "plot ";
-    bool first = true;
-    const auto sep = [&] {
-      if (!first) o << ", \\\n     ";
-      first = false;
-    };
-    for (const std::size_t i : order) {
-      const Series& ser = panel.series[i];
-      sep();
-      o << "$data using 1:" << data_col + i << (ser.axis == Axis::y2 ? " axes x1y2" : " axes x1y1")
-        << with(ser) << ser.spec << " notitle";
-    }
-    for (const Series& ser : panel.series) {
-      sep();
-      o << "keyentry" << with(ser) << ser.spec << " title " << gp_quote(ser.title);
-    }
-    o << "\n";
-    data_col += panel.series.size();
-    if (last) o << "unset label 99\n";
-  }
-  o << "unset multiplot\nset output\n";
   return o.str();
+}
+
+// "array name[n] = [a, b, …]" of f(element) for every series (or panel).
+template <class Items, class F>
+std::string gp_array(const char* name, const Items& items, F&& f) {
+  std::string out = std::string("array ") + name + "[" + std::to_string(items.size()) + "] = [";
+  for (std::size_t i = 0; i < items.size(); ++i) out += (i > 0 ? ", " : "") + f(*items[i]);
+  return out + "]";
+}
+
+// The script's variables (its header), but for datafile and outfile.
+std::vector<std::string> script_variables(const Plan& plan, const std::string& title,
+                                          const std::string& note, TimeRange t) {
+  std::vector<const Panel*> panels;
+  std::vector<const Series*> series;
+  std::vector<std::size_t> panel_of;
+  for (const auto& panel : plan.panels) {
+    panels.push_back(&panel);
+    for (const auto& ser : panel.series) {
+      series.push_back(&ser);
+      panel_of.push_back(panels.size());
+    }
+  }
+  std::size_t k = 0;
+  const auto integer = [](std::size_t v) { return std::to_string(v); };
+  return {"figure_title = " + gp_quote(title),
+          "figure_note = " + gp_quote(note),
+          "tmin = " + num(t.min, 12),
+          "tmax = " + num(t.max, 12),
+          gp_array("panel_ylabel", panels, [](const Panel& p) { return gp_quote(p.ylabel); }),
+          gp_array("panel_y2label", panels, [](const Panel& p) { return gp_quote(p.y2label); }),
+          gp_array("series_panel", series, [&](const Series&) { return integer(panel_of[k++]); }),
+          gp_array("series_kind", series, [](const Series& s) { return gp_quote(s.kind); }),
+          gp_array("series_colour", series, [&](const Series& s) { return integer(s.colour); }),
+          gp_array("series_axis", series,
+                   [](const Series& s) { return std::string(s.axis == Axis::y2 ? "2" : "1"); }),
+          gp_array("series_key", series, [](const Series& s) { return gp_quote(s.key); })};
+}
+
+// What gnuplot was given, as a script of its own (PlotOptions::keep_script).
+std::string kept_script(const std::vector<std::string>& variables, const fs::path& data,
+                        const fs::path& out_png, const fs::path& script) {
+  fs::path name = out_png;
+  name.replace_extension(".gp");
+  std::string o = "# teleop_plot: the variables of " + script.string() + " for " +
+                  out_png.filename().string() + "\n# Re-render: gnuplot " +
+                  name.filename().string() + "   (or: gnuplot -e \"outfile='x.png'\" " +
+                  name.filename().string() + ")\n";
+  o += "if (!exists(\"outfile\")) outfile = " + gp_quote(out_png.string()) + "\n";
+  o += "datafile = " + gp_quote(data.string()) + "\n";
+  for (const auto& v : variables) o += v + "\n";
+  return o + "load " + gp_quote(script.string()) + "\n";
 }
 
 void write_text(const fs::path& p, const std::string& text) {
@@ -803,7 +772,137 @@ void write_text(const fs::path& p, const std::string& text) {
   if (!out) throw PlotError("cannot write " + p.string());
 }
 
+// ---------------------------------------------------------------- write_plot's steps
+
+Header read_header(const fs::path& trace) {
+  std::ifstream in(trace, std::ios::binary);
+  if (!in) throw PlotError("cannot open " + trace.string());
+  std::string first;
+  if (!std::getline(in, first) || trim(first).empty()) {
+    throw PlotError(trace.string() + " is empty (no header row)");
+  }
+  Header header;
+  for (const auto f : split_csv(first)) header.names.emplace_back(f);
+  if (std::isfinite(parse_value(header.names.front())) || !header.find("t")) {
+    throw PlotError(trace.string() + " has no header row with a 't' column (first line: '" +
+                    std::string(trim(first).substr(0, 60)) + "')");
+  }
+  return header;
+}
+
+// The trace's samples of every column the plan may draw or look at.
+Samples sample_plan(const Plan& plan, const fs::path& trace, std::size_t max_points) {
+  std::vector<std::size_t> needed{plan.t_column};
+  for (const auto c : {plan.x_h, plan.x_e, plan.f_op, plan.f_env, plan.contact}) {
+    if (c) needed.push_back(*c);
+  }
+  for (const auto& panel : plan.panels) {
+    for (const auto& ser : panel.series) needed.push_back(ser.column);
+  }
+  Samples samples = sample_trace(trace, needed, max_points);
+  if (samples.total_rows == 0) throw PlotError(trace.string() + " has a header but no data rows");
+  if (!stats(samples, plan.t_column).any_finite) {
+    throw PlotError(trace.string() + ": column 't' has no finite value");
+  }
+  return samples;
+}
+
+struct Outputs {
+  fs::path png;     // absolute
+  fs::path dir;     // its directory
+  fs::path script;  // kept <png>.gp
+  fs::path data;    // kept <png>.dat
+};
+
+Outputs outputs(const fs::path& run_dir, const PlotOptions& options) {
+  std::error_code ec;
+  Outputs o;
+  o.png = fs::absolute(options.out_png.empty() ? run_dir / "plot.png" : options.out_png, ec);
+  if (ec) throw PlotError("bad output path " + options.out_png.string() + ": " + ec.message());
+  o.dir = o.png.parent_path();
+  if (!fs::is_directory(o.dir, ec)) {
+    throw PlotError("output directory " + o.dir.string() + " does not exist");
+  }
+  for (auto [path, ext] : {std::pair{&o.script, ".gp"}, std::pair{&o.data, ".dat"}}) {
+    *path = o.png;
+    path->replace_extension(ext);
+    if (*path == o.png) *path += ext;  // --out x.gp must not clobber the PNG
+  }
+  return o;
+}
+
+fs::path gnuplot_executable(const PlotOptions& options) {
+  if (options.gnuplot.empty()) {
+    const auto found = find_on_path("gnuplot");
+    if (!found) {
+      throw PlotError("gnuplot not found on PATH (install it, e.g. apt-get install gnuplot-nox)");
+    }
+    return *found;
+  }
+  if (::access(options.gnuplot.c_str(), X_OK) != 0) {
+    throw PlotError("gnuplot executable " + options.gnuplot.string() + " is not executable");
+  }
+  return options.gnuplot;
+}
+
+fs::path figure_script(const PlotOptions& options) {
+  if (options.script.empty()) return find_plot_script();
+  std::error_code ec;
+  if (!fs::is_regular_file(options.script, ec)) {
+    throw PlotError("gnuplot script " + options.script.string() + " does not exist");
+  }
+  return fs::absolute(options.script, ec);
+}
+
+// Runs gnuplot on the script; throws unless it wrote a PNG to `png`.
+void render(const fs::path& gnuplot, const fs::path& script, const std::vector<std::string>& vars,
+            const fs::path& data, const fs::path& png, const PlotOptions& options,
+            const std::string& kept_note) {
+  std::vector<std::string> args{"-e", "datafile = " + gp_quote(data.string()), "-e",
+                                "outfile = " + gp_quote(png.string())};
+  for (const auto& v : vars) args.insert(args.end(), {"-e", v});
+  args.push_back(script.string());
+  const RunResult r = run_process(gnuplot, args, options.timeout_s, options.stop);
+  const std::string err = one_line(r.err);
+  const std::string said = err.empty() ? std::string() : ": " + err;
+  if (r.stopped || (options.stop != nullptr && options.stop->load())) {
+    throw PlotError("interrupted: gnuplot was stopped, no plot written");
+  }
+  if (r.timed_out) throw PlotError("gnuplot did not finish within " + fmt3(options.timeout_s) + " s");
+  if (r.status != 0) {
+    throw PlotError("gnuplot failed (" +
+                    (r.status < 0 ? std::string("killed by a signal")
+                                  : "exit status " + std::to_string(r.status)) +
+                    ")" + said + kept_note);
+  }
+  if (!is_png(png)) throw PlotError("gnuplot exited successfully but wrote no PNG" + said);
+  if (!err.empty()) spdlog::debug("plot: gnuplot said: {}", err);
+}
+
 }  // namespace
+
+fs::path find_plot_script(const fs::path& executable, const fs::path& source_script) {
+  std::vector<fs::path> places;
+  if (!executable.empty()) {
+    places.push_back((executable.parent_path() / TELEOP_PLOT_SCRIPT_FROM_BIN).lexically_normal());
+  }
+  if (!source_script.empty()) places.push_back(source_script);
+  std::string looked;
+  for (const auto& p : places) {
+    std::error_code ec;
+    if (fs::is_regular_file(p, ec)) return p;
+    looked += (looked.empty() ? "" : " nor ") + p.string();
+  }
+  throw PlotError("the plot's gnuplot script teleop_plot.gp was not found (neither " +
+                  (looked.empty() ? std::string("anywhere") : looked) +
+                  " exists: install teleop completely, or run from its build tree)");
+}
+
+fs::path find_plot_script() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return find_plot_script(ec ? fs::path() : exe, TELEOP_PLOT_SCRIPT_IN_SOURCE);
+}
 
 void write_plot(const fs::path& run_dir, const PlotOptions& options) {
   const fs::path trace = run_dir / "trace.csv";
@@ -815,104 +914,40 @@ void write_plot(const fs::path& run_dir, const PlotOptions& options) {
     throw PlotError("max_points_per_series must be >= 2, got " +
                     std::to_string(options.max_points_per_series));
   }
-
-  // Header.
-  Header header;
-  {
-    std::ifstream in(trace, std::ios::binary);
-    if (!in) throw PlotError("cannot open " + trace.string());
-    std::string first;
-    if (!std::getline(in, first) || trim(first).empty()) {
-      throw PlotError(trace.string() + " is empty (no header row)");
-    }
-    for (const auto f : split_csv(first)) header.names.emplace_back(f);
-    if (std::isfinite(parse_value(header.names.front())) || !header.find("t")) {
-      throw PlotError(trace.string() + " has no header row with a 't' column (first line: '" +
-                      std::string(trim(first).substr(0, 60)) + "')");
-    }
-  }
-
+  const Header header = read_header(trace);
   const std::optional<nlohmann::json> summary = read_summary(run_dir);
   Plan plan = make_plan(header, summary ? &*summary : nullptr);
-
-  std::vector<std::size_t> needed{plan.t_column};
-  for (const auto c : {plan.x_h, plan.x_e, plan.f_op, plan.f_env, plan.contact}) {
-    if (c) needed.push_back(*c);
-  }
-  for (const auto& panel : plan.panels) {
-    for (const auto& ser : panel.series) needed.push_back(ser.column);
-  }
-  const Samples samples = sample_trace(trace, needed, options.max_points_per_series);
-  if (samples.total_rows == 0) {
-    throw PlotError(trace.string() + " has a header but no data rows");
-  }
-  if (!stats(samples, plan.t_column).any_finite) {
-    throw PlotError(trace.string() + ": column 't' has no finite value");
-  }
+  const Samples samples = sample_plan(plan, trace, options.max_points_per_series);
   prune(plan, samples);
   if (plan.panels.empty()) {
     throw PlotError(trace.string() + " has no finite position, force or error data to plot");
   }
+  const Outputs out = outputs(run_dir, options);
+  const fs::path gnuplot = gnuplot_executable(options);
+  const fs::path script = figure_script(options);
 
-  // Paths.
-  fs::path out_png = options.out_png.empty() ? run_dir / "plot.png" : options.out_png;
-  out_png = fs::absolute(out_png, ec);
-  if (ec) throw PlotError("bad output path " + options.out_png.string() + ": " + ec.message());
-  const fs::path out_dir = out_png.parent_path();
-  if (!fs::is_directory(out_dir, ec)) {
-    throw PlotError("output directory " + out_dir.string() + " does not exist");
-  }
-  fs::path script_path = out_png;
-  script_path.replace_extension(".gp");
-  if (script_path == out_png) script_path += ".gp";  // --out x.gp must not clobber the PNG
-
-  fs::path gnuplot = options.gnuplot;
-  if (gnuplot.empty()) {
-    const auto found = find_on_path("gnuplot");
-    if (!found) {
-      throw PlotError("gnuplot not found on PATH (install it, e.g. apt-get install gnuplot-nox)");
-    }
-    gnuplot = *found;
-  } else if (::access(gnuplot.c_str(), X_OK) != 0) {
-    throw PlotError("gnuplot executable " + gnuplot.string() + " is not executable");
-  }
-
-  const std::string title = make_title(summary, run_dir);
-  const std::string script = make_script(plan, samples, title, fs::absolute(trace), out_png);
-
-  TempFile tmp_script(out_dir, script_path.filename().string());
-  TempFile tmp_png(out_dir, out_png.filename().string());
-  write_text(tmp_script.path(), script);
-
-  const RunResult r = run_process(
-      gnuplot, {"-e", "outfile=" + gp_quote(tmp_png.path().string()), tmp_script.path().string()},
-      options.timeout_s);
+  const std::vector<std::string> vars =
+      script_variables(plan, make_title(summary, run_dir), decimation_note(samples),
+                       time_range(samples, samples.slot(plan.t_column)));
+  TempFile tmp_data(out.dir, out.data.filename().string());
+  TempFile tmp_png(out.dir, out.png.filename().string());
+  write_text(tmp_data.path(), make_data(plan, samples, header, fs::absolute(trace)));
   const auto keep = [&] {
-    if (options.keep_script) tmp_script.commit(script_path);
+    if (!options.keep_script) return;
+    TempFile tmp_script(out.dir, out.script.filename().string());
+    write_text(tmp_script.path(), kept_script(vars, out.data, out.png, script));
+    tmp_script.commit(out.script);
+    tmp_data.commit(out.data);
   };
-
-  if (r.timed_out) {
+  try {
+    render(gnuplot, script, vars, tmp_data.path(), tmp_png.path(), options,
+           options.keep_script ? " [script kept: " + out.script.string() + "]" : "");
+  } catch (const PlotError&) {
     keep();
-    throw PlotError("gnuplot did not finish within " + fmt3(options.timeout_s) + " s");
+    throw;
   }
-  if (r.status != 0) {
-    keep();
-    const std::string err = one_line(r.err);
-    throw PlotError("gnuplot failed (" +
-                    (r.status < 0 ? std::string("killed by a signal")
-                                  : "exit status " + std::to_string(r.status)) +
-                    ")" + (err.empty() ? std::string() : ": " + err) +
-                    (options.keep_script ? " [script kept: " + script_path.string() + "]" : ""));
-  }
-  if (!is_png(tmp_png.path())) {
-    keep();
-    const std::string err = one_line(r.err);
-    throw PlotError("gnuplot exited successfully but wrote no PNG" +
-                    (err.empty() ? std::string() : ": " + err));
-  }
-  if (!r.err.empty()) spdlog::debug("plot: gnuplot said: {}", one_line(r.err));
   sync_file(tmp_png.path());
-  tmp_png.commit(out_png);
+  tmp_png.commit(out.png);
   keep();
 }
 

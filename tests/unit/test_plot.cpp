@@ -1,4 +1,5 @@
-// Unit tests for teleop::launch::write_plot (launch/src/plot.cpp).
+// Unit tests for teleop::launch::write_plot (launch/src/plot.cpp) and the
+// figure script it runs (launch/plot/teleop_plot.gp).
 // Each test writes a synthetic run directory under a fresh temp dir.
 // Tests that render need gnuplot on PATH and are skipped without it.
 #include <gtest/gtest.h>
@@ -7,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -22,6 +24,7 @@
 #include "teleop/launch/plot.hpp"
 
 namespace fs = std::filesystem;
+using teleop::launch::find_plot_script;
 using teleop::launch::PlotError;
 using teleop::launch::PlotOptions;
 using teleop::launch::write_plot;
@@ -142,6 +145,26 @@ std::string read_text(const fs::path& p) {
   return ss.str();
 }
 
+// Renders dir's trace keeping what gnuplot was given; returns the kept
+// plot.gp (the figure's variables: keys, kinds, titles).
+std::string render_keeping_script(const fs::path& dir, std::size_t max_points = 20000) {
+  PlotOptions opt;
+  opt.keep_script = true;
+  opt.max_points_per_series = max_points;
+  write_plot(dir, opt);
+  expect_good_png(dir / "plot.png");
+  return read_text(dir / "plot.gp");
+}
+
+// The parts of `text` that are missing from it.
+std::vector<std::string> missing(const std::string& text, const std::vector<std::string>& parts) {
+  std::vector<std::string> out;
+  for (const auto& p : parts) {
+    if (text.find(p) == std::string::npos) out.push_back(p);
+  }
+  return out;
+}
+
 template <class F>
 std::string plot_error_message(F&& f) {
   try {
@@ -152,6 +175,26 @@ std::string plot_error_message(F&& f) {
   ADD_FAILURE() << "expected PlotError";
   return {};
 }
+
+// A stand-in for gnuplot: a shell script named gnuplot in a directory of its
+// own, removed with the object.
+class FakeGnuplot {
+ public:
+  explicit FakeGnuplot(const std::string& body) {
+    std::string bin = (fs::temp_directory_path() / "teleop_fake_gnuplot.XXXXXX").string();
+    if (::mkdtemp(bin.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    bin_ = bin;
+    std::ofstream(bin_ / "gnuplot") << "#!/bin/sh\n" << body;
+    fs::permissions(bin_ / "gnuplot", fs::perms::owner_all);
+  }
+  ~FakeGnuplot() { fs::remove_all(bin_); }
+  FakeGnuplot(const FakeGnuplot&) = delete;
+  FakeGnuplot& operator=(const FakeGnuplot&) = delete;
+  fs::path path() const { return bin_ / "gnuplot"; }
+
+ private:
+  fs::path bin_;
+};
 
 }  // namespace
 
@@ -173,16 +216,12 @@ TEST_F(PlotTest, UsesSummaryForTheTitle) {
   std::ofstream(dir_ / "summary.json")
       << R"({"scenario": "thesis_smc_sim1", "mode": "lockstep", "position_error_rms_m": 0.00012,
             "force_error_rms_N": 0.34, "peak_contact_force_N": 12.5, "finite": true})";
-  PlotOptions opt;
-  opt.keep_script = true;
-  write_plot(dir_, opt);
-  expect_good_png(dir_ / "plot.png");
-  const std::string script = read_text(dir_ / "plot.gp");
-  EXPECT_NE(script.find("thesis_smc_sim1"), std::string::npos);
-  EXPECT_NE(script.find("lockstep"), std::string::npos);
-  EXPECT_NE(script.find("position error rms 0.12 mm"), std::string::npos);
-  EXPECT_NE(script.find("force error rms 0.34 N"), std::string::npos);
-  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "summary.json", "plot.png", "plot.gp"}));
+  const std::string script = render_keeping_script(dir_);
+  EXPECT_EQ(missing(script, {"thesis_smc_sim1", "lockstep", "position error rms 0.12 mm",
+                             "force error rms 0.34 N"}),
+            std::vector<std::string>{});
+  EXPECT_EQ(entries(),
+            (std::set<std::string>{"trace.csv", "summary.json", "plot.png", "plot.gp", "plot.dat"}));
 }
 
 TEST_F(PlotTest, MalformedSummaryIsIgnored) {
@@ -204,11 +243,7 @@ TEST_F(PlotTest, WritesToExplicitOutputPath) {
 TEST_F(PlotTest, NoOperatorOrEnvironmentColumnsWithNanStillPlot) {
   REQUIRE_GNUPLOT();
   write_bilateral_trace(500, 0.01, "", /*with_actors=*/false);
-  PlotOptions opt;
-  opt.keep_script = true;
-  write_plot(dir_, opt);
-  expect_good_png(dir_ / "plot.png");
-  const std::string script = read_text(dir_ / "plot.gp");
+  const std::string script = render_keeping_script(dir_);
   EXPECT_EQ(script.find("operator intent"), std::string::npos);
   EXPECT_EQ(script.find("obstacle"), std::string::npos);
   EXPECT_NE(script.find("f̂_m  RFOB"), std::string::npos);
@@ -236,33 +271,23 @@ TEST_F(PlotTest, GeneralLayoutForThreeManipulators) {
           << ",0\n";
     }
   }
-  PlotOptions opt;
-  opt.keep_script = true;
-  write_plot(dir_, opt);
-  expect_good_png(dir_ / "plot.png");
-  const std::string script = read_text(dir_ / "plot.gp");
-  EXPECT_NE(script.find("x_{obj}"), std::string::npos);
-  EXPECT_NE(script.find("f̂_{right}"), std::string::npos);
+  const std::string script = render_keeping_script(dir_);
   // Force-kind by name ("force") on y2, position-kind on y1.
-  EXPECT_NE(script.find("ε_{squeeze\\_force}  [N, right]"), std::string::npos);
-  EXPECT_NE(script.find("ε_{grasp\\_width}  [mm, left]"), std::string::npos);
+  EXPECT_EQ(missing(script, {"x_{obj}", "f̂_{right}", "ε_{squeeze\\_force}  [N, right]",
+                             "ε_{grasp\\_width}  [mm, left]"}),
+            std::vector<std::string>{});
 }
 
 TEST_F(PlotTest, LongTraceIsDecimatedToAtMostMaxPointsPerSeries) {
   REQUIRE_GNUPLOT();
   write_bilateral_trace(50'000, 0.001);
-  PlotOptions opt;
-  opt.keep_script = true;
-  opt.max_points_per_series = 1000;
-  write_plot(dir_, opt);
-  expect_good_png(dir_ / "plot.png");
-  const std::string script = read_text(dir_ / "plot.gp");
-  const auto begin = script.find("$data << EOD\n");
-  const auto end = script.find("\nEOD\n");
-  ASSERT_NE(begin, std::string::npos);
-  ASSERT_NE(end, std::string::npos);
-  const std::string block = script.substr(begin, end - begin);
-  const auto rows = std::count(block.begin(), block.end(), '\n');
+  (void)render_keeping_script(dir_, 1000);
+  std::istringstream data(read_text(dir_ / "plot.dat"));
+  std::string block = "\n";
+  for (std::string line; std::getline(data, line);) {
+    if (!line.starts_with("#")) block += line + "\n";
+  }
+  const auto rows = std::count(block.begin(), block.end(), '\n') - 1;
   EXPECT_GE(rows, 900);
   EXPECT_LE(rows, 1001);  // every 50th row plus the last
   EXPECT_NE(block.find("\n49.999 "), std::string::npos) << "last row must be kept";
@@ -311,24 +336,14 @@ TEST_F(PlotTest, MissingGnuplotThrowsClearError) {
 }
 
 // A failing gnuplot must not replace an existing plot.png, must report its
-// stderr, and must leave no temporary PNG or script behind.
+// stderr, and must leave no temporary PNG or data file behind.
 TEST_F(PlotTest, FailingGnuplotKeepsOldPngAndReportsStderr) {
   write_bilateral_trace(100);
   std::ofstream(dir_ / "plot.png") << "old plot";
-
-  std::string bin_tmpl = (fs::temp_directory_path() / "teleop_fake_gnuplot.XXXXXX").string();
-  ASSERT_NE(::mkdtemp(bin_tmpl.data()), nullptr);
-  const fs::path fake = fs::path(bin_tmpl) / "gnuplot";
-  // Writes a partial file to its output (the temp PNG), then fails loudly.
-  std::ofstream(fake) << "#!/bin/sh\n"
-                         "echo 'line 7: undefined variable: boom' >&2\n"
-                         "exit 1\n";
-  fs::permissions(fake, fs::perms::owner_all);
-
+  const FakeGnuplot fake("echo 'line 7: undefined variable: boom' >&2\nexit 1\n");
   PlotOptions opt;
-  opt.gnuplot = fake;
+  opt.gnuplot = fake.path();
   const std::string msg = plot_error_message([&] { write_plot(dir_, opt); });
-  fs::remove_all(bin_tmpl);
 
   EXPECT_NE(msg.find("gnuplot failed"), std::string::npos) << msg;
   EXPECT_NE(msg.find("undefined variable: boom"), std::string::npos) << msg;
@@ -346,42 +361,97 @@ TEST_F(PlotTest, ReplacesExistingPngOnSuccess) {
   EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "plot.png"}));
 }
 
-TEST_F(PlotTest, HungGnuplotIsKilledAfterTimeout) {
+// A gnuplot that never ends is killed after the timeout, or at once when the
+// caller's stop flag is set (Ctrl-C in teleop_plot); no file is left.
+TEST_F(PlotTest, HungGnuplotIsKilledAfterTimeoutOrOnStop) {
   write_bilateral_trace(100);
-  std::string bin_tmpl = (fs::temp_directory_path() / "teleop_fake_gnuplot.XXXXXX").string();
-  ASSERT_NE(::mkdtemp(bin_tmpl.data()), nullptr);
-  const fs::path fake = fs::path(bin_tmpl) / "gnuplot";
-  std::ofstream(fake) << "#!/bin/sh\nexec sleep 30\n";
-  fs::permissions(fake, fs::perms::owner_all);
-
-  PlotOptions opt;
-  opt.gnuplot = fake;
-  opt.timeout_s = 0.3;
-  const auto start = std::chrono::steady_clock::now();
-  const std::string msg = plot_error_message([&] { write_plot(dir_, opt); });
-  const double elapsed_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  fs::remove_all(bin_tmpl);
-
-  EXPECT_NE(msg.find("did not finish"), std::string::npos) << msg;
-  EXPECT_LT(elapsed_s, 5.0);
-  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv"}));
+  const FakeGnuplot fake("exec sleep 30\n");
+  for (const bool stop : {false, true}) {
+    SCOPED_TRACE(stop ? "stop flag" : "timeout");
+    const std::atomic<bool> flag{true};
+    PlotOptions opt;
+    opt.gnuplot = fake.path();
+    opt.timeout_s = stop ? 60.0 : 0.3;
+    if (stop) opt.stop = &flag;
+    const auto start = std::chrono::steady_clock::now();
+    const std::string msg = plot_error_message([&] { write_plot(dir_, opt); });
+    const double elapsed_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_NE(msg.find(stop ? "interrupted" : "did not finish"), std::string::npos) << msg;
+    EXPECT_LT(elapsed_s, 5.0);
+    EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv"}));
+  }
 }
 
 TEST_F(PlotTest, KeepScriptKeepsScriptAlsoWhenGnuplotFails) {
   write_bilateral_trace(100);
-  std::string bin_tmpl = (fs::temp_directory_path() / "teleop_fake_gnuplot.XXXXXX").string();
-  ASSERT_NE(::mkdtemp(bin_tmpl.data()), nullptr);
-  const fs::path fake = fs::path(bin_tmpl) / "gnuplot";
-  std::ofstream(fake) << "#!/bin/sh\necho 'no terminal' >&2\nexit 1\n";
-  fs::permissions(fake, fs::perms::owner_all);
-
+  const FakeGnuplot fake("echo 'no terminal' >&2\nexit 1\n");
   PlotOptions opt;
-  opt.gnuplot = fake;
+  opt.gnuplot = fake.path();
   opt.keep_script = true;
   const std::string msg = plot_error_message([&] { write_plot(dir_, opt); });
-  fs::remove_all(bin_tmpl);
 
   EXPECT_NE(msg.find("script kept"), std::string::npos) << msg;
-  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "plot.gp"}));
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "plot.gp", "plot.dat"}));
+}
+
+// The kept plot.gp names the figure script and re-renders the same PNG.
+TEST_F(PlotTest, KeptScriptReRendersThePlot) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(300);
+  PlotOptions opt;
+  opt.keep_script = true;
+  write_plot(dir_, opt);
+  const std::string kept = read_text(dir_ / "plot.gp");
+  EXPECT_NE(kept.find("load '" + find_plot_script().string() + "'"), std::string::npos) << kept;
+  const fs::path again = dir_ / "again.png";
+  const std::string command = "cd '" + dir_.string() + "' && gnuplot -e \"outfile='" +
+                              again.string() + "'\" plot.gp";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  EXPECT_EQ(read_text(again), read_text(dir_ / "plot.png"));
+}
+
+// ---------------------------------------------------------------- the figure script
+
+TEST(PlotScript, IsFoundInTheSourceTreeFromABuildTreeBinary) {
+  const fs::path script = find_plot_script();
+  EXPECT_EQ(script, fs::path(TELEOP_SOURCE_DIR) / "launch" / "plot" / "teleop_plot.gp");
+  EXPECT_TRUE(fs::is_regular_file(script));
+}
+
+TEST_F(PlotTest, InstalledScriptBesideTheExecutableComesFirst) {
+  fs::create_directories(dir_ / "bin");
+  fs::create_directories(dir_ / "share" / "teleop");
+  std::ofstream(dir_ / "share" / "teleop" / "teleop_plot.gp") << "# installed\n";
+  EXPECT_EQ(find_plot_script(dir_ / "bin" / "teleop_sim", find_plot_script()),
+            dir_ / "share" / "teleop" / "teleop_plot.gp");
+}
+
+TEST_F(PlotTest, MissingScriptGivesAClearError) {
+  const fs::path exe = dir_ / "bin" / "teleop_sim";
+  const fs::path source = dir_ / "src" / "launch" / "plot" / "teleop_plot.gp";
+  const std::string msg = plot_error_message([&] { (void)find_plot_script(exe, source); });
+  EXPECT_NE(msg.find("teleop_plot.gp was not found"), std::string::npos) << msg;
+  EXPECT_NE(msg.find((dir_ / "share" / "teleop" / "teleop_plot.gp").string()), std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find(source.string()), std::string::npos) << msg;
+
+  write_bilateral_trace(100);
+  PlotOptions opt;
+  opt.script = dir_ / "no_such_script.gp";
+  const std::string run = plot_error_message([&] { write_plot(dir_, opt); });
+  EXPECT_NE(run.find("no_such_script.gp does not exist"), std::string::npos) << run;
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv"}));
+}
+
+// Run by hand without its variables, the script says which one is missing.
+TEST_F(PlotTest, ScriptWithoutItsVariablesNamesTheMissingOne) {
+  REQUIRE_GNUPLOT();
+  const std::string command = "gnuplot -e \"outfile='" + (dir_ / "x.png").string() + "'\" '" +
+                              find_plot_script().string() + "' 2> '" +
+                              (dir_ / "err.txt").string() + "'";
+  EXPECT_NE(std::system(command.c_str()), 0);
+  const std::string err = read_text(dir_ / "err.txt");
+  EXPECT_NE(err.find("datafile is not set"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir_ / "x.png"));
 }

@@ -1,7 +1,8 @@
 // teleop_plot: renders a run directory's trace.csv to a PNG (see
 // teleop/launch/plot.hpp for the figure and the atomic-write contract).
 // Exit status: 0 plot written, 1 plotting failed (one-line message on
-// stderr), 2 bad command line.
+// stderr), 2 bad command line, 130 interrupted (SIGINT/SIGTERM: gnuplot is
+// stopped, no partial file is left).
 #include <CLI/CLI.hpp>
 #include <cstddef>
 #include <exception>
@@ -9,7 +10,10 @@
 #include <iostream>
 #include <string>
 
+#include "teleop/launch/cli.hpp"
 #include "teleop/launch/plot.hpp"
+
+namespace launch = teleop::launch;
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -24,7 +28,8 @@ int main(int argc, char** argv) {
   app.add_option("DIR", dir, "run directory containing trace.csv")->required();
   app.add_option("-o,--out", out, "output PNG (default: DIR/plot.png)");
   app.add_flag("--keep-script", keep_script,
-               "keep the generated gnuplot script next to the PNG (<out>.gp)");
+               "keep what gnuplot was given next to the PNG: <out>.dat (the plotted samples) "
+               "and <out>.gp (the figure's variables; `gnuplot <out>.gp` re-renders)");
   app.add_option("--max-points", max_points,
                  "at most this many points per series; longer traces are decimated")
       ->check(CLI::Range(std::size_t{2}, std::size_t{10'000'000}))
@@ -34,21 +39,22 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);  // prints help / the parse error
-    return code == 0 ? 0 : 2;
+    return code == 0 ? launch::kExitOk : launch::kExitUsage;
   }
 
-  teleop::launch::PlotOptions options;
+  launch::PlotOptions options;
   options.out_png = out;
   options.keep_script = keep_script;
   options.max_points_per_series = max_points;
+  options.stop = &launch::install_stop_signals();
   const std::filesystem::path png =
       out.empty() ? std::filesystem::path(dir) / "plot.png" : std::filesystem::path(out);
   try {
-    teleop::launch::write_plot(dir, options);
+    launch::write_plot(dir, options);
   } catch (const std::exception& e) {
     std::cerr << "teleop_plot: " << e.what() << '\n';
-    return 1;
+    return launch::stop_requested() ? launch::kExitInterrupted : launch::kExitFailure;
   }
   std::cout << "wrote " << png.string() << '\n';
-  return 0;
+  return launch::kExitOk;
 }

@@ -12,6 +12,12 @@
 // The title comes from run_dir/summary.json when it exists (scenario, mode,
 // position_error_rms_m, force_error_rms_N, peak_contact_force_N).
 //
+// The figure itself — styles, layout, axes, key — is the gnuplot script
+// launch/plot/teleop_plot.gp, installed as share/teleop/teleop_plot.gp
+// (find_plot_script()). This code computes only what the script cannot know:
+// which panels and series this trace has, their data, titles, units and axes,
+// and passes them to it as gnuplot variables (the script's header lists them).
+//
 // Column layout is detected from the trace header: with x_m and x_s present
 // it is the bilateral layout; otherwise every x_<id> / fhat_<id> / eps_<name>
 // column is plotted (x_h, x_e are never manipulators). An eps_<name> column is
@@ -24,21 +30,25 @@
 //
 // Long traces are decimated by a fixed stride ("every N-th row", plus the
 // last row) so that at most max_points_per_series + 1 points are drawn per
-// series. The decimated rows are embedded in the gnuplot script as a datablock,
-// so gnuplot never re-reads the (possibly 100+ MB) trace once per series.
+// series. The decimated rows of the plotted series go to one data file (a
+// temporary file beside the PNG), so gnuplot never re-reads the (possibly
+// 100+ MB) trace once per series.
 //
-// Not real-time safe: reads files, spawns gnuplot. Call after a run.
+// Not real-time safe: reads files, spawns gnuplot (launch/spawn.hpp). Call
+// after a run.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <filesystem>
 #include <stdexcept>
 
 namespace teleop::launch {
 
-// Any failure to produce the plot: gnuplot not found or failed (the message
-// carries its stderr), trace.csv missing / empty / without header / without
-// data rows, output directory not writable. what() is one line.
+// Any failure to produce the plot: gnuplot or its script not found, gnuplot
+// failed (the message carries its stderr) or was interrupted, trace.csv
+// missing / empty / without header / without data rows, output directory not
+// writable. what() is one line.
 class PlotError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -47,28 +57,45 @@ class PlotError : public std::runtime_error {
 struct PlotOptions {
   // Where the PNG goes; empty: <run_dir>/plot.png.
   std::filesystem::path out_png;
-  // Keep the generated gnuplot script as <out_png with extension .gp>
-  // (also when gnuplot fails, to debug it). Re-running `gnuplot plot.gp`
-  // reproduces the PNG; the script is self-contained (data embedded).
+  // Keep what gnuplot was given, also when it fails (to debug it):
+  // <out_png with extension .dat>, the decimated series, and <… .gp>, the
+  // variables followed by a `load` of the figure script. Re-running
+  // `gnuplot plot.gp` reproduces the PNG.
   bool keep_script = false;
   // Decimation target: stride = ceil(rows / max_points_per_series). >= 2.
   std::size_t max_points_per_series = 20000;
   // gnuplot executable; empty: the first "gnuplot" on PATH.
   std::filesystem::path gnuplot;
+  // The figure script; empty: find_plot_script().
+  std::filesystem::path script;
   // gnuplot is killed and PlotError thrown after this long.
   double timeout_s = 120.0;
+  // When given, gnuplot is killed and PlotError thrown as soon as *stop is
+  // true while it runs (a tool's stop flag: Ctrl-C leaves no partial file).
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // Renders <run_dir>/trace.csv to the PNG named by options.out_png.
 // Atomic: the PNG is rendered to a temporary file in the destination
 // directory and renamed over the destination only when gnuplot succeeded and
 // produced a PNG, so a failure never leaves a partial PNG nor replaces an
-// existing one. Temporary files (PNG, script) are removed on every path.
+// existing one. Temporary files (PNG, data) are removed on every path.
 // The PNG is written with mode 0644.
 // Throws PlotError.
 void write_plot(const std::filesystem::path& run_dir, const PlotOptions& options);
 
 // Same, with default options; out_png empty: <run_dir>/plot.png.
 void write_plot(const std::filesystem::path& run_dir, const std::filesystem::path& out_png = {});
+
+// The figure script teleop_plot.gp: installed beside the executables
+// (<directory of this executable>/../share/teleop/teleop_plot.gp, found via
+// /proc/self/exe), else in the source tree this was built from
+// (launch/plot/teleop_plot.gp). Throws PlotError naming both places when
+// neither exists.
+std::filesystem::path find_plot_script();
+// The same search from `executable` (its installed layout) and then
+// `source_script`; either may be empty (not looked at).
+std::filesystem::path find_plot_script(const std::filesystem::path& executable,
+                                       const std::filesystem::path& source_script);
 
 }  // namespace teleop::launch
