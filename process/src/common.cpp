@@ -41,57 +41,14 @@ const char* to_string(Role role) noexcept {
 }
 
 void add_common_options(CLI::App& app, CommonOptions& o) {
-  app.add_option("scenario", o.scenario_path, "scenario file (YAML)")->required();
-  app.add_option("--mode", o.mode, "lockstep (deterministic, simulated time) or realtime")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, Mode>{{"lockstep", Mode::lockstep}, {"realtime", Mode::realtime}},
-          CLI::ignore_case))
-      ->default_str("lockstep");
-  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230))->default_val(0);
-  app.add_option("--system-id", o.system_id,
-                 "system id (DDS partition teleop.<id>): keeps systems on one network apart")
-      ->check([](const std::string& v) -> std::string {
-        if (v.empty() || v.size() > 64) return "system id must be 1..64 characters";
-        for (char c : v) {
-          if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-')) {
-            return "system id may contain only letters, digits, '_' and '-', got '" + v + "'";
-          }
-        }
-        return {};
-      })
-      ->default_val("default");
+  add_shared_options(app, o);
   app.add_option("--dds-config", o.dds_config, "Cyclone DDS XML configuration file")
       ->check(CLI::ExistingFile);
-  app.add_option("--security", o.security_dir,
-                 "DDS Security on: the directory make-pki.sh wrote (docs/deploy.md); this process "
-                 "uses identities/<process name>/ in it and refuses to start without its files")
-      ->check(CLI::ExistingDirectory);
-  app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
-      ->default_val("info");
-  app.add_option("--duration", o.duration_s, "run this many seconds instead of duration_s")
-      ->check(CLI::Range(1e-9, 1e9));
   app.add_option("--report", o.report_path, "write a JSON report of the run here at exit");
-  app.add_option("--startup-timeout", o.startup_timeout_s, "seconds to wait for the peers")
-      ->check(CLI::Range(0.1, 3600.0))
-      ->default_val(30.0);
   app.add_option("--stall-timeout", o.stall_timeout_s,
                  "lockstep: fail when a tick makes no progress for this many seconds")
       ->check(CLI::Range(0.1, 3600.0))
       ->default_val(10.0);
-  app.add_option("--rt-priority", o.rt_priority,
-                 "realtime mode: SCHED_FIFO priority 1..98 of the process and its DDS threads "
-                 "(0: normal scheduling)")
-      ->check(CLI::Range(0, 98))
-      ->default_val(40);
-  app.add_option("--idle-latency-us", o.idle_latency_us,
-                 "keep idle CPUs able to wake within this many microseconds while the process "
-                 "runs (a PM QoS request on /dev/cpu_dma_latency, as cyclictest makes; 0 lets "
-                 "idle CPUs poll instead of halting, which makes every DDS hop cheaper but on a "
-                 "CPU-quota VM gets the VM throttled, docs/performance.md); -1: leave the idle "
-                 "states alone")
-      ->check(CLI::Range(-1, 100000))
-      ->default_val(-1);
   app.add_flag("--expect-recorder", o.expect_recorder,
                "wait for a recorder to match before streaming (the launcher sets this)");
 }
@@ -197,6 +154,7 @@ std::unique_ptr<Context> make_context(const CommonOptions& options,
   scenario::Scenario scenario;
   try {
     scenario = scenario::load_scenario(options.scenario_path);
+    validate_common_options(options, scenario);
   } catch (const std::exception& e) {
     log->error("{}", e.what());
     exit_code = launch::kExitUsage;
@@ -327,6 +285,81 @@ int process_main(int argc, char** argv, const std::string& name, const std::stri
     std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
     return launch::kExitFailure;
   }
+}
+
+}  // namespace teleop::process
+
+namespace teleop::process {
+
+void add_shared_options(CLI::App& app, CommonOptions& o) {
+  app.add_option("scenario", o.scenario_path, "scenario file (YAML)")->required();
+  app.add_option("--mode", o.mode, "lockstep (deterministic, simulated time) or realtime")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, Mode>{{"lockstep", Mode::lockstep}, {"realtime", Mode::realtime}},
+          CLI::ignore_case))
+      ->default_str("lockstep");
+  app.add_option("--domain", o.domain, "DDS domain id")
+      ->check(CLI::Range(std::uint32_t{0}, kMaxDomain))
+      ->default_val(0);
+  app.add_option("--system-id", o.system_id,
+                 "system id (DDS partition teleop.<id>): keeps systems on one network apart")
+      ->check(system_id_error)
+      ->default_val("default");
+  app.add_option("--security", o.security_dir,
+                 "DDS Security on: the directory make-pki.sh wrote (docs/deploy.md); this process "
+                 "uses identities/<process name>/ in it and refuses to start without its files")
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->default_val("info");
+  app.add_option("--duration", o.duration_s, "run this many seconds instead of duration_s")
+      ->check(CLI::Range(1e-9, 1e9));
+  app.add_option("--startup-timeout", o.startup_timeout_s, "seconds to wait for the peers")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->default_val(30.0);
+  app.add_option("--rt-priority", o.rt_priority,
+                 "realtime mode: SCHED_FIFO priority 1..98 of the process and its DDS threads "
+                 "(0: normal scheduling)")
+      ->check(CLI::Range(0, 98))
+      ->default_val(40);
+  app.add_option("--idle-latency-us", o.idle_latency_us,
+                 "keep idle CPUs able to wake within this many microseconds while the process "
+                 "runs (a PM QoS request on /dev/cpu_dma_latency, as cyclictest makes; 0 lets "
+                 "idle CPUs poll instead of halting, which makes every DDS hop cheaper but on a "
+                 "CPU-quota VM gets the VM throttled, docs/performance.md); -1: leave the idle "
+                 "states alone")
+      ->check(CLI::Range(-1, 100000))
+      ->default_val(-1);
+}
+
+std::string system_id_error(const std::string& v) {
+  if (v.empty() || v.size() > 64) return "system id must be 1..64 characters";
+  for (char c : v) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-')) {
+      return "system id may contain only letters, digits, '_' and '-', got '" + v + "'";
+    }
+  }
+  return {};
+}
+
+void validate_common_options(const CommonOptions& o, const scenario::Scenario& s) {
+  if (const std::string e = system_id_error(o.system_id); !e.empty()) {
+    throw std::invalid_argument("--system-id: " + e);
+  }
+  if (o.domain > kMaxDomain) {
+    throw std::invalid_argument("--domain: " + std::to_string(o.domain) + " is not in 0.." +
+                                std::to_string(kMaxDomain));
+  }
+  if (o.duration_s > 0.0 && std::llround(o.duration_s / s.period_s) == 0) {
+    throw std::invalid_argument(fmt::format("--duration {} is shorter than one period ({} s)",
+                                            o.duration_s, s.period_s));
+  }
+}
+
+void one_line_parse_errors(CLI::App& app) {
+  app.failure_message([](const CLI::App* a, const CLI::Error& e) {
+    return a->get_name() + ": " + e.what() + " (--help lists the options)\n";
+  });
 }
 
 }  // namespace teleop::process

@@ -60,9 +60,8 @@ struct CommonOptions {
   int idle_latency_us = -1;
 };
 
-// Adds the options every process takes (scenario positional, --mode,
-// --domain, --system-id, --dds-config, --security, --log-level, --duration,
-// --report, --startup-timeout, --stall-timeout, --expect-recorder).
+// Adds the options every process takes: the shared ones (add_shared_options)
+// and --dds-config, --report, --stall-timeout, --expect-recorder.
 void add_common_options(CLI::App& app, CommonOptions& options);
 
 // Parses argv with CLI11; returns -1 to go on, or the exit code to return
@@ -140,5 +139,33 @@ namespace teleop::process {
 int process_main(int argc, char** argv, const std::string& name, const std::string& description,
                  const std::function<void(CLI::App&)>& add_options,
                  const std::function<int(Context&)>& run);
+
+}  // namespace teleop::process
+
+namespace teleop::process {
+
+// The highest DDS domain id (Cyclone's port mapping).
+inline constexpr std::uint32_t kMaxDomain = 230;
+
+// The options the launcher shares with the processes and hands on to them,
+// with the processes' checks: scenario positional, --mode, --domain,
+// --system-id, --security, --log-level, --duration, --startup-timeout,
+// --rt-priority, --idle-latency-us.
+void add_shared_options(CLI::App& app, CommonOptions& options);
+
+// Why `system_id` cannot name a system, empty when it can: 1..64 letters,
+// digits, '_' or '-', so that the partition teleop.<id> is neither a
+// wildcard pattern nor another system's partition.
+std::string system_id_error(const std::string& system_id);
+
+// The checks of the shared options that need the scenario too, and the
+// option checks again for options that did not come from a command line:
+// --system-id, --domain, --duration at least one period. Throws
+// std::invalid_argument with a one-line message naming the option.
+void validate_common_options(const CommonOptions& options, const scenario::Scenario& scenario);
+
+// Makes parse_command_line print a bad command line as one line,
+// "<program>: <what is wrong> (--help lists the options)".
+void one_line_parse_errors(CLI::App& app);
 
 }  // namespace teleop::process
