@@ -11,9 +11,8 @@
 
 #include "teleop/launch/cli.hpp"
 #include "teleop/record/metrics.hpp"
-#include "teleop/launch/plot.hpp"
+#include "teleop/launch/outputs.hpp"
 #include "teleop/record/recording_queue.hpp"
-#include "teleop/record/report.hpp"
 #include "teleop/scenario/scenario.hpp"
 #include "teleop/process/inprocess.hpp"
 #include "teleop/scenario/builders.hpp"
@@ -37,13 +36,10 @@ int main(int argc, char** argv) {
       "Runs a teleoperation scenario in one process (plant, master/slave nodes, function\n"
       "coordinator) and writes DIR/trace.csv, DIR/summary.json and DIR/plot.png."};
   std::string scenario_path;
-  std::string out_dir;
+  launch::OutputOptions out;
   double duration_s = 0.0;
-  bool force = false;
-  bool no_plot = false;
-  bool quiet = false;
   app.add_option("scenario", scenario_path, "scenario file (YAML, DESIGN.md §4)")->required();
-  app.add_option("--out,-o", out_dir, "output directory for the run")->required();
+  launch::add_output_options(app, out, "run");
   app.add_option("--duration", duration_s, "run this many seconds instead of duration_s")
       ->check(CLI::Validator(
           [](const std::string& v) -> std::string {
@@ -55,9 +51,6 @@ int main(int argc, char** argv) {
             return "expected a positive number of seconds, got '" + v + "'";
           },
           "SECONDS"));
-  app.add_flag("--force", force, "overwrite the outputs in an existing output directory");
-  app.add_flag("--no-plot", no_plot, "do not render plot.png");
-  app.add_flag("--quiet,-q", quiet, "print nothing but errors");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -84,9 +77,9 @@ int main(int argc, char** argv) {
     }
   }
 
-  const std::filesystem::path dir(out_dir);
+  const std::filesystem::path dir(out.dir);
   try {
-    launch::prepare_output_dir(dir, force);
+    launch::prepare_output_dir(dir, out.force);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_sim: %s\n", e.what());
     return launch::kExitUsage;
@@ -97,11 +90,11 @@ int main(int argc, char** argv) {
     const record::TraceLayout layout = record::make_trace_layout(scenario);
     record::TraceWriter trace(dir / "trace.csv", layout, record::TraceBuffering::blocks);
     record::MetricsAccumulator metrics(layout, scenario.settle_s);
-    launch::ProgressBar bar(quiet ? std::string() : scenario.name);
+    launch::ProgressBar bar(out.quiet ? std::string() : scenario.name);
     process::InProcessOptions options;
     options.ticks = ticks;
     options.stop = &stop;
-    if (!quiet) options.progress = [&](std::uint64_t d, std::uint64_t t) { bar.update(d, t); };
+    if (!out.quiet) options.progress = [&](std::uint64_t d, std::uint64_t t) { bar.update(d, t); };
 
     // The rows are formatted, written and measured on the queue's writer
     // thread. push() waits for room, so no tick is lost; close() (also on
@@ -127,24 +120,11 @@ int main(int argc, char** argv) {
       return launch::kExitFailure;
     }
 
-    nlohmann::json extra;
-    extra["interrupted"] = result.interrupted;
-    const nlohmann::json summary =
-        record::make_summary(scenario, "inprocess", metrics.result(), wall, extra);
-    record::write_json_atomic(dir / "summary.json", summary);
-    std::string plot_note;
-    if (!no_plot) {
-      try {
-        launch::write_plot(dir);
-      } catch (const std::exception& e) {
-        plot_note = e.what();
-      }
-    }
-    if (!quiet) record::print_summary(std::cout, summary, dir, no_plot ? "" : "plot.png", plot_note);
-    if (!plot_note.empty()) {
-      std::fprintf(stderr, "teleop_sim: plot failed: %s\n", plot_note.c_str());
-      return launch::kExitFailure;
-    }
+    const launch::RunResult run{scenario, "inprocess", metrics.result(), wall,
+                                {{"interrupted", result.interrupted}}, result.ticks};
+    const launch::WrittenOutputs written = launch::write_run_outputs(
+        out, run, [](const std::string& e) { std::fprintf(stderr, "teleop_sim: %s\n", e.c_str()); });
+    if (!written.summary_written || !written.plot_error.empty()) return launch::kExitFailure;
     return result.interrupted ? launch::kExitInterrupted : launch::kExitOk;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_sim: %s\n", e.what());
