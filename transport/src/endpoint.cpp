@@ -17,20 +17,31 @@ NodePtr create_topic(const Participant& participant, const dds_topic_descriptor_
   return make_node(t, participant.node(), nullptr, who);
 }
 
+namespace {
+
+using CreateEndpoint = dds_entity_t (*)(dds_entity_t, dds_entity_t, const dds_qos_t*, const dds_listener_t*);
+
+// A writer (on a publisher) or reader (on a subscriber) of `topic`, named
+// "Writer<teleop/sensor@teleop.lab>" after the topic ("Topic<teleop/sensor>")
+// and the partitions.
+NodePtr create_endpoint(const char* kind, CreateEndpoint create, const char* call, const PartitionedEntity& parent,
+                        const NodePtr& topic, const Qos& qos) {
+  const std::string& t = topic->name;
+  const std::size_t first = t.find('<') + 1;  // the topic's name runs from there to the closing '>'
+  const std::string name =
+      std::string(kind) + "<" + t.substr(first, t.size() - first - 1) + "@" + parent.partition() + ">";
+  const dds_entity_t e = check(create(parent.handle(), topic->entity.get(), qos.get(), nullptr), name, call);
+  return make_node(e, parent.node(), topic, name);
+}
+
+}  // namespace
+
 NodePtr create_writer(const Publisher& publisher, const NodePtr& topic, const Qos& qos) {
-  const std::string who = "Writer<" + topic->name.substr(topic->name.find('<') + 1);
-  const std::string name = who.substr(0, who.size() - 1) + "@" + publisher.partition() + ">";
-  const dds_entity_t w =
-      check(dds_create_writer(publisher.handle(), topic->entity.get(), qos.get(), nullptr), name, "dds_create_writer");
-  return make_node(w, publisher.node(), topic, name);
+  return create_endpoint("Writer", dds_create_writer, "dds_create_writer", publisher, topic, qos);
 }
 
 NodePtr create_reader(const Subscriber& subscriber, const NodePtr& topic, const Qos& qos) {
-  const std::string who = "Reader<" + topic->name.substr(topic->name.find('<') + 1);
-  const std::string name = who.substr(0, who.size() - 1) + "@" + subscriber.partition() + ">";
-  const dds_entity_t r =
-      check(dds_create_reader(subscriber.handle(), topic->entity.get(), qos.get(), nullptr), name, "dds_create_reader");
-  return make_node(r, subscriber.node(), topic, name);
+  return create_endpoint("Reader", dds_create_reader, "dds_create_reader", subscriber, topic, qos);
 }
 
 std::int32_t write(EntityHandle writer, const void* sample, bool flush) noexcept {

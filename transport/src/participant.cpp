@@ -138,30 +138,29 @@ Status Participant::set_deafmute(bool deaf, bool mute, std::chrono::nanoseconds 
   return Status{dds_domain_set_deafmute(handle(), deaf, mute, detail::to_dds_duration(duration))};
 }
 
+detail::PartitionedEntity::PartitionedEntity(Kind kind, const Participant& participant,
+                                             const std::vector<std::string>& partitions)
+    : partition_(joined(partitions)) {
+  const bool pub = kind == Kind::publisher;
+  const std::string who = (pub ? "Publisher(" : "Subscriber(") + partition_ + ")";
+  const char* const call = pub ? "dds_create_publisher" : "dds_create_subscriber";
+  if (partitions.empty()) detail::fail(who, call, DDS_RETCODE_BAD_PARAMETER, "no partition");
+  const Qos q = partition_qos(partitions);
+  const dds_entity_t e = pub ? dds_create_publisher(participant.handle(), q.get(), nullptr)
+                             : dds_create_subscriber(participant.handle(), q.get(), nullptr);
+  node_ = detail::make_node(detail::check(e, who, call), participant.node(), nullptr, who);
+}
+
 Publisher::Publisher(const Participant& participant, std::string_view system_id)
     : Publisher(participant, std::vector<std::string>{partition_for(system_id)}) {}
 
 Publisher::Publisher(const Participant& participant, const std::vector<std::string>& partitions)
-    : partition_(joined(partitions)) {
-  const std::string who = "Publisher(" + partition_ + ")";
-  if (partitions.empty()) detail::fail(who, "dds_create_publisher", DDS_RETCODE_BAD_PARAMETER, "no partition");
-  const Qos q = partition_qos(partitions);
-  const dds_entity_t pub = detail::check(dds_create_publisher(participant.handle(), q.get(), nullptr), who,
-                                         "dds_create_publisher");
-  node_ = detail::make_node(pub, participant.node(), nullptr, who);
-}
+    : PartitionedEntity(Kind::publisher, participant, partitions) {}
 
 Subscriber::Subscriber(const Participant& participant, std::string_view system_id)
     : Subscriber(participant, std::vector<std::string>{partition_for(system_id)}) {}
 
 Subscriber::Subscriber(const Participant& participant, const std::vector<std::string>& partitions)
-    : partition_(joined(partitions)) {
-  const std::string who = "Subscriber(" + partition_ + ")";
-  if (partitions.empty()) detail::fail(who, "dds_create_subscriber", DDS_RETCODE_BAD_PARAMETER, "no partition");
-  const Qos q = partition_qos(partitions);
-  const dds_entity_t sub = detail::check(dds_create_subscriber(participant.handle(), q.get(), nullptr), who,
-                                         "dds_create_subscriber");
-  node_ = detail::make_node(sub, participant.node(), nullptr, who);
-}
+    : PartitionedEntity(Kind::subscriber, participant, partitions) {}
 
 }  // namespace teleop::transport

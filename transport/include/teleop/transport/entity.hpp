@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 
 namespace teleop::transport {
 
@@ -68,6 +69,20 @@ struct Node {
   Entity entity;
 };
 using NodePtr = std::shared_ptr<const Node>;
+
+/// What every wrapper is: a shared reference to its Node, which the derived
+/// class's constructor makes (passed to Wrapper(), or assigned to node_).
+class Wrapper {
+ public:
+  [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
+  [[nodiscard]] const NodePtr& node() const noexcept { return node_; }
+
+ protected:
+  Wrapper() = default;
+  explicit Wrapper(NodePtr node) noexcept : node_(std::move(node)) {}
+
+  NodePtr node_;
+};
 
 }  // namespace detail
 }  // namespace teleop::transport

@@ -34,7 +34,7 @@ inline constexpr std::uint32_t default_domain = 0xFFFFFFFFu;
 /// Participant exists (domains created later need the call again).
 void enable_write_batching() noexcept;
 
-class Participant {
+class Participant : public detail::Wrapper {
  public:
   /// Without config: dds_create_participant on `domain_id` with the
   /// configuration from CYCLONEDDS_URI (the processes' normal case).
@@ -53,9 +53,7 @@ class Participant {
   /// (e.g. "config: //CycloneDDS/Domain/General: Bogus: unknown element").
   explicit Participant(std::uint32_t domain_id, std::optional<std::string> config = std::nullopt);
 
-  [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
   [[nodiscard]] std::uint32_t domain_id() const noexcept { return domain_id_; }
-  [[nodiscard]] const detail::NodePtr& node() const noexcept { return node_; }
 
   /// Fault injection (dds_domain_set_deafmute): stop receiving (deaf) and/or
   /// sending (mute) on this participant's whole domain, for `duration`
@@ -63,38 +61,42 @@ class Participant {
   [[nodiscard]] Status set_deafmute(bool deaf, bool mute, std::chrono::nanoseconds duration) const noexcept;
 
  private:
-  detail::NodePtr node_;
   std::uint32_t domain_id_;
 };
 
+namespace detail {
+
+/// What Publisher and Subscriber share: a child of the participant whose
+/// readers or writers live in the given partitions (at least one).
+class PartitionedEntity : public Wrapper {
+ public:
+  /// The partitions, comma-separated.
+  [[nodiscard]] const std::string& partition() const noexcept { return partition_; }
+
+ protected:
+  enum class Kind : std::uint8_t { publisher, subscriber };
+  PartitionedEntity(Kind kind, const Participant& participant, const std::vector<std::string>& partitions);
+
+ private:
+  std::string partition_;
+};
+
+}  // namespace detail
+
 /// A publisher in partition partition_for(system_id): writers of two systems
 /// on one domain never match the other system's readers.
-class Publisher {
+class Publisher : public detail::PartitionedEntity {
  public:
   Publisher(const Participant& participant, std::string_view system_id);
   /// In these partitions (at least one; full names, e.g. from partition_for).
   Publisher(const Participant& participant, const std::vector<std::string>& partitions);
-  [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
-  [[nodiscard]] const std::string& partition() const noexcept { return partition_; }
-  [[nodiscard]] const detail::NodePtr& node() const noexcept { return node_; }
-
- private:
-  detail::NodePtr node_;
-  std::string partition_;
 };
 
 /// A subscriber in partition partition_for(system_id).
-class Subscriber {
+class Subscriber : public detail::PartitionedEntity {
  public:
   Subscriber(const Participant& participant, std::string_view system_id);
   Subscriber(const Participant& participant, const std::vector<std::string>& partitions);
-  [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
-  [[nodiscard]] const std::string& partition() const noexcept { return partition_; }
-  [[nodiscard]] const detail::NodePtr& node() const noexcept { return node_; }
-
- private:
-  detail::NodePtr node_;
-  std::string partition_;
 };
 
 }  // namespace teleop::transport

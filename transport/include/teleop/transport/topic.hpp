@@ -72,31 +72,28 @@ bool wait_matched(const Node& endpoint, bool is_writer, std::uint32_t min_count,
 /// name) and share it between that participant's readers and writers; it
 /// remembers its Qos so they default to the same one.
 template <WireType T>
-class Topic {
+class Topic : public detail::Wrapper {
  public:
   Topic(const Participant& participant, Qos qos, std::string name = TopicTraits<T>::default_name)
-      : qos_(std::move(qos)), name_(std::move(name)),
-        node_(detail::create_topic(participant, TopicTraits<T>::descriptor(), name_, qos_)) {}
+      : Wrapper(detail::create_topic(participant, TopicTraits<T>::descriptor(), name, qos)), qos_(std::move(qos)),
+        name_(std::move(name)) {}
 
   [[nodiscard]] const Qos& qos() const noexcept { return qos_; }
   [[nodiscard]] const std::string& name() const noexcept { return name_; }
-  [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
-  [[nodiscard]] const detail::NodePtr& node() const noexcept { return node_; }
 
  private:
   Qos qos_;
   std::string name_;
-  detail::NodePtr node_;
 };
 
 template <WireType T>
-class Writer {
+class Writer : public detail::Wrapper {
  public:
   /// Uses the topic's Qos (the normal case).
   Writer(const Publisher& publisher, const Topic<T>& topic) : Writer(publisher, topic, topic.qos()) {}
   /// A different Qos, e.g. qos::exclusive_ownership(topic.qos(), strength).
   Writer(const Publisher& publisher, const Topic<T>& topic, const Qos& qos)
-      : node_(detail::create_writer(publisher, topic.node(), qos)) {}
+      : Wrapper(detail::create_writer(publisher, topic.node(), qos)) {}
 
   /// Publishes with Cyclone's wall-clock source timestamp, and sends it now
   /// (also when write batching is on). Never throws; a reliable writer may
@@ -134,19 +131,14 @@ class Writer {
 
   /// The handle readers see as SampleInfo::publication_handle.
   [[nodiscard]] std::uint64_t instance_handle() const noexcept { return detail::instance_handle(handle()); }
-  [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
-  [[nodiscard]] const detail::NodePtr& node() const noexcept { return node_; }
-
- private:
-  detail::NodePtr node_;
 };
 
 template <WireType T>
-class Reader {
+class Reader : public detail::Wrapper {
  public:
   Reader(const Subscriber& subscriber, const Topic<T>& topic) : Reader(subscriber, topic, topic.qos()) {}
   Reader(const Subscriber& subscriber, const Topic<T>& topic, const Qos& qos)
-      : node_(detail::create_reader(subscriber, topic.node(), qos)) {}
+      : Wrapper(detail::create_reader(subscriber, topic.node(), qos)) {}
 
   /// Takes (removes) one sample into the caller's `sample` (deserialised in
   /// place: no loan, no allocation for these fixed-size types). Returns 1 if
@@ -188,12 +180,6 @@ class Reader {
     return detail::wait_matched(*node_, false, min_writers, timeout);
   }
   [[nodiscard]] LivelinessStatus liveliness() const { return detail::liveliness_changed(*node_); }
-
-  [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
-  [[nodiscard]] const detail::NodePtr& node() const noexcept { return node_; }
-
- private:
-  detail::NodePtr node_;
 };
 
 }  // namespace teleop::transport

@@ -19,34 +19,24 @@ namespace teleop::transport {
 
 /// Triggered while its reader holds any sample (valid or not). Obtain from
 /// Reader<T>::read_condition(). Keeps the reader alive.
-class ReadCondition {
+class ReadCondition : public detail::Wrapper {
  public:
   /// reader_node: the reader's detail::Node (see Reader<T>::node()).
   explicit ReadCondition(const detail::NodePtr& reader_node);
-  [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
-  [[nodiscard]] const detail::NodePtr& node() const noexcept { return node_; }
   /// True while the reader holds samples.
   [[nodiscard]] bool triggered() const noexcept;
-
- private:
-  detail::NodePtr node_;
 };
 
 /// A manually triggered condition (shutdown, "stop waiting" from another
 /// thread). trigger() is thread-safe but NOT async-signal-safe: never call
 /// it from a signal handler; use ShutdownSignal. Stays triggered until
 /// reset(). Not tied to a participant: attachable to any WaitSet.
-class GuardCondition {
+class GuardCondition : public detail::Wrapper {
  public:
   GuardCondition();
-  [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
-  [[nodiscard]] const detail::NodePtr& node() const noexcept { return node_; }
   Status trigger() const noexcept;
   Status reset() const noexcept;
   [[nodiscard]] bool triggered() const noexcept;
-
- private:
-  detail::NodePtr node_;
 };
 
 /// Owned by the library root, not a participant, so it can wait on the
