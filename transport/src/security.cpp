@@ -7,8 +7,10 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "dds_util.hpp"
 
@@ -94,6 +96,16 @@ void append_uri_element(std::string& out, const char* element, const fs::path& p
   out += ">";
 }
 
+// <element><Library path="library" initFunction="init_<function>"
+// finalizeFunction="finalize_<function>"/> and a URI element per file.
+void append_plugin(std::string& out, const char* element, const char* library, const char* function,
+                   std::initializer_list<std::pair<const char*, const fs::path*>> files) {
+  out += std::string("<") + element + R"(><Library path=")" + library + R"(" initFunction="init_)" + function +
+         R"(" finalizeFunction="finalize_)" + function + R"("/>)";
+  for (const auto& [file_element, path] : files) append_uri_element(out, file_element, *path);
+  out += std::string("</") + element + ">";
+}
+
 }  // namespace
 
 SecurityFiles security_files(const fs::path& dir, const std::string& identity) {
@@ -128,20 +140,13 @@ std::string security_config_xml(const SecurityFiles& f) {
   // Library paths are the plugins' short names: Cyclone resolves them next
   // to libddsc (on Debian its private lib dir).
   std::string x = R"(<CycloneDDS xmlns="https://cdds.io/config"><Domain id="any"><Security>)";
-  x += R"(<Authentication><Library path="dds_security_auth" initFunction="init_authentication" )"
-       R"(finalizeFunction="finalize_authentication"/>)";
-  append_uri_element(x, "IdentityCA", f.identity_ca);
-  append_uri_element(x, "IdentityCertificate", f.identity_certificate);
-  append_uri_element(x, "PrivateKey", f.private_key);
-  x += "</Authentication>";
-  x += R"(<AccessControl><Library path="dds_security_ac" initFunction="init_access_control" )"
-       R"(finalizeFunction="finalize_access_control"/>)";
-  append_uri_element(x, "PermissionsCA", f.permissions_ca);
-  append_uri_element(x, "Governance", f.governance);
-  append_uri_element(x, "Permissions", f.permissions);
-  x += "</AccessControl>";
-  x += R"(<Cryptographic><Library path="dds_security_crypto" initFunction="init_crypto" )"
-       R"(finalizeFunction="finalize_crypto"/></Cryptographic>)";
+  append_plugin(x, "Authentication", "dds_security_auth", "authentication",
+                {{"IdentityCA", &f.identity_ca},
+                 {"IdentityCertificate", &f.identity_certificate},
+                 {"PrivateKey", &f.private_key}});
+  append_plugin(x, "AccessControl", "dds_security_ac", "access_control",
+                {{"PermissionsCA", &f.permissions_ca}, {"Governance", &f.governance}, {"Permissions", &f.permissions}});
+  append_plugin(x, "Cryptographic", "dds_security_crypto", "crypto", {});
   x += "</Security></Domain></CycloneDDS>";
   return x;
 }
