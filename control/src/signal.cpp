@@ -28,40 +28,19 @@ SignalSample evaluate(const Signal& s, double t) noexcept {
   return {};
 }
 
-Signal constant_signal(double value) noexcept {
-  Signal s;
-  s.type = SignalType::constant;
-  s.value = value;
-  return s;
-}
+Signal constant_signal(double value) noexcept { return {.type = SignalType::constant, .value = value}; }
 
 Signal step_signal(double initial, double value, double at_s) noexcept {
-  Signal s;
-  s.type = SignalType::step;
-  s.initial = initial;
-  s.value = value;
-  s.at_s = at_s;
-  return s;
+  return {.type = SignalType::step, .value = value, .initial = initial, .at_s = at_s};
 }
 
 Signal ramp_signal(double offset, double rate_per_s, double at_s, double until_s) noexcept {
-  Signal s;
-  s.type = SignalType::ramp;
-  s.offset = offset;
-  s.rate_per_s = rate_per_s;
-  s.at_s = at_s;
-  s.until_s = until_s;
-  return s;
+  return {.type = SignalType::ramp, .at_s = at_s, .until_s = until_s, .rate_per_s = rate_per_s, .offset = offset};
 }
 
 Signal sine_signal(double offset, double amplitude, double omega_rad_s, double phase_rad) noexcept {
-  Signal s;
-  s.type = SignalType::sine;
-  s.offset = offset;
-  s.amplitude = amplitude;
-  s.omega_rad_s = omega_rad_s;
-  s.phase_rad = phase_rad;
-  return s;
+  return {.type = SignalType::sine, .offset = offset, .amplitude = amplitude, .omega_rad_s = omega_rad_s,
+          .phase_rad = phase_rad};
 }
 
 }  // namespace teleop::control
