@@ -76,8 +76,16 @@ namespace process = teleop::process;
 
 long allocations() { return g_allocations.load(std::memory_order_relaxed); }
 
-// Fails the benchmark if the verification pass or the timed loop allocated.
-void require_no_allocations(benchmark::State& state, long in_check, long in_loop) {
+// Runs `step` 10000 times as a verification pass, then as the timed loop,
+// and fails the benchmark if either allocated.
+template <class Step>
+void time_without_allocations(benchmark::State& state, Step&& step) {
+  const long c0 = allocations();
+  for (int i = 0; i < 10000; ++i) step();
+  const long in_check = allocations() - c0;
+  const long l0 = allocations();
+  for (auto _ : state) step();
+  const long in_loop = allocations() - l0;
   state.counters["allocations"] = static_cast<double>(in_check + in_loop);
   if (in_check + in_loop != 0) {
     const std::string msg = "the step allocated: " + std::to_string(in_check) +
@@ -136,12 +144,7 @@ void BM_NodeTick(benchmark::State& state) {
     benchmark::DoNotOptimize(current);
     ++k;
   };
-  const long c0 = allocations();
-  for (int i = 0; i < 10000; ++i) tick();
-  const long in_check = allocations() - c0;
-  const long l0 = allocations();
-  for (auto _ : state) tick();
-  require_no_allocations(state, in_check, allocations() - l0);
+  time_without_allocations(state, tick);
 }
 BENCHMARK(BM_NodeTick);
 
@@ -167,12 +170,7 @@ void run_coordinator(benchmark::State& state, ctl::FunctionCoordinator& coordina
     benchmark::ClobberMemory();
     ++k;
   };
-  const long c0 = allocations();
-  for (int i = 0; i < 10000; ++i) step();
-  const long in_check = allocations() - c0;
-  const long l0 = allocations();
-  for (auto _ : state) step();
-  require_no_allocations(state, in_check, allocations() - l0);
+  time_without_allocations(state, step);
   state.counters["n"] = n;
 }
 
@@ -237,12 +235,7 @@ void BM_PlantAdvance(benchmark::State& state) {
     benchmark::DoNotOptimize(plant.position(0));
     ++k;
   };
-  const long c0 = allocations();
-  for (int i = 0; i < 10000; ++i) step();
-  const long in_check = allocations() - c0;
-  const long l0 = allocations();
-  for (auto _ : state) step();
-  require_no_allocations(state, in_check, allocations() - l0);
+  time_without_allocations(state, step);
   state.counters["manipulators"] = static_cast<double>(n);
   state.counters["substeps"] = s.plant_substeps;
 }
