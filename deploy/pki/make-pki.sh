@@ -114,27 +114,25 @@ for ca in identity_ca permissions_ca; do
   [ -f "$dir/ca/$ca.serial" ] || openssl rand -hex 8 > "$dir/ca/$ca.serial"
 done
 mkdir -p "$dir/ca/newcerts"
-cat > "$cnf" <<EOF
-# made by make-pki.sh
-[ identity_ca ]
-database = $dir/ca/identity_ca.index
-serial = $dir/ca/identity_ca.serial
-certificate = $dir/identity_ca.pem
-private_key = $dir/ca/identity_ca.key
+ca_section() {  # name: openssl ca's section for the CA of that name
+  cat <<EOF
+[ $1 ]
+database = $dir/ca/$1.index
+serial = $dir/ca/$1.serial
+certificate = $dir/$1.pem
+private_key = $dir/ca/$1.key
 new_certs_dir = $dir/ca/newcerts
 default_md = sha256
 unique_subject = no
 policy = policy_teleop
-x509_extensions = ext_identity
-[ permissions_ca ]
-database = $dir/ca/permissions_ca.index
-serial = $dir/ca/permissions_ca.serial
-certificate = $dir/permissions_ca.pem
-private_key = $dir/ca/permissions_ca.key
-new_certs_dir = $dir/ca/newcerts
-default_md = sha256
-unique_subject = no
-policy = policy_teleop
+EOF
+}
+{
+  echo "# made by make-pki.sh"
+  ca_section identity_ca
+  echo "x509_extensions = ext_identity"
+  ca_section permissions_ca
+  cat <<EOF
 [ policy_teleop ]
 organizationName = supplied
 commonName = supplied
@@ -149,6 +147,7 @@ keyUsage = critical, keyCertSign, cRLSign
 basicConstraints = critical, CA:TRUE
 keyUsage = critical, keyCertSign, cRLSign, digitalSignature
 EOF
+} > "$cnf"
 
 # openssl ca, output kept for when it fails.
 run_ca() {  # what, openssl ca arguments...
@@ -242,11 +241,17 @@ grants() {  # role -> "pub topics|sub topics" (without the teleop/ prefix)
     *) return 1 ;;
   esac
 }
-topics_xml() {  # topics...
-  local t
+# publish|subscribe PARTITIONS TOPICS...: one rule of an allow_rule, for the
+# topics (without the teleop/ prefix) in PARTITIONS (<partition> elements).
+rule_xml() {
+  local kind=$1 partitions=$2 t
+  shift 2
+  echo "        <$kind>"
   echo "          <topics>"
   for t in "$@"; do echo "            <topic>teleop/$t</topic>"; done
   echo "          </topics>"
+  echo "          <partitions>$partitions</partitions>"
+  echo "        </$kind>"
 }
 
 for spec in "${identities[@]}"; do
@@ -296,32 +301,18 @@ for spec in "${identities[@]}"; do
       </validity>
       <allow_rule>
         <domains><id_range><min>$dmin</min><max>$dmax</max></id_range></domains>
-        <publish>
 EOF
-      topics_xml $pub
-      cat <<EOF
-          <partitions><partition>$partition</partition><partition>$partition.m*</partition></partitions>
-        </publish>
-        <subscribe>
-EOF
-      topics_xml $sub
-      cat <<EOF
-          <partitions><partition>$partition</partition><partition>$partition.m*</partition></partitions>
-        </subscribe>
-EOF
+      ours="<partition>$partition</partition><partition>$partition.m*</partition>"
+      rule_xml publish "$ours" $pub
+      rule_xml subscribe "$ours" $sub
       if [ -n "$others" ]; then
         cat <<EOF
         <!-- Every teleop process creates all topics, and a topic may be
              created only when some allow rule names it. These are named for
              a partition no system uses (a system's is teleop.<id>), so no
              reader or writer of this identity can ever use them. -->
-        <subscribe>
 EOF
-        topics_xml $others
-        cat <<EOF
-          <partitions><partition>no-access</partition></partitions>
-        </subscribe>
-EOF
+        rule_xml subscribe "<partition>no-access</partition>" $others
       fi
       cat <<EOF
       </allow_rule>
