@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "temp_dir.hpp"
 #include "teleop/transport/security.hpp"
 #include "teleop/transport/transport.hpp"
 
@@ -44,32 +45,13 @@ using teleop::msg::Heartbeat;
 using teleop::msg::SensorSample;
 namespace tt = teleop::transport;
 namespace fs = std::filesystem;
+using teleop::test::TempDir;
 
 constexpr std::int32_t kNotAllowedBySecurity = -13;  // DDS_RETCODE_NOT_ALLOWED_BY_SECURITY
 
 const char* const kFileNames[] = {"identity_ca.pem",           "identities/probe/cert.pem",
                                   "identities/probe/key.pem",  "permissions_ca.pem",
                                   "governance.p7s",            "identities/probe/permissions.p7s"};
-
-// A fresh directory under TMPDIR, removed with the object.
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "teleop-security-XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  [[nodiscard]] const fs::path& path() const noexcept { return path_; }
-
- private:
-  fs::path path_;
-};
 
 void write_file(const fs::path& p, const std::string& text, fs::perms perms = fs::perms(0644)) {
   fs::create_directories(p.parent_path());

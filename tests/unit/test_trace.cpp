@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "temp_dir.hpp"
 #include "teleop/scenario/scenario.hpp"
 #include "teleop/process/inprocess.hpp"
 #include "teleop/scenario/builders.hpp"
@@ -54,16 +55,6 @@ std::string contents(const fs::path& p) {
 
 class TraceTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "teleop_test_trace.XXXXXX").string();
-    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
-    dir_ = tmpl;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
   // The bytes of a trace of `rs` written in `mode`.
   std::string written(const scenario::Scenario& s, const std::vector<record::TickRecord>& rs,
                       record::TraceBuffering mode) {
@@ -81,7 +72,7 @@ class TraceTest : public ::testing::Test {
     return written(s, rs, record::TraceBuffering::per_row);
   }
 
-  fs::path dir_;
+  const teleop::test::TempDir dir_{"teleop_test_trace"};
 };
 
 }  // namespace
