@@ -6,6 +6,7 @@
 #include <cmath>
 #include <string>
 
+#include "shipped_scenarios.hpp"
 #include "teleop/record/metrics.hpp"
 #include "teleop/scenario/scenario.hpp"
 #include "teleop/process/inprocess.hpp"
@@ -14,12 +15,9 @@
 namespace scenario = teleop::scenario;
 namespace record = teleop::record;
 namespace process = teleop::process;
+using teleop::test::load_shipped;
 
 namespace {
-
-scenario::Scenario load(const std::string& name) {
-  return scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
-}
 
 record::Metrics run(const scenario::Scenario& s) {
   scenario::validate(s);
@@ -80,7 +78,7 @@ class BilateralScenario
 
 TEST_P(BilateralScenario, MeetsTheQualityBars) {
   const auto& [name, p] = GetParam();
-  const record::Metrics m = run(perturb(load(name), p));
+  const record::Metrics m = run(perturb(load_shipped(name), p));
   expect_bars(m, p, name);
   if (name != "thesis_position_control") {
     ASSERT_TRUE(m.contact_fraction);
@@ -105,7 +103,7 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 TEST(RigidCoupling, EachArmSettlesWithinOnePercentOfHalfTheCommand) {
-  const scenario::Scenario s = load("thesis_rigid_coupling");
+  const scenario::Scenario s = load_shipped("thesis_rigid_coupling");
   double worst = 0.0;
   std::uint64_t checked = 0;
   process::run_inprocess(s, {}, [&](const record::TickRecord& r) {
@@ -118,7 +116,7 @@ TEST(RigidCoupling, EachArmSettlesWithinOnePercentOfHalfTheCommand) {
 }
 
 TEST(InProcess, SameScenarioGivesBitIdenticalRecords) {
-  scenario::Scenario s = load("default");
+  scenario::Scenario s = load_shipped("default");
   s.duration_s = 2.0;
   std::vector<double> a, b;
   process::InProcessOptions o;
@@ -130,7 +128,7 @@ TEST(InProcess, SameScenarioGivesBitIdenticalRecords) {
 }
 
 TEST(InProcess, StopFlagEndsTheRunEarly) {
-  scenario::Scenario s = load("default");
+  scenario::Scenario s = load_shipped("default");
   std::atomic<bool> stop{false};
   process::InProcessOptions o;
   o.stop = &stop;
@@ -144,7 +142,7 @@ TEST(InProcess, StopFlagEndsTheRunEarly) {
 
 TEST(ThreeLegged, TranslationTracksItsReferenceAndRotationsStayZero) {
   // Thesis §5.6: eps = x1 + x2 + x3 follows 2 µm sin(t); eps12, eps13 held at 0.
-  const scenario::Scenario s = load("thesis_three_legged");
+  const scenario::Scenario s = load_shipped("thesis_three_legged");
   double worst_translation = 0.0, worst_rotation = 0.0;
   process::run_inprocess(s, {}, [&](const record::TickRecord& r) {
     if (r.t_s < s.settle_s) return;

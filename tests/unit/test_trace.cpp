@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "shipped_scenarios.hpp"
 #include "temp_dir.hpp"
 #include "teleop/scenario/scenario.hpp"
 #include "teleop/process/inprocess.hpp"
@@ -31,12 +32,9 @@ namespace fs = std::filesystem;
 namespace scenario = teleop::scenario;
 namespace record = teleop::record;
 namespace process = teleop::process;
+using teleop::test::load_shipped;
 
 namespace {
-
-scenario::Scenario load(const std::string& name) {
-  return scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
-}
 
 std::vector<record::TickRecord> records(const scenario::Scenario& s, std::uint64_t ticks) {
   std::vector<record::TickRecord> out;
@@ -81,7 +79,7 @@ TEST_F(TraceTest, BlocksGiveTheSameBytesAsRowByRow) {
   // Bilateral and general layouts, over several 64 KiB blocks.
   for (const char* name : {"default", "thesis_three_legged"}) {
     SCOPED_TRACE(name);
-    const scenario::Scenario s = load(name);
+    const scenario::Scenario s = load_shipped(name);
     const std::vector<record::TickRecord> rs = records(s, 3000);
     const std::string expected = per_row(s, rs);
     ASSERT_GT(expected.size(), 3 * record::TraceWriter::kBlockBytes);
@@ -90,7 +88,7 @@ TEST_F(TraceTest, BlocksGiveTheSameBytesAsRowByRow) {
 }
 
 TEST_F(TraceTest, RowsOfABlockAreOnDiskAfterFlushOrOnceTheBlockIsFull) {
-  const scenario::Scenario s = load("default");
+  const scenario::Scenario s = load_shipped("default");
   const std::vector<record::TickRecord> rs = records(s, 1000);
   const std::string expected = per_row(s, rs);
   const std::size_t header = expected.find('\n') + 1;
@@ -118,7 +116,7 @@ TEST_F(TraceTest, RowsOfABlockAreOnDiskAfterFlushOrOnceTheBlockIsFull) {
 }
 
 TEST_F(TraceTest, RowByRowRowsAreOnDiskAtOnce) {
-  const scenario::Scenario s = load("default");
+  const scenario::Scenario s = load_shipped("default");
   const std::vector<record::TickRecord> rs = records(s, 3);
   const std::string expected = per_row(s, rs);
   const fs::path p = dir_ / "rows.csv";
@@ -129,7 +127,7 @@ TEST_F(TraceTest, RowByRowRowsAreOnDiskAtOnce) {
 
 TEST_F(TraceTest, FailedHeaderWriteThrows) {
   if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
-  const scenario::Scenario s = load("default");
+  const scenario::Scenario s = load_shipped("default");
   EXPECT_THROW(record::TraceWriter("/dev/full", record::make_trace_layout(s)), std::runtime_error);
 }
 
@@ -147,7 +145,7 @@ TEST_F(TraceTest, InterruptedAndPartialWritesToAPipeLoseNothing) {
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;
   ASSERT_EQ(::sigaction(SIGUSR1, &sa, &old), 0);
-  const scenario::Scenario s = load("default");
+  const scenario::Scenario s = load_shipped("default");
   const std::vector<record::TickRecord> rs = records(s, 2000);
   const std::string expected = per_row(s, rs);
   for (const auto mode : {record::TraceBuffering::per_row, record::TraceBuffering::blocks}) {
