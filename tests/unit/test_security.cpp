@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "loopback.hpp"
 #include "temp_dir.hpp"
 #include "teleop/transport/security.hpp"
 #include "teleop/transport/transport.hpp"
@@ -45,6 +46,7 @@ using teleop::msg::Heartbeat;
 using teleop::msg::SensorSample;
 namespace tt = teleop::transport;
 namespace fs = std::filesystem;
+using teleop::test::drain_until;
 using teleop::test::TempDir;
 
 constexpr std::int32_t kNotAllowedBySecurity = -13;  // DDS_RETCODE_NOT_ALLOWED_BY_SECURITY
@@ -303,14 +305,9 @@ TEST(Secure, TwoIdentitiesExchangeASampleBitExact) {
   tt::WaitSet ws;
   ws.attach(r.read_condition());
   std::optional<SensorSample> got;
-  const auto deadline = std::chrono::steady_clock::now() + 10s;
-  while (!got && std::chrono::steady_clock::now() < deadline) {
-    (void)ws.wait(deadline - std::chrono::steady_clock::now());
-    (void)r.take_all([&](const SensorSample& x, const tt::SampleInfo& info) {
-      if (info.valid_data) got = x;
-    });
-  }
-  ASSERT_TRUE(got.has_value()) << "no sample arrived";
+  ASSERT_TRUE(drain_until(
+      ws, r, [&](const SensorSample& x, const tt::SampleInfo&) { got = x; }, [&] { return got.has_value(); }))
+      << "no sample arrived";
   EXPECT_EQ(got->manipulator, s.manipulator);
   EXPECT_EQ(got->tick, s.tick);
   EXPECT_EQ(std::bit_cast<std::uint64_t>(got->position_m), std::bit_cast<std::uint64_t>(s.position_m));
@@ -323,7 +320,7 @@ TEST(Secure, UnauthenticatedWriterNeverMatches) {
   LogWatch quiet;
   const fs::path& pki = pkis().ours;
   tt::Participant node = secure(pki, "master_node", 172, 172);
-  tt::Participant intruder(173, tt::loopback_config_xml(173, 172));  // no security at all
+  tt::Participant intruder = teleop::test::loopback(173, 172);  // no security at all
   tt::Participant coordinator = secure(pki, "function_coordinator", 174, 172);
   tt::Topic<AccelerationCommand> tn(node, tt::qos::command());
   tt::Topic<AccelerationCommand> ti(intruder, tt::qos::command());
@@ -346,13 +343,10 @@ TEST(Secure, UnauthenticatedWriterNeverMatches) {
   tt::WaitSet ws;
   ws.attach(r.read_condition());
   std::vector<std::uint64_t> ticks;
-  const auto deadline = std::chrono::steady_clock::now() + 10s;
-  while (std::find(ticks.begin(), ticks.end(), 8u) == ticks.end() && std::chrono::steady_clock::now() < deadline) {
-    (void)ws.wait(deadline - std::chrono::steady_clock::now());
-    (void)r.take_all([&](const AccelerationCommand& x, const tt::SampleInfo& info) {
-      if (info.valid_data) ticks.push_back(x.tick);
-    });
-  }
+  EXPECT_TRUE(drain_until(
+      ws, r, [&](const AccelerationCommand& x, const tt::SampleInfo&) { ticks.push_back(x.tick); },
+      [&] { return std::find(ticks.begin(), ticks.end(), 8u) != ticks.end(); }))
+      << "the authenticated command did not arrive";
   EXPECT_EQ(ticks, std::vector<std::uint64_t>{8}) << "only the authenticated command arrives";
   EXPECT_EQ(r.matched().current_count, 1u);
   EXPECT_EQ(bad.matched().total_count, 0u);

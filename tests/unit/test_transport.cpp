@@ -45,6 +45,7 @@
 #include <string>
 #include <vector>
 
+#include "loopback.hpp"
 #include "teleop/transport/transport.hpp"
 
 // ---------------------------------------------------------------------------
@@ -83,6 +84,8 @@ using teleop::msg::FunctionStatus;
 using teleop::msg::Heartbeat;
 using teleop::msg::SensorSample;
 namespace tt = teleop::transport;
+using teleop::test::drain_until;
+using teleop::test::loopback;
 
 template <class Fn>
 long allocations_during(Fn&& fn) {
@@ -93,28 +96,34 @@ long allocations_during(Fn&& fn) {
   return t_allocations;
 }
 
-tt::Participant loopback(std::uint32_t domain, std::optional<std::uint32_t> external = std::nullopt) {
-  return tt::Participant(domain, tt::loopback_config_xml(domain, external));
-}
-
-// Takes samples from `reader` whenever `ws` wakes, handing each valid one to
-// `on_sample`, until done() or the timeout. Returns done().
-template <class T, class OnSample, class Done>
-bool drain_until(const tt::WaitSet& ws, const tt::Reader<T>& reader, OnSample&& on_sample, Done&& done,
-                 std::chrono::nanoseconds timeout = 10s) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  for (;;) {
-    const std::int32_t rc = reader.take_all([&](const T& s, const tt::SampleInfo& info) {
-      if (info.valid_data) on_sample(s, info);
-    });
-    EXPECT_GE(rc, 0) << tt::retcode_text(rc);
-    if (done()) return true;
-    const auto now = std::chrono::steady_clock::now();
-    if (now >= deadline) return false;
-    const std::int32_t w = ws.wait(deadline - now);
-    EXPECT_GE(w, 0) << tt::retcode_text(w);
+// Over the wire: participant pa on local domain d and pb on d + 1, both with
+// ExternalDomainId d, so what one sends reaches the other through the
+// loopback UDP stack.
+struct WireParticipants {
+  WireParticipants(std::uint32_t domain, bool write_batching)
+      : pa(loopback(domain, domain)), pb(loopback(domain + 1, domain)) {
+    // Once both domains exist: the writers created afterwards batch.
+    if (write_batching) tt::enable_write_batching();
   }
-}
+  tt::Participant pa;
+  tt::Participant pb;
+};
+
+// A lockstep writer of T on pa and a reader on pb in partition `system`, and
+// a waitset on the reader.
+template <class T>
+struct WireLink : WireParticipants {
+  WireLink(std::uint32_t domain, const char* system, bool write_batching = false)
+      : WireParticipants(domain, write_batching), ta(pa, tt::qos::lockstep()), tb(pb, tt::qos::lockstep()),
+        w(tt::Publisher(pa, system), ta), r(tt::Subscriber(pb, system), tb) {
+    ws.attach(r.read_condition());
+  }
+  tt::Topic<T> ta;
+  tt::Topic<T> tb;
+  tt::Writer<T> w;
+  tt::Reader<T> r;
+  tt::WaitSet ws;
+};
 
 std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d); }
 
@@ -270,15 +279,8 @@ TEST(Log, HandlerReceivesCycloneMessages) {
 // ------------------------------------------------------------------ round trip
 
 TEST(RoundTrip, SensorSampleBitExact) {
-  tt::Participant pa = loopback(101, 101);
-  tt::Participant pb = loopback(102, 101);
-  tt::Topic<SensorSample> ta(pa, tt::qos::lockstep());
-  tt::Topic<SensorSample> tb(pb, tt::qos::lockstep());
-  tt::Writer<SensorSample> w(tt::Publisher(pa, "rt"), ta);
-  tt::Reader<SensorSample> r(tt::Subscriber(pb, "rt"), tb);
-  tt::WaitSet ws;
-  ws.attach(r.read_condition());
-  ASSERT_TRUE(w.wait_for_readers(1, 10s));
+  WireLink<SensorSample> link(101, "rt");
+  ASSERT_TRUE(link.w.wait_for_readers(1, 10s));
 
   std::vector<SensorSample> sent;
   for (std::size_t i = 0; i < kAwkwardDoubles.size(); ++i) {
@@ -287,12 +289,12 @@ TEST(RoundTrip, SensorSampleBitExact) {
     s.tick = 0xFFFF'FFFF'0000'0000ULL + i;
     s.position_m = kAwkwardDoubles[i];
     s.publish_ns = -1234567890123LL - static_cast<std::int64_t>(i);
-    ASSERT_TRUE(w.write(s, 1'000 + static_cast<std::int64_t>(i)).ok());
+    ASSERT_TRUE(link.w.write(s, 1'000 + static_cast<std::int64_t>(i)).ok());
     sent.push_back(s);
   }
   std::vector<std::pair<SensorSample, tt::SampleInfo>> got;
   ASSERT_TRUE(drain_until(
-      ws, r, [&](const SensorSample& s, const tt::SampleInfo& info) { got.emplace_back(s, info); },
+      link.ws, link.r, [&](const SensorSample& s, const tt::SampleInfo& info) { got.emplace_back(s, info); },
       [&] { return got.size() >= sent.size(); }));
   ASSERT_EQ(got.size(), sent.size());
   // take() returns samples instance by instance (manipulator 0's, then 1's),
@@ -310,15 +312,8 @@ TEST(RoundTrip, SensorSampleBitExact) {
 }
 
 TEST(RoundTrip, FunctionStatusArraysBitExact) {
-  tt::Participant pa = loopback(103, 103);
-  tt::Participant pb = loopback(104, 103);
-  tt::Topic<FunctionStatus> ta(pa, tt::qos::lockstep());
-  tt::Topic<FunctionStatus> tb(pb, tt::qos::lockstep());
-  tt::Writer<FunctionStatus> w(tt::Publisher(pa, "rt"), ta);
-  tt::Reader<FunctionStatus> r(tt::Subscriber(pb, "rt"), tb);
-  tt::WaitSet ws;
-  ws.attach(r.read_condition());
-  ASSERT_TRUE(w.wait_for_readers(1, 10s));
+  WireLink<FunctionStatus> link(103, "rt");
+  ASSERT_TRUE(link.w.wait_for_readers(1, 10s));
 
   FunctionStatus s{};
   s.coordinator_id = 0xA5A5A5A5u;
@@ -331,12 +326,12 @@ TEST(RoundTrip, FunctionStatusArraysBitExact) {
   }
   s.eps_x = std::nextafter(1.0, 2.0);
   s.eps_f = -std::numeric_limits<double>::epsilon();
-  ASSERT_TRUE(w.write(s).ok());
+  ASSERT_TRUE(link.w.write(s).ok());
 
   FunctionStatus got{};
   bool have = false;
   ASSERT_TRUE(drain_until(
-      ws, r,
+      link.ws, link.r,
       [&](const FunctionStatus& g, const tt::SampleInfo&) {
         got = g;
         have = true;
@@ -426,15 +421,8 @@ TEST(Partition, SystemsOnOneDomainAreIsolated) {
 // ------------------------------------------------------------------- lockstep
 
 TEST(Lockstep, ThousandSamplesInOrderWithoutLoss) {
-  tt::Participant pa = loopback(107, 107);
-  tt::Participant pb = loopback(108, 107);
-  tt::Topic<SensorSample> ta(pa, tt::qos::lockstep());
-  tt::Topic<SensorSample> tb(pb, tt::qos::lockstep());
-  tt::Writer<SensorSample> w(tt::Publisher(pa, "ls"), ta);
-  tt::Reader<SensorSample> r(tt::Subscriber(pb, "ls"), tb);
-  tt::WaitSet ws;
-  ws.attach(r.read_condition());
-  ASSERT_TRUE(w.wait_for_readers(1, 10s));
+  WireLink<SensorSample> link(107, "ls");
+  ASSERT_TRUE(link.w.wait_for_readers(1, 10s));
 
   constexpr std::uint64_t kCount = 1000;
   constexpr std::int64_t kPeriodNs = 1'000'000;
@@ -444,7 +432,7 @@ TEST(Lockstep, ThousandSamplesInOrderWithoutLoss) {
     s.tick = k;
     s.position_m = static_cast<double>(k) * 1e-3;
     // Lockstep stamps with simulated time (see qos::lockstep()).
-    const tt::Status st = w.write(s, static_cast<std::int64_t>(k) * kPeriodNs);
+    const tt::Status st = link.w.write(s, static_cast<std::int64_t>(k) * kPeriodNs);
     ASSERT_TRUE(st.ok()) << st.text();
   }
   // Order is per instance: a take returns one manipulator's samples, then
@@ -453,14 +441,15 @@ TEST(Lockstep, ThousandSamplesInOrderWithoutLoss) {
   got[0].reserve(kCount);
   got[1].reserve(kCount);
   ASSERT_TRUE(drain_until(
-      ws, r, [&](const SensorSample& s, const tt::SampleInfo&) { got[s.manipulator % 2].push_back(s.tick); },
+      link.ws, link.r,
+      [&](const SensorSample& s, const tt::SampleInfo&) { got[s.manipulator % 2].push_back(s.tick); },
       [&] { return got[0].size() + got[1].size() >= kCount; }, 30s))
       << "received " << got[0].size() + got[1].size();
   for (std::uint64_t m = 0; m < 2; ++m) {
     ASSERT_EQ(got[m].size(), kCount / 2) << "manipulator " << m;
     for (std::uint64_t i = 0; i < kCount / 2; ++i) ASSERT_EQ(got[m][i], 2 * i + m) << "manipulator " << m;
   }
-  EXPECT_TRUE(w.wait_for_acks(5s).ok());
+  EXPECT_TRUE(link.w.wait_for_acks(5s).ok());
 }
 
 // ------------------------------------------------------------------- listener
@@ -469,14 +458,8 @@ TEST(Lockstep, ThousandSamplesInOrderWithoutLoss) {
 // with write batching (one message per pair); a throwing callback is
 // counted, not propagated.
 TEST(Listener, TakesOnTheReceiveThreadInOrderAndCountsThrows) {
-  tt::Participant pa = loopback(121, 121);
-  tt::Participant pb = loopback(122, 121);
-  tt::enable_write_batching();
-  tt::Topic<SensorSample> ta(pa, tt::qos::lockstep());
-  tt::Topic<SensorSample> tb(pb, tt::qos::lockstep());
-  tt::Writer<SensorSample> w(tt::Publisher(pa, "ls"), ta);
-  tt::Reader<SensorSample> r(tt::Subscriber(pb, "ls"), tb);
-  ASSERT_TRUE(w.wait_for_readers(1, 10s));
+  WireLink<SensorSample> link(121, "ls", true);
+  ASSERT_TRUE(link.w.wait_for_readers(1, 10s));
 
   std::mutex m;
   std::condition_variable cv;
@@ -486,11 +469,11 @@ TEST(Listener, TakesOnTheReceiveThreadInOrderAndCountsThrows) {
   const std::thread::id test_thread = std::this_thread::get_id();
   constexpr std::uint64_t kPairs = 300;
   {
-    tt::DataListener listener(r.node(), [&] {
+    tt::DataListener listener(link.r.node(), [&] {
       if (std::this_thread::get_id() == test_thread) other_thread = false;
       if (throw_next.exchange(0) != 0) throw std::runtime_error("from the callback");
       std::lock_guard<std::mutex> lk(m);
-      (void)r.take_all([&](const SensorSample& s, const tt::SampleInfo& info) {
+      (void)link.r.take_all([&](const SensorSample& s, const tt::SampleInfo& info) {
         if (info.valid_data) got[s.manipulator % 2].push_back(s.tick);
       });
       cv.notify_all();
@@ -501,9 +484,9 @@ TEST(Listener, TakesOnTheReceiveThreadInOrderAndCountsThrows) {
         SensorSample s{};
         s.manipulator = man;
         s.tick = k;
-        ASSERT_TRUE(w.write_deferred(s, static_cast<std::int64_t>(k) * 1000).ok());
+        ASSERT_TRUE(link.w.write_deferred(s, static_cast<std::int64_t>(k) * 1000).ok());
       }
-      w.flush();
+      link.w.flush();
     }
     std::unique_lock<std::mutex> lk(m);
     ASSERT_TRUE(cv.wait_for(lk, 20s, [&] { return got[0].size() + got[1].size() >= 2 * kPairs; }))
@@ -521,20 +504,15 @@ TEST(Listener, TakesOnTheReceiveThreadInOrderAndCountsThrows) {
 // Destroying a DataListener waits for a callback that is running, so the
 // state it uses can go right after.
 TEST(Listener, RemovalWaitsForARunningCallback) {
-  tt::Participant pa = loopback(121, 121);
-  tt::Participant pb = loopback(122, 121);
-  tt::Topic<SensorSample> ta(pa, tt::qos::lockstep());
-  tt::Topic<SensorSample> tb(pb, tt::qos::lockstep());
-  tt::Writer<SensorSample> w(tt::Publisher(pa, "rm"), ta);
-  tt::Reader<SensorSample> r(tt::Subscriber(pb, "rm"), tb);
-  ASSERT_TRUE(w.wait_for_readers(1, 10s));
+  WireLink<SensorSample> link(121, "rm");
+  ASSERT_TRUE(link.w.wait_for_readers(1, 10s));
   std::atomic<bool> entered{false}, finished{false};
-  auto listener = std::make_unique<tt::DataListener>(r.node(), [&] {
+  auto listener = std::make_unique<tt::DataListener>(link.r.node(), [&] {
     entered = true;
     std::this_thread::sleep_for(200ms);
     finished = true;
   });
-  ASSERT_TRUE(w.write(SensorSample{}).ok());
+  ASSERT_TRUE(link.w.write(SensorSample{}).ok());
   const auto deadline = std::chrono::steady_clock::now() + 10s;
   while (!entered && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(1ms);
   ASSERT_TRUE(entered);
@@ -661,25 +639,19 @@ TEST(Heartbeat, TransientLocalAndLivelinessLoss) {
 // ------------------------------------------------------------ fault injection
 
 TEST(FaultInjection, MutedWriterDeliversAfterUnmute) {
-  tt::Participant pa = loopback(119, 119);
-  tt::Participant pb = loopback(120, 119);
-  tt::Topic<SensorSample> ta(pa, tt::qos::lockstep());
-  tt::Topic<SensorSample> tb(pb, tt::qos::lockstep());
-  tt::Writer<SensorSample> w(tt::Publisher(pa, "fi"), ta);
-  tt::Reader<SensorSample> r(tt::Subscriber(pb, "fi"), tb);
-  tt::WaitSet ws;
-  ws.attach(r.read_condition());
-  ASSERT_TRUE(w.wait_for_readers(1, 10s));
+  WireLink<SensorSample> link(119, "fi");
+  ASSERT_TRUE(link.w.wait_for_readers(1, 10s));
 
-  ASSERT_TRUE(pa.set_deafmute(false, true, std::chrono::nanoseconds::max()).ok());
+  ASSERT_TRUE(link.pa.set_deafmute(false, true, std::chrono::nanoseconds::max()).ok());
   SensorSample s{};
   s.tick = 77;
-  ASSERT_TRUE(w.write(s).ok());  // reliable: kept until acknowledged
-  EXPECT_EQ(ws.wait(300ms), 0);  // muted: nothing reaches the reader
-  ASSERT_TRUE(pa.set_deafmute(false, false, std::chrono::nanoseconds::max()).ok());
+  ASSERT_TRUE(link.w.write(s).ok());  // reliable: kept until acknowledged
+  EXPECT_EQ(link.ws.wait(300ms), 0);  // muted: nothing reaches the reader
+  ASSERT_TRUE(link.pa.set_deafmute(false, false, std::chrono::nanoseconds::max()).ok());
   std::uint64_t tick = 0;
   EXPECT_TRUE(drain_until(
-      ws, r, [&](const SensorSample& x, const tt::SampleInfo&) { tick = x.tick; }, [&] { return tick == 77; }));
+      link.ws, link.r, [&](const SensorSample& x, const tt::SampleInfo&) { tick = x.tick; },
+      [&] { return tick == 77; }));
 }
 
 // ------------------------------------------------------------------ ownership
