@@ -253,6 +253,19 @@ tt::Participant secure(const fs::path& dir, const std::string& identity, std::ui
   return tt::Participant(domain, secure_config(dir, identity, domain, wire));
 }
 
+// The message of the TransportError that creating a participant with
+// `config` threw, which must come from dds_create_participant; "" if the
+// participant was created.
+std::string participant_creation_error(std::uint32_t domain, const std::string& config) {
+  try {
+    const tt::Participant p(domain, config);
+  } catch (const tt::TransportError& e) {
+    EXPECT_EQ(e.call(), "dds_create_participant") << e.what();
+    return e.what();
+  }
+  return {};
+}
+
 // Collects Cyclone's log lines (and keeps them off stderr) while alive.
 class LogWatch {
  public:
@@ -315,6 +328,20 @@ TEST(Secure, TwoIdentitiesExchangeASampleBitExact) {
   EXPECT_EQ(got->publish_ns, -42);
 }
 
+// A reader of commands on `node` in partition "sec", and two writers of
+// them, each on its own participant: `bad`, which security must shut out,
+// and `good`, which matches (discovery demonstrably works meanwhile).
+struct RivalWriters {
+  RivalWriters(const tt::Participant& node, const tt::Participant& bad_participant,
+               const tt::Participant& good_participant)
+      : tn(node, tt::qos::command()), tb(bad_participant, tt::qos::command()),
+        tg(good_participant, tt::qos::command()), r(tt::Subscriber(node, "sec"), tn),
+        bad(tt::Publisher(bad_participant, "sec"), tb), good(tt::Publisher(good_participant, "sec"), tg) {}
+  tt::Topic<AccelerationCommand> tn, tb, tg;  // on node, bad_participant, good_participant
+  tt::Reader<AccelerationCommand> r;
+  tt::Writer<AccelerationCommand> bad, good;
+};
+
 TEST(Secure, UnauthenticatedWriterNeverMatches) {
   REQUIRE_PKI();
   LogWatch quiet;
@@ -322,34 +349,29 @@ TEST(Secure, UnauthenticatedWriterNeverMatches) {
   tt::Participant node = secure(pki, "master_node", 172, 172);
   tt::Participant intruder = teleop::test::loopback(173, 172);  // no security at all
   tt::Participant coordinator = secure(pki, "function_coordinator", 174, 172);
-  tt::Topic<AccelerationCommand> tn(node, tt::qos::command());
-  tt::Topic<AccelerationCommand> ti(intruder, tt::qos::command());
-  tt::Topic<AccelerationCommand> tc(coordinator, tt::qos::command());
-  tt::Reader<AccelerationCommand> r(tt::Subscriber(node, "sec"), tn);
   // Creating and writing succeed (nothing tells the intruder it is shut out) ...
-  tt::Writer<AccelerationCommand> bad(tt::Publisher(intruder, "sec"), ti);
-  tt::Writer<AccelerationCommand> good(tt::Publisher(coordinator, "sec"), tc);
+  const RivalWriters cmd(node, intruder, coordinator);
   // ... but only the authenticated writer matches, while discovery works.
-  ASSERT_TRUE(good.wait_for_readers(1, 20s));
-  EXPECT_FALSE(bad.wait_for_readers(1, 2s));
+  ASSERT_TRUE(cmd.good.wait_for_readers(1, 20s));
+  EXPECT_FALSE(cmd.bad.wait_for_readers(1, 2s));
   AccelerationCommand c{};
   c.tick = 7;
   c.accel_m_s2 = 1e6;
-  EXPECT_TRUE(bad.write(c).ok());
+  EXPECT_TRUE(cmd.bad.write(c).ok());
   c.tick = 8;
   c.accel_m_s2 = 1.0;
-  ASSERT_TRUE(good.write(c).ok());
+  ASSERT_TRUE(cmd.good.write(c).ok());
 
   tt::WaitSet ws;
-  ws.attach(r.read_condition());
+  ws.attach(cmd.r.read_condition());
   std::vector<std::uint64_t> ticks;
   EXPECT_TRUE(drain_until(
-      ws, r, [&](const AccelerationCommand& x, const tt::SampleInfo&) { ticks.push_back(x.tick); },
+      ws, cmd.r, [&](const AccelerationCommand& x, const tt::SampleInfo&) { ticks.push_back(x.tick); },
       [&] { return std::find(ticks.begin(), ticks.end(), 8u) != ticks.end(); }))
       << "the authenticated command did not arrive";
   EXPECT_EQ(ticks, std::vector<std::uint64_t>{8}) << "only the authenticated command arrives";
-  EXPECT_EQ(r.matched().current_count, 1u);
-  EXPECT_EQ(bad.matched().total_count, 0u);
+  EXPECT_EQ(cmd.r.matched().current_count, 1u);
+  EXPECT_EQ(cmd.bad.matched().total_count, 0u);
 }
 
 TEST(Secure, IdentityOfAnotherCaIsRejected) {
@@ -359,17 +381,12 @@ TEST(Secure, IdentityOfAnotherCaIsRejected) {
   // A complete, self-consistent PKI of its own, just not ours.
   tt::Participant foreign = secure(pkis().theirs, "function_coordinator", 176, 175);
   tt::Participant coordinator = secure(pkis().ours, "function_coordinator", 177, 175);
-  tt::Topic<AccelerationCommand> tn(node, tt::qos::command());
-  tt::Topic<AccelerationCommand> tf(foreign, tt::qos::command());
-  tt::Topic<AccelerationCommand> tc(coordinator, tt::qos::command());
-  tt::Reader<AccelerationCommand> r(tt::Subscriber(node, "sec"), tn);
-  tt::Writer<AccelerationCommand> bad(tt::Publisher(foreign, "sec"), tf);
-  tt::Writer<AccelerationCommand> good(tt::Publisher(coordinator, "sec"), tc);
-  ASSERT_TRUE(good.wait_for_readers(1, 20s));
+  const RivalWriters cmd(node, foreign, coordinator);
+  ASSERT_TRUE(cmd.good.wait_for_readers(1, 20s));
   // The handshake fails on the certificate chain, and nothing matches.
   EXPECT_TRUE(log.wait_for("Certificate not valid", 10s)) << "no failed handshake logged";
-  EXPECT_FALSE(bad.wait_for_readers(1, 2s));
-  EXPECT_EQ(r.matched().current_count, 1u);
+  EXPECT_FALSE(cmd.bad.wait_for_readers(1, 2s));
+  EXPECT_EQ(cmd.r.matched().current_count, 1u);
 }
 
 TEST(Secure, UngrantedTopicEntityCreationRefused) {
@@ -410,16 +427,11 @@ TEST(Secure, UngrantedTopicEntityCreationRefused) {
 TEST(Secure, ExpiredCertificateFailsParticipantCreation) {
   REQUIRE_PKI();
   LogWatch quiet;
-  try {
-    tt::Participant p = secure(pkis().ours, "expired", 179, 179);
-    FAIL() << "participant created with an expired certificate";
-  } catch (const tt::TransportError& e) {
-    const std::string what = e.what();
-    EXPECT_EQ(e.call(), "dds_create_participant");
-    EXPECT_NE(what.find("certificate has expired"), std::string::npos) << what;
-    EXPECT_NE(what.find("CN=expired"), std::string::npos) << what;
-    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
-  }
+  const std::string what = participant_creation_error(179, secure_config(pkis().ours, "expired", 179, 179));
+  ASSERT_FALSE(what.empty()) << "participant created with an expired certificate";
+  EXPECT_NE(what.find("certificate has expired"), std::string::npos) << what;
+  EXPECT_NE(what.find("CN=expired"), std::string::npos) << what;
+  EXPECT_EQ(what.find('\n'), std::string::npos) << what;
 }
 
 TEST(Secure, PermissionsSignedByAnotherCaFailParticipantCreation) {
@@ -434,16 +446,12 @@ TEST(Secure, PermissionsSignedByAnotherCaFailParticipantCreation) {
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   tt::SecurityFiles f = tt::security_files(pkis().ours, "plant_sim");
   f.permissions = wrong;
-  try {
-    tt::Participant p(180, tt::loopback_config_xml(180) + "," + tt::security_config_xml(f));
-    FAIL() << "participant created with permissions signed by another CA";
-  } catch (const tt::TransportError& e) {
-    const std::string what = e.what();
-    EXPECT_EQ(e.call(), "dds_create_participant");
-    EXPECT_NE(what.find("validating local permissions"), std::string::npos) << what;
-    EXPECT_NE(what.find("PKCS7"), std::string::npos) << what;
-    EXPECT_NE(what.find("Verify error"), std::string::npos) << what;
-  }
+  const std::string what =
+      participant_creation_error(180, tt::loopback_config_xml(180) + "," + tt::security_config_xml(f));
+  ASSERT_FALSE(what.empty()) << "participant created with permissions signed by another CA";
+  EXPECT_NE(what.find("validating local permissions"), std::string::npos) << what;
+  EXPECT_NE(what.find("PKCS7"), std::string::npos) << what;
+  EXPECT_NE(what.find("Verify error"), std::string::npos) << what;
 }
 
 TEST(Secure, FragmentFirstInAUriListWinsOverTheFilesSecurity) {
