@@ -49,6 +49,15 @@ Vec vec(std::initializer_list<double> v) {
   return out;
 }
 
+// The bilateral pair, master column 0 and slave column 1: ε_x− = x_m − x_s
+// under SMC (C 40, D 100) and ε_F+ = F_m + F_s under force control (Kf 5),
+// Ts = 1 ms.
+FunctionCoordinator bilateral() {
+  return FunctionCoordinator(
+      {position_row("position_difference", {1, -1}, smc(40, 100)), force_row("force_sum", {1, 1}, 5.0)}, 2,
+      1e-3, 0, 1);
+}
+
 // Integrates the double integrator ε̈ = v exactly over one period with v held.
 void integrate(double& x, double& v, double a, double ts) {
   x += v * ts + 0.5 * a * ts * ts;
@@ -94,9 +103,7 @@ TEST(SlidingModeControl, IsAPdWithKpDCAndKdCPlusD) {
 }
 
 TEST(Coordinator, BilateralBackTransformSplitsPositionAndForceChannels) {
-  FunctionCoordinator coord(
-      {position_row("position_difference", {1, -1}, smc(40, 100)), force_row("force_sum", {1, 1}, 5.0)},
-      2, 1e-3, 0, 1);
+  FunctionCoordinator coord = bilateral();
   CoordinatorOutput out = coord.make_output();
   const Vec x = vec({0.012, 0.010}), v = vec({0.1, 0.05}), f = vec({3.0, -1.0});
   ASSERT_TRUE(coord.step(0.0, x, v, f, out));
@@ -166,9 +173,7 @@ TEST(DiscreteSlidingModeControl, ReachesTheSurfaceAndTracksWithoutChattering) {
 }
 
 TEST(Coordinator, StepAllocatesNothing) {
-  FunctionCoordinator coord(
-      {position_row("position_difference", {1, -1}, smc(40, 100)), force_row("force_sum", {1, 1}, 5.0)},
-      2, 1e-3, 0, 1);
+  FunctionCoordinator coord = bilateral();
   CoordinatorOutput out = coord.make_output();
   const Vec x = vec({0.01, 0.0}), v = vec({0.0, 0.0}), f = vec({1.0, -0.5});
   const long n = teleop::test::allocations_during([&] {
