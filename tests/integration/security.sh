@@ -27,10 +27,10 @@
 set -euo pipefail
 build=$1 src=$2 domain=$3 duration=${4:-20}
 
-skip() { echo "SKIP: $*"; exit 77; }
-fail() { echo "FAIL: $*" >&2; exit 1; }
-command -v openssl >/dev/null 2>&1 || skip "openssl not found (apt-get install openssl)"
-command -v python3 >/dev/null 2>&1 || skip "python3 not found"
+# shellcheck source=lib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
+need openssl "openssl not found (apt-get install openssl)"
+need python3 "python3 not found"
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/teleop-it-security.XXXXXX")
 pids=()

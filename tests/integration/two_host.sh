@@ -56,10 +56,10 @@
 set -euo pipefail
 build=$1 src=$2 domain=$3 seconds=${4:-10}
 
-skip() { echo "SKIP: $*"; exit 77; }
-fail() { echo "FAIL: $*" >&2; exit 1; }
-command -v ip >/dev/null 2>&1 || skip "ip (iproute2) not found: apt-get install iproute2"
-command -v python3 >/dev/null 2>&1 || skip "python3 not found"
+# shellcheck source=lib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
+need ip "ip (iproute2) not found: apt-get install iproute2"
+need python3 "python3 not found"
 
 tag="t$$"
 ns_m="teleop-$tag-master" ns_s="teleop-$tag-slave"
