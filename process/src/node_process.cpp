@@ -40,6 +40,19 @@ std::size_t select_manipulator(const scenario::Scenario& s, const std::string& i
   return *found;
 }
 
+int node_main(int argc, char** argv, scenario::Role role) {
+  const std::string role_name = role == scenario::Role::master ? "master" : "slave";
+  std::string manipulator;
+  return process_main(
+      argc, argv, role_name + "_node",
+      "Runs the local loop of the scenario's " + role_name + " manipulator (or --manipulator ID).",
+      [&](CLI::App& app) {
+        app.add_option("--manipulator", manipulator,
+                       "manipulator id to drive (default: the scenario's " + role_name + ")");
+      },
+      [&](Context& ctx) { return run_node(ctx, select_manipulator(ctx.scenario, manipulator, role)); });
+}
+
 namespace {
 
 // The node's DDS side: its readers and writers, and the writes of what the

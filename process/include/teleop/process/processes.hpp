@@ -17,6 +17,10 @@ namespace teleop::process {
 // AccelerationCommands, publishing ManipulatorState and ActuationCommand.
 int run_node(Context& ctx, std::size_t manipulator);
 
+// The whole main of master_node / slave_node: the common options plus
+// --manipulator (default: the scenario's only manipulator of `role`).
+int node_main(int argc, char** argv, scenario::Role role);
+
 // Finds the manipulator a node process drives: `id` if given, else the only
 // one with `role`. Throws std::invalid_argument with a clear message.
 std::size_t select_manipulator(const scenario::Scenario& s, const std::string& id,
