@@ -451,8 +451,8 @@ void check_attachment(const Reporter& r, const Scenario& s, const std::string& p
   check_number(r, child_path(path, "damping_Ns_per_m"), damping, Bound::nonnegative);
 }
 
-void check_scenario(const Reporter& r, const Scenario& s) {
-  if (s.name.empty()) r.fail_value("name", "a non-empty name", "''");
+// duration_s and period_s: positive, and a whole number of periods within kMaxTicks.
+void check_timing(const Reporter& r, const Scenario& s) {
   check_number(r, "duration_s", s.duration_s, Bound::positive);
   check_number(r, "period_s", s.period_s, Bound::positive);
   const double periods = s.duration_s / s.period_s;
@@ -471,6 +471,11 @@ void check_scenario(const Reporter& r, const Scenario& s) {
                  "a whole number of periods (period_s = " + format_number(s.period_s) + ")",
                  s.duration_s, " = " + format_approx(periods) + " periods");
   }
+}
+
+void check_scenario(const Reporter& r, const Scenario& s) {
+  if (s.name.empty()) r.fail_value("name", "a non-empty name", "''");
+  check_timing(r, s);
   if (s.plant_substeps < 1) {
     r.fail_value("plant_substeps", "an integer >= 1", std::to_string(s.plant_substeps));
   }

@@ -29,18 +29,22 @@ constexpr std::size_t kQueuedTicks = 4096;
 // An idle writer thread is woken once this many ticks are queued, not at
 // every tick.
 constexpr std::size_t kWakeBatch = 256;
-}  // namespace
 
-int main(int argc, char** argv) {
-  CLI::App app{
-      "Runs a teleoperation scenario in one process (plant, master/slave nodes, function\n"
-      "coordinator) and writes DIR/trace.csv, DIR/summary.json and DIR/plot.png."};
+
+struct SimOptions {
   std::string scenario_path;
   launch::OutputOptions out;
   double duration_s = 0.0;
-  app.add_option("scenario", scenario_path, "scenario file (YAML, DESIGN.md §4)")->required();
-  launch::add_output_options(app, out, "run");
-  app.add_option("--duration", duration_s, "run this many seconds instead of duration_s")
+};
+
+// Parses the command line; returns -1 to go on, else the exit code.
+int parse(int argc, char** argv, SimOptions& o) {
+  CLI::App app{
+      "Runs a teleoperation scenario in one process (plant, master/slave nodes, function\n"
+      "coordinator) and writes DIR/trace.csv, DIR/summary.json and DIR/plot.png."};
+  app.add_option("scenario", o.scenario_path, "scenario file (YAML, DESIGN.md §4)")->required();
+  launch::add_output_options(app, o.out, "run");
+  app.add_option("--duration", o.duration_s, "run this many seconds instead of duration_s")
       ->check(CLI::Validator(
           [](const std::string& v) -> std::string {
             try {
@@ -56,76 +60,89 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? launch::kExitOk : launch::kExitUsage;
   }
+  return -1;
+}
 
-  scenario::Scenario scenario;
+// The scenario and its tick count, checked before the disk is touched, so
+// bad parameters leave no output directory behind; 0 ticks on a bad input
+// (said on stderr).
+std::uint64_t load(const SimOptions& o, scenario::Scenario& s) {
   try {
-    scenario = scenario::load_scenario(scenario_path);
-    // Build everything once before touching the disk, so bad parameters
-    // leave no output directory behind.
-    (void)scenario::make_coordinator(scenario);
+    s = scenario::load_scenario(o.scenario_path);
+    (void)scenario::make_coordinator(s);  // every object the run builds
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "teleop_sim: %s\n", e.what());
+    return 0;
+  }
+  if (o.duration_s <= 0.0) return s.ticks();
+  const auto ticks = static_cast<std::uint64_t>(std::llround(o.duration_s / s.period_s));
+  if (ticks == 0) {
+    std::fprintf(stderr, "teleop_sim: --duration %g is shorter than one period (%g s)\n",
+                 o.duration_s, s.period_s);
+  }
+  return ticks;
+}
+
+// Runs the scenario, writing trace.csv and the other outputs into o.out.dir.
+int simulate(const SimOptions& o, const scenario::Scenario& s, std::uint64_t ticks,
+             const std::atomic<bool>& stop) {
+  const std::filesystem::path dir(o.out.dir);
+  const record::TraceLayout layout = record::make_trace_layout(s);
+  record::TraceWriter trace(dir / "trace.csv", layout, record::TraceBuffering::blocks);
+  record::MetricsAccumulator metrics(layout, s.settle_s);
+  launch::ProgressBar bar(o.out.quiet ? std::string() : s.name);
+  process::InProcessOptions options;
+  options.ticks = ticks;
+  options.stop = &stop;
+  if (!o.out.quiet) options.progress = [&](std::uint64_t d, std::uint64_t t) { bar.update(d, t); };
+
+  // The rows are formatted, written and measured on the queue's writer
+  // thread. push() waits for room, so no tick is lost; close() (also on an
+  // exception, from the destructor) writes out everything queued.
+  record::RecordingQueue<record::TickRecord> records(
+      kQueuedTicks,
+      [&](const record::TickRecord& r) {
+        trace.write(r);
+        metrics.add(r);
+      },
+      [&] { trace.flush(); }, kWakeBatch);
+  const auto start = std::chrono::steady_clock::now();
+  const process::InProcessResult result =
+      process::run_inprocess(s, options, [&](const record::TickRecord& r) { records.push(r); });
+  records.close();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  bar.finish();
+  trace.close();
+  if (!trace.ok()) {
+    std::fprintf(stderr, "teleop_sim: writing %s failed: %s\n", (dir / "trace.csv").c_str(),
+                 std::strerror(trace.error()));
+    return launch::kExitFailure;
+  }
+  const launch::RunResult run{s, "inprocess", metrics.result(), wall,
+                              {{"interrupted", result.interrupted}}, result.ticks};
+  const launch::WrittenOutputs written = launch::write_run_outputs(
+      o.out, run, [](const std::string& e) { std::fprintf(stderr, "teleop_sim: %s\n", e.c_str()); });
+  if (!written.summary_written || !written.plot_error.empty()) return launch::kExitFailure;
+  return result.interrupted ? launch::kExitInterrupted : launch::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  SimOptions o;
+  if (const int rc = parse(argc, argv, o); rc >= 0) return rc;
+  scenario::Scenario s;
+  const std::uint64_t ticks = load(o, s);
+  if (ticks == 0) return launch::kExitUsage;
+  try {
+    launch::prepare_output_dir(std::filesystem::path(o.out.dir), o.out.force);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_sim: %s\n", e.what());
     return launch::kExitUsage;
   }
-  std::uint64_t ticks = scenario.ticks();
-  if (duration_s > 0.0) {
-    ticks = static_cast<std::uint64_t>(std::llround(duration_s / scenario.period_s));
-    if (ticks == 0) {
-      std::fprintf(stderr, "teleop_sim: --duration %g is shorter than one period (%g s)\n",
-                   duration_s, scenario.period_s);
-      return launch::kExitUsage;
-    }
-  }
-
-  const std::filesystem::path dir(out.dir);
-  try {
-    launch::prepare_output_dir(dir, out.force);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "teleop_sim: %s\n", e.what());
-    return launch::kExitUsage;
-  }
-
   const std::atomic<bool>& stop = launch::install_stop_signals();
   try {
-    const record::TraceLayout layout = record::make_trace_layout(scenario);
-    record::TraceWriter trace(dir / "trace.csv", layout, record::TraceBuffering::blocks);
-    record::MetricsAccumulator metrics(layout, scenario.settle_s);
-    launch::ProgressBar bar(out.quiet ? std::string() : scenario.name);
-    process::InProcessOptions options;
-    options.ticks = ticks;
-    options.stop = &stop;
-    if (!out.quiet) options.progress = [&](std::uint64_t d, std::uint64_t t) { bar.update(d, t); };
-
-    // The rows are formatted, written and measured on the queue's writer
-    // thread. push() waits for room, so no tick is lost; close() (also on
-    // an exception, from the destructor) writes out everything queued.
-    record::RecordingQueue<record::TickRecord> records(
-        kQueuedTicks,
-        [&](const record::TickRecord& r) {
-          trace.write(r);
-          metrics.add(r);
-        },
-        [&] { trace.flush(); }, kWakeBatch);
-    const auto start = std::chrono::steady_clock::now();
-    const process::InProcessResult result =
-        process::run_inprocess(scenario, options, [&](const record::TickRecord& r) { records.push(r); });
-    records.close();
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    bar.finish();
-    trace.close();
-    if (!trace.ok()) {
-      std::fprintf(stderr, "teleop_sim: writing %s failed: %s\n",
-                   (dir / "trace.csv").c_str(), std::strerror(trace.error()));
-      return launch::kExitFailure;
-    }
-
-    const launch::RunResult run{scenario, "inprocess", metrics.result(), wall,
-                                {{"interrupted", result.interrupted}}, result.ticks};
-    const launch::WrittenOutputs written = launch::write_run_outputs(
-        out, run, [](const std::string& e) { std::fprintf(stderr, "teleop_sim: %s\n", e.c_str()); });
-    if (!written.summary_written || !written.plot_error.empty()) return launch::kExitFailure;
-    return result.interrupted ? launch::kExitInterrupted : launch::kExitOk;
+    return simulate(o, s, ticks, stop);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_sim: %s\n", e.what());
     return launch::kExitFailure;
