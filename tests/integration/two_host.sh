@@ -215,70 +215,17 @@ for skew in 200 -200; do
 done
 lockstep_errors "$seconds"
 
-python3 - "$work" "$period_s" "$seconds" "$scenario" "${cases[@]}" <<'PY'
-import csv, json, math, re, sys
+PYTHONPATH="$src/tests/integration" python3 - "$work" "$period_s" "$seconds" "$scenario" "${cases[@]}" <<'PY'
+import json, re, sys
 work, period_s, seconds, scenario, cases = sys.argv[1], float(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5:]
 settle_s = float(re.search(r"^settle_s:\s*([0-9.eE+-]+)", open(scenario).read(), re.M).group(1))
 load = lambda p: json.load(open(p))
 ticks = round(float(seconds) / period_s)
 ls = load("%s/sim%s/summary.json" % (work, seconds))
 
-RECOVERY_S = 0.25  # after a node's fail-safe episode: its ramp_s blend and the re-engagement
-
-def control_in_charge(rows):
-    """Per row: no node in HOLD or SAFE in it or the RECOVERY_S before."""
-    held_until = -1
-    out = []
-    for k, r in enumerate(rows):
-        if r["mode_m"] != "active" or r["mode_s"] != "active":
-            held_until = k + round(RECOVERY_S / period_s)
-        out.append(k > held_until)
-    return out
-
-def left_out_fraction(trace):
-    """The settled rows a baseline run spent with the fail-safe engaged."""
-    rows = list(csv.DictReader(open(trace)))
-    flags = [f for k, f in enumerate(control_in_charge(rows)) if k * period_s >= settle_s]
-    return 1.0 - sum(flags) / len(flags) if flags else 1.0
-
-def equal_instant_errors(trace, pm, ps):
-    """Position, force and RFOB error rms as the metrics of summary.json
-    define them, with the slave site's columns taken at the master site's
-    release instants (linear interpolation between the slave's ticks), over
-    the rows where the control was in charge: not while a node was in HOLD
-    or SAFE (the fail-safe, not the functions, moves the arms then; a host
-    stall of more than hold_after_s causes it on this VM, in any topology)
-    nor RECOVERY_S after. Also returns the fraction of rows left out."""
-    rows = list(csv.DictReader(open(trace)))
-    in_charge = control_in_charge(rows)
-    col = lambda name: [float(r[name]) for r in rows]
-    xm, fop, xs, fenv, fhat_s = col("x_m"), col("f_op"), col("x_s"), col("f_env"), col("fhat_s")
-    contact = [r["contact"] in ("1", "true") for r in rows]
-    period_ns = period_s * 1e9
-    release = lambda p, k: p["clock_t0_ns"] + round(k * period_ns * (1 + p["clock_skew_ppm"] * 1e-6))
-    pos, force, rfob = [], [], []
-    settled = 0
-    for k in range(len(rows)):
-        if k * period_s < settle_s:
-            continue
-        settled += 1
-        if not in_charge[k]:
-            continue
-        u = (release(pm, k) - ps["clock_t0_ns"]) / (period_ns * (1 + ps["clock_skew_ppm"] * 1e-6))
-        j = math.floor(u)
-        if j < 0 or j + 1 >= len(rows):
-            continue
-        w = u - j
-        at = lambda c: (1 - w) * c[j] + w * c[j + 1]
-        pos.append(xm[k] - at(xs))
-        if contact[j if w < 0.5 else j + 1]:
-            force.append(fop[k] + at(fenv))
-    for k in range(len(rows)):
-        if k * period_s >= settle_s and contact[k]:
-            rfob.append(fhat_s[k] - fenv[k])
-    rms = lambda v: math.sqrt(sum(e * e for e in v) / len(v)) if v else float("nan")
-    left_out = 1.0 - len(pos) / settled if settled else 1.0
-    return {"position_error_rms_m": rms(pos), "force_error_rms_N": rms(force), "rfob_error_rms_N": rms(rfob)}, left_out
+# Rows where the control is in charge, and the errors over them (one plant's
+# trace by tick; two sites' at equal instants): tests/integration/trace_check.py.
+from trace_check import RECOVERY_S, in_charge_errors, left_out_fraction
 
 def describe(label, b):
     return ("%s: latency p50 %.1f us, deadline misses %.3f %% on time (%.3f %% in all, plant overruns %d), "
@@ -337,8 +284,8 @@ for case in cases:
     lines.append("    .... other site's state age when a node is served: %s; hold episodes %d"
                  % (ages, c["hold_episodes"]))
     check(rec["complete"], "recorded %d/%d rows" % (rec["ticks"], ticks))
-    eq, left_out = equal_instant_errors("%s/rec/trace.csv" % d, plants["master"], plants["slave"])
-    b_left_out = sum(left_out_fraction("%s/%s/trace.csv" % (work, b)) for b in (before, after)) / 2
+    eq, left_out = in_charge_errors("%s/rec/trace.csv" % d, period_s, settle_s, plants["master"], plants["slave"])
+    b_left_out = sum(left_out_fraction("%s/%s/trace.csv" % (work, b), period_s, settle_s) for b in (before, after)) / 2
     check(left_out <= 0.5,
           "control in charge for %.1f %% of the settled rows (at least half; left out: a node in HOLD/SAFE "
           "or less than %.2f s after; baseline %.1f %% left out; hold episodes %d)"

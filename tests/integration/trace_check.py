@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""Control-quality figures of a recorded realtime run, taken while the control
+is in charge.
+
+A host stall longer than safety.hold_after_s makes the nodes' fail-safe
+engage (HOLD, later SAFE) on a shared VM, in any topology: while a node is in
+HOLD or SAFE the fail-safe, not the functions, moves the arms, and after it
+the references ramp back in. Those rows say how the fail-safe behaves, not
+how well the functions track, so the errors are taken over the other rows:
+a row is "in charge" when no node is in HOLD or SAFE in it nor in the
+RECOVERY_S before it (the ramp_s blend and the re-engagement).
+
+The errors are those of summary.json (record/src/metrics.cpp), over the
+settled rows (t >= settle_s) in charge: position x_m - x_s, and on the
+contact rows force f_op + f_env and RFOB fhat_s - f_env (after SAFE's zero
+current and HOLD's rest the slave's observer sees a step in its inputs, and
+its estimate settles with the control).
+
+Used by tests/integration/run.sh (realtime_default, one plant: rows taken by
+tick) and two_host.sh (two plants on their own clocks: the slave site's
+columns interpolated to the master site's release instants).
+
+Command line (prints the figures as JSON):
+    trace_check.py TRACE_CSV PERIOD_S SETTLE_S
+"""
+import csv
+import json
+import math
+import sys
+
+RECOVERY_S = 0.25  # after a node's fail-safe episode: its ramp_s blend and the re-engagement
+
+
+def read_rows(trace):
+    with open(trace, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def control_in_charge(rows, period_s):
+    """Per row: no node in HOLD or SAFE in it or the RECOVERY_S before."""
+    held_until = -1
+    out = []
+    for k, r in enumerate(rows):
+        if r["mode_m"] != "active" or r["mode_s"] != "active":
+            held_until = k + round(RECOVERY_S / period_s)
+        out.append(k > held_until)
+    return out
+
+
+def left_out_fraction(trace, period_s, settle_s):
+    """The share of the settled rows left out (the fail-safe engaged or
+    less than RECOVERY_S after)."""
+    rows = read_rows(trace)
+    flags = [f for k, f in enumerate(control_in_charge(rows, period_s)) if k * period_s >= settle_s]
+    return 1.0 - sum(flags) / len(flags) if flags else 1.0
+
+
+def in_charge_errors(trace, period_s, settle_s, pm=None, ps=None):
+    """Position, force and RFOB error rms over the rows where the control was
+    in charge, and the fraction of the settled rows left out.
+
+    pm, ps: the master and slave sites' plant reports (clock_t0_ns,
+    clock_skew_ppm) when the two manipulators run on plants of their own:
+    the slave site's columns are then taken at the master site's release
+    instants (linear interpolation between the slave's ticks). Without them
+    (one plant) the rows are taken as they are, tick by tick."""
+    rows = read_rows(trace)
+    in_charge = control_in_charge(rows, period_s)
+    col = lambda name: [float(r[name]) for r in rows]
+    xm, fop, xs, fenv, fhat_s = col("x_m"), col("f_op"), col("x_s"), col("f_env"), col("fhat_s")
+    contact = [r["contact"] in ("1", "true") for r in rows]
+    period_ns = period_s * 1e9
+    pos, force, rfob = [], [], []
+    settled = 0
+    for k in range(len(rows)):
+        if k * period_s < settle_s:
+            continue
+        settled += 1
+        if not in_charge[k]:
+            continue
+        if pm is None:
+            j, w = k, 0.0
+        else:
+            release = pm["clock_t0_ns"] + round(k * period_ns * (1 + pm["clock_skew_ppm"] * 1e-6))
+            u = (release - ps["clock_t0_ns"]) / (period_ns * (1 + ps["clock_skew_ppm"] * 1e-6))
+            j = math.floor(u)
+            if j < 0 or j + 1 >= len(rows):
+                continue
+            w = u - j
+        at = lambda c: c[j] if w == 0.0 else (1 - w) * c[j] + w * c[j + 1]
+        pos.append(xm[k] - at(xs))
+        if contact[j if w < 0.5 else j + 1]:
+            force.append(fop[k] + at(fenv))
+    for k in range(len(rows)):
+        if k * period_s >= settle_s and in_charge[k] and contact[k]:
+            rfob.append(fhat_s[k] - fenv[k])
+    rms = lambda v: math.sqrt(sum(e * e for e in v) / len(v)) if v else float("nan")
+    left_out = 1.0 - len(pos) / settled if settled else 1.0
+    return {"position_error_rms_m": rms(pos), "force_error_rms_N": rms(force),
+            "rfob_error_rms_N": rms(rfob)}, left_out
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 4:
+        sys.exit(__doc__)
+    errors, left_out = in_charge_errors(sys.argv[1], float(sys.argv[2]), float(sys.argv[3]))
+    print(json.dumps(dict(errors, left_out_fraction=left_out)))
