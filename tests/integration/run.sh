@@ -132,7 +132,7 @@ print('%016x %016x'%(fnv(open(sys.argv[1],'rb').read()),fnv(open(sys.argv[2],'rb
     "$launch" "$scen/default.yaml" --out "$work/ls" --duration 20 --domain "$domain" --no-plot -q
     for attempt in 1 2; do
       "$launch" "$scen/default.yaml" --out "$work/rt$attempt" --duration 20 --domain "$domain" --mode realtime --no-plot -q
-      if PYTHONPATH="$src/tests/integration" python3 - "$work/ls" "$work/rt$attempt" "$attempt" "$scen/default.yaml" <<'PY'
+      if PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/ls" "$work/rt$attempt" "$attempt" "$scen/default.yaml" <<'PY'
 import json, re, sys
 from trace_check import RECOVERY_S, in_charge_errors
 ls_dir, rt_dir, attempt, scenario = sys.argv[1:5]

@@ -215,7 +215,7 @@ for skew in 200 -200; do
 done
 lockstep_errors "$seconds"
 
-PYTHONPATH="$src/tests/integration" python3 - "$work" "$period_s" "$seconds" "$scenario" "${cases[@]}" <<'PY'
+PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work" "$period_s" "$seconds" "$scenario" "${cases[@]}" <<'PY'
 import json, re, sys
 work, period_s, seconds, scenario, cases = sys.argv[1], float(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5:]
 settle_s = float(re.search(r"^settle_s:\s*([0-9.eE+-]+)", open(scenario).read(), re.M).group(1))
