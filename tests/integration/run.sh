@@ -141,8 +141,10 @@ rt = json.load(open(rt_dir + "/summary.json"))
 plant = json.load(open(rt_dir + "/logs/plant_sim.json"))
 settle_s = float(re.search(r"^settle_s:\s*([0-9.eE+-]+)", open(scenario).read(), re.M).group(1))
 period_s = rt["period_s"]
-ls_err, _ = in_charge_errors(ls_dir + "/trace.csv", period_s, settle_s)
-err, left_out = in_charge_errors(rt_dir + "/trace.csv", period_s, settle_s)
+# RFOB too: in a SAFE episode the slave's observer sees zero current, and
+# its estimate settles with the control.
+ls_err, _ = in_charge_errors(ls_dir + "/trace.csv", period_s, settle_s, rfob_in_charge=True)
+err, left_out = in_charge_errors(rt_dir + "/trace.csv", period_s, settle_s, rfob_in_charge=True)
 print("attempt", attempt)
 good = True
 def check(ok, what):

@@ -12,15 +12,17 @@ RECOVERY_S before it (the ramp_s blend and the re-engagement).
 
 The errors are those of summary.json (record/src/metrics.cpp), over the
 settled rows (t >= settle_s) in charge: position x_m - x_s, and on the
-contact rows force f_op + f_env and RFOB fhat_s - f_env (after SAFE's zero
-current and HOLD's rest the slave's observer sees a step in its inputs, and
-its estimate settles with the control).
+contact rows force f_op + f_env. The RFOB error fhat_s - f_env is taken over
+every settled contact row, or over those in charge when asked (after SAFE's
+zero current and HOLD's rest the slave's observer sees a step in its
+inputs, and its estimate settles with the control).
 
 Used by tests/integration/run.sh (realtime_default, one plant: rows taken by
 tick) and two_host.sh (two plants on their own clocks: the slave site's
 columns interpolated to the master site's release instants).
 
-Command line (prints the figures as JSON):
+Command line (one plant; prints the figures as JSON, the RFOB error over the
+rows in charge):
     trace_check.py TRACE_CSV PERIOD_S SETTLE_S
 """
 import csv
@@ -55,7 +57,7 @@ def left_out_fraction(trace, period_s, settle_s):
     return 1.0 - sum(flags) / len(flags) if flags else 1.0
 
 
-def in_charge_errors(trace, period_s, settle_s, pm=None, ps=None):
+def in_charge_errors(trace, period_s, settle_s, pm=None, ps=None, rfob_in_charge=False):
     """Position, force and RFOB error rms over the rows where the control was
     in charge, and the fraction of the settled rows left out.
 
@@ -63,7 +65,9 @@ def in_charge_errors(trace, period_s, settle_s, pm=None, ps=None):
     clock_skew_ppm) when the two manipulators run on plants of their own:
     the slave site's columns are then taken at the master site's release
     instants (linear interpolation between the slave's ticks). Without them
-    (one plant) the rows are taken as they are, tick by tick."""
+    (one plant) the rows are taken as they are, tick by tick.
+    rfob_in_charge: the RFOB error over the rows in charge only, not over
+    every settled contact row."""
     rows = read_rows(trace)
     in_charge = control_in_charge(rows, period_s)
     col = lambda name: [float(r[name]) for r in rows]
@@ -92,7 +96,7 @@ def in_charge_errors(trace, period_s, settle_s, pm=None, ps=None):
         if contact[j if w < 0.5 else j + 1]:
             force.append(fop[k] + at(fenv))
     for k in range(len(rows)):
-        if k * period_s >= settle_s and in_charge[k] and contact[k]:
+        if k * period_s >= settle_s and contact[k] and (in_charge[k] or not rfob_in_charge):
             rfob.append(fhat_s[k] - fenv[k])
     rms = lambda v: math.sqrt(sum(e * e for e in v) / len(v)) if v else float("nan")
     left_out = 1.0 - len(pos) / settled if settled else 1.0
@@ -103,5 +107,6 @@ def in_charge_errors(trace, period_s, settle_s, pm=None, ps=None):
 if __name__ == "__main__":
     if len(sys.argv) != 4:
         sys.exit(__doc__)
-    errors, left_out = in_charge_errors(sys.argv[1], float(sys.argv[2]), float(sys.argv[3]))
+    errors, left_out = in_charge_errors(sys.argv[1], float(sys.argv[2]), float(sys.argv[3]),
+                                        rfob_in_charge=True)
     print(json.dumps(dict(errors, left_out_fraction=left_out)))
