@@ -43,7 +43,8 @@ double NodeSafety::target_accel(NodeMode mode, double a_cmd, const NodeEstimate&
       // Master: the operator moves it freely, no force feedback. Slave: damp
       // to rest and hold where HOLD began.
       return c_.master ? e.fhat_ext_N / c_.nominal_mass_kg
-                       : c_.hold_kp_per_s2 * (x_hold_ - e.x_m) - c_.hold_kd_per_s * e.v_m_s;
+                       : c_.hold_stiffness_per_s2 * (x_hold_ - e.x_m) -
+                             c_.hold_damping_per_s * e.v_m_s;
     case NodeMode::safe:
       return 0.0;
   }
@@ -86,19 +87,21 @@ SafetyDecision NodeSafety::step(double t, double age, bool hold_requested, doubl
   if (c_.limits) {
     // Virtual walls at the workspace ends: push back, never pull outward.
     if (e.x_m > c_.workspace_max_m) {
-      const double wall = -c_.wall_kp_per_s2 * (e.x_m - c_.workspace_max_m) - c_.wall_kd_per_s * e.v_m_s;
+      const double wall = -c_.wall_stiffness_per_s2 * (e.x_m - c_.workspace_max_m) -
+                          c_.wall_damping_per_s * e.v_m_s;
       if (wall < a) a = wall;
       d.limits |= limit_workspace;
     } else if (e.x_m < c_.workspace_min_m) {
-      const double wall = -c_.wall_kp_per_s2 * (e.x_m - c_.workspace_min_m) - c_.wall_kd_per_s * e.v_m_s;
+      const double wall = -c_.wall_stiffness_per_s2 * (e.x_m - c_.workspace_min_m) -
+                          c_.wall_damping_per_s * e.v_m_s;
       if (wall > a) a = wall;
       d.limits |= limit_workspace;
     }
     if (e.v_m_s > c_.velocity_max_m_per_s) {
-      a = std::min(a, -c_.wall_kd_per_s * (e.v_m_s - c_.velocity_max_m_per_s));
+      a = std::min(a, -c_.wall_damping_per_s * (e.v_m_s - c_.velocity_max_m_per_s));
       d.limits |= limit_velocity;
     } else if (e.v_m_s < -c_.velocity_max_m_per_s) {
-      a = std::max(a, -c_.wall_kd_per_s * (e.v_m_s + c_.velocity_max_m_per_s));
+      a = std::max(a, -c_.wall_damping_per_s * (e.v_m_s + c_.velocity_max_m_per_s));
       d.limits |= limit_velocity;
     }
   }

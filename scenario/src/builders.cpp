@@ -16,22 +16,11 @@ control::NodeConfig node_config(const Scenario& s, std::size_t i) {
 }
 
 control::NodeSafetyConfig node_safety_config(const Scenario& s, std::size_t i) {
-  const SafetySpec& f = s.safety;
-  control::NodeSafetyConfig c;
-  c.watchdog = f.watchdog;
-  c.hold_after_s = f.hold_after_s;
-  c.safe_after_s = f.safe_after_s;
-  c.master = s.manipulators.at(i).role == Role::master;
-  c.hold_kp_per_s2 = f.hold_stiffness_per_s2;
-  c.hold_kd_per_s = f.hold_damping_per_s;
-  c.ramp_s = f.ramp_s;
-  c.limits = f.limits;
-  c.workspace_min_m = s.manipulators.at(i).workspace_min_m.value_or(f.workspace_min_m);
-  c.workspace_max_m = s.manipulators.at(i).workspace_max_m.value_or(f.workspace_max_m);
-  c.velocity_max_m_per_s = f.velocity_max_m_per_s;
-  c.wall_kp_per_s2 = f.wall_stiffness_per_s2;
-  c.wall_kd_per_s = f.wall_damping_per_s;
-  c.nominal_mass_kg = s.manipulators.at(i).nominal.mass_kg;
+  const ManipulatorSpec& m = s.manipulators.at(i);
+  // The shared settings as the scenario holds them, then this node's own.
+  control::NodeSafetyConfig c{s.safety, m.role == Role::master, m.nominal.mass_kg};
+  c.workspace_min_m = m.workspace_min_m.value_or(s.safety.workspace_min_m);
+  c.workspace_max_m = m.workspace_max_m.value_or(s.safety.workspace_max_m);
   return c;
 }
 

@@ -26,20 +26,35 @@ enum LimitFlag : std::uint32_t {
   limit_force = 1u << 3,     // set by the coordinator on a force function
 };
 
-struct NodeSafetyConfig {
+// The fail-safe settings every node of a system shares. The names are the
+// scenario's `safety:` keys (docs/scenarios.md), so a scenario holds them as
+// they are.
+struct NodeSafetySettings {
+  // Graded watchdog on the age of the newest command: HOLD after
+  // hold_after_s, SAFE (zero current) after safe_after_s > hold_after_s.
   bool watchdog = true;
   double hold_after_s = 0.003;
   double safe_after_s = 0.05;
-  bool master = false;  // HOLD: master moves freely, slave holds position
-  double hold_kp_per_s2 = 400.0;
-  double hold_kd_per_s = 40.0;
+  // HOLD of a slave: a = Kp (x_hold − x) − Kd v, Kp = hold_stiffness_per_s2
+  // (1/s²), Kd = hold_damping_per_s (1/s). Every mode change blends the
+  // acceleration over ramp_s.
+  double hold_stiffness_per_s2 = 400.0;
+  double hold_damping_per_s = 40.0;
   double ramp_s = 0.05;
+  // Limit functions: a virtual wall at each workspace end (stiffness 1/s²,
+  // damping 1/s; the damping also brakes beyond ±velocity_max_m_per_s).
   bool limits = true;
   double workspace_min_m = -1.0;
   double workspace_max_m = 1.0;
   double velocity_max_m_per_s = 2.0;
-  double wall_kp_per_s2 = 2500.0;
-  double wall_kd_per_s = 100.0;
+  double wall_stiffness_per_s2 = 2500.0;
+  double wall_damping_per_s = 100.0;
+};
+
+// One node's: the shared settings (its workspace may be narrowed) and what
+// only this node knows.
+struct NodeSafetyConfig : NodeSafetySettings {
+  bool master = false;  // HOLD: master moves freely, slave holds position
   double nominal_mass_kg = 1.0;
 };
 

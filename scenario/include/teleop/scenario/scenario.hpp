@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "teleop/control/function_space.hpp"
+#include "teleop/control/node_safety.hpp"
 #include "teleop/control/params.hpp"
 #include "teleop/control/signal.hpp"
 
@@ -50,33 +51,19 @@ struct EnvironmentSpec {
 
 // Fail-safe behaviour (the `safety:` key; every field optional). The
 // watchdog and the limits are on unless switched off explicitly.
-struct SafetySpec {
-  // Graded watchdog on the age of the newest acceleration command (nodes)
-  // and of the newest node state (coordinator): HOLD after hold_after_s,
-  // SAFE (zero current) after safe_after_s. Realtime mode only: in lockstep
-  // simulated time waits for everyone.
-  bool watchdog = true;
-  double hold_after_s = 0.003;
-  double safe_after_s = 0.050;
-  // HOLD of a slave: a = Kp (x_hold − x) − Kd v around the position where
-  // HOLD began; HOLD of a master: free motion (a = F̂_ext / M_n, no force
-  // feedback). Entering and leaving HOLD blends the acceleration over ramp_s.
-  double hold_stiffness_per_s2 = 400.0;
-  double hold_damping_per_s = 40.0;
-  double ramp_s = 0.05;
+//
+// The node part (watchdog, HOLD, blending, workspace and velocity limits)
+// is control::NodeSafetySettings under the keys' own names; the watchdog
+// runs in realtime mode only (in lockstep simulated time waits for
+// everyone), and the coordinator applies the same hold_after_s to the age
+// of the newest node state. HOLD of a master is free motion
+// (a = F̂_ext / M_n, no force feedback).
+struct SafetySpec : control::NodeSafetySettings {
   // Re-engaging after HOLD, position functions start from their actual
   // value and return to their reference at this rate (m/s).
   double reengage_rate_m_per_s = 0.05;
-  // Performance-limit functions, in the nodes (robot space): a virtual wall
-  // at each end of the workspace and a velocity limit override the task
-  // functions while active; in the coordinator, force functions see their
-  // force error clamped to ±force_limit_N (if given).
-  bool limits = true;
-  double workspace_min_m = -1.0;
-  double workspace_max_m = 1.0;
-  double velocity_max_m_per_s = 2.0;
-  double wall_stiffness_per_s2 = 2500.0;
-  double wall_damping_per_s = 100.0;
+  // In the coordinator, with the limits on, force functions see their
+  // force error clamped to ±force_limit_N (+inf: no clamp).
   double force_limit_N = std::numeric_limits<double>::infinity();
 };
 
