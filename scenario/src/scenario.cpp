@@ -1,12 +1,14 @@
 // Scenario loading (DESIGN.md §4, schema v1).
 //
-// Loading runs in two passes over one set of rules:
+// The schema's tables (schema.hpp) name every key, the field it fills and
+// the rule its value keeps. Loading runs in two passes over them:
 //   1. Parser: YAML structure → Scenario. It checks only shape: unknown,
 //      duplicate and missing keys, value types and enumerations. For every
 //      key it meets it records an Origin (the key path as written and its
 //      line) under the canonical key path of the struct field it filled.
-//   2. check_scenario: the value rules (ranges, uniqueness, T's rank, tick
-//      count). validate() runs it with no origins; loading runs it with the
+//   2. check_scenario: the value rules (the tables' rules, and in code the
+//      rules between keys: uniqueness, T's rank, tick count, workspace).
+//      validate() runs it with no origins; loading runs it with the
 //      parser's origins so that errors name the file's line and spelling.
 #include "teleop/scenario/scenario.hpp"
 
@@ -22,8 +24,12 @@
 #include <span>
 #include <string_view>
 #include <system_error>
+#include <type_traits>
 #include <unordered_map>
 #include <utility>
+#include <variant>
+
+#include "teleop/scenario/schema.hpp"
 
 namespace teleop::scenario {
 namespace {
@@ -33,11 +39,16 @@ using control::ControllerType;
 using control::FunctionKind;
 using control::Signal;
 using control::SignalType;
+using schema::ControllerShape;
+using schema::Field;
+using schema::Need;
+using schema::Rule;
+using schema::ShapeKey;
+using schema::SignalField;
+using schema::SignalShape;
 
 constexpr const char* kCodeSource = "<scenario>";
 constexpr std::string_view kTopLevel = "(top level)";
-constexpr int kDefaultPlantSubsteps = 10;
-constexpr double kDefaultControllerLimit = 1.0e4;
 constexpr long long kMaxTicks = 2'000'000'000;
 constexpr double kTickTolerance = 1e-6;
 
@@ -266,110 +277,135 @@ class Reporter {
 
 // ---------------------------------------------------------------- value rules
 
-enum class Bound { finite, positive, nonnegative };
-
-void check_number(const Reporter& r, const std::string& path, double v, Bound bound) {
-  const char* rule = bound == Bound::positive ? " > 0" : bound == Bound::nonnegative ? " >= 0" : "";
-  if (!std::isfinite(v)) r.fail_value(path, std::string("a finite number") + rule, v);
-  if (bound == Bound::positive && !(v > 0.0)) r.fail_value(path, "a number > 0", v);
-  if (bound == Bound::nonnegative && !(v >= 0.0)) r.fail_value(path, "a number >= 0", v);
+std::string_view key_of(const SignalField& row) { return row.field.key; }
+template <typename T>
+std::string_view key_of(const Field<T>& row) {
+  return row.key;
 }
 
-std::string_view controller_name(ControllerType t) {
-  switch (t) {
-    case ControllerType::smc:
-      return "smc";
-    case ControllerType::pd:
-      return "pd";
-    case ControllerType::force:
-      return "force";
-    case ControllerType::smc_discrete:
-      return "smc_discrete";
+// The row for `key` (signal and controller shapes name their rows by key).
+template <typename Row, std::size_t N>
+const Row& row_of(const Row (&rows)[N], std::string_view key) {
+  for (const Row& row : rows) {
+    if (key_of(row) == key) return row;
   }
-  return "?";
+  throw std::logic_error("scenario schema: no row for key " + std::string(key));
+}
+
+void check_value(const Reporter& r, const std::string& path, double v, Rule rule) {
+  switch (rule) {
+    case Rule::finite:
+      if (!std::isfinite(v)) r.fail_value(path, "a finite number", v);
+      return;
+    case Rule::positive:
+      if (!std::isfinite(v)) r.fail_value(path, "a finite number > 0", v);
+      if (!(v > 0.0)) r.fail_value(path, "a number > 0", v);
+      return;
+    case Rule::nonnegative:
+      if (!std::isfinite(v)) r.fail_value(path, "a finite number >= 0", v);
+      if (!(v >= 0.0)) r.fail_value(path, "a number >= 0", v);
+      return;
+    case Rule::fraction:
+      if (!(v > 0.0 && v <= 1.0)) r.fail_value(path, "a number > 0 and <= 1", v);
+      return;
+    case Rule::positive_or_infinite:
+      if (!(v > 0.0)) r.fail_value(path, "a number > 0", v);
+      return;
+    default:
+      return;
+  }
+}
+
+void check_value(const Reporter& r, const std::string& path, const std::optional<double>& v,
+                 Rule rule) {
+  if (v) check_value(r, path, *v, rule);
+}
+
+void check_value(const Reporter& r, const std::string& path, int v, Rule rule) {
+  if (rule == Rule::at_least_one && v < 1) {
+    r.fail_value(path, "an integer >= 1", std::to_string(v));
+  }
+}
+
+void check_value(const Reporter& r, const std::string& path, const std::string& v, Rule rule) {
+  if (rule == Rule::nonempty && v.empty()) r.fail_value(path, "a non-empty name", "''");
+  if (rule == Rule::identifier && !valid_id(v)) {
+    r.fail_value(path, "an id of letters, digits and '_'", quoted(v));
+  }
+}
+
+void check_value(const Reporter&, const std::string&, bool, Rule) {}
+
+// Checks the value of row `f` in `object`; `path` is the map's key path.
+template <typename T>
+void check_field(const Reporter& r, const std::string& path, const Field<T>& f, const T& object) {
+  std::visit(
+      [&](auto member) {
+        if constexpr (std::is_member_object_pointer_v<decltype(member)>) {
+          check_value(r, child_path(path, f.key), object.*member, f.rule);
+        }
+      },
+      f.member);
+}
+
+template <typename T, std::size_t N>
+void check_fields(const Reporter& r, const std::string& path, const Field<T> (&fields)[N],
+                  const T& object) {
+  for (const Field<T>& f : fields) check_field(r, path, f, object);
+}
+
+template <typename Shape, std::size_t N, typename Type>
+const Shape* shape_of(const Shape (&shapes)[N], Type type) {
+  for (const Shape& shape : shapes) {
+    if (shape.type == type) return &shape;
+  }
+  return nullptr;
 }
 
 // Which controller types a function kind may use; nullopt when allowed,
 // otherwise what was expected.
 std::optional<std::string> controller_kind_mismatch(FunctionKind kind, ControllerType type) {
-  const bool position_type = type == ControllerType::smc || type == ControllerType::pd ||
-                             type == ControllerType::smc_discrete;
-  if (kind == FunctionKind::position && !position_type) {
-    return "a position function needs controller type smc, pd or smc_discrete, got " +
-           std::string(controller_name(type));
+  const ControllerShape* shape = shape_of(schema::kControllerShapes, type);
+  if (shape != nullptr && shape->kind == kind) return std::nullopt;
+  std::vector<std::string_view> names;
+  for (const ControllerShape& candidate : schema::kControllerShapes) {
+    if (candidate.kind == kind) names.push_back(candidate.type_name);
   }
-  if (kind == FunctionKind::force && type != ControllerType::force) {
-    return "a force function needs controller type force, got " +
-           std::string(controller_name(type));
+  std::string expected;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (i > 0) expected += i + 1 == names.size() ? " or " : ", ";
+    expected += names[i];
   }
-  return std::nullopt;
+  return std::string("a ") + (kind == FunctionKind::force ? "force" : "position") +
+         " function needs controller type " + expected + ", got " +
+         std::string(shape != nullptr ? shape->type_name : "?");
 }
 
 void check_signal(const Reporter& r, const std::string& path, const Signal& s) {
-  auto at = [&](std::string_view key) { return child_path(path, key); };
-  switch (s.type) {
-    case SignalType::constant:
-      check_number(r, at("value"), s.value, Bound::finite);
-      return;
-    case SignalType::step:
-      check_number(r, at("value"), s.value, Bound::finite);
-      check_number(r, at("at_s"), s.at_s, Bound::nonnegative);
-      check_number(r, at("initial"), s.initial, Bound::finite);
-      return;
-    case SignalType::ramp:
-      check_number(r, at("offset"), s.offset, Bound::finite);
-      check_number(r, at("rate_per_s"), s.rate_per_s, Bound::finite);
-      check_number(r, at("at_s"), s.at_s, Bound::nonnegative);
-      // +inf (the default) means the ramp never stops.
-      if (!(s.until_s > s.at_s)) {
-        r.fail_value(at("until_s"), "a number > at_s (" + format_number(s.at_s) + ")", s.until_s);
-      }
-      return;
-    case SignalType::sine:
-      check_number(r, at("offset"), s.offset, Bound::finite);
-      check_number(r, at("amplitude"), s.amplitude, Bound::finite);
-      check_number(r, at("omega_rad_s"), s.omega_rad_s, Bound::nonnegative);
-      check_number(r, at("phase_rad"), s.phase_rad, Bound::finite);
-      return;
+  const SignalShape* shape = shape_of(schema::kSignalShapes, s.type);
+  if (shape == nullptr) r.fail(child_path(path, "type"), "unknown signal type");
+  for (const ShapeKey& k : shape->keys) {
+    if (k.key.empty()) break;
+    check_field(r, path, row_of(schema::kSignalFields, k.key).field, s);
   }
-  r.fail(at("type"), "unknown signal type");
+  // +inf (the default) means the ramp never stops.
+  if (s.type == SignalType::ramp && !(s.until_s > s.at_s)) {
+    r.fail_value(child_path(path, "until_s"), "a number > at_s (" + format_number(s.at_s) + ")",
+                 s.until_s);
+  }
 }
 
 void check_controller(const Reporter& r, const std::string& path, FunctionKind kind,
                       const ControllerConfig& c) {
-  auto at = [&](std::string_view key) { return child_path(path, key); };
-  switch (c.type) {
-    case ControllerType::smc:
-      check_number(r, at("C"), c.C, Bound::positive);
-      check_number(r, at("D"), c.D, Bound::positive);
-      break;
-    case ControllerType::pd:
-      check_number(r, at("Kp"), c.Kp, Bound::nonnegative);
-      check_number(r, at("Kd"), c.Kd, Bound::nonnegative);
-      break;
-    case ControllerType::force:
-      check_number(r, at("Kf"), c.Kf, Bound::positive);
-      break;
-    case ControllerType::smc_discrete:
-      check_number(r, at("C"), c.C, Bound::positive);
-      check_number(r, at("D"), c.D, Bound::positive);
-      if (!(c.Ku > 0.0 && c.Ku <= 1.0)) r.fail_value(at("Ku"), "a number > 0 and <= 1", c.Ku);
-      break;
-    default:
-      r.fail(at("type"), "unknown controller type");
+  const ControllerShape* shape = shape_of(schema::kControllerShapes, c.type);
+  if (shape == nullptr) r.fail(child_path(path, "type"), "unknown controller type");
+  for (const std::string_view key : shape->keys) {
+    if (key.empty()) break;
+    check_field(r, path, row_of(schema::kControllerFields, key), c);
   }
-  check_number(r, at("limit"), c.limit, Bound::positive);
-  if (const auto mismatch = controller_kind_mismatch(kind, c.type)) r.fail(at("type"), *mismatch);
-}
-
-void check_manipulator_params(const Reporter& r, const std::string& path,
-                              const control::ManipulatorParams& p) {
-  check_number(r, child_path(path, "mass_kg"), p.mass_kg, Bound::positive);
-  check_number(r, child_path(path, "force_constant_N_per_A"), p.force_constant_N_per_A,
-               Bound::positive);
-  check_number(r, child_path(path, "viscous_friction_Ns_per_m"), p.viscous_friction_Ns_per_m,
-               Bound::nonnegative);
-  check_number(r, child_path(path, "coulomb_friction_N"), p.coulomb_friction_N, Bound::nonnegative);
+  if (const auto mismatch = controller_kind_mismatch(kind, c.type)) {
+    r.fail(child_path(path, "type"), *mismatch);
+  }
 }
 
 void check_manipulators(const Reporter& r, const Scenario& s) {
@@ -381,9 +417,7 @@ void check_manipulators(const Reporter& r, const Scenario& s) {
   for (std::size_t i = 0; i < n; ++i) {
     const ManipulatorSpec& m = s.manipulators[i];
     const std::string p = index_path("manipulators", i);
-    if (!valid_id(m.id)) {
-      r.fail_value(child_path(p, "id"), "an id of letters, digits and '_'", quoted(m.id));
-    }
+    check_fields(r, p, schema::kManipulatorFields, m);
     for (std::size_t k = 0; k < i; ++k) {
       if (s.manipulators[k].id == m.id) {
         r.fail(child_path(p, "id"),
@@ -391,19 +425,9 @@ void check_manipulators(const Reporter& r, const Scenario& s) {
       }
     }
     if (m.role != Role::master && m.role != Role::slave) r.fail(child_path(p, "role"), "bad role");
-    check_manipulator_params(r, p, m.plant);
-    check_number(r, child_path(p, "current_limit_A"), m.current_limit_A, Bound::positive);
-    check_number(r, child_path(p, "initial_position_m"), m.initial_position_m, Bound::finite);
-    check_number(r, child_path(p, "encoder_resolution_m"), m.encoder_resolution_m,
-                 Bound::nonnegative);
-    check_manipulator_params(r, child_path(p, "nominal"), m.nominal);
-    const std::string o = child_path(p, "observer");
-    check_number(r, child_path(o, "velocity_cutoff_rad_s"), m.observer.velocity_cutoff_rad_s,
-                 Bound::positive);
-    check_number(r, child_path(o, "dob_cutoff_rad_s"), m.observer.dob_cutoff_rad_s,
-                 Bound::positive);
-    check_number(r, child_path(o, "rfob_cutoff_rad_s"), m.observer.rfob_cutoff_rad_s,
-                 Bound::positive);
+    check_fields(r, p, schema::kPlantFields, m.plant);
+    check_fields(r, child_path(p, "nominal"), schema::kPlantFields, m.nominal);
+    check_fields(r, child_path(p, "observer"), schema::kObserverFields, m.observer);
   }
 }
 
@@ -412,7 +436,7 @@ void check_functions(const Reporter& r, const Scenario& s) {
   for (std::size_t j = 0; j < s.functions.size(); ++j) {
     const control::FunctionConfig& f = s.functions[j];
     const std::string p = index_path("functions", j);
-    if (f.name.empty()) r.fail_value(child_path(p, "name"), "a non-empty name", "''");
+    check_fields(r, p, schema::kFunctionFields, f);
     for (std::size_t k = 0; k < j; ++k) {
       if (s.functions[k].name == f.name) {
         r.fail(child_path(p, "name"), "duplicate function name " + quoted(f.name) +
@@ -428,7 +452,7 @@ void check_functions(const Reporter& r, const Scenario& s) {
                     std::to_string(f.coefficients.size()));
     }
     for (std::size_t i = 0; i < n; ++i) {
-      check_number(r, index_path(c, i), f.coefficients[i], Bound::finite);
+      check_value(r, index_path(c, i), f.coefficients[i], Rule::finite);
     }
     check_signal(r, child_path(p, "reference"), f.reference);
     check_controller(r, child_path(p, "controller"), f.kind, f.controller);
@@ -440,21 +464,55 @@ void check_functions(const Reporter& r, const Scenario& s) {
   }
 }
 
+// The operator or the environment: its manipulator, its own keys, its signal.
+template <typename Spec, std::size_t N>
 void check_attachment(const Reporter& r, const Scenario& s, const std::string& path,
-                      std::size_t manipulator, double stiffness, double damping) {
-  if (manipulator >= s.manipulators.size()) {
+                      const Field<Spec> (&fields)[N], const Spec& spec, const Signal& signal,
+                      std::string_view signal_key) {
+  if (spec.manipulator >= s.manipulators.size()) {
     r.fail(child_path(path, "manipulator"), "no manipulator with index " +
-                                                std::to_string(manipulator) + " (have " +
+                                                std::to_string(spec.manipulator) + " (have " +
                                                 std::to_string(s.manipulators.size()) + ")");
   }
-  check_number(r, child_path(path, "stiffness_N_per_m"), stiffness, Bound::nonnegative);
-  check_number(r, child_path(path, "damping_Ns_per_m"), damping, Bound::nonnegative);
+  check_fields(r, path, fields, spec);
+  check_signal(r, child_path(path, signal_key), signal);
 }
 
-void check_scenario(const Reporter& r, const Scenario& s) {
-  if (s.name.empty()) r.fail_value("name", "a non-empty name", "''");
-  check_number(r, "duration_s", s.duration_s, Bound::positive);
-  check_number(r, "period_s", s.period_s, Bound::positive);
+void check_safety(const Reporter& r, const Scenario& s) {
+  const SafetySpec& f = s.safety;
+  check_fields(r, "safety", schema::kSafetyFields, f);
+  if (!(f.hold_after_s < f.safe_after_s)) {
+    r.fail_value("safety.safe_after_s",
+                 "a time longer than safety.hold_after_s (" + format_number(f.hold_after_s) + ")",
+                 f.safe_after_s);
+  }
+  if (!(f.workspace_min_m < f.workspace_max_m)) {
+    r.fail_value(
+        "safety.workspace_max_m",
+        "a position above safety.workspace_min_m (" + format_number(f.workspace_min_m) + ")",
+        f.workspace_max_m);
+  }
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    const ManipulatorSpec& m = s.manipulators[i];
+    const std::string at = index_path("manipulators", i);
+    const double lo = m.workspace_min_m.value_or(f.workspace_min_m);
+    const double hi = m.workspace_max_m.value_or(f.workspace_max_m);
+    if (!(lo < hi)) {
+      r.fail_value(at + ".workspace_max_m",
+                   "a position above the workspace minimum (" + format_number(lo) + ")", hi);
+    }
+    const double x0 = m.initial_position_m;
+    if (f.limits && (x0 < lo || x0 > hi)) {
+      r.fail_value(at + ".initial_position_m",
+                   "a position inside the workspace [" + format_number(lo) + ", " +
+                       format_number(hi) + "]",
+                   x0);
+    }
+  }
+}
+
+// duration_s / period_s: a whole number of ticks, at least one, at most kMaxTicks.
+void check_ticks(const Reporter& r, const Scenario& s) {
   const double periods = s.duration_s / s.period_s;
   if (!(periods <= static_cast<double>(kMaxTicks) + 0.5)) {
     r.fail("duration_s", "expected at most " + std::to_string(kMaxTicks) +
@@ -471,10 +529,11 @@ void check_scenario(const Reporter& r, const Scenario& s) {
                  "a whole number of periods (period_s = " + format_number(s.period_s) + ")",
                  s.duration_s, " = " + format_approx(periods) + " periods");
   }
-  if (s.plant_substeps < 1) {
-    r.fail_value("plant_substeps", "an integer >= 1", std::to_string(s.plant_substeps));
-  }
-  check_number(r, "settle_s", s.settle_s, Bound::nonnegative);
+}
+
+void check_scenario(const Reporter& r, const Scenario& s) {
+  check_fields(r, "", schema::kTopFields, s);
+  check_ticks(r, s);
   if (!(s.settle_s < s.duration_s)) {
     r.fail_value("settle_s", "a number >= 0 and < duration_s (" + format_number(s.duration_s) + ")",
                  s.settle_s);
@@ -482,199 +541,54 @@ void check_scenario(const Reporter& r, const Scenario& s) {
   check_manipulators(r, s);
   check_functions(r, s);
   if (s.op) {
-    check_attachment(r, s, "operator", s.op->manipulator, s.op->stiffness_N_per_m,
-                     s.op->damping_Ns_per_m);
-    check_signal(r, "operator.intent", s.op->intent);
+    check_attachment(r, s, "operator", schema::kOperatorFields, *s.op, s.op->intent, "intent");
   }
   if (s.environment) {
-    check_attachment(r, s, "environment", s.environment->manipulator,
-                     s.environment->stiffness_N_per_m, s.environment->damping_Ns_per_m);
-    check_signal(r, "environment.obstacle", s.environment->obstacle);
+    check_attachment(r, s, "environment", schema::kEnvironmentFields, *s.environment,
+                     s.environment->obstacle, "obstacle");
   }
-  const SafetySpec& f = s.safety;
-  check_number(r, "safety.hold_after_s", f.hold_after_s, Bound::positive);
-  check_number(r, "safety.safe_after_s", f.safe_after_s, Bound::positive);
-  if (!(f.hold_after_s < f.safe_after_s)) {
-    r.fail_value("safety.safe_after_s",
-                 "a time longer than safety.hold_after_s (" + format_number(f.hold_after_s) + ")",
-                 f.safe_after_s);
-  }
-  check_number(r, "safety.hold_stiffness_per_s2", f.hold_stiffness_per_s2, Bound::positive);
-  check_number(r, "safety.hold_damping_per_s", f.hold_damping_per_s, Bound::positive);
-  check_number(r, "safety.ramp_s", f.ramp_s, Bound::positive);
-  check_number(r, "safety.reengage_rate_m_per_s", f.reengage_rate_m_per_s, Bound::positive);
-  check_number(r, "safety.workspace_min_m", f.workspace_min_m, Bound::finite);
-  check_number(r, "safety.workspace_max_m", f.workspace_max_m, Bound::finite);
-  if (!(f.workspace_min_m < f.workspace_max_m)) {
-    r.fail_value("safety.workspace_max_m",
-                 "a position above safety.workspace_min_m (" + format_number(f.workspace_min_m) + ")",
-                 f.workspace_max_m);
-  }
-  check_number(r, "safety.velocity_max_m_per_s", f.velocity_max_m_per_s, Bound::positive);
-  check_number(r, "safety.wall_stiffness_per_s2", f.wall_stiffness_per_s2, Bound::positive);
-  check_number(r, "safety.wall_damping_per_s", f.wall_damping_per_s, Bound::positive);
-  if (!(f.force_limit_N > 0.0)) r.fail_value("safety.force_limit_N", "a number > 0", f.force_limit_N);
-  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
-    const ManipulatorSpec& m = s.manipulators[i];
-    const std::string at = index_path("manipulators", i);
-    if (m.workspace_min_m) check_number(r, at + ".workspace_min_m", *m.workspace_min_m, Bound::finite);
-    if (m.workspace_max_m) check_number(r, at + ".workspace_max_m", *m.workspace_max_m, Bound::finite);
-    const double lo = m.workspace_min_m.value_or(f.workspace_min_m);
-    const double hi = m.workspace_max_m.value_or(f.workspace_max_m);
-    if (!(lo < hi)) {
-      r.fail_value(at + ".workspace_max_m", "a position above the workspace minimum (" + format_number(lo) + ")", hi);
-    }
-    const double x0 = m.initial_position_m;
-    if (f.limits && (x0 < lo || x0 > hi)) {
-      r.fail_value(at + ".initial_position_m",
-                   "a position inside the workspace [" + format_number(lo) + ", " + format_number(hi) + "]",
-                   x0);
-    }
-  }
+  check_safety(r, s);
 }
 
-// ---------------------------------------------------------------- key tables
+// ---------------------------------------------------------------- key lists
 
-constexpr std::array<std::string_view, 10> kTopKeys = {
-    "name",         "duration_s", "period_s", "plant_substeps", "settle_s",
-    "manipulators", "functions",  "operator", "environment",    "safety"};
-constexpr std::array<std::string_view, 15> kSafetyKeys = {
-    "watchdog",        "hold_after_s",         "safe_after_s",          "hold_stiffness_per_s2",
-    "hold_damping_per_s", "ramp_s",            "reengage_rate_m_per_s", "limits",
-    "workspace_min_m", "workspace_max_m",      "velocity_max_m_per_s",  "wall_stiffness_per_s2",
-    "wall_damping_per_s", "force_limit_N",     "comment"};
-constexpr std::array<std::string_view, 13> kManipulatorKeys = {"id",
-                                                               "role",
-                                                               "mass_kg",
-                                                               "force_constant_N_per_A",
-                                                               "viscous_friction_Ns_per_m",
-                                                               "coulomb_friction_N",
-                                                               "current_limit_A",
-                                                               "initial_position_m",
-                                                               "encoder_resolution_m",
-                                                               "nominal",
-                                                               "observer",
-                                                               "workspace_min_m",
-                                                               "workspace_max_m"};
-constexpr std::array<std::string_view, 4> kNominalKeys = {
-    "mass_kg", "force_constant_N_per_A", "viscous_friction_Ns_per_m", "coulomb_friction_N"};
-constexpr std::array<std::string_view, 3> kObserverKeys = {"velocity_cutoff_rad_s",
-                                                           "dob_cutoff_rad_s", "rfob_cutoff_rad_s"};
-constexpr std::array<std::string_view, 5> kFunctionKeys = {"name", "kind", "coefficients",
-                                                           "reference", "controller"};
-constexpr std::array<std::string_view, 4> kOperatorKeys = {"manipulator", "stiffness_N_per_m",
-                                                           "damping_Ns_per_m", "intent"};
-constexpr std::array<std::string_view, 4> kEnvironmentKeys = {"manipulator", "stiffness_N_per_m",
-                                                              "damping_Ns_per_m", "obstacle"};
-
-// One number of a typed map: the struct field it fills (`canonical`, also
-// its name in the canonical key path) and the spellings accepted for it.
-struct SignalKey {
-  std::string_view canonical;
-  std::array<std::string_view, 2> spellings;  // second may be empty
-  bool required;
-  double Signal::*member;
-};
-
-struct SignalShape {
-  std::string_view type_name;
-  SignalType type;
-  std::vector<SignalKey> keys;
-};
-
-// Function references: plain keys.
-const std::vector<SignalShape>& reference_shapes() {
-  static const std::vector<SignalShape> shapes = {
-      {"constant", SignalType::constant, {{"value", {"value", ""}, false, &Signal::value}}},
-      {"step",
-       SignalType::step,
-       {{"value", {"value", ""}, true, &Signal::value},
-        {"at_s", {"at_s", ""}, false, &Signal::at_s},
-        {"initial", {"initial", ""}, false, &Signal::initial}}},
-      {"ramp",
-       SignalType::ramp,
-       {{"offset", {"offset", ""}, false, &Signal::offset},
-        {"rate_per_s", {"rate_per_s", ""}, true, &Signal::rate_per_s},
-        {"at_s", {"at_s", ""}, false, &Signal::at_s},
-        {"until_s", {"until_s", ""}, false, &Signal::until_s}}},
-      {"sine",
-       SignalType::sine,
-       {{"offset", {"offset", ""}, false, &Signal::offset},
-        {"amplitude", {"amplitude", ""}, true, &Signal::amplitude},
-        {"omega_rad_s", {"omega_rad_s", ""}, true, &Signal::omega_rad_s},
-        {"phase_rad", {"phase_rad", ""}, false, &Signal::phase_rad}}},
-  };
-  return shapes;
+template <typename T, std::size_t N>
+std::vector<std::string_view> keys_of(const Field<T> (&fields)[N]) {
+  std::vector<std::string_view> keys;
+  for (const Field<T>& f : fields) keys.push_back(f.key);
+  return keys;
 }
 
-// Operator intents (positions): the `_m` spellings, or the plain ones.
-const std::vector<SignalShape>& intent_shapes() {
-  static const std::vector<SignalShape> shapes = {
-      {"constant", SignalType::constant, {{"value", {"value_m", "value"}, false, &Signal::value}}},
-      {"step",
-       SignalType::step,
-       {{"value", {"value_m", "value"}, true, &Signal::value},
-        {"at_s", {"at_s", ""}, false, &Signal::at_s},
-        {"initial", {"initial_m", "initial"}, false, &Signal::initial}}},
-      {"ramp",
-       SignalType::ramp,
-       {{"offset", {"offset_m", "offset"}, false, &Signal::offset},
-        {"rate_per_s", {"rate_m_per_s", "rate_per_s"}, true, &Signal::rate_per_s},
-        {"at_s", {"at_s", ""}, false, &Signal::at_s},
-        {"until_s", {"until_s", ""}, false, &Signal::until_s}}},
-      {"sine",
-       SignalType::sine,
-       {{"offset", {"offset_m", "offset"}, false, &Signal::offset},
-        {"amplitude", {"amplitude_m", "amplitude"}, true, &Signal::amplitude},
-        {"omega_rad_s", {"omega_rad_s", ""}, true, &Signal::omega_rad_s},
-        {"phase_rad", {"phase_rad", ""}, false, &Signal::phase_rad}}},
-  };
-  return shapes;
+// How a signal spells its keys: a reference plainly, an intent with `_m` or
+// plainly, an obstacle with `_m`.
+enum class Spelling { plain, position_or_plain, position };
+
+// The spellings signal key `k` accepts, the preferred first ("" = none).
+std::array<std::string_view, 2> spellings(const ShapeKey& k, Spelling spelling) {
+  const std::string_view position = !k.position_key.empty()
+                                        ? k.position_key
+                                        : row_of(schema::kSignalFields, k.key).position_key;
+  if (position.empty() || spelling == Spelling::plain) return {k.key, {}};
+  if (spelling == Spelling::position) return {position, {}};
+  return {position, k.key};
 }
 
-// Environment obstacles x_e(t): a wall is a constant at offset_m.
-const std::vector<SignalShape>& obstacle_shapes() {
-  static const std::vector<SignalShape> shapes = {
-      {"wall", SignalType::constant, {{"value", {"offset_m", ""}, true, &Signal::value}}},
-      {"sine",
-       SignalType::sine,
-       {{"offset", {"offset_m", ""}, true, &Signal::offset},
-        {"amplitude", {"amplitude_m", ""}, true, &Signal::amplitude},
-        {"omega_rad_s", {"omega_rad_s", ""}, true, &Signal::omega_rad_s},
-        {"phase_rad", {"phase_rad", ""}, false, &Signal::phase_rad}}},
-  };
-  return shapes;
-}
-
-struct ControllerKey {
-  std::string_view name;
-  double ControllerConfig::*member;
-};
-
-struct ControllerShape {
-  std::string_view type_name;
-  ControllerType type;
-  std::vector<ControllerKey> required;
-};
-
-const std::vector<ControllerShape>& controller_shapes() {
-  static const std::vector<ControllerShape> shapes = {
-      {"smc", ControllerType::smc, {{"C", &ControllerConfig::C}, {"D", &ControllerConfig::D}}},
-      {"pd", ControllerType::pd, {{"Kp", &ControllerConfig::Kp}, {"Kd", &ControllerConfig::Kd}}},
-      {"force", ControllerType::force, {{"Kf", &ControllerConfig::Kf}}},
-      {"smc_discrete",
-       ControllerType::smc_discrete,
-       {{"C", &ControllerConfig::C}, {"D", &ControllerConfig::D}, {"Ku", &ControllerConfig::Ku}}},
-  };
-  return shapes;
-}
-
-std::vector<std::string_view> signal_keys(const SignalShape& shape) {
+std::vector<std::string_view> keys_of(const SignalShape& shape, Spelling spelling) {
   std::vector<std::string_view> keys = {"type"};
-  for (const auto& k : shape.keys) {
-    for (const auto spelling : k.spellings) {
-      if (!spelling.empty()) keys.push_back(spelling);
+  for (const ShapeKey& k : shape.keys) {
+    if (k.key.empty()) break;
+    for (const auto name : spellings(k, spelling)) {
+      if (!name.empty()) keys.push_back(name);
     }
+  }
+  return keys;
+}
+
+// A controller spells its keys one way only.
+std::vector<std::string_view> keys_of(const ControllerShape& shape, Spelling) {
+  std::vector<std::string_view> keys = {"type"};
+  for (const auto key : shape.keys) {
+    if (!key.empty()) keys.push_back(key);
   }
   return keys;
 }
@@ -765,14 +679,9 @@ class Parser {
   Scenario parse(const YAML::Node& root) {
     Scenario s;
     const MapView top(*this, root, "", line_of(root));
-    top.allow(kTopKeys);
+    top.allow(keys_of(schema::kTopFields));
     note("", "", line_of(root), {});
-
-    s.name = required_string(top, "name");
-    s.duration_s = required_number(top, "duration_s");
-    s.period_s = required_number(top, "period_s");
-    s.plant_substeps = optional_int(top, "plant_substeps").value_or(kDefaultPlantSubsteps);
-    s.settle_s = optional_number(top, "settle_s").value_or(0.0);
+    read_fields(top, schema::kTopFields, s);
 
     const Entry manipulators = required_list(top, "manipulators");
     for (std::size_t i = 0; i < manipulators.value.size(); ++i) {
@@ -785,23 +694,14 @@ class Parser {
     }
     if (const auto op = top.get("operator")) {
       const MapView m(*this, op->value, "operator", op->line);
-      m.allow(kOperatorKeys);
-      OperatorSpec spec;
-      spec.manipulator = manipulator_index(m, s);
-      spec.stiffness_N_per_m = required_number(m, "stiffness_N_per_m");
-      spec.damping_Ns_per_m = required_number(m, "damping_Ns_per_m");
-      spec.intent = parse_signal(m, "intent", intent_shapes(), true);
-      s.op = spec;
+      s.op = parse_attachment(m, s, schema::kOperatorFields, &OperatorSpec::intent, "intent",
+                              schema::kSignalShapes, Spelling::position_or_plain);
     }
     if (const auto env = top.get("environment")) {
       const MapView m(*this, env->value, "environment", env->line);
-      m.allow(kEnvironmentKeys);
-      EnvironmentSpec spec;
-      spec.manipulator = manipulator_index(m, s);
-      spec.stiffness_N_per_m = required_number(m, "stiffness_N_per_m");
-      spec.damping_Ns_per_m = required_number(m, "damping_Ns_per_m");
-      spec.obstacle = parse_signal(m, "obstacle", obstacle_shapes(), true);
-      s.environment = spec;
+      s.environment =
+          parse_attachment(m, s, schema::kEnvironmentFields, &EnvironmentSpec::obstacle,
+                           "obstacle", schema::kObstacleShapes, Spelling::position);
     }
     // Watchdog defaults are sized for 1 kHz (3 ms, 50 ms); slower loops get
     // at least 3 and 50 periods.
@@ -809,27 +709,8 @@ class Parser {
     s.safety.safe_after_s = std::max(s.safety.safe_after_s, 50.0 * s.period_s);
     if (const auto safety = top.get("safety")) {
       const MapView m(*this, safety->value, "safety", safety->line);
-      m.allow(kSafetyKeys);
-      SafetySpec& f = s.safety;
-      f.watchdog = optional_bool(m, "watchdog").value_or(f.watchdog);
-      f.hold_after_s = optional_number(m, "hold_after_s").value_or(f.hold_after_s);
-      f.safe_after_s = optional_number(m, "safe_after_s").value_or(f.safe_after_s);
-      f.hold_stiffness_per_s2 =
-          optional_number(m, "hold_stiffness_per_s2").value_or(f.hold_stiffness_per_s2);
-      f.hold_damping_per_s = optional_number(m, "hold_damping_per_s").value_or(f.hold_damping_per_s);
-      f.ramp_s = optional_number(m, "ramp_s").value_or(f.ramp_s);
-      f.reengage_rate_m_per_s =
-          optional_number(m, "reengage_rate_m_per_s").value_or(f.reengage_rate_m_per_s);
-      f.limits = optional_bool(m, "limits").value_or(f.limits);
-      f.workspace_min_m = optional_number(m, "workspace_min_m").value_or(f.workspace_min_m);
-      f.workspace_max_m = optional_number(m, "workspace_max_m").value_or(f.workspace_max_m);
-      f.velocity_max_m_per_s =
-          optional_number(m, "velocity_max_m_per_s").value_or(f.velocity_max_m_per_s);
-      f.wall_stiffness_per_s2 =
-          optional_number(m, "wall_stiffness_per_s2").value_or(f.wall_stiffness_per_s2);
-      f.wall_damping_per_s = optional_number(m, "wall_damping_per_s").value_or(f.wall_damping_per_s);
-      f.force_limit_N = optional_number(m, "force_limit_N").value_or(f.force_limit_N);
-      (void)optional_string(m, "comment");
+      m.allow(keys_of(schema::kSafetyFields));
+      read_fields(m, schema::kSafetyFields, s.safety);
     }
     return s;
   }
@@ -842,6 +723,67 @@ class Parser {
 
   [[noreturn]] void missing(const MapView& m, std::string_view key, std::string_view what) const {
     fail(m.at(key), m.line(), "missing required key (expected " + std::string(what) + ")");
+  }
+
+  // Reads every row of `fields` with a struct field from `m` into `into`; a
+  // key left out keeps the field's value. `all_optional`: no key is
+  // required (the fields already hold defaults of their own).
+  template <typename T, std::size_t N>
+  void read_fields(const MapView& m, const Field<T> (&fields)[N], T& into,
+                   bool all_optional = false) {
+    for (const Field<T>& f : fields) {
+      const bool required = f.need == Need::required && !all_optional;
+      std::visit([&](auto member) { read_field(m, f.key, required, into, member); }, f.member);
+    }
+  }
+
+  template <typename T>
+  void read_field(const MapView&, std::string_view, bool, T&, schema::Nested) {}
+
+  template <typename T>
+  void read_field(const MapView& m, std::string_view key, bool, T&, schema::Ignored) {
+    (void)optional_string(m, key);
+  }
+
+  template <typename T>
+  void read_field(const MapView& m, std::string_view key, bool, T& into,
+                  std::optional<double> T::*member) {
+    if (const auto v = optional_number(m, key)) (into.*member).emplace(*v);
+  }
+
+  template <typename T, typename V>
+  void read_field(const MapView& m, std::string_view key, bool required, T& into, V T::*member) {
+    if (auto v = optional_value<V>(m, key)) {
+      into.*member = std::move(*v);
+    } else if (required) {
+      missing(m, key, expected_value<V>());
+    }
+  }
+
+  template <typename V>
+  std::optional<V> optional_value(const MapView& m, std::string_view key) {
+    if constexpr (std::is_same_v<V, double>) {
+      return optional_number(m, key);
+    } else if constexpr (std::is_same_v<V, int>) {
+      return optional_int(m, key);
+    } else if constexpr (std::is_same_v<V, bool>) {
+      return optional_bool(m, key);
+    } else {
+      return optional_string(m, key);
+    }
+  }
+
+  template <typename V>
+  static std::string_view expected_value() {
+    if constexpr (std::is_same_v<V, double>) {
+      return "a number";
+    } else if constexpr (std::is_same_v<V, int>) {
+      return "an integer";
+    } else if constexpr (std::is_same_v<V, bool>) {
+      return "true or false";
+    } else {
+      return "a string";
+    }
   }
 
   double to_number(const YAML::Node& node, const std::string& path, int line) const {
@@ -866,12 +808,6 @@ class Parser {
     const double v = to_number(e->value, path, e->line);
     note(m.at(canonical.empty() ? key : canonical), path, e->line, e->value.Scalar());
     return v;
-  }
-
-  double required_number(const MapView& m, std::string_view key) {
-    const auto v = optional_number(m, key);
-    if (!v) missing(m, key, "a number");
-    return *v;
   }
 
   std::optional<int> optional_int(const MapView& m, std::string_view key) {
@@ -941,50 +877,36 @@ class Parser {
     fail(m.at(key), e->line, "expected one of: " + join(names) + ", got " + quoted(text));
   }
 
+  // The map under `key` of `parent`, noted as written.
+  MapView sub_map(const MapView& parent, std::string_view key, const Entry& e) {
+    const MapView m(*this, e.value, parent.at(key), e.line);
+    note(m.path(), m.path(), e.line, {});
+    return m;
+  }
+
   ManipulatorSpec parse_manipulator(const YAML::Node& node, const std::string& path) {
     const int line = line_of(node);
     const MapView m(*this, node, path, line);
-    m.allow(kManipulatorKeys);
+    std::vector<std::string_view> keys = keys_of(schema::kManipulatorFields);
+    add_unique(keys, keys_of(schema::kPlantFields));
+    m.allow(keys);
     note(path, path, line, {});
     ManipulatorSpec spec;
-    spec.id = required_string(m, "id");
+    read_fields(m, schema::kManipulatorFields, spec);
     spec.role = required_enum(m, "role",
                               std::array<std::pair<std::string_view, Role>, 2>{
                                   {{"master", Role::master}, {"slave", Role::slave}}});
-    spec.plant.mass_kg = required_number(m, "mass_kg");
-    spec.plant.force_constant_N_per_A = required_number(m, "force_constant_N_per_A");
-    spec.plant.viscous_friction_Ns_per_m =
-        optional_number(m, "viscous_friction_Ns_per_m").value_or(0.0);
-    spec.plant.coulomb_friction_N = optional_number(m, "coulomb_friction_N").value_or(0.0);
-    spec.current_limit_A = required_number(m, "current_limit_A");
-    spec.initial_position_m = optional_number(m, "initial_position_m").value_or(0.0);
-    spec.encoder_resolution_m = optional_number(m, "encoder_resolution_m").value_or(0.0);
-    spec.workspace_min_m = optional_number(m, "workspace_min_m");
-    spec.workspace_max_m = optional_number(m, "workspace_max_m");
-
+    read_fields(m, schema::kPlantFields, spec.plant);
     spec.nominal = spec.plant;
     if (const auto e = m.get("nominal")) {
-      const MapView n(*this, e->value, m.at("nominal"), e->line);
-      n.allow(kNominalKeys);
-      note(n.path(), n.path(), e->line, {});
-      auto& p = spec.nominal;
-      p.mass_kg = optional_number(n, "mass_kg").value_or(p.mass_kg);
-      p.force_constant_N_per_A =
-          optional_number(n, "force_constant_N_per_A").value_or(p.force_constant_N_per_A);
-      p.viscous_friction_Ns_per_m =
-          optional_number(n, "viscous_friction_Ns_per_m").value_or(p.viscous_friction_Ns_per_m);
-      p.coulomb_friction_N =
-          optional_number(n, "coulomb_friction_N").value_or(p.coulomb_friction_N);
+      const MapView n = sub_map(m, "nominal", *e);
+      n.allow(keys_of(schema::kPlantFields));
+      read_fields(n, schema::kPlantFields, spec.nominal, true);
     }
     if (const auto e = m.get("observer")) {
-      const MapView o(*this, e->value, m.at("observer"), e->line);
-      o.allow(kObserverKeys);
-      note(o.path(), o.path(), e->line, {});
-      auto& c = spec.observer;
-      c.velocity_cutoff_rad_s =
-          optional_number(o, "velocity_cutoff_rad_s").value_or(c.velocity_cutoff_rad_s);
-      c.dob_cutoff_rad_s = optional_number(o, "dob_cutoff_rad_s").value_or(c.dob_cutoff_rad_s);
-      c.rfob_cutoff_rad_s = optional_number(o, "rfob_cutoff_rad_s").value_or(c.rfob_cutoff_rad_s);
+      const MapView o = sub_map(m, "observer", *e);
+      o.allow(keys_of(schema::kObserverFields));
+      read_fields(o, schema::kObserverFields, spec.observer);
     }
     return spec;
   }
@@ -992,10 +914,10 @@ class Parser {
   control::FunctionConfig parse_function(const YAML::Node& node, const std::string& path) {
     const int line = line_of(node);
     const MapView m(*this, node, path, line);
-    m.allow(kFunctionKeys);
+    m.allow(keys_of(schema::kFunctionFields));
     note(path, path, line, {});
     control::FunctionConfig f;
-    f.name = required_string(m, "name");
+    read_fields(m, schema::kFunctionFields, f);
     f.kind =
         required_enum(m, "kind",
                       std::array<std::pair<std::string_view, FunctionKind>, 2>{
@@ -1015,55 +937,78 @@ class Parser {
       f.coefficients.push_back(to_number(item, ipath, iline));
       note(ipath, ipath, iline, item.Scalar());
     }
-    if (m.has("reference")) f.reference = parse_signal(m, "reference", reference_shapes(), false);
+    if (const auto e = m.get("reference")) {
+      f.reference = parse_signal(sub_map(m, "reference", *e), schema::kSignalShapes,
+                                 Spelling::plain);
+    }
     f.controller = parse_controller(m, f.kind);
     return f;
   }
 
-  // The signal under `key` of `parent`, shaped by one of `shapes`.
-  Signal parse_signal(const MapView& parent, std::string_view key,
-                      const std::vector<SignalShape>& shapes, bool type_required) {
-    const auto e = parent.get(key);
-    if (!e) missing(parent, key, "a map with a type");
-    const MapView m(*this, e->value, parent.at(key), e->line);
-    note(m.path(), m.path(), e->line, {});
+  // The operator or the environment: the manipulator it acts on (an id),
+  // its own keys and its signal under `signal_key`.
+  template <typename Spec, std::size_t N, std::size_t S>
+  Spec parse_attachment(const MapView& m, const Scenario& s, const Field<Spec> (&fields)[N],
+                        Signal Spec::*signal, std::string_view signal_key,
+                        const SignalShape (&shapes)[S], Spelling spelling) {
+    m.allow(keys_of(fields));
+    Spec spec;
+    spec.manipulator = manipulator_index(m, s);
+    read_fields(m, fields, spec);
+    const auto e = m.get(signal_key);
+    if (!e) missing(m, signal_key, "a map with a type");
+    spec.*signal = parse_signal(sub_map(m, signal_key, *e), shapes, spelling);
+    return spec;
+  }
 
+  // The shape `m`'s `type` names; a map without a type has the first shape
+  // unless `type_required`.
+  template <typename Shape, std::size_t N>
+  const Shape& shape_named(const MapView& m, const Shape (&shapes)[N], Spelling spelling,
+                           bool type_required) {
     std::vector<std::string_view> type_names;
-    for (const auto& shape : shapes) type_names.push_back(shape.type_name);
-    const SignalShape* shape = nullptr;
-    if (const auto type = optional_string(m, "type")) {
-      for (const auto& candidate : shapes) {
-        if (candidate.type_name == *type) shape = &candidate;
-      }
-      if (shape == nullptr) {
-        fail(m.at("type"), m.get("type")->line,
-             "expected one of: " + join(type_names) + ", got " + quoted(*type));
-      }
-    } else {
+    for (const Shape& shape : shapes) type_names.push_back(shape.type_name);
+    const auto type = optional_string(m, "type");
+    if (!type) {
       std::vector<std::string_view> all;
-      for (const auto& candidate : shapes) add_unique(all, signal_keys(candidate));
+      for (const Shape& shape : shapes) add_unique(all, keys_of(shape, spelling));
       m.allow(all);
       if (type_required) missing(m, "type", "one of: " + join(type_names));
-      shape = &shapes.front();
+      return shapes[0];
     }
-    m.allow(signal_keys(*shape), "for type " + std::string(shape->type_name));
+    for (const Shape& shape : shapes) {
+      if (shape.type_name == *type) return shape;
+    }
+    fail(m.at("type"), m.get("type")->line,
+         "expected one of: " + join(type_names) + ", got " + quoted(*type));
+  }
 
+  // A signal map, shaped by one of `shapes`; references may leave out the
+  // type (a constant).
+  template <std::size_t N>
+  Signal parse_signal(const MapView& m, const SignalShape (&shapes)[N], Spelling spelling) {
+    const SignalShape& shape = shape_named(m, shapes, spelling, spelling != Spelling::plain);
+    m.allow(keys_of(shape, spelling), "for type " + std::string(shape.type_name));
     Signal s;
-    s.type = shape->type;
-    for (const auto& k : shape->keys) {
-      std::string_view spelling = k.spellings[0];
-      if (!k.spellings[1].empty() && m.has(k.spellings[1])) {
-        if (m.has(k.spellings[0])) {
-          fail(m.at(k.spellings[1]), m.get(k.spellings[1])->line,
-               "give either " + std::string(k.spellings[0]) + " or " + std::string(k.spellings[1]) +
+    s.type = shape.type;
+    for (const ShapeKey& k : shape.keys) {
+      if (k.key.empty()) break;
+      const auto [preferred, other] = spellings(k, spelling);
+      std::string_view written = preferred;
+      if (!other.empty() && m.has(other)) {
+        if (m.has(preferred)) {
+          fail(m.at(other), m.get(other)->line,
+               "give either " + std::string(preferred) + " or " + std::string(other) +
                    ", not both");
         }
-        spelling = k.spellings[1];
+        written = other;
       }
-      if (const auto v = optional_number(m, spelling, k.canonical)) {
-        s.*k.member = *v;
-      } else if (k.required) {
-        missing(m, k.spellings[0], "a number");
+      const auto member =
+          std::get<double Signal::*>(row_of(schema::kSignalFields, k.key).field.member);
+      if (const auto v = optional_number(m, written, k.key)) {
+        s.*member = *v;
+      } else if (k.need == Need::required) {
+        missing(m, preferred, "a number");
       }
     }
     return s;
@@ -1072,43 +1017,20 @@ class Parser {
   ControllerConfig parse_controller(const MapView& parent, FunctionKind kind) {
     const auto e = parent.get("controller");
     if (!e) missing(parent, "controller", "a map with a type");
-    const MapView m(*this, e->value, parent.at("controller"), e->line);
-    note(m.path(), m.path(), e->line, {});
-
-    const auto& shapes = controller_shapes();
-    auto keys_of = [](const ControllerShape& shape) {
-      std::vector<std::string_view> keys = {"type"};
-      for (const auto& k : shape.required) keys.push_back(k.name);
-      keys.push_back("limit");
-      return keys;
-    };
-    const auto type = optional_string(m, "type");
-    std::vector<std::string_view> type_names;
-    for (const auto& shape : shapes) type_names.push_back(shape.type_name);
-    if (!type) {
-      std::vector<std::string_view> all;
-      for (const auto& shape : shapes) add_unique(all, keys_of(shape));
-      m.allow(all);
-      missing(m, "type", "one of: " + join(type_names));
+    const MapView m = sub_map(parent, "controller", *e);
+    const ControllerShape& shape = shape_named(m, schema::kControllerShapes, Spelling::plain, true);
+    if (const auto mismatch = controller_kind_mismatch(kind, shape.type)) {
+      fail(m.at("type"), m.get("type")->line, *mismatch);
     }
-    const ControllerShape* shape = nullptr;
-    for (const auto& candidate : shapes) {
-      if (candidate.type_name == *type) shape = &candidate;
-    }
-    const int type_line = m.get("type")->line;
-    if (shape == nullptr) {
-      fail(m.at("type"), type_line,
-           "expected one of: " + join(type_names) + ", got " + quoted(*type));
-    }
-    if (const auto mismatch = controller_kind_mismatch(kind, shape->type)) {
-      fail(m.at("type"), type_line, *mismatch);
-    }
-    m.allow(keys_of(*shape), "for controller type " + std::string(shape->type_name));
-
+    m.allow(keys_of(shape, Spelling::plain), "for controller type " + std::string(shape.type_name));
     ControllerConfig c;
-    c.type = shape->type;
-    for (const auto& k : shape->required) c.*k.member = required_number(m, k.name);
-    c.limit = optional_number(m, "limit").value_or(kDefaultControllerLimit);
+    c.type = shape.type;
+    for (const std::string_view key : shape.keys) {
+      if (key.empty()) break;
+      const Field<ControllerConfig>& f = row_of(schema::kControllerFields, key);
+      read_field(m, f.key, f.need == Need::required, c,
+                 std::get<double ControllerConfig::*>(f.member));
+    }
     return c;
   }
 

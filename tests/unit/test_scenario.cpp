@@ -475,9 +475,10 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
        "manipulators, functions, operator, environment, safety)"},
       {"manipulator", edit(kBase, "mass_kg: 0.2", "mas_kg: 0.2"), "mas_kg",
        "manipulators[0].mas_kg",
-       "unknown key (expected one of: id, role, mass_kg, force_constant_N_per_A, "
-       "viscous_friction_Ns_per_m, coulomb_friction_N, current_limit_A, initial_position_m, "
-       "encoder_resolution_m, nominal, observer, workspace_min_m, workspace_max_m); did you mean 'mass_kg'?"},
+       "unknown key (expected one of: id, role, current_limit_A, initial_position_m, "
+       "encoder_resolution_m, nominal, observer, workspace_min_m, workspace_max_m, mass_kg, "
+       "force_constant_N_per_A, viscous_friction_Ns_per_m, coulomb_friction_N); did you mean "
+       "'mass_kg'?"},
       {"nominal",
        edit(kBase, "    current_limit_A: 40.0\n",
             "    current_limit_A: 40.0\n    nominal: {mass_kg: 0.3, inertia: 1}\n"),

@@ -72,7 +72,7 @@ struct Scenario {
   std::string source_path;  // file it was loaded from ("" when built in code)
   double duration_s = 0.0;
   double period_s = 0.0;
-  int plant_substeps = 1;
+  int plant_substeps = 10;  // plant integration steps per period
   double settle_s = 0.0;
   std::vector<ManipulatorSpec> manipulators;  // order = columns of T
   std::vector<control::FunctionConfig> functions;

@@ -1,0 +1,322 @@
+// The scenario schema (DESIGN.md §4, docs/scenarios.md) as data: one table
+// per section of a scenario file. A row names a key as the file spells it,
+// the struct field it fills, whether it is required, the rule its value must
+// keep, its unit and its meaning in one line. The loader takes from the
+// tables the keys a map allows, how each value is read, the checks and their
+// messages; a key left out keeps the struct's own default. docs/scenarios.md
+// shows the tables, and a unit test keeps the two equal.
+//
+// What a table cannot say stays code in the loader: rules between keys
+// (T's rank, unique ids, safe_after_s > hold_after_s, a whole number of
+// ticks, initial positions inside the workspace) and the nested maps and
+// lists (rows of type Nested).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <variant>
+
+#include "teleop/scenario/scenario.hpp"
+
+namespace teleop::scenario::schema {
+
+enum class Need : std::uint8_t { optional, required };
+
+// The rule a value keeps. Checked after parsing and by validate(), so code
+// that builds a scenario meets the same rules as a file.
+enum class Rule : std::uint8_t {
+  any,                   // none of its own
+  finite,                // a finite number
+  positive,              // a finite number > 0
+  nonnegative,           // a finite number >= 0
+  fraction,              // a number > 0 and <= 1
+  positive_or_infinite,  // a number > 0; +inf means none
+  at_least_one,          // an integer >= 1
+  nonempty,              // a non-empty text
+  identifier,            // [A-Za-z0-9_]+
+};
+
+// A key the section's code reads itself: a list, a map, a signal or one of
+// a set of words. `type` is what the docs call its value.
+struct Nested {
+  std::string_view type;
+};
+
+// A text the loader reads and ignores (a note for the reader of the file).
+struct Ignored {};
+
+template <typename T>
+using Member = std::variant<Nested, Ignored, double T::*, std::optional<double> T::*, int T::*,
+                            bool T::*, std::string T::*>;
+
+template <typename T>
+struct Field {
+  std::string_view key;
+  Member<T> member;
+  Need need = Need::optional;
+  Rule rule = Rule::any;
+  std::string_view unit;  // SI; "" for a pure number or a non-number
+  std::string_view doc;
+};
+
+// ---------------------------------------------------------------- top level
+
+inline constexpr Field<Scenario> kTopFields[] = {
+    {"name", &Scenario::name, Need::required, Rule::nonempty, "", "names the run in summary.json"},
+    {"duration_s", &Scenario::duration_s, Need::required, Rule::positive, "s",
+     "length of the run, a whole number of periods"},
+    {"period_s", &Scenario::period_s, Need::required, Rule::positive, "s", "control period Ts"},
+    {"plant_substeps", &Scenario::plant_substeps, Need::optional, Rule::at_least_one, "",
+     "RK4 steps of the plant per period"},
+    {"settle_s", &Scenario::settle_s, Need::optional, Rule::nonnegative, "s",
+     "metrics ignore t < settle_s; less than duration_s"},
+    {"manipulators", Nested{"list of maps"}, Need::required, Rule::any, "",
+     "1 to 8; their order is the column order of T"},
+    {"functions", Nested{"list of maps"}, Need::required, Rule::any, "",
+     "the rows of T, as many as manipulators"},
+    {"operator", Nested{"map"}, Need::optional, Rule::any, "",
+     "the operator's hand on one manipulator"},
+    {"environment", Nested{"map"}, Need::optional, Rule::any, "",
+     "contact with a moving surface on one manipulator"},
+    {"safety", Nested{"map"}, Need::optional, Rule::any, "", "the fail-safe layer *(added)*"},
+};
+
+// ---------------------------------------------------------------- manipulators[i]
+
+// The plant's keys sit in the manipulator's own map (the true, simulated
+// manipulator); `nominal` takes the same keys for the node's model, each
+// defaulting to the plant's value.
+inline constexpr Field<control::ManipulatorParams> kPlantFields[] = {
+    {"mass_kg", &control::ManipulatorParams::mass_kg, Need::required, Rule::positive, "kg",
+     "moving mass M"},
+    {"force_constant_N_per_A", &control::ManipulatorParams::force_constant_N_per_A,
+     Need::required, Rule::positive, "N/A", "motor force constant K_t"},
+    {"viscous_friction_Ns_per_m", &control::ManipulatorParams::viscous_friction_Ns_per_m,
+     Need::optional, Rule::nonnegative, "N·s/m", "viscous friction B"},
+    {"coulomb_friction_N", &control::ManipulatorParams::coulomb_friction_N, Need::optional,
+     Rule::nonnegative, "N", "Coulomb friction F_c"},
+};
+
+inline constexpr Field<ManipulatorSpec> kManipulatorFields[] = {
+    {"id", &ManipulatorSpec::id, Need::required, Rule::identifier, "",
+     "unique; names the trace columns and the node"},
+    {"role", Nested{"`master` or `slave`"}, Need::required, Rule::any, "",
+     "a master carries the operator, a slave the tool"},
+    {"current_limit_A", &ManipulatorSpec::current_limit_A, Need::required, Rule::positive, "A",
+     "the drive saturates the current here"},
+    {"initial_position_m", &ManipulatorSpec::initial_position_m, Need::optional, Rule::finite,
+     "m", "position at t = 0; inside the workspace"},
+    {"encoder_resolution_m", &ManipulatorSpec::encoder_resolution_m, Need::optional,
+     Rule::nonnegative, "m", "encoder quantum; 0 is an ideal encoder *(added)*"},
+    {"nominal", Nested{"map"}, Need::optional, Rule::any, "",
+     "the node's model: the plant's keys, each defaulting to the plant's value"},
+    {"observer", Nested{"map"}, Need::optional, Rule::any, "", "the node's observer cutoffs"},
+    {"workspace_min_m", &ManipulatorSpec::workspace_min_m, Need::optional, Rule::finite, "m",
+     "this manipulator's lower wall; default safety.workspace_min_m *(added)*"},
+    {"workspace_max_m", &ManipulatorSpec::workspace_max_m, Need::optional, Rule::finite, "m",
+     "this manipulator's upper wall; default safety.workspace_max_m *(added)*"},
+};
+
+inline constexpr Field<control::ObserverCutoffs> kObserverFields[] = {
+    {"velocity_cutoff_rad_s", &control::ObserverCutoffs::velocity_cutoff_rad_s, Need::optional,
+     Rule::positive, "rad/s", "velocity filter"},
+    {"dob_cutoff_rad_s", &control::ObserverCutoffs::dob_cutoff_rad_s, Need::optional,
+     Rule::positive, "rad/s", "disturbance observer"},
+    {"rfob_cutoff_rad_s", &control::ObserverCutoffs::rfob_cutoff_rad_s, Need::optional,
+     Rule::positive, "rad/s", "reaction force observer"},
+};
+
+// ---------------------------------------------------------------- functions[j]
+
+inline constexpr Field<control::FunctionConfig> kFunctionFields[] = {
+    {"name", &control::FunctionConfig::name, Need::required, Rule::nonempty, "",
+     "unique; names the trace column `eps_<name>`"},
+    {"kind", Nested{"`position` or `force`"}, Need::required, Rule::any, "",
+     "what the function's value is"},
+    {"coefficients", Nested{"list of numbers"}, Need::required, Rule::any, "",
+     "the row of T, one finite number per manipulator"},
+    {"reference", Nested{"signal"}, Need::optional, Rule::any, "",
+     "the function's reference; default constant 0"},
+    {"controller", Nested{"map"}, Need::required, Rule::any, "", "the function's controller"},
+};
+
+// A controller map is `type` and the keys its type takes.
+inline constexpr Field<control::ControllerConfig> kControllerFields[] = {
+    {"C", &control::ControllerConfig::C, Need::required, Rule::positive, "1/s",
+     "sliding-surface slope"},
+    {"D", &control::ControllerConfig::D, Need::required, Rule::positive, "1/s", "reaching rate"},
+    {"Kp", &control::ControllerConfig::Kp, Need::required, Rule::nonnegative, "1/s²",
+     "position gain"},
+    {"Kd", &control::ControllerConfig::Kd, Need::required, Rule::nonnegative, "1/s",
+     "velocity gain"},
+    {"Ku", &control::ControllerConfig::Ku, Need::required, Rule::fraction, "",
+     "discrete SMC increment gain"},
+    {"Kf", &control::ControllerConfig::Kf, Need::required, Rule::positive, "m/(s²·N)",
+     "force gain"},
+    {"limit", &control::ControllerConfig::limit, Need::optional, Rule::positive, "m/s²",
+     "bound on the function-space acceleration"},
+};
+
+struct ControllerShape {
+  std::string_view type_name;
+  control::ControllerType type;
+  control::FunctionKind kind;            // the functions it controls
+  std::array<std::string_view, 4> keys;  // kControllerFields keys; "" ends
+  std::string_view doc;
+};
+
+inline constexpr ControllerShape kControllerShapes[] = {
+    {"smc", control::ControllerType::smc, control::FunctionKind::position, {"C", "D", "limit"},
+     "continuous sliding mode"},
+    {"pd", control::ControllerType::pd, control::FunctionKind::position, {"Kp", "Kd", "limit"},
+     "PD on the function error *(added)*"},
+    {"force", control::ControllerType::force, control::FunctionKind::force, {"Kf", "limit"},
+     "force control"},
+    {"smc_discrete", control::ControllerType::smc_discrete, control::FunctionKind::position,
+     {"C", "D", "Ku", "limit"}, "chattering-free discrete sliding mode *(added)*"},
+};
+
+// ---------------------------------------------------------------- signals
+
+// A signal map is `type` and the keys its type takes. A signal's unit is
+// that of what it drives: m for positions, N for forces (a force
+// function's reference). Where a signal is a position (an operator's
+// intent, an obstacle) a key may have a spelling of its own with the unit.
+struct SignalField {
+  Field<control::Signal> field;
+  std::string_view position_key;  // "" when the key has no other spelling
+};
+
+inline constexpr SignalField kSignalFields[] = {
+    {{"value", &control::Signal::value, Need::optional, Rule::finite, "m or N",
+      "constant: the value; step: the value from at_s on"},
+     "value_m"},
+    {{"initial", &control::Signal::initial, Need::optional, Rule::finite, "m or N",
+      "step: the value before at_s"},
+     "initial_m"},
+    {{"at_s", &control::Signal::at_s, Need::optional, Rule::nonnegative, "s",
+      "step: when it steps; ramp: when it starts"},
+     ""},
+    {{"until_s", &control::Signal::until_s, Need::optional, Rule::any, "s",
+      "ramp: when it stops, after at_s"},
+     ""},
+    {{"rate_per_s", &control::Signal::rate_per_s, Need::optional, Rule::finite, "(m or N)/s",
+      "ramp: slope"},
+     "rate_m_per_s"},
+    {{"offset", &control::Signal::offset, Need::optional, Rule::finite, "m or N",
+      "ramp: the value until at_s; sine: the mean"},
+     "offset_m"},
+    {{"amplitude", &control::Signal::amplitude, Need::optional, Rule::finite, "m or N",
+      "sine: the amplitude"},
+     "amplitude_m"},
+    {{"omega_rad_s", &control::Signal::omega_rad_s, Need::optional, Rule::nonnegative, "rad/s",
+      "sine: angular frequency"},
+     ""},
+    {{"phase_rad", &control::Signal::phase_rad, Need::optional, Rule::finite, "rad",
+      "sine: phase at t = 0"},
+     ""},
+};
+
+// One key of a signal type: which kSignalFields key, whether the type needs
+// it, and a spelling that replaces the key's position spelling.
+struct ShapeKey {
+  std::string_view key;
+  Need need = Need::optional;
+  std::string_view position_key = {};
+};
+
+struct SignalShape {
+  std::string_view type_name;
+  control::SignalType type;
+  std::array<ShapeKey, 4> keys;  // an empty key ends the list
+};
+
+// References and operator intents. A reference spells its keys plainly; an
+// intent spells them with `_m` or plainly.
+inline constexpr SignalShape kSignalShapes[] = {
+    {"constant", control::SignalType::constant, {{{"value"}}}},
+    {"step",
+     control::SignalType::step,
+     {{{"value", Need::required}, {"at_s"}, {"initial"}}}},
+    {"ramp",
+     control::SignalType::ramp,
+     {{{"offset"}, {"rate_per_s", Need::required}, {"at_s"}, {"until_s"}}}},
+    {"sine",
+     control::SignalType::sine,
+     {{{"offset"}, {"amplitude", Need::required}, {"omega_rad_s", Need::required}, {"phase_rad"}}}},
+};
+
+// Obstacles x_e(t), spelled with `_m` only: a wall is a constant at offset_m.
+inline constexpr SignalShape kObstacleShapes[] = {
+    {"wall", control::SignalType::constant, {{{"value", Need::required, "offset_m"}}}},
+    {"sine",
+     control::SignalType::sine,
+     {{{"offset", Need::required},
+       {"amplitude", Need::required},
+       {"omega_rad_s", Need::required},
+       {"phase_rad"}}}},
+};
+
+// ---------------------------------------------------------------- operator, environment
+
+inline constexpr Field<OperatorSpec> kOperatorFields[] = {
+    {"manipulator", Nested{"id"}, Need::required, Rule::any, "", "the manipulator it holds"},
+    {"stiffness_N_per_m", &OperatorSpec::stiffness_N_per_m, Need::required, Rule::nonnegative,
+     "N/m", "hand stiffness C_h"},
+    {"damping_Ns_per_m", &OperatorSpec::damping_Ns_per_m, Need::required, Rule::nonnegative,
+     "N·s/m", "hand damping D_h"},
+    {"intent", Nested{"signal, position"}, Need::required, Rule::any, "",
+     "where the hand wants to be, x_h(t)"},
+};
+
+inline constexpr Field<EnvironmentSpec> kEnvironmentFields[] = {
+    {"manipulator", Nested{"id"}, Need::required, Rule::any, "", "the manipulator it touches"},
+    {"stiffness_N_per_m", &EnvironmentSpec::stiffness_N_per_m, Need::required,
+     Rule::nonnegative, "N/m", "contact stiffness"},
+    {"damping_Ns_per_m", &EnvironmentSpec::damping_Ns_per_m, Need::required, Rule::nonnegative,
+     "N·s/m", "contact damping"},
+    {"obstacle", Nested{"obstacle"}, Need::required, Rule::any, "",
+     "the surface's position x_e(t)"},
+};
+
+// ---------------------------------------------------------------- safety
+
+inline constexpr Field<SafetySpec> kSafetyFields[] = {
+    {"watchdog", &SafetySpec::watchdog, Need::optional, Rule::any, "",
+     "graded watchdog on command and state age (realtime mode)"},
+    {"hold_after_s", &SafetySpec::hold_after_s, Need::optional, Rule::positive, "s",
+     "age that puts a node / the system in HOLD; default at least 3 periods"},
+    {"safe_after_s", &SafetySpec::safe_after_s, Need::optional, Rule::positive, "s",
+     "age after which a node and the drive command zero current (SAFE); above hold_after_s; "
+     "default at least 50 periods"},
+    {"hold_stiffness_per_s2", &SafetySpec::hold_stiffness_per_s2, Need::optional,
+     Rule::positive, "1/s²", "a slave's HOLD loop around where HOLD began"},
+    {"hold_damping_per_s", &SafetySpec::hold_damping_per_s, Need::optional, Rule::positive,
+     "1/s", "damping of that loop"},
+    {"ramp_s", &SafetySpec::ramp_s, Need::optional, Rule::positive, "s",
+     "blending time of every mode change (no acceleration step)"},
+    {"reengage_rate_m_per_s", &SafetySpec::reengage_rate_m_per_s, Need::optional,
+     Rule::positive, "m/s",
+     "rate at which position functions return to their reference after HOLD"},
+    {"limits", &SafetySpec::limits, Need::optional, Rule::any, "",
+     "performance-limit functions on"},
+    {"workspace_min_m", &SafetySpec::workspace_min_m, Need::optional, Rule::finite, "m",
+     "lower virtual wall; initial positions inside"},
+    {"workspace_max_m", &SafetySpec::workspace_max_m, Need::optional, Rule::finite, "m",
+     "upper virtual wall; above workspace_min_m"},
+    {"velocity_max_m_per_s", &SafetySpec::velocity_max_m_per_s, Need::optional, Rule::positive,
+     "m/s", "velocity limit"},
+    {"wall_stiffness_per_s2", &SafetySpec::wall_stiffness_per_s2, Need::optional,
+     Rule::positive, "1/s²", "the walls' stiffness"},
+    {"wall_damping_per_s", &SafetySpec::wall_damping_per_s, Need::optional, Rule::positive,
+     "1/s", "the walls' and the velocity limit's damping"},
+    {"force_limit_N", &SafetySpec::force_limit_N, Need::optional, Rule::positive_or_infinite, "N",
+     "force functions' error clamped to ± this"},
+    {"comment", Ignored{}, Need::optional, Rule::any, "", "a note; ignored"},
+};
+
+}  // namespace teleop::scenario::schema
