@@ -8,12 +8,15 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
+#include "scenario_error.hpp"
 #include "teleop/scenario/scenario.hpp"
 
 namespace teleop::scenario {
@@ -21,6 +24,7 @@ namespace {
 
 using control::ControllerType;
 using control::FunctionKind;
+using control::Signal;
 using control::SignalType;
 
 const std::string kData = std::string(TELEOP_SOURCE_DIR) + "/tests/data/scenarios/";
@@ -140,16 +144,60 @@ testing::AssertionResult FailsWith(const std::string& text, int line, const std:
 }
 
 // The exact what() of the error parsing `text` ("" when it parses).
-std::string error_of(const std::string& text) {
-  try {
-    (void)parse_scenario(text, kSource);
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string error_of(const std::string& text) { return test::scenario_error(text, kSource); }
 
 // ------------------------------------------------------------ good input
+
+// Each field of `got` equals `expected`'s.
+void expect_signal(const Signal& got, const Signal& expected) {
+  EXPECT_EQ(got.type, expected.type);
+  for (const auto field : {&Signal::value, &Signal::initial, &Signal::at_s, &Signal::until_s,
+                           &Signal::rate_per_s, &Signal::offset, &Signal::amplitude,
+                           &Signal::omega_rad_s, &Signal::phase_rad}) {
+    EXPECT_EQ(got.*field, expected.*field);
+  }
+}
+
+void expect_params(const control::ManipulatorParams& got,
+                   const control::ManipulatorParams& expected) {
+  using P = control::ManipulatorParams;
+  for (const auto field : {&P::mass_kg, &P::force_constant_N_per_A, &P::viscous_friction_Ns_per_m,
+                           &P::coulomb_friction_N}) {
+    EXPECT_DOUBLE_EQ(got.*field, expected.*field);
+  }
+}
+
+void expect_manipulator(const ManipulatorSpec& got, const ManipulatorSpec& expected) {
+  SCOPED_TRACE(expected.id);
+  EXPECT_EQ(got.id, expected.id);
+  EXPECT_EQ(got.role, expected.role);
+  expect_params(got.plant, expected.plant);
+  expect_params(got.nominal, expected.nominal);
+  for (const auto field : {&ManipulatorSpec::current_limit_A, &ManipulatorSpec::initial_position_m,
+                           &ManipulatorSpec::encoder_resolution_m}) {
+    EXPECT_DOUBLE_EQ(got.*field, expected.*field);
+  }
+  using O = control::ObserverCutoffs;
+  for (const auto field :
+       {&O::velocity_cutoff_rad_s, &O::dob_cutoff_rad_s, &O::rfob_cutoff_rad_s}) {
+    EXPECT_DOUBLE_EQ(got.observer.*field, expected.observer.*field);
+  }
+  EXPECT_EQ(got.workspace_min_m, expected.workspace_min_m);
+  EXPECT_EQ(got.workspace_max_m, expected.workspace_max_m);
+}
+
+void expect_function(const control::FunctionConfig& got, const control::FunctionConfig& expected) {
+  SCOPED_TRACE(expected.name);
+  EXPECT_EQ(got.name, expected.name);
+  EXPECT_EQ(got.kind, expected.kind);
+  EXPECT_EQ(got.coefficients, expected.coefficients);
+  expect_signal(got.reference, expected.reference);
+  EXPECT_EQ(got.controller.type, expected.controller.type);
+  using C = control::ControllerConfig;
+  for (const auto field : {&C::C, &C::D, &C::Kp, &C::Kd, &C::Kf, &C::Ku, &C::limit}) {
+    EXPECT_DOUBLE_EQ(got.controller.*field, expected.controller.*field);
+  }
+}
 
 TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
   const std::string path = kData + "good_full.yaml";
@@ -163,89 +211,56 @@ TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
   EXPECT_EQ(s.ticks(), 2500u);
 
   ASSERT_EQ(s.manipulators.size(), 2u);
-  const ManipulatorSpec& m = s.manipulators[0];
-  EXPECT_EQ(m.id, "master");
-  EXPECT_EQ(m.role, Role::master);
-  EXPECT_DOUBLE_EQ(m.plant.mass_kg, 0.2);
-  EXPECT_DOUBLE_EQ(m.plant.force_constant_N_per_A, 1.0);
-  EXPECT_DOUBLE_EQ(m.plant.viscous_friction_Ns_per_m, 0.5);
-  EXPECT_DOUBLE_EQ(m.plant.coulomb_friction_N, 0.1);
-  EXPECT_DOUBLE_EQ(m.current_limit_A, 50.0);
-  EXPECT_DOUBLE_EQ(m.initial_position_m, 0.01);
-  EXPECT_DOUBLE_EQ(m.encoder_resolution_m, 1.0e-6);
-  EXPECT_DOUBLE_EQ(m.nominal.mass_kg, 0.25);
-  EXPECT_DOUBLE_EQ(m.nominal.force_constant_N_per_A, 1.1);
-  EXPECT_DOUBLE_EQ(m.nominal.viscous_friction_Ns_per_m, 0.4);
-  EXPECT_DOUBLE_EQ(m.nominal.coulomb_friction_N, 0.05);
-  EXPECT_DOUBLE_EQ(m.observer.velocity_cutoff_rad_s, 800.0);
-  EXPECT_DOUBLE_EQ(m.observer.dob_cutoff_rad_s, 600.0);
-  EXPECT_DOUBLE_EQ(m.observer.rfob_cutoff_rad_s, 400.0);
-
-  const ManipulatorSpec& sl = s.manipulators[1];
-  EXPECT_EQ(sl.id, "slave");
-  EXPECT_EQ(sl.role, Role::slave);
-  EXPECT_DOUBLE_EQ(sl.plant.mass_kg, 0.3);
-  EXPECT_DOUBLE_EQ(sl.plant.force_constant_N_per_A, 1.5);
-  EXPECT_DOUBLE_EQ(sl.plant.viscous_friction_Ns_per_m, 0.6);
-  EXPECT_DOUBLE_EQ(sl.plant.coulomb_friction_N, 0.0);
-  EXPECT_DOUBLE_EQ(sl.current_limit_A, 40.0);
-  EXPECT_DOUBLE_EQ(sl.initial_position_m, -0.02);
-  EXPECT_DOUBLE_EQ(sl.encoder_resolution_m, 0.0);
-  EXPECT_DOUBLE_EQ(sl.nominal.mass_kg, 0.35);
-  EXPECT_DOUBLE_EQ(sl.nominal.force_constant_N_per_A, 1.4);
-  EXPECT_DOUBLE_EQ(sl.nominal.viscous_friction_Ns_per_m, 0.7);
-  EXPECT_DOUBLE_EQ(sl.nominal.coulomb_friction_N, 0.01);
-  EXPECT_DOUBLE_EQ(sl.observer.velocity_cutoff_rad_s, 1000.0);
-  EXPECT_DOUBLE_EQ(sl.observer.dob_cutoff_rad_s, 700.0);
-  EXPECT_DOUBLE_EQ(sl.observer.rfob_cutoff_rad_s, 300.0);
+  expect_manipulator(s.manipulators[0], {.id = "master",
+                                         .role = Role::master,
+                                         .plant = {0.2, 1.0, 0.5, 0.1},
+                                         .nominal = {0.25, 1.1, 0.4, 0.05},
+                                         .current_limit_A = 50.0,
+                                         .initial_position_m = 0.01,
+                                         .encoder_resolution_m = 1.0e-6,
+                                         .observer = {800.0, 600.0, 400.0},
+                                         .workspace_min_m = {},
+                                         .workspace_max_m = {}});
+  expect_manipulator(s.manipulators[1], {.id = "slave",
+                                         .role = Role::slave,
+                                         .plant = {0.3, 1.5, 0.6, 0.0},
+                                         .nominal = {0.35, 1.4, 0.7, 0.01},
+                                         .current_limit_A = 40.0,
+                                         .initial_position_m = -0.02,
+                                         .encoder_resolution_m = 0.0,
+                                         .observer = {1000.0, 700.0, 300.0},
+                                         .workspace_min_m = {},
+                                         .workspace_max_m = {}});
 
   ASSERT_EQ(s.functions.size(), 2u);
-  const auto& f0 = s.functions[0];
-  EXPECT_EQ(f0.name, "position_difference");
-  EXPECT_EQ(f0.kind, FunctionKind::position);
-  EXPECT_EQ(f0.coefficients, (std::vector<double>{1.0, -1.0}));
-  EXPECT_EQ(f0.reference.type, SignalType::ramp);
-  EXPECT_DOUBLE_EQ(f0.reference.offset, 0.001);
-  EXPECT_DOUBLE_EQ(f0.reference.rate_per_s, 0.002);
-  EXPECT_DOUBLE_EQ(f0.reference.at_s, 0.5);
-  EXPECT_DOUBLE_EQ(f0.reference.until_s, 1.5);
-  EXPECT_EQ(f0.controller.type, ControllerType::smc_discrete);
-  EXPECT_DOUBLE_EQ(f0.controller.C, 40.0);
-  EXPECT_DOUBLE_EQ(f0.controller.D, 100.0);
-  EXPECT_DOUBLE_EQ(f0.controller.Ku, 0.5);
-  EXPECT_DOUBLE_EQ(f0.controller.limit, 5000.0);
-
-  const auto& f1 = s.functions[1];
-  EXPECT_EQ(f1.name, "force_sum");
-  EXPECT_EQ(f1.kind, FunctionKind::force);
-  EXPECT_EQ(f1.coefficients, (std::vector<double>{1.0, 1.0}));
-  EXPECT_EQ(f1.reference.type, SignalType::step);
-  EXPECT_DOUBLE_EQ(f1.reference.value, 1.5);
-  EXPECT_DOUBLE_EQ(f1.reference.at_s, 1.0);
-  EXPECT_DOUBLE_EQ(f1.reference.initial, -0.5);
-  EXPECT_EQ(f1.controller.type, ControllerType::force);
-  EXPECT_DOUBLE_EQ(f1.controller.Kf, 5.0);
-  EXPECT_DOUBLE_EQ(f1.controller.limit, 1.0e4);
+  expect_function(s.functions[0],
+                  {.name = "position_difference",
+                   .kind = FunctionKind::position,
+                   .coefficients = {1.0, -1.0},
+                   .reference = control::ramp_signal(0.001, 0.002, 0.5, 1.5),
+                   .controller = {.type = ControllerType::smc_discrete,
+                                  .C = 40.0,
+                                  .D = 100.0,
+                                  .Ku = 0.5,
+                                  .limit = 5000.0}});
+  expect_function(s.functions[1],
+                  {.name = "force_sum",
+                   .kind = FunctionKind::force,
+                   .coefficients = {1.0, 1.0},
+                   .reference = control::step_signal(-0.5, 1.5, 1.0),
+                   .controller = {.type = ControllerType::force, .Kf = 5.0, .limit = 1.0e4}});
 
   ASSERT_TRUE(s.op.has_value());
   EXPECT_EQ(s.op->manipulator, 0u);
   EXPECT_DOUBLE_EQ(s.op->stiffness_N_per_m, 200.0);
   EXPECT_DOUBLE_EQ(s.op->damping_Ns_per_m, 5.0);
-  EXPECT_EQ(s.op->intent.type, SignalType::sine);
-  EXPECT_DOUBLE_EQ(s.op->intent.offset, 0.01);
-  EXPECT_DOUBLE_EQ(s.op->intent.amplitude, 0.05);
-  EXPECT_DOUBLE_EQ(s.op->intent.omega_rad_s, 1.0472);
-  EXPECT_DOUBLE_EQ(s.op->intent.phase_rad, 0.25);
+  expect_signal(s.op->intent, control::sine_signal(0.01, 0.05, 1.0472, 0.25));
 
   ASSERT_TRUE(s.environment.has_value());
   EXPECT_EQ(s.environment->manipulator, 1u);
   EXPECT_DOUBLE_EQ(s.environment->stiffness_N_per_m, 2000.0);
   EXPECT_DOUBLE_EQ(s.environment->damping_Ns_per_m, 10.0);
-  EXPECT_EQ(s.environment->obstacle.type, SignalType::sine);
-  EXPECT_DOUBLE_EQ(s.environment->obstacle.offset, 0.02);
-  EXPECT_DOUBLE_EQ(s.environment->obstacle.amplitude, 0.01);
-  EXPECT_DOUBLE_EQ(s.environment->obstacle.omega_rad_s, 1.0);
-  EXPECT_DOUBLE_EQ(s.environment->obstacle.phase_rad, -0.5);
+  expect_signal(s.environment->obstacle, control::sine_signal(0.02, 0.01, 1.0, -0.5));
 
   EXPECT_NO_THROW(validate(s));
 }
@@ -310,67 +325,41 @@ TEST(ScenarioParse, PartialNominalAndObserverMapsDefaultTheRest) {
   EXPECT_DOUBLE_EQ(m.observer.rfob_cutoff_rad_s, 500.0);
 }
 
+// Each YAML signal parses (by `parse`) into the signal beside it.
+void expect_signals(const std::function<Signal(const std::string&)>& parse,
+                    const std::vector<std::pair<std::string, Signal>>& cases) {
+  for (const auto& [yaml, expected] : cases) {
+    SCOPED_TRACE(yaml);
+    expect_signal(parse(yaml), expected);
+  }
+}
+
 TEST(ScenarioParse, ReferenceSignalsOfEveryTypeWithTheirDefaults) {
-  auto reference = [](const std::string& yaml) {
-    return parse_scenario(edit(kBase, "    coefficients: [1, -1]\n",
-                               "    coefficients: [1, -1]\n    reference: " + yaml + "\n"),
-                          kSource)
-        .functions[0]
-        .reference;
-  };
-  const auto untyped = reference("{value: 0.5}");
-  EXPECT_EQ(untyped.type, SignalType::constant);
-  EXPECT_DOUBLE_EQ(untyped.value, 0.5);
-
-  const auto step = reference("{type: step, value: 2}");
-  EXPECT_EQ(step.type, SignalType::step);
-  EXPECT_DOUBLE_EQ(step.value, 2.0);
-  EXPECT_DOUBLE_EQ(step.at_s, 0.0);
-  EXPECT_DOUBLE_EQ(step.initial, 0.0);
-
-  const auto ramp = reference("{type: ramp, rate_per_s: -0.5}");
-  EXPECT_EQ(ramp.type, SignalType::ramp);
-  EXPECT_DOUBLE_EQ(ramp.rate_per_s, -0.5);
-  EXPECT_DOUBLE_EQ(ramp.offset, 0.0);
-  EXPECT_DOUBLE_EQ(ramp.at_s, 0.0);
-  EXPECT_EQ(ramp.until_s, std::numeric_limits<double>::infinity());
-
-  const auto sine = reference("{type: sine, amplitude: 0.1, omega_rad_s: 2}");
-  EXPECT_EQ(sine.type, SignalType::sine);
-  EXPECT_DOUBLE_EQ(sine.amplitude, 0.1);
-  EXPECT_DOUBLE_EQ(sine.omega_rad_s, 2.0);
-  EXPECT_DOUBLE_EQ(sine.offset, 0.0);
-  EXPECT_DOUBLE_EQ(sine.phase_rad, 0.0);
+  expect_signals(
+      [](const std::string& yaml) {
+        const std::string text = edit(kBase, "    coefficients: [1, -1]\n",
+                                      "    coefficients: [1, -1]\n    reference: " + yaml + "\n");
+        return parse_scenario(text, kSource).functions[0].reference;
+      },
+      {{"{value: 0.5}", control::constant_signal(0.5)},
+       {"{type: step, value: 2}", control::step_signal(0.0, 2.0, 0.0)},
+       {"{type: ramp, rate_per_s: -0.5}", control::ramp_signal(0.0, -0.5, 0.0)},
+       {"{type: sine, amplitude: 0.1, omega_rad_s: 2}", control::sine_signal(0.0, 0.1, 2.0)}});
 }
 
 TEST(ScenarioParse, IntentAcceptsMetreAndPlainSpellings) {
-  auto intent = [](const std::string& yaml) {
-    return parse_scenario(
-               edit(kFull,
-                    "  intent: {type: sine, offset_m: 0.0, amplitude_m: 0.05, omega_rad_s: 1.0}",
-                    "  intent: " + yaml),
-               kSource)
-        .op->intent;
-  };
-  const auto step_m = intent("{type: step, value_m: 0.03, at_s: 1.5, initial_m: 0.01}");
-  EXPECT_EQ(step_m.type, SignalType::step);
-  EXPECT_DOUBLE_EQ(step_m.value, 0.03);
-  EXPECT_DOUBLE_EQ(step_m.at_s, 1.5);
-  EXPECT_DOUBLE_EQ(step_m.initial, 0.01);
-
-  const auto step_plain = intent("{type: step, value: 0.04, at_s: 0.5}");
-  EXPECT_DOUBLE_EQ(step_plain.value, 0.04);
-  EXPECT_DOUBLE_EQ(step_plain.at_s, 0.5);
-
-  const auto ramp = intent("{type: ramp, offset_m: 0.1, rate_m_per_s: 0.02, until_s: 3}");
-  EXPECT_EQ(ramp.type, SignalType::ramp);
-  EXPECT_DOUBLE_EQ(ramp.offset, 0.1);
-  EXPECT_DOUBLE_EQ(ramp.rate_per_s, 0.02);
-  EXPECT_DOUBLE_EQ(ramp.until_s, 3.0);
-
-  const auto constant = intent("{type: constant, value_m: -0.01}");
-  EXPECT_EQ(constant.type, SignalType::constant);
-  EXPECT_DOUBLE_EQ(constant.value, -0.01);
+  const std::string sine = "{type: sine, offset_m: 0.0, amplitude_m: 0.05, omega_rad_s: 1.0}";
+  expect_signals(
+      [&](const std::string& yaml) {
+        return parse_scenario(edit(kFull, "  intent: " + sine, "  intent: " + yaml), kSource)
+            .op->intent;
+      },
+      {{"{type: step, value_m: 0.03, at_s: 1.5, initial_m: 0.01}",
+        control::step_signal(0.01, 0.03, 1.5)},
+       {"{type: step, value: 0.04, at_s: 0.5}", control::step_signal(0.0, 0.04, 0.5)},
+       {"{type: ramp, offset_m: 0.1, rate_m_per_s: 0.02, until_s: 3}",
+        control::ramp_signal(0.1, 0.02, 0.0, 3.0)},
+       {"{type: constant, value_m: -0.01}", control::constant_signal(-0.01)}});
 }
 
 TEST(ScenarioParse, WallObstacleIsAConstantAtItsOffset) {
