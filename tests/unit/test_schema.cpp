@@ -1,13 +1,19 @@
 // The scenario schema's tables (schema.hpp): every key of every table is
 // read into its field, every bound is enforced with the one-line
-// "<file>:<line>: <key.path>: ..." error, and required keys are required.
+// "<file>:<line>: <key.path>: ..." error, required keys are required, and
+// docs/scenarios.md shows the tables as they are.
 #include "teleop/scenario/schema.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <functional>
+#include <initializer_list>
 #include <optional>
 #include <span>
 #include <sstream>
@@ -541,6 +547,196 @@ TEST(SchemaTables, ShapesNameOnlyKeysWithARow) {
                                      [&](const auto& row) { return row.key == key; });
       EXPECT_TRUE(key.empty() || found) << shape.type_name << " " << key;
     }
+  }
+}
+
+// ------------------------------------------------------------ docs/scenarios.md
+
+std::string number_text(double v) {
+  if (!std::isfinite(v)) return "none";
+  std::array<char, 32> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  return std::string(buf.data(), res.ptr);
+}
+
+// The docs' words for a rule, in the order of schema::Rule.
+constexpr std::string_view kRuleTexts[] = {
+    "", "finite", "> 0", "≥ 0", "> 0, ≤ 1", "> 0", "≥ 1", "not empty",
+    "letters, digits, `_`"};
+static_assert(std::size(kRuleTexts) == static_cast<std::size_t>(Rule::identifier) + 1);
+
+std::string rule_text(Rule rule) { return std::string(kRuleTexts[static_cast<std::size_t>(rule)]); }
+
+template <typename T>
+std::string type_text(const Field<T>& f) {
+  return std::visit(
+      [](auto member) -> std::string {
+        using M = decltype(member);
+        if constexpr (std::is_same_v<M, schema::Nested>) {
+          return std::string(member.type);
+        } else if constexpr (std::is_same_v<M, int T::*>) {
+          return "integer";
+        } else if constexpr (std::is_same_v<M, bool T::*>) {
+          return "true or false";
+        } else if constexpr (std::is_same_v<M, double T::*> ||
+                             std::is_same_v<M, std::optional<double> T::*>) {
+          return "number";
+        } else {
+          return "text";
+        }
+      },
+      f.member);
+}
+
+// A key's default: the value a default-made struct holds.
+template <typename T>
+std::string default_text(const Field<T>& f) {
+  if (f.need == Need::required) return "required";
+  static const T defaults{};  // static: no byte of it uninitialised
+  if (const auto* flag = std::get_if<bool T::*>(&f.member)) {
+    return defaults.**flag ? "true" : "false";
+  }
+  if (const auto* count = std::get_if<int T::*>(&f.member)) {
+    return std::to_string(defaults.**count);
+  }
+  if (const auto* number = std::get_if<double T::*>(&f.member)) {
+    return number_text(defaults.**number);
+  }
+  if (const auto* maybe = std::get_if<std::optional<double> T::*>(&f.member)) {
+    return defaults.**maybe ? number_text(*(defaults.**maybe)) : "none";
+  }
+  return "";
+}
+
+std::string row(std::initializer_list<std::string> cells) {
+  std::string out = "|";
+  for (const auto& cell : cells) out += " " + cell + " |";
+  return out + "\n";
+}
+
+std::string code(std::string_view key) { return "`" + std::string(key) + "`"; }
+
+template <typename T>
+std::string key_table(std::span<const Field<T>> fields) {
+  std::string out = "| key | type | rule | default | unit | meaning |\n"
+                    "| --- | --- | --- | --- | --- | --- |\n";
+  for (const Field<T>& f : fields) {
+    out += row({code(f.key), type_text(f), rule_text(f.rule), default_text(f), std::string(f.unit),
+                std::string(f.doc)});
+  }
+  return out;
+}
+
+std::string signal_table() {
+  std::string out = "| key | as a position | rule | default | unit | meaning |\n"
+                    "| --- | --- | --- | --- | --- | --- |\n";
+  for (const schema::SignalField& row_ : schema::kSignalFields) {
+    const Field<control::Signal>& f = row_.field;
+    out += row({code(f.key), row_.position_key.empty() ? "" : code(row_.position_key),
+                rule_text(f.rule), default_text(f), std::string(f.unit), std::string(f.doc)});
+  }
+  return out;
+}
+
+// "`a`, `b`; optional `c`": the required keys, then the others.
+std::string key_list(const std::vector<std::pair<std::string, bool>>& keys) {
+  std::string needed;
+  std::string others;
+  for (const auto& [key, required] : keys) {
+    std::string& list = required ? needed : others;
+    list += (list.empty() ? "" : ", ") + code(key);
+  }
+  if (others.empty()) return needed;
+  return needed + (needed.empty() ? "optional " : "; optional ") + others;
+}
+
+std::string signal_types(std::span<const schema::SignalShape> shapes, bool position) {
+  std::string out = "| type | keys |\n| --- | --- |\n";
+  for (const schema::SignalShape& shape : shapes) {
+    std::vector<std::pair<std::string, bool>> keys;
+    for (const schema::ShapeKey& k : shape.keys) {
+      if (k.key.empty()) break;
+      keys.emplace_back(position ? position_spelling(k) : std::string(k.key),
+                        k.need == Need::required);
+    }
+    out += row({code(shape.type_name), key_list(keys)});
+  }
+  return out;
+}
+
+std::string controller_types() {
+  std::string out = "| type | for | keys | meaning |\n| --- | --- | --- | --- |\n";
+  for (const schema::ControllerShape& shape : schema::kControllerShapes) {
+    std::vector<std::pair<std::string, bool>> keys;
+    for (const Field<control::ControllerConfig>& f : schema::kControllerFields) {
+      if (std::find(shape.keys.begin(), shape.keys.end(), f.key) != shape.keys.end()) {
+        keys.emplace_back(f.key, f.need == Need::required);
+      }
+    }
+    out += row({code(shape.type_name),
+                shape.kind == control::FunctionKind::force ? "force" : "position", key_list(keys),
+                std::string(shape.doc)});
+  }
+  return out;
+}
+
+// Each generated table and the name of its place in docs/scenarios.md.
+std::vector<std::pair<std::string, std::string>> doc_tables() {
+  return {
+      {"top level", key_table<Scenario>(schema::kTopFields)},
+      {"manipulator", key_table<ManipulatorSpec>(schema::kManipulatorFields)},
+      {"plant", key_table<control::ManipulatorParams>(schema::kPlantFields)},
+      {"observer", key_table<control::ObserverCutoffs>(schema::kObserverFields)},
+      {"function", key_table<control::FunctionConfig>(schema::kFunctionFields)},
+      {"controller types", controller_types()},
+      {"controller keys", key_table<control::ControllerConfig>(schema::kControllerFields)},
+      {"signal types", signal_types(schema::kSignalShapes, false)},
+      {"obstacle types", signal_types(schema::kObstacleShapes, true)},
+      {"signal keys", signal_table()},
+      {"operator", key_table<OperatorSpec>(schema::kOperatorFields)},
+      {"environment", key_table<EnvironmentSpec>(schema::kEnvironmentFields)},
+      {"safety", key_table<SafetySpec>(schema::kSafetyFields)},
+  };
+}
+
+std::string read_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+// The doc's key tables sit between "<!-- schema: NAME -->" and
+// "<!-- end schema -->" lines. On a difference the test writes the doc with
+// the tables as the schema has them beside the build, to diff and copy.
+TEST(SchemaDocs, ScenariosMdShowsTheTablesAsTheyAre) {
+  const std::filesystem::path path = std::filesystem::path(TELEOP_SOURCE_DIR) / "docs/scenarios.md";
+  const std::string doc = read_file(path);
+  ASSERT_FALSE(doc.empty()) << path;
+  std::string regenerated = doc;
+  std::size_t places = 0;
+  for (const auto& [name, table] : doc_tables()) {
+    const std::string open = "<!-- schema: " + name + " -->\n";
+    const auto begin = regenerated.find(open);
+    const auto end = regenerated.find("<!-- end schema -->", begin);
+    if (begin == std::string::npos || end == std::string::npos) {
+      ADD_FAILURE() << path << " has no place for the table '" << name << "'";
+      continue;
+    }
+    regenerated.replace(begin + open.size(), end - begin - open.size(), table);
+    ++places;
+  }
+  std::size_t markers = 0;
+  for (auto at = doc.find("<!-- schema: "); at != std::string::npos;
+       at = doc.find("<!-- schema: ", at + 1)) {
+    ++markers;
+  }
+  EXPECT_EQ(markers, places) << "a table place in " << path << " names no schema table";
+  if (regenerated != doc) {
+    const std::filesystem::path out = std::filesystem::path(TELEOP_BINARY_DIR) / "scenarios.md";
+    std::ofstream(out, std::ios::binary) << regenerated;
+    ADD_FAILURE() << path << ": the key tables differ from the schema's; " << out
+                  << " has them as the schema is (diff it, then copy it over)";
   }
 }
 
