@@ -426,19 +426,26 @@ TEST(ScenarioErrors, SyntaxErrorNamesItsLine) {
   EXPECT_TRUE(FailsWith("name: a\n bad: indent\n", 2, "(syntax)", "illegal map value"));
 }
 
-TEST(ScenarioErrors, SyntaxErrorInAFileNamesFileAndLine) {
-  const std::string path = kData + "bad_syntax.yaml";
+// The error loading the file at `path` (a failure when it loads).
+ScenarioError load_error(const std::string& path) {
   try {
     (void)load_scenario(path);
-    FAIL() << "loaded a file with a syntax error";
   } catch (const ScenarioError& e) {
-    const std::string what = e.what();
-    EXPECT_EQ(e.file(), path);
-    EXPECT_EQ(e.key_path(), "(syntax)");
-    EXPECT_GE(e.line(), 8);
-    EXPECT_LE(e.line(), 9);
-    EXPECT_EQ(what.rfind(path + ":" + std::to_string(e.line()) + ": (syntax): ", 0), 0u) << what;
+    return e;
   }
+  ADD_FAILURE() << "loaded " << path;
+  return ScenarioError(path, "", 0, "loaded");
+}
+
+TEST(ScenarioErrors, SyntaxErrorInAFileNamesFileAndLine) {
+  const std::string path = kData + "bad_syntax.yaml";
+  const ScenarioError e = load_error(path);
+  const std::string what = e.what();
+  EXPECT_EQ(e.file(), path);
+  EXPECT_EQ(e.key_path(), "(syntax)");
+  EXPECT_GE(e.line(), 8);
+  EXPECT_LE(e.line(), 9);
+  EXPECT_EQ(what.rfind(path + ":" + std::to_string(e.line()) + ": (syntax): ", 0), 0u) << what;
 }
 
 struct BadCase {
@@ -750,37 +757,22 @@ TEST(ScenarioErrors, EmptyOrNonMapDocuments) {
 
 TEST(ScenarioLoad, EmptyFileIsReported) {
   const std::string path = kData + "empty.yaml";
-  try {
-    (void)load_scenario(path);
-    FAIL() << "loaded an empty file";
-  } catch (const ScenarioError& e) {
-    EXPECT_EQ(std::string(e.what()).rfind(path + ": (top level): the file is empty", 0), 0u)
-        << e.what();
-  }
+  const std::string what = load_error(path).what();
+  EXPECT_EQ(what.rfind(path + ": (top level): the file is empty", 0), 0u) << what;
 }
 
 TEST(ScenarioLoad, UnreadableFileNamesFileAndReason) {
   const std::string path = kData + "does_not_exist.yaml";
-  try {
-    (void)load_scenario(path);
-    FAIL() << "loaded a missing file";
-  } catch (const ScenarioError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ": cannot open scenario file: No such file or directory");
-    EXPECT_EQ(e.file(), path);
-    EXPECT_EQ(e.line(), 0);
-  }
+  const ScenarioError e = load_error(path);
+  EXPECT_EQ(std::string(e.what()), path + ": cannot open scenario file: No such file or directory");
+  EXPECT_EQ(e.file(), path);
+  EXPECT_EQ(e.line(), 0);
 }
 
 TEST(ScenarioLoad, ValueErrorsNameTheFileAndLine) {
   const std::string path = kData + "bad_mass.yaml";
-  try {
-    (void)load_scenario(path);
-    FAIL() << "loaded a bad file";
-  } catch (const ScenarioError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ":14: manipulators[1].mass_kg: expected a number > 0, got -0.2");
-  }
+  EXPECT_EQ(std::string(load_error(path).what()),
+            path + ":14: manipulators[1].mass_kg: expected a number > 0, got -0.2");
 }
 
 // ------------------------------------------------------------ validate()
@@ -790,74 +782,59 @@ TEST(ScenarioValidate, AcceptsWhatLoadingAccepts) {
   EXPECT_NO_THROW(validate(parse_scenario(kBase, kSource)));
 }
 
+// A change to a good scenario made in code, and the error validate() gives
+// ("<scenario>: " and then `message`; a message ending in "..." is a prefix).
+struct CodeCase {
+  std::function<void(Scenario&)> change;
+  std::string message;
+};
+
 TEST(ScenarioValidate, RejectsBadValuesInCodeBuiltScenarios) {
   const Scenario good = parse_scenario(kFull, kSource);
-  auto error = [](const Scenario& s) -> std::string {
+  const CodeCase cases[] = {
+      {[](Scenario& s) { s.manipulators[1].plant.mass_kg = -0.2; },
+       "manipulators[1].mass_kg: expected a number > 0, got -0.2"},
+      {[](Scenario& s) { s.period_s = std::nan(""); },
+       "period_s: expected a finite number > 0, got nan"},
+      {[](Scenario& s) { s.name.clear(); }, "name: expected a non-empty name, got ''"},
+      {[](Scenario& s) { s.manipulators[0].nominal.coulomb_friction_N = -1.0; },
+       "manipulators[0].nominal.coulomb_friction_N: expected a number >= 0, got -1"},
+      {[](Scenario& s) { s.op->manipulator = 5; },
+       "operator.manipulator: no manipulator with index 5 (have 2)"},
+      {[](Scenario& s) { s.op->intent = control::ramp_signal(0.0, 1.0, 1.0, 0.5); },
+       "operator.intent.until_s: expected a number > at_s (1), got 0.5"},
+      {[](Scenario& s) {
+         s.environment->obstacle.value = std::numeric_limits<double>::infinity();
+       },
+       "environment.obstacle.value: expected a finite number, got inf"},
+      {[](Scenario& s) { s.functions[1].controller = {.type = ControllerType::pd, .Kp = 1.0}; },
+       "functions[1].controller.type: a force function needs controller type force, got pd"},
+      {[](Scenario& s) { s.functions[1].coefficients = {-2.0, 2.0}; },
+       "functions: row 2 'force_sum'..."},
+      {[](Scenario& s) { s.manipulators[1].id = "master"; },
+       "manipulators[1].id: duplicate id 'master' (also manipulators[0])"},
+      {[](Scenario& s) { s.duration_s = 1.0005; },
+       "duration_s: expected a whole number of periods..."},
+      {[](Scenario& s) { s.plant_substeps = 0; },
+       "plant_substeps: expected an integer >= 1, got 0"},
+  };
+  for (const CodeCase& c : cases) {
+    SCOPED_TRACE(c.message);
+    Scenario s = good;
+    c.change(s);
     try {
       validate(s);
+      ADD_FAILURE() << "validated";
     } catch (const ScenarioError& e) {
       EXPECT_EQ(e.file(), "<scenario>");
       EXPECT_EQ(e.line(), 0);
-      return e.what();
+      const std::string expected = "<scenario>: " + c.message;
+      const bool prefix = expected.ends_with("...");
+      const std::string what = e.what();
+      EXPECT_EQ(prefix ? what.substr(0, expected.size() - 3) : what,
+                prefix ? expected.substr(0, expected.size() - 3) : expected);
     }
-    return "";
-  };
-  Scenario s = good;
-  s.manipulators[1].plant.mass_kg = -0.2;
-  EXPECT_EQ(error(s), "<scenario>: manipulators[1].mass_kg: expected a number > 0, got -0.2");
-
-  s = good;
-  s.period_s = std::nan("");
-  EXPECT_EQ(error(s), "<scenario>: period_s: expected a finite number > 0, got nan");
-
-  s = good;
-  s.name.clear();
-  EXPECT_EQ(error(s), "<scenario>: name: expected a non-empty name, got ''");
-
-  s = good;
-  s.manipulators[0].nominal.coulomb_friction_N = -1.0;
-  EXPECT_EQ(
-      error(s),
-      "<scenario>: manipulators[0].nominal.coulomb_friction_N: expected a number >= 0, got -1");
-
-  s = good;
-  s.op->manipulator = 5;
-  EXPECT_EQ(error(s), "<scenario>: operator.manipulator: no manipulator with index 5 (have 2)");
-
-  s = good;
-  s.op->intent.type = SignalType::ramp;
-  s.op->intent.at_s = 1.0;
-  s.op->intent.until_s = 0.5;
-  EXPECT_EQ(error(s), "<scenario>: operator.intent.until_s: expected a number > at_s (1), got 0.5");
-
-  s = good;
-  s.environment->obstacle.value = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(error(s), "<scenario>: environment.obstacle.value: expected a finite number, got inf");
-
-  s = good;
-  s.functions[1].controller.type = ControllerType::pd;
-  s.functions[1].controller.Kp = 1.0;
-  EXPECT_EQ(error(s),
-            "<scenario>: functions[1].controller.type: a force function needs controller type "
-            "force, got pd");
-
-  s = good;
-  s.functions[1].coefficients = {-2.0, 2.0};
-  EXPECT_NE(error(s).find("<scenario>: functions: row 2 'force_sum'"), std::string::npos);
-
-  s = good;
-  s.manipulators[1].id = "master";
-  EXPECT_EQ(error(s),
-            "<scenario>: manipulators[1].id: duplicate id 'master' (also manipulators[0])");
-
-  s = good;
-  s.duration_s = 1.0005;
-  EXPECT_NE(error(s).find("<scenario>: duration_s: expected a whole number of periods"),
-            std::string::npos);
-
-  s = good;
-  s.plant_substeps = 0;
-  EXPECT_EQ(error(s), "<scenario>: plant_substeps: expected an integer >= 1, got 0");
+  }
 }
 
 // ------------------------------------------------------------ shipped files
