@@ -139,12 +139,19 @@ ls_dir, rt_dir, attempt, scenario = sys.argv[1:5]
 ls = json.load(open(ls_dir + "/summary.json"))
 rt = json.load(open(rt_dir + "/summary.json"))
 plant = json.load(open(rt_dir + "/logs/plant_sim.json"))
-settle_s = float(re.search(r"^settle_s:\s*([0-9.eE+-]+)", open(scenario).read(), re.M).group(1))
+text = open(scenario).read()
+settle_s = float(re.search(r"^settle_s:\s*([0-9.eE+-]+)", text, re.M).group(1))
+rate = re.search(r"^\s+reengage_rate_m_per_s:\s*([0-9.eE+-]+)", text, re.M)
+reengage_rate = float(rate.group(1)) if rate else 0.05  # the default of scenario/scenario.hpp
 period_s = rt["period_s"]
 # RFOB too: in a SAFE episode the slave's observer sees zero current, and
-# its estimate settles with the control.
-ls_err, _ = in_charge_errors(ls_dir + "/trace.csv", period_s, settle_s, rfob_in_charge=True)
-err, left_out = in_charge_errors(rt_dir + "/trace.csv", period_s, settle_s, rfob_in_charge=True)
+# its estimate settles with the control. After a fail-safe episode the
+# position functions return to their reference at reengage_rate: that
+# return is left out as well.
+ls_err, _ = in_charge_errors(ls_dir + "/trace.csv", period_s, settle_s, rfob_in_charge=True,
+                             reengage_rate_m_per_s=reengage_rate)
+err, left_out = in_charge_errors(rt_dir + "/trace.csv", period_s, settle_s, rfob_in_charge=True,
+                                 reengage_rate_m_per_s=reengage_rate)
 print("attempt", attempt)
 good = True
 def check(ok, what):
@@ -154,8 +161,9 @@ def check(ok, what):
 check(rt["finite"], "finite")
 check(left_out <= 0.5,
       "control in charge for %.1f %% of the settled rows (at least half; left out %.2f s: a node in HOLD/SAFE "
-      "or less than %.2f s after; coordinator hold episodes %d)"
-      % (100 * (1 - left_out), left_out * (rt["duration_s"] - settle_s), RECOVERY_S, rt.get("hold_episodes", -1)))
+      "or less than %.2f s + the return at %g m/s after; coordinator hold episodes %d)"
+      % (100 * (1 - left_out), left_out * (rt["duration_s"] - settle_s), RECOVERY_S, reengage_rate,
+         rt.get("hold_episodes", -1)))
 # The bars' scales (the master's motion, the peak contact force) from the
 # lockstep run: in a stall's SAFE episode the arms move otherwise.
 bars = {"position_error_rms_m": (0.005, "master_motion_p2p_m", "um", 1e6),

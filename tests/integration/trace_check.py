@@ -23,7 +23,7 @@ columns interpolated to the master site's release instants).
 
 Command line (one plant; prints the figures as JSON, the RFOB error over the
 rows in charge):
-    trace_check.py TRACE_CSV PERIOD_S SETTLE_S
+    trace_check.py TRACE_CSV PERIOD_S SETTLE_S [REENGAGE_RATE_M_PER_S]
 """
 import csv
 import json
@@ -38,26 +38,38 @@ def read_rows(trace):
         return list(csv.DictReader(f))
 
 
-def control_in_charge(rows, period_s):
-    """Per row: no node in HOLD or SAFE in it or the RECOVERY_S before."""
+def control_in_charge(rows, period_s, reengage_rate_m_per_s=None):
+    """Per row: no node in HOLD or SAFE in it or the RECOVERY_S before.
+
+    reengage_rate_m_per_s (safety.reengage_rate_m_per_s): re-engaging, the
+    position functions start from where the arms are and return to their
+    reference at this rate; given it, the window after a row with a node in
+    HOLD or SAFE is RECOVERY_S plus the time that return takes from the
+    row's position difference x_m - x_s (a SAFE episode can leave the arms
+    centimetres apart)."""
     held_until = -1
     out = []
     for k, r in enumerate(rows):
         if r["mode_m"] != "active" or r["mode_s"] != "active":
-            held_until = k + round(RECOVERY_S / period_s)
+            window_s = RECOVERY_S
+            if reengage_rate_m_per_s:
+                window_s += abs(float(r["x_m"]) - float(r["x_s"])) / reengage_rate_m_per_s
+            held_until = max(held_until, k + round(window_s / period_s))
         out.append(k > held_until)
     return out
 
 
-def left_out_fraction(trace, period_s, settle_s):
+def left_out_fraction(trace, period_s, settle_s, reengage_rate_m_per_s=None):
     """The share of the settled rows left out (the fail-safe engaged or
     less than RECOVERY_S after)."""
     rows = read_rows(trace)
-    flags = [f for k, f in enumerate(control_in_charge(rows, period_s)) if k * period_s >= settle_s]
+    flags = [f for k, f in enumerate(control_in_charge(rows, period_s, reengage_rate_m_per_s))
+             if k * period_s >= settle_s]
     return 1.0 - sum(flags) / len(flags) if flags else 1.0
 
 
-def in_charge_errors(trace, period_s, settle_s, pm=None, ps=None, rfob_in_charge=False):
+def in_charge_errors(trace, period_s, settle_s, pm=None, ps=None, rfob_in_charge=False,
+                     reengage_rate_m_per_s=None):
     """Position, force and RFOB error rms over the rows where the control was
     in charge, and the fraction of the settled rows left out.
 
@@ -67,9 +79,9 @@ def in_charge_errors(trace, period_s, settle_s, pm=None, ps=None, rfob_in_charge
     instants (linear interpolation between the slave's ticks). Without them
     (one plant) the rows are taken as they are, tick by tick.
     rfob_in_charge: the RFOB error over the rows in charge only, not over
-    every settled contact row."""
+    every settled contact row. reengage_rate_m_per_s: see control_in_charge."""
     rows = read_rows(trace)
-    in_charge = control_in_charge(rows, period_s)
+    in_charge = control_in_charge(rows, period_s, reengage_rate_m_per_s)
     col = lambda name: [float(r[name]) for r in rows]
     xm, fop, xs, fenv, fhat_s = col("x_m"), col("f_op"), col("x_s"), col("f_env"), col("fhat_s")
     contact = [r["contact"] in ("1", "true") for r in rows]
@@ -105,8 +117,9 @@ def in_charge_errors(trace, period_s, settle_s, pm=None, ps=None, rfob_in_charge
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 4:
+    if len(sys.argv) not in (4, 5):
         sys.exit(__doc__)
     errors, left_out = in_charge_errors(sys.argv[1], float(sys.argv[2]), float(sys.argv[3]),
-                                        rfob_in_charge=True)
+                                        rfob_in_charge=True,
+                                        reengage_rate_m_per_s=float(sys.argv[4]) if len(sys.argv) == 5 else None)
     print(json.dumps(dict(errors, left_out_fraction=left_out)))
