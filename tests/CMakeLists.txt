@@ -35,9 +35,9 @@ if(TARGET teleop_bench)
   set_tests_properties(bench.quick PROPERTIES LABELS bench TIMEOUT 400 RUN_SERIAL TRUE)
 endif()
 
-# No function longer than 80 lines in the process loops, the tools and the
+# No function longer than 80 lines in the control code, the process loops, the tools and the
 # libraries they share (tests/function_length.py says which and where).
 add_test(NAME style.function_length
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/function_length.py ${PROJECT_SOURCE_DIR} 80
-                 process tools launch record scenario)
+                 control process tools launch record scenario transport)
 set_tests_properties(style.function_length PROPERTIES LABELS style)

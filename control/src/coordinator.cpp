@@ -107,71 +107,75 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
 
   for (int j = 0; j < n; ++j) {
     const FunctionConfig& f = functions_[static_cast<std::size_t>(j)];
-    const ControllerConfig& c = f.controller;
-    const auto row = space_.T.row(j);
-    const double eps_rate = row.dot(v);
+    const double eps_rate = space_.T.row(j).dot(v);
     out.eps_rate(j) = eps_rate;
-    SignalSample ref = evaluate(f.reference, t_s);
-    double vj = 0.0;
-    if (f.kind == FunctionKind::force) {
-      const double force = row.dot(fhat);
-      out.eps(j) = force;
-      double error = force - ref.value;
-      if (std::abs(error) > force_limit_N_) {
-        error = std::copysign(force_limit_N_, error);
-        out.force_limited = true;
-      }
-      vj = c.Kf * error;
-    } else {
-      const double eps = row.dot(x);
-      out.eps(j) = eps;
-      // Re-engagement: the reference is offset to where the function is and
-      // ramps back at a bounded rate.
-      double& offset = ref_offset_[static_cast<std::size_t>(j)];
-      if (reengage_pending_) offset = eps - ref.value;
-      if (offset != 0.0) {
-        const double step = reengage_rate_ * period_s_;
-        ref.value += offset;
-        ref.rate -= std::copysign(reengage_rate_, offset);
-        offset = std::abs(offset) <= step ? 0.0 : offset - std::copysign(step, offset);
-        out.reengaging = true;
-      }
-      const double e = ref.value - eps;
-      const double e_rate = ref.rate - eps_rate;
-      switch (c.type) {
-        case ControllerType::smc: {
-          const double sigma = c.C * e + e_rate;
-          out.sigma(j) = sigma;
-          vj = ref.accel + c.C * e_rate + c.D * sigma;
-          break;
-        }
-        case ControllerType::pd:
-          vj = ref.accel + c.Kp * e + c.Kd * e_rate;
-          break;
-        case ControllerType::smc_discrete: {
-          // v_k = v_{k−1} + Ku [(σ_k − σ_{k−1})/Ts + D σ_k]: the increment
-          // moves v toward the equivalent control estimated from the last
-          // change of σ plus the reaching term Dσ (σ̇ + Dσ = 0).
-          const double sigma = c.C * e + e_rate;
-          out.sigma(j) = sigma;
-          DiscreteMemory& m = memory_[static_cast<std::size_t>(j)];
-          const double dsigma = m.started ? (sigma - m.sigma_prev) / period_s_ : 0.0;
-          vj = m.v_prev + c.Ku * (dsigma + c.D * sigma);
-          vj = std::clamp(vj, -c.limit, c.limit);
-          m.v_prev = vj;
-          m.sigma_prev = sigma;
-          m.started = true;
-          break;
-        }
-        case ControllerType::force:
-          break;
-      }
-    }
-    out.v(j) = std::clamp(vj, -c.limit, c.limit);
+    const SignalSample ref = evaluate(f.reference, t_s);
+    const double vj = f.kind == FunctionKind::force ? force_row(j, fhat, ref, out)
+                                                    : position_row(j, x, eps_rate, ref, out);
+    out.v(j) = std::clamp(vj, -f.controller.limit, f.controller.limit);
   }
   reengage_pending_ = false;
   out.a.noalias() = space_.T_inv * out.v;
   return true;
+}
+
+double FunctionCoordinator::force_row(int j, const Vec& fhat, const SignalSample& ref,
+                                      CoordinatorOutput& out) noexcept {
+  const ControllerConfig& c = functions_[static_cast<std::size_t>(j)].controller;
+  const double force = space_.T.row(j).dot(fhat);
+  out.eps(j) = force;
+  double error = force - ref.value;
+  if (std::abs(error) > force_limit_N_) {
+    error = std::copysign(force_limit_N_, error);
+    out.force_limited = true;
+  }
+  return c.Kf * error;
+}
+
+double FunctionCoordinator::position_row(int j, const Vec& x, double eps_rate, SignalSample ref,
+                                         CoordinatorOutput& out) noexcept {
+  const ControllerConfig& c = functions_[static_cast<std::size_t>(j)].controller;
+  const double eps = space_.T.row(j).dot(x);
+  out.eps(j) = eps;
+  // Re-engagement: the reference is offset to where the function is and
+  // ramps back at a bounded rate.
+  double& offset = ref_offset_[static_cast<std::size_t>(j)];
+  if (reengage_pending_) offset = eps - ref.value;
+  if (offset != 0.0) {
+    const double step = reengage_rate_ * period_s_;
+    ref.value += offset;
+    ref.rate -= std::copysign(reengage_rate_, offset);
+    offset = std::abs(offset) <= step ? 0.0 : offset - std::copysign(step, offset);
+    out.reengaging = true;
+  }
+  const double e = ref.value - eps;
+  const double e_rate = ref.rate - eps_rate;
+  switch (c.type) {
+    case ControllerType::smc: {
+      const double sigma = c.C * e + e_rate;
+      out.sigma(j) = sigma;
+      return ref.accel + c.C * e_rate + c.D * sigma;
+    }
+    case ControllerType::pd:
+      return ref.accel + c.Kp * e + c.Kd * e_rate;
+    case ControllerType::smc_discrete: {
+      // v_k = v_{k−1} + Ku [(σ_k − σ_{k−1})/Ts + D σ_k]: the increment moves
+      // v toward the equivalent control estimated from the last change of σ
+      // plus the reaching term Dσ (σ̇ + Dσ = 0).
+      const double sigma = c.C * e + e_rate;
+      out.sigma(j) = sigma;
+      DiscreteMemory& m = memory_[static_cast<std::size_t>(j)];
+      const double dsigma = m.started ? (sigma - m.sigma_prev) / period_s_ : 0.0;
+      const double vj = std::clamp(m.v_prev + c.Ku * (dsigma + c.D * sigma), -c.limit, c.limit);
+      m.v_prev = vj;
+      m.sigma_prev = sigma;
+      m.started = true;
+      return vj;
+    }
+    case ControllerType::force:
+      break;
+  }
+  return 0.0;
 }
 
 }  // namespace teleop::control

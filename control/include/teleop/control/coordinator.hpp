@@ -59,6 +59,13 @@ class FunctionCoordinator {
   CoordinatorOutput make_output() const;
 
  private:
+  // One row's function-space output v_j: a force row's force control, or a
+  // position row's controller (with the re-engagement offset), from the
+  // row's value eps (written to out) and its rate.
+  double force_row(int j, const Vec& fhat, const SignalSample& ref, CoordinatorOutput& out) noexcept;
+  double position_row(int j, const Vec& x, double eps_rate, SignalSample ref,
+                      CoordinatorOutput& out) noexcept;
+
   struct DiscreteMemory {
     double v_prev = 0.0;
     double sigma_prev = 0.0;
