@@ -119,7 +119,8 @@ const Inputs& inputs() {
   static const Inputs in = [] {
     Inputs t;
     for (std::size_t k = 0; k < kTable; ++k) {
-      const double ph = 2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(kTable);
+      const double ph =
+          2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(kTable);
       t.x[k] = 0.05 * std::sin(ph);
       t.v[k] = 0.05 * std::cos(ph);
       t.f[k] = 2.0 * std::sin(3.0 * ph);

@@ -41,3 +41,9 @@ add_test(NAME style.function_length
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/function_length.py ${PROJECT_SOURCE_DIR} 80
                  control process tools launch record scenario transport)
 set_tests_properties(style.function_length PROPERTIES LABELS style)
+
+# The C++ sources as clang-format makes them with the root .clang-format
+# (tests/format_check.sh lists the files that differ). Skipped where
+# clang-format 14 is not installed.
+add_test(NAME format.clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/tests/format_check.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(format.clang_format PROPERTIES LABELS format TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -156,8 +156,7 @@ double FunctionCoordinator::position_row(int j, const Vec& x, double eps_rate, S
       out.sigma(j) = sigma;
       return ref.accel + c.C * e_rate + c.D * sigma;
     }
-    case ControllerType::pd:
-      return ref.accel + c.Kp * e + c.Kd * e_rate;
+    case ControllerType::pd: return ref.accel + c.Kp * e + c.Kd * e_rate;
     case ControllerType::smc_discrete: {
       // v_k = v_{k−1} + Ku [(σ_k − σ_{k−1})/Ts + D σ_k]: the increment moves
       // v toward the equivalent control estimated from the last change of σ
@@ -172,8 +171,7 @@ double FunctionCoordinator::position_row(int j, const Vec& x, double eps_rate, S
       m.started = true;
       return vj;
     }
-    case ControllerType::force:
-      break;
+    case ControllerType::force: break;
   }
   return 0.0;
 }

@@ -57,8 +57,7 @@ FunctionSpace build_function_space(const std::vector<FunctionConfig>& functions,
     const Mat earlier = t.topRows(j).transpose();
     const Vec c = earlier.colPivHouseholderQr().solve(t.row(j).transpose());
     std::ostringstream msg;
-    msg << row_label(functions, static_cast<std::size_t>(j))
-        << " is a linear combination of ";
+    msg << row_label(functions, static_cast<std::size_t>(j)) << " is a linear combination of ";
     bool first = true;
     const double scale = c.cwiseAbs().maxCoeff();
     for (int i = 0; i < j; ++i) {

@@ -76,8 +76,8 @@ NodeEstimate NodeController::observe(double x_k_m, double applied_current_A,
                         filter_alpha(config_.cutoffs.rfob_cutoff_rad_s, dt));
 }
 
-NodeEstimate NodeController::step_observers(double x_k_m, double dt, double alpha_v,
-                                            double alpha_d, double alpha_r) noexcept {
+NodeEstimate NodeController::step_observers(double x_k_m, double dt, double alpha_v, double alpha_d,
+                                            double alpha_r) noexcept {
   const ManipulatorParams& n = config_.nominal;
   NodeState& s = state_;
 

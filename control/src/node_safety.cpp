@@ -37,16 +37,14 @@ void NodeSafety::start_in_hold(double x_m) noexcept {
 
 double NodeSafety::target_accel(NodeMode mode, double a_cmd, const NodeEstimate& e) const noexcept {
   switch (mode) {
-    case NodeMode::active:
-      return a_cmd;
+    case NodeMode::active: return a_cmd;
     case NodeMode::hold:
       // Master: the operator moves it freely, no force feedback. Slave: damp
       // to rest and hold where HOLD began.
-      return c_.master ? e.fhat_ext_N / c_.nominal_mass_kg
-                       : c_.hold_stiffness_per_s2 * (x_hold_ - e.x_m) -
-                             c_.hold_damping_per_s * e.v_m_s;
-    case NodeMode::safe:
-      return 0.0;
+      return c_.master
+                 ? e.fhat_ext_N / c_.nominal_mass_kg
+                 : c_.hold_stiffness_per_s2 * (x_hold_ - e.x_m) - c_.hold_damping_per_s * e.v_m_s;
+    case NodeMode::safe: return 0.0;
   }
   return 0.0;
 }

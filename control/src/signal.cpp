@@ -7,10 +7,8 @@ namespace teleop::control {
 
 SignalSample evaluate(const Signal& s, double t) noexcept {
   switch (s.type) {
-    case SignalType::constant:
-      return {s.value, 0.0, 0.0};
-    case SignalType::step:
-      return {t >= s.at_s ? s.value : s.initial, 0.0, 0.0};
+    case SignalType::constant: return {s.value, 0.0, 0.0};
+    case SignalType::step: return {t >= s.at_s ? s.value : s.initial, 0.0, 0.0};
     case SignalType::ramp: {
       const double span = s.until_s - s.at_s;
       const double elapsed = std::clamp(t - s.at_s, 0.0, span);
@@ -28,18 +26,27 @@ SignalSample evaluate(const Signal& s, double t) noexcept {
   return {};
 }
 
-Signal constant_signal(double value) noexcept { return {.type = SignalType::constant, .value = value}; }
+Signal constant_signal(double value) noexcept {
+  return {.type = SignalType::constant, .value = value};
+}
 
 Signal step_signal(double initial, double value, double at_s) noexcept {
   return {.type = SignalType::step, .value = value, .initial = initial, .at_s = at_s};
 }
 
 Signal ramp_signal(double offset, double rate_per_s, double at_s, double until_s) noexcept {
-  return {.type = SignalType::ramp, .at_s = at_s, .until_s = until_s, .rate_per_s = rate_per_s, .offset = offset};
+  return {.type = SignalType::ramp,
+          .at_s = at_s,
+          .until_s = until_s,
+          .rate_per_s = rate_per_s,
+          .offset = offset};
 }
 
 Signal sine_signal(double offset, double amplitude, double omega_rad_s, double phase_rad) noexcept {
-  return {.type = SignalType::sine, .offset = offset, .amplitude = amplitude, .omega_rad_s = omega_rad_s,
+  return {.type = SignalType::sine,
+          .offset = offset,
+          .amplitude = amplitude,
+          .omega_rad_s = omega_rad_s,
           .phase_rad = phase_rad};
 }
 

@@ -67,7 +67,8 @@ namespace {
 int parse_cpu(std::string_view text, std::string_view item) {
   int v = -1;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || v < 0 || v >= CPU_SETSIZE) {
+  if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || v < 0 ||
+      v >= CPU_SETSIZE) {
     throw std::invalid_argument("CPU list: '" + std::string(item) + "' is not a CPU number (0.." +
                                 std::to_string(CPU_SETSIZE - 1) + ") or a range a-b");
   }
@@ -89,7 +90,8 @@ std::vector<int> parse_cpu_list(const std::string& list) {
     } else {
       const int lo = parse_cpu(item.substr(0, dash), item);
       const int hi = parse_cpu(item.substr(dash + 1), item);
-      if (hi < lo) throw std::invalid_argument("CPU list: range '" + std::string(item) + "' is reversed");
+      if (hi < lo)
+        throw std::invalid_argument("CPU list: range '" + std::string(item) + "' is reversed");
       for (int c = lo; c <= hi; ++c) cpus.push_back(c);
     }
     if (comma == std::string_view::npos) break;

@@ -63,8 +63,8 @@ std::vector<std::string_view> split_csv(std::string_view line) {
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = line.find(',', start);
-    out.push_back(trim(line.substr(
-        start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+    out.push_back(trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos
+                                                                          : comma - start)));
     if (comma == std::string_view::npos) break;
     start = comma + 1;
   }
@@ -617,14 +617,10 @@ void prune(Plan& plan, const Samples& s) {
     std::erase_if(panel.series, [&](const Series& ser) {
       if (!stats(s, ser.column).any_finite) return true;
       switch (ser.needs) {
-        case Needs::op:
-          return !has_op;
-        case Needs::environment:
-          return !has_env;
-        case Needs::contact:
-          return !contact.any_nonzero;
-        case Needs::nothing:
-          break;
+        case Needs::op: return !has_op;
+        case Needs::environment: return !has_env;
+        case Needs::contact: return !contact.any_nonzero;
+        case Needs::nothing: break;
       }
       return false;
     });
@@ -868,7 +864,8 @@ void render(const fs::path& gnuplot, const fs::path& script, const std::vector<s
   if (r.stopped || (options.stop != nullptr && options.stop->load())) {
     throw PlotError("interrupted: gnuplot was stopped, no plot written");
   }
-  if (r.timed_out) throw PlotError("gnuplot did not finish within " + fmt3(options.timeout_s) + " s");
+  if (r.timed_out)
+    throw PlotError("gnuplot did not finish within " + fmt3(options.timeout_s) + " s");
   if (r.status != 0) {
     throw PlotError("gnuplot failed (" +
                     (r.status < 0 ? std::string("killed by a signal")

@@ -78,7 +78,8 @@ UniqueFd open_log(const fs::path& log_file) {
   }
   UniqueFd log(::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644));
   if (log.get() < 0) {
-    throw std::runtime_error("cannot open log file " + log_file.string() + ": " + errno_text(errno));
+    throw std::runtime_error("cannot open log file " + log_file.string() + ": " +
+                             errno_text(errno));
   }
   return log;
 }
@@ -377,8 +378,7 @@ std::string Supervisor::describe(std::size_t index) const {
   const Child& c = child(index);
   const std::string& name = c.spec.name;
   switch (c.status.state) {
-    case ChildState::not_started:
-      return name + " has not been started";
+    case ChildState::not_started: return name + " has not been started";
     case ChildState::running:
       return name + " is running (pid " + std::to_string(c.status.pid) + ")";
     case ChildState::exited:

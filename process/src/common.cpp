@@ -83,8 +83,8 @@ std::optional<std::string> participant_config(const CommonOptions& o) {
   if (config.empty()) {
     if (const char* env = std::getenv("CYCLONEDDS_URI"); env != nullptr) config = env;
   }
-  const std::string security = transport::security_config_xml(
-      transport::security_files(o.security_dir, o.identity));
+  const std::string security =
+      transport::security_config_xml(transport::security_files(o.security_dir, o.identity));
   return config.empty() ? security : security + "," + config;
 }
 
@@ -131,14 +131,16 @@ void hold_idle_latency(int microseconds, spdlog::logger& log) {
   if (fd >= 0) return;
   fd = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
   if (fd < 0) {
-    log.warn("cannot open /dev/cpu_dma_latency ({}): idle CPUs may take long to wake, which adds "
-             "to every DDS hop (--idle-latency-us -1 silences this)",
-             std::strerror(errno));
+    log.warn(
+        "cannot open /dev/cpu_dma_latency ({}): idle CPUs may take long to wake, which adds "
+        "to every DDS hop (--idle-latency-us -1 silences this)",
+        std::strerror(errno));
     return;
   }
   const std::int32_t value = microseconds;
   if (::write(fd, &value, sizeof value) != static_cast<ssize_t>(sizeof value)) {
-    log.warn("cannot set the CPU wake-up latency to {} us ({})", microseconds, std::strerror(errno));
+    log.warn("cannot set the CPU wake-up latency to {} us ({})", microseconds,
+             std::strerror(errno));
     ::close(fd);
     fd = -1;
     return;
@@ -146,8 +148,8 @@ void hold_idle_latency(int microseconds, spdlog::logger& log) {
   log.info("CPU wake-up latency held at {} us while running", microseconds);
 }
 
-std::unique_ptr<Context> make_context(const CommonOptions& options,
-                                      const std::string& process_name, int& exit_code) {
+std::unique_ptr<Context> make_context(const CommonOptions& options, const std::string& process_name,
+                                      int& exit_code) {
   auto log = spdlog::stderr_color_mt(process_name);
   log->set_pattern("%Y-%m-%d %H:%M:%S.%e %n %^%l%$: %v");
   log->set_level(spdlog::level::from_str(options.log_level));
@@ -342,8 +344,8 @@ void validate_common_options(const CommonOptions& o, const scenario::Scenario& s
                                 std::to_string(kMaxDomain));
   }
   if (o.duration_s > 0.0 && std::llround(o.duration_s / s.period_s) == 0) {
-    throw std::invalid_argument(fmt::format("--duration {} is shorter than one period ({} s)",
-                                            o.duration_s, s.period_s));
+    throw std::invalid_argument(
+        fmt::format("--duration {} is shorter than one period ({} s)", o.duration_s, s.period_s));
   }
 }
 

@@ -21,9 +21,9 @@ CoordinatorLoop::CoordinatorLoop(const scenario::Scenario& s, std::uint64_t tick
       v_(static_cast<int>(n_)),
       f_(static_cast<int>(n_)) {
   if (!lockstep) {
-    server_.emplace(coordinator_, PerNodeServer::Config{n_, s.period_s, s.safety.watchdog,
-                                                        s.safety.hold_after_s,
-                                                        s.safety.reengage_rate_m_per_s});
+    server_.emplace(coordinator_,
+                    PerNodeServer::Config{n_, s.period_s, s.safety.watchdog, s.safety.hold_after_s,
+                                          s.safety.reengage_rate_m_per_s});
   }
 }
 
@@ -51,7 +51,8 @@ const CoordinatorLoop::Out& CoordinatorLoop::serve(std::int64_t now_ns) {
   if (lockstep_) {
     // Exactly the next tick, from every node.
     bool all = true;
-    for (std::size_t i = 0; i < n_; ++i) all = all && latest_[i].valid && latest_[i].tick == next_tick_;
+    for (std::size_t i = 0; i < n_; ++i)
+      all = all && latest_[i].valid && latest_[i].tick == next_tick_;
     if (all) compute_gathered(next_tick_);
   } else {
     serve_each(now_ns);
@@ -87,8 +88,8 @@ void CoordinatorLoop::serve_each(std::int64_t now_ns) {
   for (std::size_t i = 0; i < n_; ++i) {
     if (!server_->pending(i)) continue;
     const PerNodeServer::Served r = server_->serve(i, now_ns);
-    out_.commands[out_.command_count++] =
-        command_sample(i, r.tick, r.accel_m_s2, r.hold, r.force_limited, instance_, r.sensor_publish_ns);
+    out_.commands[out_.command_count++] = command_sample(
+        i, r.tick, r.accel_m_s2, r.hold, r.force_limited, instance_, r.sensor_publish_ns);
     ++serves_;
     // One recorded status per tick: the first serve of each new tick.
     if (!last_status_tick_ || r.tick > *last_status_tick_) {
@@ -100,7 +101,8 @@ void CoordinatorLoop::serve_each(std::int64_t now_ns) {
       events_.push({.kind = EventKind::joined_reengaging, .tick = r.tick});
     }
     if (r.event == PerNodeServer::Event::hold_began) {
-      events_.push({.kind = EventKind::hold_began, .tick = r.tick,
+      events_.push({.kind = EventKind::hold_began,
+                    .tick = r.tick,
                     .who = static_cast<std::uint32_t>(r.stale_node),
                     .value = static_cast<double>(r.stale_age_ns) * 1e-9});
     } else if (r.event == PerNodeServer::Event::reengaged) {

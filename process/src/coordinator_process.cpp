@@ -22,8 +22,10 @@ namespace {
 // (each node's commands in its manipulator's partition: to that node only),
 // and the recorded status.
 struct CoordinatorIo {
-  CoordinatorIo(Context& ctx, bool standby) : topics(ctx), state_in(ctx.subscriber, topics.state),
-                                               status_out(ctx.publisher, topics.function_status) {
+  CoordinatorIo(Context& ctx, bool standby)
+      : topics(ctx),
+        state_in(ctx.subscriber, topics.state),
+        status_out(ctx.publisher, topics.function_status) {
     const std::size_t n = ctx.scenario.manipulators.size();
     transport::Qos accel_qos = topics.accel.qos();
     if (ctx.options.mode == Mode::realtime) {
@@ -60,11 +62,10 @@ StartupResult wait_for_nodes(Context& ctx, Peers& peers, const CoordinatorIo& io
                (!recorder || io.status_out.matched().current_count >= 1);
       },
       [&] {
-        return fmt::format("{} nodes to match (state writers {}, command readers {}){}", n,
-                           io.state_in.matched().current_count, io.commands_matched(),
-                           recorder && io.status_out.matched().current_count == 0
-                               ? " and the recorder"
-                               : "");
+        return fmt::format(
+            "{} nodes to match (state writers {}, command readers {}){}", n,
+            io.state_in.matched().current_count, io.commands_matched(),
+            recorder && io.status_out.matched().current_count == 0 ? " and the recorder" : "");
       });
 }
 
@@ -86,10 +87,13 @@ class CoordinatorService {
     for (std::size_t c = 0; c < out.command_count; ++c) {
       const msg::AccelerationCommand& cmd = out.commands[c];
       auto& w = io_.accel_out[cmd.manipulator];
-      const transport::Status rc = lockstep ? w.write(cmd, ctx_.tick_stamp_ns(cmd.tick)) : w.write(cmd);
+      const transport::Status rc =
+          lockstep ? w.write(cmd, ctx_.tick_stamp_ns(cmd.tick)) : w.write(cmd);
       if (!rc) {
-        loop_.events().push({.kind = EventKind::write_failed, .tick = cmd.tick,
-                             .who = static_cast<std::uint32_t>(StreamId::command), .code = rc.code()});
+        loop_.events().push({.kind = EventKind::write_failed,
+                             .tick = cmd.tick,
+                             .who = static_cast<std::uint32_t>(StreamId::command),
+                             .code = rc.code()});
       }
     }
     for (std::size_t i = 0; i < out.status_count; ++i) {
@@ -134,9 +138,10 @@ void report_ages(const Context& ctx, const PerNodeServer& server, std::uint64_t 
   report["stale_state_ticks"] = server.stale_serves();
   report["hold_episodes"] = server.hold_episodes();
   report["other_state_age_us"] = ages;
-  ctx.log->info("{} commands computed, {} with another node's state older than a period, {} samples "
-                "rejected{}",
-                serves, server.stale_serves(), rejected, line);
+  ctx.log->info(
+      "{} commands computed, {} with another node's state older than a period, {} samples "
+      "rejected{}",
+      serves, server.stale_serves(), rejected, line);
 }
 
 }  // namespace
@@ -156,7 +161,10 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   // The recording stream is written from its own thread (see RecordingQueue),
   // in batches: one message per kRecordingBatch ticks.
   record::RecordingQueue<msg::FunctionStatus> status_queue(
-      8192, [&](const msg::FunctionStatus& f) { (void)io.status_out.write_deferred(f, ctx.tick_stamp_ns(f.tick)); },
+      8192,
+      [&](const msg::FunctionStatus& f) {
+        (void)io.status_out.write_deferred(f, ctx.tick_stamp_ns(f.tick));
+      },
       [&] { io.status_out.flush(); }, kRecordingBatch);
   RunWatch watch(ctx, peers);
   LoopSync sync;
@@ -180,7 +188,8 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   if (lockstep) {
     (void)io.status_out.wait_for_acks(std::chrono::seconds(5));
     for (const auto& w : io.accel_out) (void)w.wait_for_acks(std::chrono::seconds(2));
-    ctx.log->info("{} ticks computed, {} samples rejected", loop.next_tick(), loop.rejected().total());
+    ctx.log->info("{} ticks computed, {} samples rejected", loop.next_tick(),
+                  loop.rejected().total());
   }
   nlohmann::json report = nlohmann::json::object();
   if (!lockstep) report_ages(ctx, loop.server(), loop.serves(), loop.rejected().total(), report);

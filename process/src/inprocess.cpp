@@ -6,9 +6,9 @@
 
 namespace teleop::process {
 
+using control::kMaxManipulators;
 using record::TickRecord;
 using scenario::Scenario;
-using control::kMaxManipulators;
 
 void record_truth(const control::PlantSimulator& plant, std::size_t local, std::size_t global,
                   double t_s, TickRecord& r) noexcept {
@@ -75,9 +75,9 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
     for (std::size_t i = 0; i < n; ++i) {
       const int ii = static_cast<int>(i);
       // In process every command is fresh (age 0) and no HOLD is requested.
-      const scenario::NodeActuation act = scenario::actuate_node(nodes[i], safety[i], t, 0.0, false, out.a(ii),
-                                             out.force_limited ? control::limit_force : 0u,
-                                             estimates[i]);
+      const scenario::NodeActuation act =
+          scenario::actuate_node(nodes[i], safety[i], t, 0.0, false, out.a(ii),
+                                 out.force_limited ? control::limit_force : 0u, estimates[i]);
       current[i] = act.current_A;
       r.current[i] = act.current_A;
       r.accel[i] = act.accel_m_s2;

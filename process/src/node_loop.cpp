@@ -43,7 +43,9 @@ NodeLoop::Out NodeLoop::on_sensor(const msg::SensorSample& sample, std::int64_t 
     // present state, and HOLD until fresh commands blend in.
     node_.start_at(sample.position_m, sample.applied_current_A);
     safety_.start_in_hold(sample.position_m);
-    events_.push({.kind = EventKind::joined_in_hold, .tick = sample.tick, .who = static_cast<std::uint32_t>(me_)});
+    events_.push({.kind = EventKind::joined_in_hold,
+                  .tick = sample.tick,
+                  .who = static_cast<std::uint32_t>(me_)});
   }
   const std::uint64_t elapsed = last_observed_ ? sample.tick - *last_observed_ : 1;
   estimate_ = node_.observe(sample.position_m, sample.applied_current_A, elapsed);

@@ -50,7 +50,9 @@ int node_main(int argc, char** argv, scenario::Role role) {
         app.add_option("--manipulator", manipulator,
                        "manipulator id to drive (default: the scenario's " + role_name + ")");
       },
-      [&](Context& ctx) { return run_node(ctx, select_manipulator(ctx.scenario, manipulator, role)); });
+      [&](Context& ctx) {
+        return run_node(ctx, select_manipulator(ctx.scenario, manipulator, role));
+      });
 }
 
 namespace {
@@ -74,11 +76,12 @@ struct NodeIo {
            state_out.matched().current_count >= 1 && actuation_out.matched().current_count >= 1;
   }
   std::string unmatched() const {
-    return fmt::format("matching peers (sensor writers {}, command writers {}, state readers {}, "
-                       "actuation readers {}); is every process started with the same "
-                       "--domain, --system-id and --mode?",
-                       sensor_in.matched().current_count, accel_in.matched().current_count,
-                       state_out.matched().current_count, actuation_out.matched().current_count);
+    return fmt::format(
+        "matching peers (sensor writers {}, command writers {}, state readers {}, "
+        "actuation readers {}); is every process started with the same "
+        "--domain, --system-id and --mode?",
+        sensor_in.matched().current_count, accel_in.matched().current_count,
+        state_out.matched().current_count, actuation_out.matched().current_count);
   }
 
   Topics topics;
@@ -93,12 +96,13 @@ struct NodeIo {
 template <typename Sample>
 void write_stamped(const Context& ctx, const transport::Writer<Sample>& w, const Sample& s,
                    StreamId stream, EventLog& events) {
-  const transport::Status st = ctx.options.mode == Mode::lockstep
-                                   ? w.write(s, ctx.tick_stamp_ns(s.tick))
-                                   : w.write(s);
+  const transport::Status st =
+      ctx.options.mode == Mode::lockstep ? w.write(s, ctx.tick_stamp_ns(s.tick)) : w.write(s);
   if (!st) {
-    events.push({.kind = EventKind::write_failed, .tick = s.tick,
-                 .who = static_cast<std::uint32_t>(stream), .code = st.code()});
+    events.push({.kind = EventKind::write_failed,
+                 .tick = s.tick,
+                 .who = static_cast<std::uint32_t>(stream),
+                 .code = st.code()});
   }
 }
 
@@ -106,7 +110,11 @@ void write_stamped(const Context& ctx, const transport::Writer<Sample>& w, const
 class NodeService {
  public:
   NodeService(Context& ctx, NodeIo& io, NodeLoop& loop, LoopSync& sync, RunWatch& watch)
-      : ctx_(ctx), io_(io), loop_(loop), sync_(sync), watch_(watch),
+      : ctx_(ctx),
+        io_(io),
+        loop_(loop),
+        sync_(sync),
+        watch_(watch),
         slack_ns_(ctx.period_ns / 10) {}
 
   void operator()() {
@@ -130,7 +138,8 @@ class NodeService {
   }
 
   void write(const NodeLoop::Out& out) {
-    if (out.actuation) write_stamped(ctx_, io_.actuation_out, *out.actuation, StreamId::actuation, loop_.events());
+    if (out.actuation)
+      write_stamped(ctx_, io_.actuation_out, *out.actuation, StreamId::actuation, loop_.events());
     if (out.state) write_stamped(ctx_, io_.state_out, *out.state, StreamId::state, loop_.events());
     if (out.any()) watch_.progress();
   }
@@ -149,10 +158,12 @@ class NodeService {
 int run_node(Context& ctx, std::size_t manipulator) {
   const scenario::Scenario& s = ctx.scenario;
   const bool lockstep = ctx.options.mode == Mode::lockstep;
-  const Role role =
-      s.manipulators[manipulator].role == scenario::Role::master ? Role::master_node : Role::slave_node;
+  const Role role = s.manipulators[manipulator].role == scenario::Role::master ? Role::master_node
+                                                                               : Role::slave_node;
   NodeLoop loop(s, manipulator, ctx.ticks, lockstep);
-  if (!s.safety.watchdog) ctx.log->warn("safety.watchdog is off: this node will not HOLD or go SAFE on a lost coordinator");
+  if (!s.safety.watchdog)
+    ctx.log->warn(
+        "safety.watchdog is off: this node will not HOLD or go SAFE on a lost coordinator");
   if (!s.safety.limits) ctx.log->warn("safety.limits is off: no workspace or velocity limit");
   NodeIo io(ctx, manipulator);
   Peers peers(ctx, role, static_cast<std::uint32_t>(manipulator));
@@ -173,17 +184,21 @@ int run_node(Context& ctx, std::size_t manipulator) {
 
   LoopSync::Lock lk = sync.lock();
   service();  // what arrived before the listeners were installed
-  const MainLoopHooks hooks{
-      .finished = [&] { return loop.finished(); },
-      .tick = [&] { return loop.next_sensor_tick(); },
-      .started = [&] { return loop.started(); },
-      .waiting_for = [&] { return loop.waiting_for_command() ? "an acceleration command" : "a sensor sample"; },
-      // Realtime: no fresh command within the wait: act on the newest one.
-      .timed = [&](std::int64_t now) {
-        service.write(loop.on_deadline(now));
-        return loop.deadline_ns();
-      },
-      .period_ns = lockstep ? 0 : ctx.period_ns};
+  const MainLoopHooks hooks{.finished = [&] { return loop.finished(); },
+                            .tick = [&] { return loop.next_sensor_tick(); },
+                            .started = [&] { return loop.started(); },
+                            .waiting_for =
+                                [&] {
+                                  return loop.waiting_for_command() ? "an acceleration command"
+                                                                    : "a sensor sample";
+                                },
+                            // Realtime: no fresh command within the wait: act on the newest one.
+                            .timed =
+                                [&](std::int64_t now) {
+                                  service.write(loop.on_deadline(now));
+                                  return loop.deadline_ns();
+                                },
+                            .period_ns = lockstep ? 0 : ctx.period_ns};
   const int exit_code = run_main_loop(ctx, watch, sync, lk, events, loop.rejected(), hooks);
   sync.stop(lk);
   on_sensor.reset();

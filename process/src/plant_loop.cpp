@@ -98,7 +98,8 @@ void PlantLoop::finish() noexcept {
     // Realtime: a missing actuation holds the previous current (ZOH), up to
     // the drive watchdog.
     currents_[l] = a.have ? a.cmd.current_A : 0.0;
-    const bool starved = !lockstep_ && watchdog_ && a.have && k_ - last_on_time_[l] > drive_timeout_ticks_;
+    const bool starved =
+        !lockstep_ && watchdog_ && a.have && k_ - last_on_time_[l] > drive_timeout_ticks_;
     if (safe_latched_[l] || starved) {
       currents_[l] = 0.0;
       if (starved) ++stats_.drive_watchdog_ticks;

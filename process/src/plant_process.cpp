@@ -154,8 +154,10 @@ StartupResult wait_for_site(Context& ctx, Peers& peers, const PlantIo& io,
         std::string missing;
         if (!nodes_ready()) missing += "the node(s) of";
         for (std::size_t g : local) missing += " " + s.manipulators[g].id;
-        if (peers.count(Role::coordinator, PeerState::ready) == 0) missing += "; the function coordinator";
-        if (recorder && peers.count(Role::recorder, PeerState::ready) == 0) missing += "; the recorder";
+        if (peers.count(Role::coordinator, PeerState::ready) == 0)
+          missing += "; the function coordinator";
+        if (recorder && peers.count(Role::recorder, PeerState::ready) == 0)
+          missing += "; the recorder";
         return missing;
       });
 }
@@ -168,8 +170,14 @@ class PlantService {
  public:
   PlantService(Context& ctx, PlantIo& io, PlantLoop& loop, LoopSync& sync, RunWatch& watch,
                record::RecordingQueue<msg::PlantTruth>& truths, ReleaseClock clock)
-      : ctx_(ctx), io_(io), loop_(loop), sync_(sync), watch_(watch), truths_(truths),
-        clock_(clock), lockstep_(ctx.options.mode == Mode::lockstep) {}
+      : ctx_(ctx),
+        io_(io),
+        loop_(loop),
+        sync_(sync),
+        watch_(watch),
+        truths_(truths),
+        clock_(clock),
+        lockstep_(ctx.options.mode == Mode::lockstep) {}
 
   void operator()() {
     loop_.close_if_due(monotonic_ns());
@@ -198,10 +206,13 @@ class PlantService {
     for (std::size_t l = 0; l < loop_.local_count(); ++l) {
       const msg::SensorSample out = loop_.sensor_sample(l, monotonic_ns());
       const auto& w = io_.sensor_out[l];
-      const transport::Status st = lockstep_ ? w.write(out, ctx_.tick_stamp_ns(tick)) : w.write(out);
+      const transport::Status st =
+          lockstep_ ? w.write(out, ctx_.tick_stamp_ns(tick)) : w.write(out);
       if (!st) {
-        loop_.events().push({.kind = EventKind::write_failed, .tick = tick,
-                             .who = static_cast<std::uint32_t>(StreamId::sensor), .code = st.code()});
+        loop_.events().push({.kind = EventKind::write_failed,
+                             .tick = tick,
+                             .who = static_cast<std::uint32_t>(StreamId::sensor),
+                             .code = st.code()});
       }
     }
   }
@@ -236,22 +247,24 @@ class PlantService {
 
 // Lockstep: the plant owns simulated time; the run ends when every tick is
 // finished (or on a stall: no actuation within --stall-timeout).
-int run_lockstep(Context& ctx, PlantLoop& loop, PlantService& service,
-                 RunWatch& watch, LoopSync& sync, LoopSync::Lock& lk) {
+int run_lockstep(Context& ctx, PlantLoop& loop, PlantService& service, RunWatch& watch,
+                 LoopSync& sync, LoopSync::Lock& lk) {
   EventLogger events(ctx, loop.events());
   service.begin_tick(0);
   service();  // what arrived before the listener was installed
-  const MainLoopHooks hooks{
-      .finished = [&] { return service.done(); },
-      .tick = [&] { return loop.tick(); },
-      .started = [] { return true; },
-      .waiting_for = [&] {
-        std::string who;
-        for (std::size_t g : loop.missing()) who += (who.empty() ? "" : ", ") + ctx.scenario.manipulators[g].id;
-        return "the actuation of " + who;
-      },
-      .timed = nullptr,
-      .period_ns = 0};
+  const MainLoopHooks hooks{.finished = [&] { return service.done(); },
+                            .tick = [&] { return loop.tick(); },
+                            .started = [] { return true; },
+                            .waiting_for =
+                                [&] {
+                                  std::string who;
+                                  for (std::size_t g : loop.missing())
+                                    who +=
+                                        (who.empty() ? "" : ", ") + ctx.scenario.manipulators[g].id;
+                                  return "the actuation of " + who;
+                                },
+                            .timed = nullptr,
+                            .period_ns = 0};
   return run_main_loop(ctx, watch, sync, lk, events, loop.rejected(), hooks);
 }
 
@@ -327,9 +340,10 @@ nlohmann::json realtime_report(const Context& ctx, const PlantLoop& loop, const 
       {"latency_p50_us", lat.percentile(0.50) * 1e-3},
       {"latency_p99_us", lat.percentile(0.99) * 1e-3},
       {"latency_max_us", static_cast<double>(lat.max()) * 1e-3}};
-  ctx.log->info("deadline misses {} of {} ticks; latency p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us",
-                st.missed_ticks, loop.tick(), r["latency_p50_us"].get<double>(),
-                r["latency_p99_us"].get<double>(), r["latency_max_us"].get<double>());
+  ctx.log->info(
+      "deadline misses {} of {} ticks; latency p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us",
+      st.missed_ticks, loop.tick(), r["latency_p50_us"].get<double>(),
+      r["latency_p99_us"].get<double>(), r["latency_max_us"].get<double>());
   return r;
 }
 
@@ -352,7 +366,8 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   const ReleaseClock release{first_release_ns(ctx, clock),
                              static_cast<double>(ctx.period_ns) * (1.0 + clock.skew_ppm * 1e-6)};
   peers.announce(PeerState::running);
-  ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks, to_string(ctx.options.mode));
+  ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks,
+                to_string(ctx.options.mode));
   if (clock.start_offset_s || clock.skew_ppm != 0.0) {
     ctx.log->warn("test clock: start offset {} s, skew {} ppm (plant_sim test hooks)",
                   clock.start_offset_s ? fmt::format("{}", *clock.start_offset_s) : "none",
@@ -362,7 +377,10 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   // The recording stream is written from its own thread (see RecordingQueue),
   // in batches: one message per kRecordingBatch ticks.
   record::RecordingQueue<msg::PlantTruth> truth_queue(
-      8192, [&](const msg::PlantTruth& t) { (void)io.truth_out.write_deferred(t, ctx.tick_stamp_ns(t.tick)); },
+      8192,
+      [&](const msg::PlantTruth& t) {
+        (void)io.truth_out.write_deferred(t, ctx.tick_stamp_ns(t.tick));
+      },
       [&] { io.truth_out.flush(); }, kRecordingBatch * local.size());
   RunWatch watch(ctx, peers);
   LoopSync sync;
@@ -381,8 +399,9 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   (void)io.truth_out.wait_for_acks(std::chrono::seconds(5));
 
   const auto ticks = loop.tick();
-  nlohmann::json report = lockstep ? nlohmann::json::object()
-                                   : realtime_report(ctx, loop, release, clock.skew_ppm, truth_queue.dropped());
+  nlohmann::json report =
+      lockstep ? nlohmann::json::object()
+               : realtime_report(ctx, loop, release, clock.skew_ppm, truth_queue.dropped());
   report["wall_time_s"] = wall_s;
   report["ticks_per_second"] = wall_s > 0 ? static_cast<double>(ticks) / wall_s : 0.0;
   if (lockstep) {

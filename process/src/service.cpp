@@ -45,9 +45,8 @@ std::string describe(const Event& e, const scenario::Scenario& s) {
     case EventKind::went_safe:
       return fmt::format("tick {}: {} went SAFE: holding zero current", e.tick, id_of(s, e.who));
     case EventKind::write_failed:
-      return fmt::format("{} write for tick {} failed: {}",
-                         to_string(static_cast<StreamId>(e.who)), e.tick,
-                         transport::retcode_text(e.code));
+      return fmt::format("{} write for tick {} failed: {}", to_string(static_cast<StreamId>(e.who)),
+                         e.tick, transport::retcode_text(e.code));
   }
   return "?";
 }
@@ -65,7 +64,8 @@ void EventLogger::drain(std::int64_t now_ns) {
     }
     ++in_window_[k];
     if (suppressed_[k] > 0) {
-      ctx_.log->warn("{} (and {} more like it not logged)", describe(e, ctx_.scenario), suppressed_[k]);
+      ctx_.log->warn("{} (and {} more like it not logged)", describe(e, ctx_.scenario),
+                     suppressed_[k]);
       suppressed_[k] = 0;
     } else {
       ctx_.log->warn("{}", describe(e, ctx_.scenario));

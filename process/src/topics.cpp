@@ -20,7 +20,8 @@ transport::Qos command_qos(const Context& ctx) {
   transport::Qos q = control_qos(ctx);
   if (ctx.options.mode == Mode::realtime) {
     q.exclusive_ownership(0);
-    q.liveliness_manual_by_topic(std::chrono::nanoseconds(std::max<std::int64_t>(2 * ctx.period_ns, 1'000'000)));
+    q.liveliness_manual_by_topic(
+        std::chrono::nanoseconds(std::max<std::int64_t>(2 * ctx.period_ns, 1'000'000)));
   }
   return q;
 }

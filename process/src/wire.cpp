@@ -17,7 +17,8 @@ bool finite(const msg::SensorSample& s) noexcept {
   return std::isfinite(s.position_m) && std::isfinite(s.applied_current_A);
 }
 bool finite(const msg::ManipulatorState& s) noexcept {
-  return std::isfinite(s.position_m) && std::isfinite(s.velocity_m_s) && std::isfinite(s.fhat_ext_N);
+  return std::isfinite(s.position_m) && std::isfinite(s.velocity_m_s) &&
+         std::isfinite(s.fhat_ext_N);
 }
 bool finite(const msg::AccelerationCommand& c) noexcept { return std::isfinite(c.accel_m_s2); }
 bool finite(const msg::ActuationCommand& a) noexcept { return std::isfinite(a.current_A); }

@@ -26,9 +26,9 @@ void print_summary(std::ostream& out, const nlohmann::json& s, const std::filesy
                    const std::string& plot_name, const std::string& plot_error) {
   auto get = [&](const char* key) { return s.contains(key) ? s[key] : nlohmann::json(); };
   out << "scenario " << s.value("scenario", "?") << "  mode " << s.value("mode", "?") << "  "
-      << get("ticks").dump() << " ticks, " << fmt(get("duration_s"), 1.0, "s", 2) << " simulated in "
-      << fmt(get("wall_time_s"), 1.0, "s", 3) << " (" << fmt(get("ticks_per_second"), 1.0, "ticks/s", 0)
-      << ")\n";
+      << get("ticks").dump() << " ticks, " << fmt(get("duration_s"), 1.0, "s", 2)
+      << " simulated in " << fmt(get("wall_time_s"), 1.0, "s", 3) << " ("
+      << fmt(get("ticks_per_second"), 1.0, "ticks/s", 0) << ")\n";
   out << "  position error rms   " << fmt(get("position_error_rms_m"), 1e3, "mm", 4)
       << pct(get("position_error_ratio")) << " of master motion "
       << fmt(get("master_motion_p2p_m"), 1e3, "mm", 1) << "\n";
@@ -38,8 +38,8 @@ void print_summary(std::ostream& out, const nlohmann::json& s, const std::filesy
       << fmt(get("peak_contact_force_N"), 1.0, "N", 3) << "\n";
   out << "  RFOB error rms       " << fmt(get("rfob_error_rms_N"), 1.0, "N", 4)
       << pct(get("rfob_error_ratio")) << "\n";
-  out << "  contact fraction     " << fmt(get("contact_fraction"), 100.0, "%", 1)
-      << "    finite " << (s.value("finite", false) ? "yes" : "NO") << "\n";
+  out << "  contact fraction     " << fmt(get("contact_fraction"), 100.0, "%", 1) << "    finite "
+      << (s.value("finite", false) ? "yes" : "NO") << "\n";
   if (s.contains("deadline_miss_fraction")) {
     out << "  deadline misses      " << fmt(get("deadline_miss_fraction"), 100.0, "%", 3)
         << "   latency p50/p99/max " << fmt(get("latency_p50_us"), 1.0, "", 1) << "/"

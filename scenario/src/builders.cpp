@@ -25,10 +25,12 @@ control::NodeSafetyConfig node_safety_config(const Scenario& s, std::size_t i) {
 }
 
 double max_command_accel(const Scenario& s, std::size_t i) {
-  const control::FunctionSpace fs = control::build_function_space(s.functions, s.manipulators.size());
+  const control::FunctionSpace fs =
+      control::build_function_space(s.functions, s.manipulators.size());
   double sum = 0.0;
   for (std::size_t j = 0; j < s.functions.size(); ++j) {
-    sum += std::abs(fs.T_inv(static_cast<int>(i), static_cast<int>(j))) * s.functions[j].controller.limit;
+    sum += std::abs(fs.T_inv(static_cast<int>(i), static_cast<int>(j))) *
+           s.functions[j].controller.limit;
   }
   return sum;
 }
@@ -53,7 +55,8 @@ NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& s
   out.accel_m_s2 = d.zero_current ? 0.0 : d.accel_m_s2;
   out.current_A = d.zero_current ? node.actuate_zero() : node.actuate(d.accel_m_s2);
   out.limits = d.limits | command_limits;
-  if (std::abs(out.current_A) >= node.config().current_limit_A) out.limits |= control::limit_current;
+  if (std::abs(out.current_A) >= node.config().current_limit_A)
+    out.limits |= control::limit_current;
   return out;
 }
 

@@ -311,8 +311,7 @@ void check_value(const Reporter& r, const std::string& path, double v, Rule rule
     case Rule::positive_or_infinite:
       if (!(v > 0.0)) r.fail_value(path, "a number > 0", v);
       return;
-    default:
-      return;
+    default: return;
   }
 }
 
@@ -487,10 +486,10 @@ void check_safety(const Reporter& r, const Scenario& s) {
                  f.safe_after_s);
   }
   if (!(f.workspace_min_m < f.workspace_max_m)) {
-    r.fail_value(
-        "safety.workspace_max_m",
-        "a position above safety.workspace_min_m (" + format_number(f.workspace_min_m) + ")",
-        f.workspace_max_m);
+    r.fail_value("safety.workspace_max_m",
+                 "a position above safety.workspace_min_m (" + format_number(f.workspace_min_m) +
+                     ")",
+                 f.workspace_max_m);
   }
   for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
     const ManipulatorSpec& m = s.manipulators[i];
@@ -565,9 +564,8 @@ enum class Spelling { plain, position_or_plain, position };
 
 // The spellings signal key `k` accepts, the preferred first ("" = none).
 std::array<std::string_view, 2> spellings(const ShapeKey& k, Spelling spelling) {
-  const std::string_view position = !k.position_key.empty()
-                                        ? k.position_key
-                                        : row_of(schema::kSignalFields, k.key).position_key;
+  const std::string_view position =
+      !k.position_key.empty() ? k.position_key : row_of(schema::kSignalFields, k.key).position_key;
   if (position.empty() || spelling == Spelling::plain) return {k.key, {}};
   if (spelling == Spelling::position) return {position, {}};
   return {position, k.key};
@@ -611,16 +609,11 @@ bool is_quoted(const YAML::Node& node) { return node.Tag() == "!"; }
 // A short description of a node for "got ..." messages.
 std::string describe(const YAML::Node& node) {
   switch (node.Type()) {
-    case YAML::NodeType::Undefined:
-      return "nothing";
-    case YAML::NodeType::Null:
-      return "an empty value";
-    case YAML::NodeType::Sequence:
-      return "a list";
-    case YAML::NodeType::Map:
-      return "a map";
-    case YAML::NodeType::Scalar:
-      break;
+    case YAML::NodeType::Undefined: return "nothing";
+    case YAML::NodeType::Null: return "an empty value";
+    case YAML::NodeType::Sequence: return "a list";
+    case YAML::NodeType::Map: return "a map";
+    case YAML::NodeType::Scalar: break;
   }
   if (is_quoted(node)) {
     std::string out = "the string \"" + node.Scalar() + "\"";
@@ -699,9 +692,8 @@ class Parser {
     }
     if (const auto env = top.get("environment")) {
       const MapView m(*this, env->value, "environment", env->line);
-      s.environment =
-          parse_attachment(m, s, schema::kEnvironmentFields, &EnvironmentSpec::obstacle,
-                           "obstacle", schema::kObstacleShapes, Spelling::position);
+      s.environment = parse_attachment(m, s, schema::kEnvironmentFields, &EnvironmentSpec::obstacle,
+                                       "obstacle", schema::kObstacleShapes, Spelling::position);
     }
     // Watchdog defaults are sized for 1 kHz (3 ms, 50 ms); slower loops get
     // at least 3 and 50 periods.
@@ -938,8 +930,8 @@ class Parser {
       note(ipath, ipath, iline, item.Scalar());
     }
     if (const auto e = m.get("reference")) {
-      f.reference = parse_signal(sub_map(m, "reference", *e), schema::kSignalShapes,
-                                 Spelling::plain);
+      f.reference =
+          parse_signal(sub_map(m, "reference", *e), schema::kSignalShapes, Spelling::plain);
     }
     f.controller = parse_controller(m, f.kind);
     return f;
@@ -1159,7 +1151,8 @@ void validate(const Scenario& scenario) {
 }
 
 std::optional<BilateralPair> bilateral_pair(const Scenario& s) noexcept {
-  if (s.manipulators.size() != 2 || s.manipulators[0].role == s.manipulators[1].role) return std::nullopt;
+  if (s.manipulators.size() != 2 || s.manipulators[0].role == s.manipulators[1].role)
+    return std::nullopt;
   const std::size_t master = s.manipulators[0].role == Role::master ? 0 : 1;
   return BilateralPair{master, 1 - master};
 }

@@ -15,14 +15,16 @@ namespace teleop::test {
 /// A participant on local domain `domain` with the loopback configuration;
 /// with `external` (ExternalDomainId), participants on other local domains
 /// with the same external id reach it through the loopback UDP stack.
-inline transport::Participant loopback(std::uint32_t domain, std::optional<std::uint32_t> external = std::nullopt) {
+inline transport::Participant loopback(std::uint32_t domain,
+                                       std::optional<std::uint32_t> external = std::nullopt) {
   return transport::Participant(domain, transport::loopback_config_xml(domain, external));
 }
 
 /// Takes samples from `reader` whenever `ws` wakes, handing each valid one to
 /// `on_sample(sample, info)`, until done() or the timeout. Returns done().
 template <class T, class OnSample, class Done>
-bool drain_until(const transport::WaitSet& ws, const transport::Reader<T>& reader, OnSample&& on_sample, Done&& done,
+bool drain_until(const transport::WaitSet& ws, const transport::Reader<T>& reader,
+                 OnSample&& on_sample, Done&& done,
                  std::chrono::nanoseconds timeout = std::chrono::seconds(10)) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {

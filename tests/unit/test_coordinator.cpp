@@ -53,9 +53,9 @@ Vec vec(std::initializer_list<double> v) {
 // under SMC (C 40, D 100) and ε_F+ = F_m + F_s under force control (Kf 5),
 // Ts = 1 ms.
 FunctionCoordinator bilateral() {
-  return FunctionCoordinator(
-      {position_row("position_difference", {1, -1}, smc(40, 100)), force_row("force_sum", {1, 1}, 5.0)}, 2,
-      1e-3, 0, 1);
+  return FunctionCoordinator({position_row("position_difference", {1, -1}, smc(40, 100)),
+                              force_row("force_sum", {1, 1}, 5.0)},
+                             2, 1e-3, 0, 1);
 }
 
 // Integrates the double integrator ε̈ = v exactly over one period with v held.

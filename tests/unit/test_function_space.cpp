@@ -9,7 +9,8 @@ using namespace teleop::control;
 
 namespace {
 
-std::vector<FunctionConfig> rows(std::initializer_list<std::pair<const char*, std::vector<double>>> r) {
+std::vector<FunctionConfig> rows(
+    std::initializer_list<std::pair<const char*, std::vector<double>>> r) {
   std::vector<FunctionConfig> out;
   for (const auto& [name, coeff] : r) {
     FunctionConfig f;

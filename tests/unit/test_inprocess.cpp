@@ -71,8 +71,7 @@ void expect_bars(const record::Metrics& m, Perturbation p, const std::string& wh
   }
 }
 
-class BilateralScenario
-    : public ::testing::TestWithParam<std::tuple<std::string, Perturbation>> {};
+class BilateralScenario : public ::testing::TestWithParam<std::tuple<std::string, Perturbation>> {};
 
 }  // namespace
 
@@ -121,8 +120,10 @@ TEST(InProcess, SameScenarioGivesBitIdenticalRecords) {
   std::vector<double> a, b;
   process::InProcessOptions o;
   o.ticks = 2000;
-  process::run_inprocess(s, o, [&](const record::TickRecord& r) { a.push_back(r.x[1] + r.fhat[0]); });
-  process::run_inprocess(s, o, [&](const record::TickRecord& r) { b.push_back(r.x[1] + r.fhat[0]); });
+  process::run_inprocess(s, o,
+                         [&](const record::TickRecord& r) { a.push_back(r.x[1] + r.fhat[0]); });
+  process::run_inprocess(s, o,
+                         [&](const record::TickRecord& r) { b.push_back(r.x[1] + r.fhat[0]); });
   ASSERT_EQ(a.size(), 2000u);
   EXPECT_EQ(a, b);
 }

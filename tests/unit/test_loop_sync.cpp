@@ -58,17 +58,15 @@ TEST(LoopSync, WakeEndsTheSleep) {
 TEST(LoopSync, AnEarlierDeadlineWakesALaterOneDoesNot) {
   tp::LoopSync sync;
   // The main thread sleeps 5 s; a listener needs it within 10 ms: woken.
-  std::int64_t slept = sleep_with(sync, 5000, 20ms, [&] {
-    sync.need_by(tp::monotonic_ns() + 10 * kMs, 0);
-  });
+  std::int64_t slept =
+      sleep_with(sync, 5000, 20ms, [&] { sync.need_by(tp::monotonic_ns() + 10 * kMs, 0); });
   EXPECT_LT(slept, 2000 * kMs);
   // The main thread sleeps 300 ms; a listener needs it by 1 s: not woken.
   slept = sleep_with(sync, 300, 20ms, [&] { sync.need_by(tp::monotonic_ns() + 1000 * kMs, 0); });
   EXPECT_GE(slept, 300 * kMs);
   // Earlier, but within the slack the listener allows: not woken either.
-  slept = sleep_with(sync, 300, 20ms, [&] {
-    sync.need_by(tp::monotonic_ns() + 200 * kMs, 200 * kMs);
-  });
+  slept =
+      sleep_with(sync, 300, 20ms, [&] { sync.need_by(tp::monotonic_ns() + 200 * kMs, 200 * kMs); });
   EXPECT_GE(slept, 300 * kMs);
 }
 

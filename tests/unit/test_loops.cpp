@@ -43,8 +43,10 @@ msg::SensorSample sensor(std::size_t m, std::uint64_t tick, double x = 0.0, doub
   return s;
 }
 
-msg::AccelerationCommand command(std::size_t m, std::uint64_t tick, double a = 0.0, bool hold = false) {
-  return teleop::process::command_sample(m, tick, a, hold, false, 0, static_cast<std::int64_t>(tick) * kMs);
+msg::AccelerationCommand command(std::size_t m, std::uint64_t tick, double a = 0.0,
+                                 bool hold = false) {
+  return teleop::process::command_sample(m, tick, a, hold, false, 0,
+                                         static_cast<std::int64_t>(tick) * kMs);
 }
 
 msg::ManipulatorState state(std::size_t m, std::uint64_t tick, double x = 0.0) {
@@ -126,7 +128,8 @@ TEST(NodeLoop, HoldsAfterHoldAfterSOfCommandSilenceInRealtime) {
   // once it exceeds 3 ms.
   const auto hold = static_cast<std::uint8_t>(NodeMode::hold);
   const auto active = static_cast<std::uint8_t>(NodeMode::active);
-  EXPECT_EQ(modes, (std::vector<std::uint8_t>{active, active, active, active, active, hold, hold, hold}));
+  EXPECT_EQ(modes,
+            (std::vector<std::uint8_t>{active, active, active, active, active, hold, hold, hold}));
   EXPECT_EQ(node.events().count(EventKind::mode_change), 1u);
   EXPECT_EQ(node.stats().no_fresh_command, 6u);
 }
@@ -180,7 +183,7 @@ TEST(CoordinatorLoop, LockstepComputesOnceEveryStateOfTheTickIsIn) {
   EXPECT_EQ(out.commands[1].manipulator, 1u);
   EXPECT_EQ(out.statuses[0].eps_x, 1e-3);  // x_m − x_s as it saw them
   EXPECT_EQ(coord.next_tick(), 1u);
-  EXPECT_FALSE(coord.on_state(state(0, 0), 0));  // a computed tick again
+  EXPECT_FALSE(coord.on_state(state(0, 0), 0));    // a computed tick again
   EXPECT_FALSE(coord.on_state(state(1, 100), 0));  // beyond the run
   EXPECT_EQ(coord.rejected().stale_or_duplicate, 2u);
 }
@@ -227,7 +230,8 @@ TEST(PlantLoop, HoldsTheLastCurrentOnAMissingActuationUpToTheDriveWatchdog) {
   plant.finish();
   EXPECT_EQ(plant.truths()[0].current_A, 0.25);
   EXPECT_TRUE(plant.truths()[0].actuation_on_time);
-  const auto timeout = static_cast<std::uint64_t>(std::ceil(s.safety.safe_after_s / s.period_s - 1e-9));
+  const auto timeout =
+      static_cast<std::uint64_t>(std::ceil(s.safety.safe_after_s / s.period_s - 1e-9));
   for (std::uint64_t k = 1; k <= timeout + 1; ++k) {
     plant.begin_tick(k, static_cast<std::int64_t>(k + 1) * kMs);
     plant.close_if_due(static_cast<std::int64_t>(k + 1) * kMs);  // nothing came by the deadline
@@ -284,7 +288,8 @@ TEST(Loops, WiredInLockstepTheyReproduceTheInProcessRunBitForBit) {
     std::vector<teleop::record::TickRecord> expected;
     teleop::process::InProcessOptions o;
     o.ticks = ticks;
-    (void)teleop::process::run_inprocess(s, o, [&](const teleop::record::TickRecord& r) { expected.push_back(r); });
+    (void)teleop::process::run_inprocess(
+        s, o, [&](const teleop::record::TickRecord& r) { expected.push_back(r); });
 
     PlantLoop plant(s, scenario::all_manipulators(s), ticks, true);
     CoordinatorLoop coord(s, ticks, true, 0);

@@ -129,7 +129,8 @@ TEST(NodeSafety, HeldSlaveComesToRestWithinAMillimetre) {
     const bool hold = k >= 1000;
     if (k == 1000) x_hold = e.x_m;
     const double a_task = 0.05 * std::cos(t) + 0.0;  // drives ~5 cm/s
-    const SafetyDecision d = safety.step(t, 0.0, hold, k < 1000 ? a_task + (0.05 - e.v_m_s) * 20 : 0, e);
+    const SafetyDecision d =
+        safety.step(t, 0.0, hold, k < 1000 ? a_task + (0.05 - e.v_m_s) * 20 : 0, e);
     i = d.zero_current ? node.actuate_zero() : node.actuate(d.accel_m_s2);
     plant.advance(t, &i);
   }
@@ -140,7 +141,8 @@ TEST(NodeSafety, HeldSlaveComesToRestWithinAMillimetre) {
 TEST(NodeSafety, StepAllocatesNothing) {
   NodeSafety s(config(true));
   const long n = teleop::test::allocations_during([&] {
-    for (int k = 0; k < 1000; ++k) s.step(k * 1e-3, (k % 100) * 1e-3, false, 1.0, at(0.0, 0.1, 1.0));
+    for (int k = 0; k < 1000; ++k)
+      s.step(k * 1e-3, (k % 100) * 1e-3, false, 1.0, at(0.0, 0.1, 1.0));
   });
   EXPECT_EQ(n, 0);
 }
@@ -201,8 +203,8 @@ TEST(ForceLimit, ClampsTheForceErrorAndFlagsIt) {
 
 TEST(NodeSafety, PerManipulatorWorkspaceOverridesTheSafetyDefault) {
   // manipulators[i].workspace_max_m narrows the wall for that manipulator only.
-  teleop::scenario::Scenario s = teleop::scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) +
-                                                               "/scenarios/default.yaml");
+  teleop::scenario::Scenario s =
+      teleop::scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/default.yaml");
   s.manipulators[1].workspace_max_m = 0.03;
   teleop::scenario::validate(s);
   const NodeSafetyConfig slave = teleop::scenario::node_safety_config(s, 1);

@@ -52,15 +52,14 @@ ControllerConfig force(double kf) {
 // The bilateral pair: ε_x− = x_m − x_s (discrete SMC, a sine reference so
 // that t matters), F+ = F_m + F_s (force control).
 FunctionCoordinator bilateral() {
-  return FunctionCoordinator(std::vector<FunctionConfig>{row("x_minus", {1.0, -1.0}, discrete_smc(), FunctionKind::position,
-                                  sine_signal(0.0, 0.01, 2.0, 0.0)),
-                              row("f_plus", {1.0, 1.0}, force(0.5), FunctionKind::force)},
-                             2, kTs, 0, 1);
+  return FunctionCoordinator(
+      std::vector<FunctionConfig>{row("x_minus", {1.0, -1.0}, discrete_smc(),
+                                      FunctionKind::position, sine_signal(0.0, 0.01, 2.0, 0.0)),
+                                  row("f_plus", {1.0, 1.0}, force(0.5), FunctionKind::force)},
+      2, kTs, 0, 1);
 }
 
-PerNodeServer::Config config(bool watchdog = true) {
-  return {2, kTs, watchdog, 0.003, 0.05};
-}
+PerNodeServer::Config config(bool watchdog = true) { return {2, kTs, watchdog, 0.003, 0.05}; }
 
 Vec vec(double a, double b) {
   Vec v(2);

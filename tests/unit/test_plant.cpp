@@ -83,7 +83,8 @@ TEST(EnvironmentModel, PushesBackOnlyInContactAndNeverPulls) {
   EXPECT_EQ(leaving.f_env_N, 0.0);
   // A moving obstacle's surface velocity enters the damper term.
   EnvironmentModel sine{0.0, 10.0, sine_signal(0.0, 0.01, 1.0)};
-  EXPECT_NEAR(environment_force(sine, 0.0, 0.001, 0.0).f_env_N, -std::max(0.0, 10.0 * -0.01), 1e-15);
+  EXPECT_NEAR(environment_force(sine, 0.0, 0.001, 0.0).f_env_N, -std::max(0.0, 10.0 * -0.01),
+              1e-15);
 }
 
 TEST(EnvironmentModel, UndampedBounceConservesEnergy) {

@@ -220,8 +220,8 @@ TEST_F(PlotTest, UsesSummaryForTheTitle) {
   EXPECT_EQ(missing(script, {"thesis_smc_sim1", "lockstep", "position error rms 0.12 mm",
                              "force error rms 0.34 N"}),
             std::vector<std::string>{});
-  EXPECT_EQ(entries(),
-            (std::set<std::string>{"trace.csv", "summary.json", "plot.png", "plot.gp", "plot.dat"}));
+  EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "summary.json", "plot.png", "plot.gp",
+                                              "plot.dat"}));
 }
 
 TEST_F(PlotTest, MalformedSummaryIsIgnored) {
@@ -405,8 +405,8 @@ TEST_F(PlotTest, KeptScriptReRendersThePlot) {
   const std::string kept = read_text(dir_ / "plot.gp");
   EXPECT_NE(kept.find("load '" + find_plot_script().string() + "'"), std::string::npos) << kept;
   const fs::path again = dir_ / "again.png";
-  const std::string command = "cd '" + dir_.string() + "' && gnuplot -e \"outfile='" +
-                              again.string() + "'\" plot.gp";
+  const std::string command =
+      "cd '" + dir_.string() + "' && gnuplot -e \"outfile='" + again.string() + "'\" plot.gp";
   ASSERT_EQ(std::system(command.c_str()), 0) << command;
   EXPECT_EQ(read_text(again), read_text(dir_ / "plot.png"));
 }
@@ -448,8 +448,8 @@ TEST_F(PlotTest, MissingScriptGivesAClearError) {
 TEST_F(PlotTest, ScriptWithoutItsVariablesNamesTheMissingOne) {
   REQUIRE_GNUPLOT();
   const std::string command = "gnuplot -e \"outfile='" + (dir_ / "x.png").string() + "'\" '" +
-                              find_plot_script().string() + "' 2> '" +
-                              (dir_ / "err.txt").string() + "'";
+                              find_plot_script().string() + "' 2> '" + (dir_ / "err.txt").string() +
+                              "'";
   EXPECT_NE(std::system(command.c_str()), 0);
   const std::string err = read_text(dir_ / "err.txt");
   EXPECT_NE(err.find("datafile is not set"), std::string::npos) << err;

@@ -151,9 +151,9 @@ std::string error_of(const std::string& text) { return test::scenario_error(text
 // Each field of `got` equals `expected`'s.
 void expect_signal(const Signal& got, const Signal& expected) {
   EXPECT_EQ(got.type, expected.type);
-  for (const auto field : {&Signal::value, &Signal::initial, &Signal::at_s, &Signal::until_s,
-                           &Signal::rate_per_s, &Signal::offset, &Signal::amplitude,
-                           &Signal::omega_rad_s, &Signal::phase_rad}) {
+  for (const auto field :
+       {&Signal::value, &Signal::initial, &Signal::at_s, &Signal::until_s, &Signal::rate_per_s,
+        &Signal::offset, &Signal::amplitude, &Signal::omega_rad_s, &Signal::phase_rad}) {
     EXPECT_EQ(got.*field, expected.*field);
   }
 }
@@ -233,16 +233,15 @@ TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
                                          .workspace_max_m = {}});
 
   ASSERT_EQ(s.functions.size(), 2u);
-  expect_function(s.functions[0],
-                  {.name = "position_difference",
-                   .kind = FunctionKind::position,
-                   .coefficients = {1.0, -1.0},
-                   .reference = control::ramp_signal(0.001, 0.002, 0.5, 1.5),
-                   .controller = {.type = ControllerType::smc_discrete,
-                                  .C = 40.0,
-                                  .D = 100.0,
-                                  .Ku = 0.5,
-                                  .limit = 5000.0}});
+  expect_function(s.functions[0], {.name = "position_difference",
+                                   .kind = FunctionKind::position,
+                                   .coefficients = {1.0, -1.0},
+                                   .reference = control::ramp_signal(0.001, 0.002, 0.5, 1.5),
+                                   .controller = {.type = ControllerType::smc_discrete,
+                                                  .C = 40.0,
+                                                  .D = 100.0,
+                                                  .Ku = 0.5,
+                                                  .limit = 5000.0}});
   expect_function(s.functions[1],
                   {.name = "force_sum",
                    .kind = FunctionKind::force,
@@ -803,13 +802,13 @@ TEST(ScenarioValidate, RejectsBadValuesInCodeBuiltScenarios) {
        "operator.manipulator: no manipulator with index 5 (have 2)"},
       {[](Scenario& s) { s.op->intent = control::ramp_signal(0.0, 1.0, 1.0, 0.5); },
        "operator.intent.until_s: expected a number > at_s (1), got 0.5"},
-      {[](Scenario& s) {
-         s.environment->obstacle.value = std::numeric_limits<double>::infinity();
-       },
+      {[](Scenario& s) { s.environment->obstacle.value = std::numeric_limits<double>::infinity(); },
        "environment.obstacle.value: expected a finite number, got inf"},
       {[](Scenario& s) { s.functions[1].controller = {.type = ControllerType::pd, .Kp = 1.0}; },
        "functions[1].controller.type: a force function needs controller type force, got pd"},
-      {[](Scenario& s) { s.functions[1].coefficients = {-2.0, 2.0}; },
+      {[](Scenario& s) {
+         s.functions[1].coefficients = {-2.0, 2.0};
+       },
        "functions: row 2 'force_sum'..."},
       {[](Scenario& s) { s.manipulators[1].id = "master"; },
        "manipulators[1].id: duplicate id 'master' (also manipulators[0])"},

@@ -250,8 +250,7 @@ struct Bound {
 
 std::vector<Bound> bounds_of(Rule rule) {
   switch (rule) {
-    case Rule::finite:
-      return {{"-0.5", ""}, {".inf", "expected a finite number"}};
+    case Rule::finite: return {{"-0.5", ""}, {".inf", "expected a finite number"}};
     case Rule::positive:
     case Rule::positive_or_infinite:
       return {{"0.001", ""}, {"0", "expected a number > 0"}, {"-1", "expected a number > 0"}};
@@ -261,19 +260,16 @@ std::vector<Bound> bounds_of(Rule rule) {
       return {{"1", ""},
               {"0", "expected a number > 0 and <= 1"},
               {"1.5", "expected a number > 0 and <= 1"}};
-    case Rule::at_least_one:
-      return {{"1", ""}, {"0", "expected an integer >= 1"}};
-    case Rule::any:
-      return {{"0.5", ""}, {".inf", "expected a finite number"}};
-    default:
-      return {};
+    case Rule::at_least_one: return {{"1", ""}, {"0", "expected an integer >= 1"}};
+    case Rule::any: return {{"0.5", ""}, {".inf", "expected a finite number"}};
+    default: return {};
   }
 }
 
 // A value inside the rule that other keys' rules allow too.
 std::string accepted_value(std::string_view key, const Bound& bound) {
-  if (key == "safe_after_s") return "0.5";       // above hold_after_s
-  if (key == "workspace_max_m") return "0.5";    // above 0, the initial positions
+  if (key == "safe_after_s") return "0.5";     // above hold_after_s
+  if (key == "workspace_max_m") return "0.5";  // above 0, the initial positions
   return bound.value;
 }
 
@@ -347,10 +343,9 @@ TEST(SchemaKeys, Manipulator) {
   expect_section<ManipulatorSpec>(
       kSlave, schema::kManipulatorFields,
       [](const Scenario& s) -> const ManipulatorSpec& { return s.manipulators[1]; });
-  expect_section<control::ManipulatorParams>(kSlave, schema::kPlantFields,
-                                             [](const Scenario& s) -> const auto& {
-                                               return s.manipulators[1].plant;
-                                             });
+  expect_section<control::ManipulatorParams>(
+      kSlave, schema::kPlantFields,
+      [](const Scenario& s) -> const auto& { return s.manipulators[1].plant; });
 }
 
 TEST(SchemaKeys, Observer) {
@@ -399,8 +394,8 @@ TEST(SchemaKeys, SafetySwitchesAndComment) {
   }
   const auto [noted, line] = with_key(kBase, kSafety, "comment", "a note for the reader");
   EXPECT_EQ(error_of(noted), "");
-  EXPECT_TRUE(FailsWith(with_key(kBase, kSafety, "comment", "{a: 1}").first, line,
-                        "safety.comment", "expected a string, got a map"));
+  EXPECT_TRUE(FailsWith(with_key(kBase, kSafety, "comment", "{a: 1}").first, line, "safety.comment",
+                        "expected a string, got a map"));
 }
 
 // Each controller type with each of its keys, on a function of its kind.
@@ -439,8 +434,7 @@ std::string position_spelling(const schema::ShapeKey& k) {
 
 // Each signal type of `shapes` at `site` with each of its keys, spelled
 // plainly or as a position; a type's required keys are required.
-void expect_signals(std::span<const schema::SignalShape> shapes, const Site& site,
-                    bool position,
+void expect_signals(std::span<const schema::SignalShape> shapes, const Site& site, bool position,
                     const std::function<const control::Signal&(const Scenario&)>& get) {
   for (const schema::SignalShape& shape : shapes) {
     SCOPED_TRACE(shape.type_name);
@@ -468,27 +462,33 @@ void expect_signals(std::span<const schema::SignalShape> shapes, const Site& sit
 }
 
 TEST(SchemaKeys, EverySignalTypeAndKey) {
-  expect_signals(schema::kSignalShapes, {"    reference:", "functions[0].reference"}, false,
-                 [](const Scenario& s) -> const control::Signal& {
-                   return s.functions[0].reference;
-                 });
+  expect_signals(
+      schema::kSignalShapes, {"    reference:", "functions[0].reference"}, false,
+      [](const Scenario& s) -> const control::Signal& { return s.functions[0].reference; });
   expect_signals(schema::kSignalShapes, {"  intent:", "operator.intent"}, true,
                  [](const Scenario& s) -> const control::Signal& { return s.op->intent; });
-  expect_signals(schema::kObstacleShapes, {"  obstacle:", "environment.obstacle"}, true,
-                 [](const Scenario& s) -> const control::Signal& {
-                   return s.environment->obstacle;
-                 });
+  expect_signals(
+      schema::kObstacleShapes, {"  obstacle:", "environment.obstacle"}, true,
+      [](const Scenario& s) -> const control::Signal& { return s.environment->obstacle; });
 }
 
 // ------------------------------------------------------------ the tables themselves
 
 // The unit a key's name ends in, as the tables write it ("" when none).
 std::string_view unit_of_name(std::string_view key) {
-  static const std::pair<std::string_view, std::string_view> kSuffixes[] = {
-      {"_Ns_per_m", "N·s/m"}, {"_N_per_m", "N/m"}, {"_N_per_A", "N/A"}, {"_m_per_s", "m/s"},
-      {"_per_s2", "1/s²"},    {"_per_s", "1/s"},   {"_rad_s", "rad/s"}, {"_rad", "rad"},
-      {"_kg", "kg"},          {"_s", "s"},         {"_m", "m"},         {"_N", "N"},
-      {"_A", "A"}};
+  static const std::pair<std::string_view, std::string_view> kSuffixes[] = {{"_Ns_per_m", "N·s/m"},
+                                                                            {"_N_per_m", "N/m"},
+                                                                            {"_N_per_A", "N/A"},
+                                                                            {"_m_per_s", "m/s"},
+                                                                            {"_per_s2", "1/s²"},
+                                                                            {"_per_s", "1/s"},
+                                                                            {"_rad_s", "rad/s"},
+                                                                            {"_rad", "rad"},
+                                                                            {"_kg", "kg"},
+                                                                            {"_s", "s"},
+                                                                            {"_m", "m"},
+                                                                            {"_N", "N"},
+                                                                            {"_A", "A"}};
   for (const auto& [suffix, unit] : kSuffixes) {
     if (key.size() > suffix.size() && key.substr(key.size() - suffix.size()) == suffix) return unit;
   }
@@ -542,9 +542,9 @@ TEST(SchemaTables, ShapesNameOnlyKeysWithARow) {
   }
   for (const schema::ControllerShape& shape : schema::kControllerShapes) {
     for (const std::string_view key : shape.keys) {
-      const bool found = std::any_of(std::begin(schema::kControllerFields),
-                                     std::end(schema::kControllerFields),
-                                     [&](const auto& row) { return row.key == key; });
+      const bool found =
+          std::any_of(std::begin(schema::kControllerFields), std::end(schema::kControllerFields),
+                      [&](const auto& row) { return row.key == key; });
       EXPECT_TRUE(key.empty() || found) << shape.type_name << " " << key;
     }
   }
@@ -561,8 +561,7 @@ std::string number_text(double v) {
 
 // The docs' words for a rule, in the order of schema::Rule.
 constexpr std::string_view kRuleTexts[] = {
-    "", "finite", "> 0", "≥ 0", "> 0, ≤ 1", "> 0", "≥ 1", "not empty",
-    "letters, digits, `_`"};
+    "", "finite", "> 0", "≥ 0", "> 0, ≤ 1", "> 0", "≥ 1", "not empty", "letters, digits, `_`"};
 static_assert(std::size(kRuleTexts) == static_cast<std::size_t>(Rule::identifier) + 1);
 
 std::string rule_text(Rule rule) { return std::string(kRuleTexts[static_cast<std::size_t>(rule)]); }
@@ -618,8 +617,9 @@ std::string code(std::string_view key) { return "`" + std::string(key) + "`"; }
 
 template <typename T>
 std::string key_table(std::span<const Field<T>> fields) {
-  std::string out = "| key | type | rule | default | unit | meaning |\n"
-                    "| --- | --- | --- | --- | --- | --- |\n";
+  std::string out =
+      "| key | type | rule | default | unit | meaning |\n"
+      "| --- | --- | --- | --- | --- | --- |\n";
   for (const Field<T>& f : fields) {
     out += row({code(f.key), type_text(f), rule_text(f.rule), default_text(f), std::string(f.unit),
                 std::string(f.doc)});
@@ -628,8 +628,9 @@ std::string key_table(std::span<const Field<T>> fields) {
 }
 
 std::string signal_table() {
-  std::string out = "| key | as a position | rule | default | unit | meaning |\n"
-                    "| --- | --- | --- | --- | --- | --- |\n";
+  std::string out =
+      "| key | as a position | rule | default | unit | meaning |\n"
+      "| --- | --- | --- | --- | --- | --- |\n";
   for (const schema::SignalField& row_ : schema::kSignalFields) {
     const Field<control::Signal>& f = row_.field;
     out += row({code(f.key), row_.position_key.empty() ? "" : code(row_.position_key),

@@ -51,9 +51,9 @@ using teleop::test::TempDir;
 
 constexpr std::int32_t kNotAllowedBySecurity = -13;  // DDS_RETCODE_NOT_ALLOWED_BY_SECURITY
 
-const char* const kFileNames[] = {"identity_ca.pem",           "identities/probe/cert.pem",
-                                  "identities/probe/key.pem",  "permissions_ca.pem",
-                                  "governance.p7s",            "identities/probe/permissions.p7s"};
+const char* const kFileNames[] = {"identity_ca.pem",          "identities/probe/cert.pem",
+                                  "identities/probe/key.pem", "permissions_ca.pem",
+                                  "governance.p7s",           "identities/probe/permissions.p7s"};
 
 void write_file(const fs::path& p, const std::string& text, fs::perms perms = fs::perms(0644)) {
   fs::create_directories(p.parent_path());
@@ -107,7 +107,8 @@ TEST(SecurityFiles, NamesTheFirstMissingFileWithTheErrnoText) {
     fake_pki(tmp.path());
     fs::remove(tmp.path() / missing);
     const std::string what = what_of([&] { (void)tt::security_files(tmp.path(), "probe"); });
-    EXPECT_NE(what.find((tmp.path() / missing).string()), std::string::npos) << missing << ": " << what;
+    EXPECT_NE(what.find((tmp.path() / missing).string()), std::string::npos)
+        << missing << ": " << what;
     EXPECT_NE(what.find("No such file or directory"), std::string::npos) << what;
     EXPECT_NE(what.find("security(probe)"), std::string::npos) << what;
   }
@@ -142,14 +143,17 @@ TEST(SecurityFiles, RejectsDirectoriesEmptyFilesAndBadIdentities) {
   fake_pki(tmp.path());
   fs::remove(tmp.path() / "governance.p7s");
   fs::create_directory(tmp.path() / "governance.p7s");
-  EXPECT_NE(what_of([&] { (void)tt::security_files(tmp.path(), "probe"); }).find("not a regular file"),
-            std::string::npos);
+  EXPECT_NE(
+      what_of([&] { (void)tt::security_files(tmp.path(), "probe"); }).find("not a regular file"),
+      std::string::npos);
   fs::remove(tmp.path() / "governance.p7s");
   write_file(tmp.path() / "governance.p7s", "");
-  EXPECT_NE(what_of([&] { (void)tt::security_files(tmp.path(), "probe"); }).find("empty"), std::string::npos);
+  EXPECT_NE(what_of([&] { (void)tt::security_files(tmp.path(), "probe"); }).find("empty"),
+            std::string::npos);
 
   for (const char* bad : {"", ".", "..", "../probe", "a/b", "a b", "a$b"}) {
-    EXPECT_THROW((void)tt::security_files(tmp.path(), bad), tt::TransportError) << "'" << bad << "'";
+    EXPECT_THROW((void)tt::security_files(tmp.path(), bad), tt::TransportError)
+        << "'" << bad << "'";
   }
   EXPECT_THROW((void)tt::security_files("", "probe"), tt::TransportError);
 }
@@ -169,19 +173,23 @@ TEST(SecurityFiles, RejectsPathsCycloneWouldMisread) {
 // --------------------------------------------------------- security_config_xml
 
 TEST(SecurityConfig, FragmentHasEveryFileAndTheBuiltinPlugins) {
-  const tt::SecurityFiles f{"/pki/identity_ca.pem",  "/pki/identities/x/cert.pem", "/pki/identities/x/key.pem",
-                            "/pki/permissions_ca.pem", "/pki/governance.p7s",       "/pki/identities/x/permissions.p7s"};
+  const tt::SecurityFiles f{"/pki/identity_ca.pem",      "/pki/identities/x/cert.pem",
+                            "/pki/identities/x/key.pem", "/pki/permissions_ca.pem",
+                            "/pki/governance.p7s",       "/pki/identities/x/permissions.p7s"};
   const std::string xml = tt::security_config_xml(f);
   EXPECT_EQ(xml.rfind("<CycloneDDS", 0), 0u) << xml;
   EXPECT_NE(xml.find("<Domain id=\"any\"><Security>"), std::string::npos) << xml;
   EXPECT_TRUE(xml.ends_with("</Security></Domain></CycloneDDS>")) << xml;
-  EXPECT_NE(xml.find("<IdentityCA>file:/pki/identity_ca.pem</IdentityCA>"), std::string::npos) << xml;
+  EXPECT_NE(xml.find("<IdentityCA>file:/pki/identity_ca.pem</IdentityCA>"), std::string::npos)
+      << xml;
   EXPECT_NE(xml.find("<IdentityCertificate>file:/pki/identities/x/cert.pem</IdentityCertificate>"),
             std::string::npos);
   EXPECT_NE(xml.find("<PrivateKey>file:/pki/identities/x/key.pem</PrivateKey>"), std::string::npos);
-  EXPECT_NE(xml.find("<PermissionsCA>file:/pki/permissions_ca.pem</PermissionsCA>"), std::string::npos);
+  EXPECT_NE(xml.find("<PermissionsCA>file:/pki/permissions_ca.pem</PermissionsCA>"),
+            std::string::npos);
   EXPECT_NE(xml.find("<Governance>file:/pki/governance.p7s</Governance>"), std::string::npos);
-  EXPECT_NE(xml.find("<Permissions>file:/pki/identities/x/permissions.p7s</Permissions>"), std::string::npos);
+  EXPECT_NE(xml.find("<Permissions>file:/pki/identities/x/permissions.p7s</Permissions>"),
+            std::string::npos);
   for (const char* lib : {"dds_security_auth", "dds_security_ac", "dds_security_crypto"}) {
     EXPECT_NE(xml.find(std::string("path=\"") + lib + "\""), std::string::npos) << lib;
   }
@@ -204,10 +212,12 @@ TEST(SecurityConfig, EscapesXmlAndRejectsDollarAndComma) {
 bool have_openssl() { return std::system("command -v openssl >/dev/null 2>&1") == 0; }
 
 // Runs make-pki.sh; "" on success, else its output.
-std::string make_pki(const fs::path& dir, const std::string& options, const std::string& identities) {
+std::string make_pki(const fs::path& dir, const std::string& options,
+                     const std::string& identities) {
   const fs::path log = dir.string() + ".log";
-  const std::string cmd = "bash '" + std::string(TELEOP_SOURCE_DIR) + "/deploy/pki/make-pki.sh' " + options + " '" +
-                          dir.string() + "' " + identities + " >'" + log.string() + "' 2>&1";
+  const std::string cmd = "bash '" + std::string(TELEOP_SOURCE_DIR) + "/deploy/pki/make-pki.sh' " +
+                          options + " '" + dir.string() + "' " + identities + " >'" + log.string() +
+                          "' 2>&1";
   if (std::system(cmd.c_str()) == 0) return {};
   std::ifstream in(log);
   std::stringstream ss;
@@ -224,7 +234,8 @@ struct Pkis {
   fs::path theirs = tmp.path() / "theirs";
   std::string error;
   Pkis() {
-    const std::string ids = "plant_sim master_node slave_node function_coordinator recorder probe:all";
+    const std::string ids =
+        "plant_sim master_node slave_node function_coordinator recorder probe:all";
     error = make_pki(ours, "", ids);
     if (error.empty()) error = make_pki(ours, "--backdate-days 10 --days 1", "expired:all");
     if (error.empty()) error = make_pki(theirs, "", ids);
@@ -237,19 +248,21 @@ const Pkis& pkis() {
   return p;
 }
 
-#define REQUIRE_PKI()                                                                          \
-  do {                                                                                         \
+#define REQUIRE_PKI()                                                                             \
+  do {                                                                                            \
     if (!have_openssl()) GTEST_SKIP() << "openssl not found: cannot make a PKI with make-pki.sh"; \
-    ASSERT_TRUE(pkis().error.empty()) << pkis().error;                                         \
+    ASSERT_TRUE(pkis().error.empty()) << pkis().error;                                            \
   } while (0)
 
 // A participant of `identity` on local domain `domain` (wire domain `wire`).
 std::string secure_config(const fs::path& dir, const std::string& identity, std::uint32_t domain,
                           std::uint32_t wire) {
-  return tt::loopback_config_xml(domain, wire) + "," + tt::security_config_xml(tt::security_files(dir, identity));
+  return tt::loopback_config_xml(domain, wire) + "," +
+         tt::security_config_xml(tt::security_files(dir, identity));
 }
 
-tt::Participant secure(const fs::path& dir, const std::string& identity, std::uint32_t domain, std::uint32_t wire) {
+tt::Participant secure(const fs::path& dir, const std::string& identity, std::uint32_t domain,
+                       std::uint32_t wire) {
   return tt::Participant(domain, secure_config(dir, identity, domain, wire));
 }
 
@@ -319,12 +332,15 @@ TEST(Secure, TwoIdentitiesExchangeASampleBitExact) {
   ws.attach(r.read_condition());
   std::optional<SensorSample> got;
   ASSERT_TRUE(drain_until(
-      ws, r, [&](const SensorSample& x, const tt::SampleInfo&) { got = x; }, [&] { return got.has_value(); }))
+      ws, r, [&](const SensorSample& x, const tt::SampleInfo&) { got = x; },
+      [&] { return got.has_value(); }))
       << "no sample arrived";
   EXPECT_EQ(got->manipulator, s.manipulator);
   EXPECT_EQ(got->tick, s.tick);
-  EXPECT_EQ(std::bit_cast<std::uint64_t>(got->position_m), std::bit_cast<std::uint64_t>(s.position_m));
-  EXPECT_EQ(std::bit_cast<std::uint64_t>(got->applied_current_A), std::bit_cast<std::uint64_t>(-0.0));
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(got->position_m),
+            std::bit_cast<std::uint64_t>(s.position_m));
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(got->applied_current_A),
+            std::bit_cast<std::uint64_t>(-0.0));
   EXPECT_EQ(got->publish_ns, -42);
 }
 
@@ -334,9 +350,12 @@ TEST(Secure, TwoIdentitiesExchangeASampleBitExact) {
 struct RivalWriters {
   RivalWriters(const tt::Participant& node, const tt::Participant& bad_participant,
                const tt::Participant& good_participant)
-      : tn(node, tt::qos::command()), tb(bad_participant, tt::qos::command()),
-        tg(good_participant, tt::qos::command()), r(tt::Subscriber(node, "sec"), tn),
-        bad(tt::Publisher(bad_participant, "sec"), tb), good(tt::Publisher(good_participant, "sec"), tg) {}
+      : tn(node, tt::qos::command()),
+        tb(bad_participant, tt::qos::command()),
+        tg(good_participant, tt::qos::command()),
+        r(tt::Subscriber(node, "sec"), tn),
+        bad(tt::Publisher(bad_participant, "sec"), tb),
+        good(tt::Publisher(good_participant, "sec"), tg) {}
   tt::Topic<AccelerationCommand> tn, tb, tg;  // on node, bad_participant, good_participant
   tt::Reader<AccelerationCommand> r;
   tt::Writer<AccelerationCommand> bad, good;
@@ -366,7 +385,8 @@ TEST(Secure, UnauthenticatedWriterNeverMatches) {
   ws.attach(cmd.r.read_condition());
   std::vector<std::uint64_t> ticks;
   EXPECT_TRUE(drain_until(
-      ws, cmd.r, [&](const AccelerationCommand& x, const tt::SampleInfo&) { ticks.push_back(x.tick); },
+      ws, cmd.r,
+      [&](const AccelerationCommand& x, const tt::SampleInfo&) { ticks.push_back(x.tick); },
       [&] { return std::find(ticks.begin(), ticks.end(), 8u) != ticks.end(); }))
       << "the authenticated command did not arrive";
   EXPECT_EQ(ticks, std::vector<std::uint64_t>{8}) << "only the authenticated command arrives";
@@ -427,7 +447,8 @@ TEST(Secure, UngrantedTopicEntityCreationRefused) {
 TEST(Secure, ExpiredCertificateFailsParticipantCreation) {
   REQUIRE_PKI();
   LogWatch quiet;
-  const std::string what = participant_creation_error(179, secure_config(pkis().ours, "expired", 179, 179));
+  const std::string what =
+      participant_creation_error(179, secure_config(pkis().ours, "expired", 179, 179));
   ASSERT_FALSE(what.empty()) << "participant created with an expired certificate";
   EXPECT_NE(what.find("certificate has expired"), std::string::npos) << what;
   EXPECT_NE(what.find("CN=expired"), std::string::npos) << what;
@@ -440,14 +461,16 @@ TEST(Secure, PermissionsSignedByAnotherCaFailParticipantCreation) {
   TempDir tmp;
   const fs::path wrong = tmp.path() / "permissions.p7s";
   const fs::path& theirs = pkis().theirs;
-  const std::string cmd = "openssl smime -sign -text -in '" + (pkis().ours / "identities/plant_sim/permissions.xml").string() +
-                          "' -out '" + wrong.string() + "' -signer '" + (theirs / "permissions_ca.pem").string() +
-                          "' -inkey '" + (theirs / "ca/permissions_ca.key").string() + "'";
+  const std::string cmd = "openssl smime -sign -text -in '" +
+                          (pkis().ours / "identities/plant_sim/permissions.xml").string() +
+                          "' -out '" + wrong.string() + "' -signer '" +
+                          (theirs / "permissions_ca.pem").string() + "' -inkey '" +
+                          (theirs / "ca/permissions_ca.key").string() + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   tt::SecurityFiles f = tt::security_files(pkis().ours, "plant_sim");
   f.permissions = wrong;
-  const std::string what =
-      participant_creation_error(180, tt::loopback_config_xml(180) + "," + tt::security_config_xml(f));
+  const std::string what = participant_creation_error(180, tt::loopback_config_xml(180) + "," +
+                                                               tt::security_config_xml(f));
   ASSERT_FALSE(what.empty()) << "participant created with permissions signed by another CA";
   EXPECT_NE(what.find("validating local permissions"), std::string::npos) << what;
   EXPECT_NE(what.find("PKCS7"), std::string::npos) << what;
@@ -464,14 +487,16 @@ TEST(Secure, FragmentFirstInAUriListWinsOverTheFilesSecurity) {
   const std::string missing = (tmp.path() / "missing").string();
   tt::SecurityFiles nowhere{missing, missing, missing, missing, missing, missing};
   const std::string inner = tt::security_config_xml(nowhere);
-  const std::string sec = inner.substr(inner.find("<Security>"), inner.find("</Domain>") - inner.find("<Security>"));
+  const std::string sec =
+      inner.substr(inner.find("<Security>"), inner.find("</Domain>") - inner.find("<Security>"));
   file.insert(file.find("  </Domain>"), sec + "\n");
   write_file(tmp.path() / "cyclonedds.xml", file);
   const std::string uri = "file://" + (tmp.path() / "cyclonedds.xml").string();
   LogWatch quiet;
-  EXPECT_THROW(tt::Participant(181, uri), tt::TransportError) << "the file's own Security is broken";
-  EXPECT_NO_THROW(
-      tt::Participant(181, tt::security_config_xml(tt::security_files(pkis().ours, "plant_sim")) + "," + uri));
+  EXPECT_THROW(tt::Participant(181, uri), tt::TransportError)
+      << "the file's own Security is broken";
+  EXPECT_NO_THROW(tt::Participant(
+      181, tt::security_config_xml(tt::security_files(pkis().ours, "plant_sim")) + "," + uri));
 }
 
 }  // namespace

@@ -84,8 +84,7 @@ std::size_t count(const std::string& haystack, const std::string& needle) {
 }
 
 long elapsed_ms(Clock::time_point since) {
-  return static_cast<long>(
-      std::chrono::duration_cast<milliseconds>(Clock::now() - since).count());
+  return static_cast<long>(std::chrono::duration_cast<milliseconds>(Clock::now() - since).count());
 }
 
 // A FIFO a child writes one line to once it is ready. wait() blocks (bounded)
@@ -146,7 +145,8 @@ bool wait_foreign_exit(pid_t pid, milliseconds timeout) {
 TEST(Supervisor, ExitZeroIsRecordedAndOutputLogged) {
   TempDir dir;
   Supervisor sup;
-  const auto i = sup.add(sh("hello", "echo out-line; echo err-line >&2; exit 0", dir / "hello.log"));
+  const auto i =
+      sup.add(sh("hello", "echo out-line; echo err-line >&2; exit 0", dir / "hello.log"));
   EXPECT_EQ(sup.size(), 1u);
   EXPECT_EQ(sup.status(i).state, ChildState::not_started);
   EXPECT_EQ(sup.describe(i), "hello has not been started");
@@ -204,7 +204,8 @@ TEST(Supervisor, KilledBySignalIsDescribed) {
   Supervisor sup;
   const auto i = sup.add(sh("plant_sim", "exec sleep 30", dir / "plant.log"));
   sup.start(i);
-  EXPECT_EQ(sup.describe(i), "plant_sim is running (pid " + std::to_string(sup.status(i).pid) + ")");
+  EXPECT_EQ(sup.describe(i),
+            "plant_sim is running (pid " + std::to_string(sup.status(i).pid) + ")");
   sup.signal(i, SIGKILL);
   const auto ended = sup.wait_any(milliseconds(20000));
   ASSERT_EQ(ended, std::vector<std::size_t>{i});
@@ -441,10 +442,11 @@ TEST(Supervisor, TerminateAllAlsoKillsStragglersInTheChildsGroup) {
   TempDir dir;
   ReadyFifo ready(dir / "ready");
   Supervisor sup;
-  ChildSpec spec = sh("parent",
-                      R"sh(sh -c 'echo $$ > "$GC"; trap "" TERM; echo ready > "$FIFO"; exec sleep 30' &
+  ChildSpec spec =
+      sh("parent",
+         R"sh(sh -c 'echo $$ > "$GC"; trap "" TERM; echo ready > "$FIFO"; exec sleep 30' &
                          wait)sh",
-                      dir / "parent.log");
+         dir / "parent.log");
   spec.env = {{"FIFO", ready.path().string()}, {"GC", (dir / "gc.pid").string()}};
   sup.add(spec);
   sup.start_all();
@@ -489,11 +491,10 @@ TEST(Supervisor, StartDelaysAreHonouredInOrder) {
   // show does not depend on how quickly each child got scheduled afterwards.
   TempDir dir;
   const fs::path marker = dir / "order.txt";
-  const std::string script =
-      R"sh(echo "$NAME $(cut -d' ' -f22 /proc/$$/stat)" >> "$MARKER")sh";
+  const std::string script = R"sh(echo "$NAME $(cut -d' ' -f22 /proc/$$/stat)" >> "$MARKER")sh";
   Supervisor sup;
-  const std::vector<std::pair<std::string, int>> order = {{"first", 0}, {"second", 200},
-                                                          {"third", 200}};
+  const std::vector<std::pair<std::string, int>> order = {
+      {"first", 0}, {"second", 200}, {"third", 200}};
   for (const auto& [name, delay] : order) {
     ChildSpec spec = sh(name, script, dir / (name + ".log"));
     spec.env = {{"NAME", name}, {"MARKER", marker.string()}};
@@ -654,8 +655,9 @@ TEST(Spawn, GivenDescriptorsAndTheCallersProcessGroup) {
   teleop::launch::SpawnSpec spec;
   spec.executable = "/bin/sh";
   // Field 5 of /proc/<pid>/stat is the process group.
-  spec.args = {"-c", "echo to-stdout; echo to-stderr >&2; set -- $(cat /proc/$$/stat); "
-                     "echo \"group $5\" >&2; exit 4"};
+  spec.args = {"-c",
+               "echo to-stdout; echo to-stderr >&2; set -- $(cat /proc/$$/stat); "
+               "echo \"group $5\" >&2; exit 4"};
   spec.stdout_fd = write_end.get();
   spec.stderr_fd = write_end.get();
   const pid_t pid = teleop::launch::spawn(spec);

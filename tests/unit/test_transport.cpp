@@ -114,8 +114,11 @@ struct WireParticipants {
 template <class T>
 struct WireLink : WireParticipants {
   WireLink(std::uint32_t domain, const char* system, bool write_batching = false)
-      : WireParticipants(domain, write_batching), ta(pa, tt::qos::lockstep()), tb(pb, tt::qos::lockstep()),
-        w(tt::Publisher(pa, system), ta), r(tt::Subscriber(pb, system), tb) {
+      : WireParticipants(domain, write_batching),
+        ta(pa, tt::qos::lockstep()),
+        tb(pb, tt::qos::lockstep()),
+        w(tt::Publisher(pa, system), ta),
+        r(tt::Subscriber(pb, system), tb) {
     ws.attach(r.read_condition());
   }
   tt::Topic<T> ta;
@@ -175,7 +178,8 @@ TEST(Partition, SystemIdValidated) {
 // ---------------------------------------------------------------- participant
 
 TEST(Participant, BadConfigThrowsWithCycloneMessage) {
-  const std::string bad = R"(<CycloneDDS><Domain id="any"><General><Bogus>1</Bogus></General></Domain></CycloneDDS>)";
+  const std::string bad =
+      R"(<CycloneDDS><Domain id="any"><General><Bogus>1</Bogus></General></Domain></CycloneDDS>)";
   try {
     tt::Participant p(110, bad);
     FAIL() << "expected TransportError";
@@ -229,7 +233,8 @@ TEST(Participant, DefaultConfigFromEnvironment) {
     }
   } restore{old != nullptr, saved};
 
-  setenv("CYCLONEDDS_URI", "<CycloneDDS><Domain><General><Bogus/></General></Domain></CycloneDDS>", 1);
+  setenv("CYCLONEDDS_URI", "<CycloneDDS><Domain><General><Bogus/></General></Domain></CycloneDDS>",
+         1);
   try {
     tt::Participant bad(118);
     FAIL() << "expected TransportError";
@@ -238,7 +243,8 @@ TEST(Participant, DefaultConfigFromEnvironment) {
     EXPECT_NE(std::string(e.what()).find("Bogus"), std::string::npos) << e.what();
   }
 
-  const std::string uri = "file://" + std::string(TELEOP_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
+  const std::string uri =
+      "file://" + std::string(TELEOP_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
   setenv("CYCLONEDDS_URI", uri.c_str(), 1);
   std::optional<tt::Writer<SensorSample>> w;
   std::optional<tt::Reader<SensorSample>> r;
@@ -259,7 +265,8 @@ TEST(Participant, DefaultConfigFromEnvironment) {
   ASSERT_TRUE(w->write(s).ok());
   std::uint64_t tick = 0;
   ASSERT_TRUE(drain_until(
-      ws, *r, [&](const SensorSample& x, const tt::SampleInfo&) { tick = x.tick; }, [&] { return tick == 5; }));
+      ws, *r, [&](const SensorSample& x, const tt::SampleInfo&) { tick = x.tick; },
+      [&] { return tick == 5; }));
 }
 
 TEST(Log, HandlerReceivesCycloneMessages) {
@@ -269,7 +276,8 @@ TEST(Log, HandlerReceivesCycloneMessages) {
     std::lock_guard lock(mu);
     if (level == tt::DdsLogLevel::error) messages.emplace_back(msg);
   });
-  EXPECT_THROW(tt::Participant(110, "<CycloneDDS><Domain><Nonsense/></Domain></CycloneDDS>"), tt::TransportError);
+  EXPECT_THROW(tt::Participant(110, "<CycloneDDS><Domain><Nonsense/></Domain></CycloneDDS>"),
+               tt::TransportError);
   tt::set_dds_log_handler({});  // back to Cyclone's own sink
   std::lock_guard lock(mu);
   ASSERT_FALSE(messages.empty());
@@ -294,12 +302,14 @@ TEST(RoundTrip, SensorSampleBitExact) {
   }
   std::vector<std::pair<SensorSample, tt::SampleInfo>> got;
   ASSERT_TRUE(drain_until(
-      link.ws, link.r, [&](const SensorSample& s, const tt::SampleInfo& info) { got.emplace_back(s, info); },
+      link.ws, link.r,
+      [&](const SensorSample& s, const tt::SampleInfo& info) { got.emplace_back(s, info); },
       [&] { return got.size() >= sent.size(); }));
   ASSERT_EQ(got.size(), sent.size());
   // take() returns samples instance by instance (manipulator 0's, then 1's),
   // so restore write order by tick before comparing.
-  std::sort(got.begin(), got.end(), [](const auto& a, const auto& b) { return a.first.tick < b.first.tick; });
+  std::sort(got.begin(), got.end(),
+            [](const auto& a, const auto& b) { return a.first.tick < b.first.tick; });
   for (std::size_t i = 0; i < sent.size(); ++i) {
     EXPECT_EQ(got[i].first.manipulator, sent[i].manipulator);
     EXPECT_EQ(got[i].first.tick, sent[i].tick);
@@ -373,8 +383,11 @@ TEST(Keyed, InstancesKeepLastOnePerInstance) {
   }
   std::map<int, std::vector<std::uint64_t>> ticks;
   ASSERT_TRUE(drain_until(
-      ws, r, [&](const SensorSample& s, const tt::SampleInfo&) { ticks[s.manipulator].push_back(s.tick); },
-      [&] { return ticks[0].size() && ticks[0].back() == 5 && ticks[1].size() && ticks[1].back() == 5; }));
+      ws, r,
+      [&](const SensorSample& s, const tt::SampleInfo&) { ticks[s.manipulator].push_back(s.tick); },
+      [&] {
+        return ticks[0].size() && ticks[0].back() == 5 && ticks[1].size() && ticks[1].back() == 5;
+      }));
   // Same-domain delivery is synchronous inside dds_write, so by the time the
   // reader looked, each instance held exactly its newest sample.
   EXPECT_EQ(ticks[0], std::vector<std::uint64_t>{5});
@@ -442,12 +455,15 @@ TEST(Lockstep, ThousandSamplesInOrderWithoutLoss) {
   got[1].reserve(kCount);
   ASSERT_TRUE(drain_until(
       link.ws, link.r,
-      [&](const SensorSample& s, const tt::SampleInfo&) { got[s.manipulator % 2].push_back(s.tick); },
+      [&](const SensorSample& s, const tt::SampleInfo&) {
+        got[s.manipulator % 2].push_back(s.tick);
+      },
       [&] { return got[0].size() + got[1].size() >= kCount; }, 30s))
       << "received " << got[0].size() + got[1].size();
   for (std::uint64_t m = 0; m < 2; ++m) {
     ASSERT_EQ(got[m].size(), kCount / 2) << "manipulator " << m;
-    for (std::uint64_t i = 0; i < kCount / 2; ++i) ASSERT_EQ(got[m][i], 2 * i + m) << "manipulator " << m;
+    for (std::uint64_t i = 0; i < kCount / 2; ++i)
+      ASSERT_EQ(got[m][i], 2 * i + m) << "manipulator " << m;
   }
   EXPECT_TRUE(link.w.wait_for_acks(5s).ok());
 }
@@ -675,7 +691,10 @@ TEST(Ownership, ExclusiveStrongestWriterWins) {
   std::vector<std::uint64_t> got;
   auto take = [&](std::uint64_t until_tick) {
     return drain_until(
-        ws, r, [&](const teleop::msg::AccelerationCommand& x, const tt::SampleInfo&) { got.push_back(x.tick); },
+        ws, r,
+        [&](const teleop::msg::AccelerationCommand& x, const tt::SampleInfo&) {
+          got.push_back(x.tick);
+        },
         [&] { return !got.empty() && got.back() == until_tick; });
   };
   c.tick = 1;

@@ -49,7 +49,8 @@ std::vector<Planned> order_processes(std::vector<Planned> plan, const std::strin
   std::vector<Planned> ordered;
   std::stringstream ss(order);
   for (std::string item; std::getline(ss, item, ',');) {
-    auto it = std::find_if(plan.begin(), plan.end(), [&](const Planned& p) { return p.name == item; });
+    auto it =
+        std::find_if(plan.begin(), plan.end(), [&](const Planned& p) { return p.name == item; });
     if (it == plan.end()) {
       std::string names;
       for (const auto& p : plan) names += (names.empty() ? "" : ",") + p.name;
@@ -59,8 +60,8 @@ std::vector<Planned> order_processes(std::vector<Planned> plan, const std::strin
     plan.erase(it);
   }
   if (!plan.empty()) {
-    throw UsageError("--start-order must name every process once (missing " +
-                     plan.front().name + ")");
+    throw UsageError("--start-order must name every process once (missing " + plan.front().name +
+                     ")");
   }
   return ordered;
 }
@@ -121,15 +122,24 @@ teleop::launch::ChildSpec child_spec(const Planned& child, const CommonOptions& 
   spec.name = child.name;
   spec.executable = child.executable;
   spec.args = {fs::absolute(o.scenario_path).string(),
-               "--mode", teleop::process::to_string(o.mode),
-               "--domain", std::to_string(o.domain),
-               "--system-id", o.system_id,
-               "--dds-config", fs::absolute(o.dds_config).string(),
-               "--log-level", o.log_level,
-               "--startup-timeout", fmt::format("{}", o.startup_timeout_s),
-               "--rt-priority", std::to_string(o.rt_priority),
-               "--idle-latency-us", std::to_string(o.idle_latency_us),
-               "--report", fs::absolute(dir / "logs" / (child.name + ".json")).string()};
+               "--mode",
+               teleop::process::to_string(o.mode),
+               "--domain",
+               std::to_string(o.domain),
+               "--system-id",
+               o.system_id,
+               "--dds-config",
+               fs::absolute(o.dds_config).string(),
+               "--log-level",
+               o.log_level,
+               "--startup-timeout",
+               fmt::format("{}", o.startup_timeout_s),
+               "--rt-priority",
+               std::to_string(o.rt_priority),
+               "--idle-latency-us",
+               std::to_string(o.idle_latency_us),
+               "--report",
+               fs::absolute(dir / "logs" / (child.name + ".json")).string()};
   spec.args.insert(spec.args.end(), child.args.begin(), child.args.end());
   if (o.duration_s > 0.0) {
     spec.args.push_back("--duration");
@@ -151,9 +161,10 @@ std::string dds_config_xml(std::uint32_t domain, int xmit_lossiness) {
   std::string xml = teleop::transport::loopback_config_xml(domain);
   if (xmit_lossiness > 0) {
     const std::string tag = "  </Domain>";
-    xml.insert(xml.rfind(tag),
-               fmt::format("    <Internal><Test><XmitLossiness>{}</XmitLossiness></Test></Internal>\n",
-                           xmit_lossiness));
+    xml.insert(
+        xml.rfind(tag),
+        fmt::format("    <Internal><Test><XmitLossiness>{}</XmitLossiness></Test></Internal>\n",
+                    xmit_lossiness));
   }
   return xml;
 }

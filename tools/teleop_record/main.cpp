@@ -120,8 +120,8 @@ Outcome record_run(tp::Recorder& recorder, const tp::Context& ctx, const Options
   const auto started = Clock::now();
   const auto startup_timeout = std::chrono::duration<double>(o.common.startup_timeout_s);
   Clock::time_point first_row{};
-  launch::ProgressBar bar(o.out.quiet ? std::string()
-                                      : ctx.scenario.name + " (" + tp::to_string(o.common.mode) + ")");
+  launch::ProgressBar bar(
+      o.out.quiet ? std::string() : ctx.scenario.name + " (" + tp::to_string(o.common.mode) + ")");
   while (!finished.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const std::uint64_t rows = recorder.rows();
@@ -153,9 +153,10 @@ int recording_errors(const Options& o, const Recording& rec, const Outcome& outc
     exit_code = launch::kExitFailure;
   }
   if (outcome.no_plant) {
-    log.error("no plant data within {} s: is every process started with the same --domain, "
-              "--system-id and --mode?",
-              o.common.startup_timeout_s);
+    log.error(
+        "no plant data within {} s: is every process started with the same --domain, "
+        "--system-id and --mode?",
+        o.common.startup_timeout_s);
     exit_code = launch::kExitFailure;
   }
   if (!rec.recorder->trace_ok()) {
@@ -178,15 +179,19 @@ int finish_recording(const Options& o, const Recording& rec, const Outcome& outc
                                 {"interrupted", outcome.interrupted},
                                 {"domain", o.common.domain},
                                 {"system_id", o.common.system_id}};
-  const launch::RunResult result{ctx.scenario, tp::to_string(o.common.mode),
-                                 rec.recorder->metrics(), outcome.wall_s, extra, rows};
+  const launch::RunResult result{
+      ctx.scenario, tp::to_string(o.common.mode), rec.recorder->metrics(), outcome.wall_s, extra,
+      rows};
   const launch::WrittenOutputs written = launch::write_run_outputs(
       o.out, result, [&log](const std::string& error) { log.error("{}", error); });
   if (!written.summary_written) exit_code = launch::kExitFailure;
   if (!o.common.report_path.empty()) {
     tp::write_report(ctx, "teleop_record",
-                     {{"rows", rows}, {"ticks", ctx.ticks}, {"complete", complete},
-                      {"interrupted", outcome.interrupted}, {"recorder", rec.recorder->stats()}});
+                     {{"rows", rows},
+                      {"ticks", ctx.ticks},
+                      {"complete", complete},
+                      {"interrupted", outcome.interrupted},
+                      {"recorder", rec.recorder->stats()}});
   }
   if (!complete) log.error("recorded {} of {} ticks", rows, ctx.ticks);
   if (outcome.interrupted) return launch::kExitInterrupted;
@@ -205,8 +210,8 @@ int main(int argc, char** argv) {
 
   Recording rec;
   if (const int rc = start_recording(o, log, rec); rc >= 0) return rc;
-  std::cout << fmt::format("teleop_record: recording {} on domain {} into {}", rec.ctx->scenario.name,
-                           o.common.domain, o.out.dir)
+  std::cout << fmt::format("teleop_record: recording {} on domain {} into {}",
+                           rec.ctx->scenario.name, o.common.domain, o.out.dir)
             << std::endl;
   const Outcome outcome = record_run(*rec.recorder, *rec.ctx, o, *rec.interrupted);
   return finish_recording(o, rec, outcome, *log);

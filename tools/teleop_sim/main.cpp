@@ -30,7 +30,6 @@ constexpr std::size_t kQueuedTicks = 4096;
 // every tick.
 constexpr std::size_t kWakeBatch = 256;
 
-
 struct SimOptions {
   std::string scenario_path;
   launch::OutputOptions out;
@@ -110,7 +109,8 @@ int simulate(const SimOptions& o, const scenario::Scenario& s, std::uint64_t tic
   const process::InProcessResult result =
       process::run_inprocess(s, options, [&](const record::TickRecord& r) { records.push(r); });
   records.close();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   bar.finish();
   trace.close();
   if (!trace.ok()) {
@@ -118,10 +118,12 @@ int simulate(const SimOptions& o, const scenario::Scenario& s, std::uint64_t tic
                  std::strerror(trace.error()));
     return launch::kExitFailure;
   }
-  const launch::RunResult run{s, "inprocess", metrics.result(), wall,
-                              {{"interrupted", result.interrupted}}, result.ticks};
-  const launch::WrittenOutputs written = launch::write_run_outputs(
-      o.out, run, [](const std::string& e) { std::fprintf(stderr, "teleop_sim: %s\n", e.c_str()); });
+  const launch::RunResult run{
+      s, "inprocess", metrics.result(), wall, {{"interrupted", result.interrupted}}, result.ticks};
+  const launch::WrittenOutputs written =
+      launch::write_run_outputs(o.out, run, [](const std::string& e) {
+        std::fprintf(stderr, "teleop_sim: %s\n", e.c_str());
+      });
   if (!written.summary_written || !written.plot_error.empty()) return launch::kExitFailure;
   return result.interrupted ? launch::kExitInterrupted : launch::kExitOk;
 }

@@ -40,7 +40,8 @@ std::string loopback_config_xml(std::optional<std::uint32_t> domain_id,
       <SPDPInterval>1s</SPDPInterval>
 )";
   if (external_domain_id) {
-    xml += "      <ExternalDomainId>" + std::to_string(*external_domain_id) + "</ExternalDomainId>\n";
+    xml +=
+        "      <ExternalDomainId>" + std::to_string(*external_domain_id) + "</ExternalDomainId>\n";
   }
   xml += R"(    </Discovery>
   </Domain>

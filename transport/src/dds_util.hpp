@@ -14,7 +14,8 @@
 namespace teleop::transport::detail {
 
 /// Throws TransportError(entity, call, rc, detail).
-[[noreturn]] void fail(std::string_view entity, std::string_view call, dds_return_t rc, std::string detail = {});
+[[noreturn]] void fail(std::string_view entity, std::string_view call, dds_return_t rc,
+                       std::string detail = {});
 
 /// Returns rc when it is not an error (>= 0), otherwise throws.
 inline dds_return_t check(dds_return_t rc, std::string_view entity, std::string_view call) {
@@ -36,7 +37,8 @@ inline dds_duration_t to_dds_timeout(std::chrono::nanoseconds d) noexcept {
 }
 
 inline NodePtr make_node(dds_entity_t handle, NodePtr parent, NodePtr aux, std::string name) {
-  return std::make_shared<const Node>(Entity{handle}, std::move(parent), std::move(aux), std::move(name));
+  return std::make_shared<const Node>(Entity{handle}, std::move(parent), std::move(aux),
+                                      std::move(name));
 }
 
 /// While alive, collects the warnings/errors Cyclone logs on THIS thread

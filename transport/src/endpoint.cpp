@@ -12,25 +12,27 @@ NodePtr create_topic(const Participant& participant, const dds_topic_descriptor_
                      const std::string& name, const Qos& qos) {
   const std::string who = "Topic<" + name + ">";
   const dds_entity_t t =
-      check(dds_create_topic(participant.handle(), descriptor, name.c_str(), qos.get(), nullptr), who,
-            "dds_create_topic");
+      check(dds_create_topic(participant.handle(), descriptor, name.c_str(), qos.get(), nullptr),
+            who, "dds_create_topic");
   return make_node(t, participant.node(), nullptr, who);
 }
 
 namespace {
 
-using CreateEndpoint = dds_entity_t (*)(dds_entity_t, dds_entity_t, const dds_qos_t*, const dds_listener_t*);
+using CreateEndpoint = dds_entity_t (*)(dds_entity_t, dds_entity_t, const dds_qos_t*,
+                                        const dds_listener_t*);
 
 // A writer (on a publisher) or reader (on a subscriber) of `topic`, named
 // "Writer<teleop/sensor@teleop.lab>" after the topic ("Topic<teleop/sensor>")
 // and the partitions.
-NodePtr create_endpoint(const char* kind, CreateEndpoint create, const char* call, const PartitionedEntity& parent,
-                        const NodePtr& topic, const Qos& qos) {
+NodePtr create_endpoint(const char* kind, CreateEndpoint create, const char* call,
+                        const PartitionedEntity& parent, const NodePtr& topic, const Qos& qos) {
   const std::string& t = topic->name;
   const std::size_t first = t.find('<') + 1;  // the topic's name runs from there to the closing '>'
-  const std::string name =
-      std::string(kind) + "<" + t.substr(first, t.size() - first - 1) + "@" + parent.partition() + ">";
-  const dds_entity_t e = check(create(parent.handle(), topic->entity.get(), qos.get(), nullptr), name, call);
+  const std::string name = std::string(kind) + "<" + t.substr(first, t.size() - first - 1) + "@" +
+                           parent.partition() + ">";
+  const dds_entity_t e =
+      check(create(parent.handle(), topic->entity.get(), qos.get(), nullptr), name, call);
   return make_node(e, parent.node(), topic, name);
 }
 
@@ -84,7 +86,9 @@ std::uint64_t instance_handle(EntityHandle entity) noexcept {
   return dds_get_instance_handle(entity, &ih) == DDS_RETCODE_OK ? ih : 0;
 }
 
-std::int32_t assert_liveliness(EntityHandle writer) noexcept { return dds_assert_liveliness(writer); }
+std::int32_t assert_liveliness(EntityHandle writer) noexcept {
+  return dds_assert_liveliness(writer);
+}
 
 std::int32_t wait_for_acks(EntityHandle writer, std::chrono::nanoseconds timeout) noexcept {
   return dds_wait_for_acks(writer, to_dds_timeout(timeout));
@@ -111,7 +115,8 @@ LivelinessStatus liveliness_changed(const Node& reader) {
   return LivelinessStatus{st.alive_count, st.not_alive_count};
 }
 
-bool wait_matched(const Node& endpoint, bool is_writer, std::uint32_t min_count, std::chrono::nanoseconds timeout) {
+bool wait_matched(const Node& endpoint, bool is_writer, std::uint32_t min_count,
+                  std::chrono::nanoseconds timeout) {
   using clock = std::chrono::steady_clock;
   const dds_entity_t h = endpoint.entity.get();
   const std::string& who = endpoint.name;
@@ -122,7 +127,8 @@ bool wait_matched(const Node& endpoint, bool is_writer, std::uint32_t min_count,
   // unread deadline-missed, say) the waitset would trigger at once and the
   // loop would spin. The previous mask is restored afterwards; Cyclone keeps
   // recording statuses while they are masked, so nothing is lost.
-  const uint32_t status = is_writer ? DDS_PUBLICATION_MATCHED_STATUS : DDS_SUBSCRIPTION_MATCHED_STATUS;
+  const uint32_t status =
+      is_writer ? DDS_PUBLICATION_MATCHED_STATUS : DDS_SUBSCRIPTION_MATCHED_STATUS;
   uint32_t old_mask = 0;
   check(dds_get_status_mask(h, &old_mask), who, "dds_get_status_mask");
   check(dds_set_status_mask(h, status), who, "dds_set_status_mask");
@@ -142,13 +148,15 @@ bool wait_matched(const Node& endpoint, bool is_writer, std::uint32_t min_count,
   for (;;) {
     // Reading the status also resets its "changed" flag, so a change after
     // this read re-triggers the waitset: no lost wake-up.
-    const MatchedStatus st = is_writer ? publication_matched(endpoint) : subscription_matched(endpoint);
+    const MatchedStatus st =
+        is_writer ? publication_matched(endpoint) : subscription_matched(endpoint);
     if (st.current_count >= min_count) return true;
     const clock::time_point now = clock::now();
     if (now >= deadline) return false;
     const std::chrono::nanoseconds left =
-        deadline == clock::time_point::max() ? std::chrono::nanoseconds::max()
-                                             : std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now);
+        deadline == clock::time_point::max()
+            ? std::chrono::nanoseconds::max()
+            : std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now);
     check(dds_waitset_wait(ws.get(), nullptr, 0, to_dds_timeout(left)), who, "dds_waitset_wait");
   }
 }

@@ -17,9 +17,9 @@ namespace teleop::transport {
 namespace {
 
 std::mutex g_install_mu;
-int g_capturers = 0;           // guarded by g_install_mu
-bool g_have_handler = false;   // guarded by g_install_mu
-bool g_sink_installed = false; // guarded by g_install_mu
+int g_capturers = 0;            // guarded by g_install_mu
+bool g_have_handler = false;    // guarded by g_install_mu
+bool g_sink_installed = false;  // guarded by g_install_mu
 
 std::shared_mutex g_handler_mu;
 DdsLogHandler g_handler;  // guarded by g_handler_mu

@@ -35,7 +35,8 @@ detail::NodePtr find_domain_locked(std::uint32_t domain_id) {
   return it == g_domains.end() ? nullptr : it->second.node.lock();
 }
 
-detail::NodePtr acquire_domain(std::uint32_t domain_id, const std::string& config, const std::string& who) {
+detail::NodePtr acquire_domain(std::uint32_t domain_id, const std::string& config,
+                               const std::string& who) {
   std::lock_guard lock(g_domains_mu);
   if (detail::NodePtr live = find_domain_locked(domain_id)) {
     if (g_domains[domain_id].config == config) return live;
@@ -55,11 +56,13 @@ detail::NodePtr acquire_domain(std::uint32_t domain_id, const std::string& confi
   }
   if (domain < 0) {
     if (domain == DDS_RETCODE_PRECONDITION_NOT_MET && logged.empty()) {
-      logged = "domain already exists in this process (created implicitly by a Participant without config?)";
+      logged =
+          "domain already exists in this process (created implicitly by a Participant without config?)";
     }
     detail::fail(who, "dds_create_domain", domain, logged);
   }
-  auto* raw = new detail::Node(Entity{domain}, nullptr, nullptr, "Domain " + std::to_string(domain_id));
+  auto* raw =
+      new detail::Node(Entity{domain}, nullptr, nullptr, "Domain " + std::to_string(domain_id));
   detail::NodePtr node(raw, [](const detail::Node* n) {
     std::lock_guard deleting(g_domains_mu);
     delete n;
@@ -75,7 +78,8 @@ void validate_system_id(std::string_view system_id) {
     ok = ok && (alnum || c == '_' || c == '-');
   }
   if (!ok) {
-    detail::fail("system id '" + std::string(system_id) + "'", "partition_for", DDS_RETCODE_BAD_PARAMETER,
+    detail::fail("system id '" + std::string(system_id) + "'", "partition_for",
+                 DDS_RETCODE_BAD_PARAMETER,
                  "a system id must be non-empty and use only [A-Za-z0-9_-]");
   }
 }
@@ -106,7 +110,8 @@ std::string partition_for(std::string_view system_id, std::size_t manipulator) {
   return partition_for(system_id) + ".m" + std::to_string(manipulator);
 }
 
-Participant::Participant(std::uint32_t domain_id, std::optional<std::string> config) : domain_id_(domain_id) {
+Participant::Participant(std::uint32_t domain_id, std::optional<std::string> config)
+    : domain_id_(domain_id) {
   const std::string who = participant_name(domain_id);
   detail::NodePtr domain;
   if (config) {
@@ -134,7 +139,8 @@ Participant::Participant(std::uint32_t domain_id, std::optional<std::string> con
 
 void enable_write_batching() noexcept { dds_write_set_batch(true); }
 
-Status Participant::set_deafmute(bool deaf, bool mute, std::chrono::nanoseconds duration) const noexcept {
+Status Participant::set_deafmute(bool deaf, bool mute,
+                                 std::chrono::nanoseconds duration) const noexcept {
   return Status{dds_domain_set_deafmute(handle(), deaf, mute, detail::to_dds_duration(duration))};
 }
 

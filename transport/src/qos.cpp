@@ -43,7 +43,8 @@ Qos& Qos::keep_last(std::int32_t depth) {
 
 Qos& Qos::liveliness_manual_by_topic(std::chrono::nanoseconds lease) {
   if (lease.count() <= 0) {
-    detail::fail("Qos", "liveliness_manual_by_topic", DDS_RETCODE_BAD_PARAMETER, "lease must be > 0");
+    detail::fail("Qos", "liveliness_manual_by_topic", DDS_RETCODE_BAD_PARAMETER,
+                 "lease must be > 0");
   }
   dds_qset_liveliness(qos_, DDS_LIVELINESS_MANUAL_BY_TOPIC, detail::to_dds_duration(lease));
   return *this;
@@ -62,8 +63,9 @@ namespace {
 
 // The policies every profile sets explicitly, so no profile inherits
 // Cyclone's mixed reader/writer defaults.
-Qos base(dds_reliability_kind_t reliability, dds_duration_t max_blocking, dds_history_kind_t history,
-         std::int32_t depth, dds_durability_kind_t durability, dds_destination_order_kind_t order) {
+Qos base(dds_reliability_kind_t reliability, dds_duration_t max_blocking,
+         dds_history_kind_t history, std::int32_t depth, dds_durability_kind_t durability,
+         dds_destination_order_kind_t order) {
   Qos q;
   dds_qset_reliability(q.get(), reliability, max_blocking);
   dds_qset_history(q.get(), history, depth);
@@ -80,7 +82,8 @@ Qos base(dds_reliability_kind_t reliability, dds_duration_t max_blocking, dds_hi
   // Latency budget 0: anything else makes Cyclone's writer asynchronous.
   dds_qset_latency_budget(q.get(), 0);
   // Unlimited resource limits: KEEP_ALL must not silently turn into a cap.
-  dds_qset_resource_limits(q.get(), DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  dds_qset_resource_limits(q.get(), DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
+                           DDS_LENGTH_UNLIMITED);
   return q;
 }
 
@@ -89,19 +92,22 @@ constexpr dds_duration_t ms(std::int64_t v) { return v * 1'000'000; }
 }  // namespace
 
 Qos lockstep(std::chrono::nanoseconds max_blocking_time) {
-  return base(DDS_RELIABILITY_RELIABLE, detail::to_dds_duration(max_blocking_time), DDS_HISTORY_KEEP_ALL, 0,
-              DDS_DURABILITY_VOLATILE, DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
+  return base(DDS_RELIABILITY_RELIABLE, detail::to_dds_duration(max_blocking_time),
+              DDS_HISTORY_KEEP_ALL, 0, DDS_DURABILITY_VOLATILE,
+              DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
 }
 
 Qos realtime_stream(double period_s, std::int32_t deadline_periods) {
   if (!std::isfinite(period_s) || period_s <= 0.0 || deadline_periods <= 0) {
     detail::fail("qos::realtime_stream", "deadline", DDS_RETCODE_BAD_PARAMETER,
                  "period_s must be finite and > 0 and deadline_periods > 0 (got period_s=" +
-                     std::to_string(period_s) + ", deadline_periods=" + std::to_string(deadline_periods) + ")");
+                     std::to_string(period_s) +
+                     ", deadline_periods=" + std::to_string(deadline_periods) + ")");
   }
   const double deadline_ns = std::round(period_s * 1e9 * static_cast<double>(deadline_periods));
   if (deadline_ns >= static_cast<double>(std::numeric_limits<std::int64_t>::max() / 2)) {
-    detail::fail("qos::realtime_stream", "deadline", DDS_RETCODE_BAD_PARAMETER, "deadline too long");
+    detail::fail("qos::realtime_stream", "deadline", DDS_RETCODE_BAD_PARAMETER,
+                 "deadline too long");
   }
   // Never 0 (0.10.2 divides by it): at least 1 ns.
   const dds_duration_t deadline = deadline_ns < 1.0 ? 1 : static_cast<dds_duration_t>(deadline_ns);
@@ -112,15 +118,17 @@ Qos realtime_stream(double period_s, std::int32_t deadline_periods) {
 }
 
 Qos command(std::int32_t depth) {
-  if (depth <= 0) detail::fail("qos::command", "history", DDS_RETCODE_BAD_PARAMETER, "depth must be > 0");
-  return base(DDS_RELIABILITY_RELIABLE, ms(100), DDS_HISTORY_KEEP_LAST, depth, DDS_DURABILITY_VOLATILE,
-              DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
+  if (depth <= 0)
+    detail::fail("qos::command", "history", DDS_RETCODE_BAD_PARAMETER, "depth must be > 0");
+  return base(DDS_RELIABILITY_RELIABLE, ms(100), DDS_HISTORY_KEEP_LAST, depth,
+              DDS_DURABILITY_VOLATILE, DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
 }
 
 Qos heartbeat(std::chrono::nanoseconds lease) {
-  if (lease.count() <= 0) detail::fail("qos::heartbeat", "liveliness", DDS_RETCODE_BAD_PARAMETER, "lease must be > 0");
-  Qos q = base(DDS_RELIABILITY_RELIABLE, ms(100), DDS_HISTORY_KEEP_LAST, 1, DDS_DURABILITY_TRANSIENT_LOCAL,
-               DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
+  if (lease.count() <= 0)
+    detail::fail("qos::heartbeat", "liveliness", DDS_RETCODE_BAD_PARAMETER, "lease must be > 0");
+  Qos q = base(DDS_RELIABILITY_RELIABLE, ms(100), DDS_HISTORY_KEEP_LAST, 1,
+               DDS_DURABILITY_TRANSIENT_LOCAL, DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
   dds_qset_liveliness(q.get(), DDS_LIVELINESS_MANUAL_BY_TOPIC, detail::to_dds_duration(lease));
   return q;
 }

@@ -52,16 +52,20 @@ void check_file(const std::string& who, const char* what, const fs::path& p, boo
   const int read_err = errno;
   ::close(fd);
   if (rc != 0) {
-    detail::fail(who, std::string("stat ") + what, DDS_RETCODE_ERROR, p.string() + ": " + std::strerror(err));
+    detail::fail(who, std::string("stat ") + what, DDS_RETCODE_ERROR,
+                 p.string() + ": " + std::strerror(err));
   }
   if (!S_ISREG(st.st_mode)) {
-    detail::fail(who, std::string("open ") + what, DDS_RETCODE_ERROR, p.string() + ": not a regular file");
+    detail::fail(who, std::string("open ") + what, DDS_RETCODE_ERROR,
+                 p.string() + ": not a regular file");
   }
   if (n < 0) {
-    detail::fail(who, std::string("read ") + what, DDS_RETCODE_ERROR, p.string() + ": " + std::strerror(read_err));
+    detail::fail(who, std::string("read ") + what, DDS_RETCODE_ERROR,
+                 p.string() + ": " + std::strerror(read_err));
   }
   if (n == 0) {
-    detail::fail(who, std::string("read ") + what, DDS_RETCODE_ERROR, p.string() + ": file is empty");
+    detail::fail(who, std::string("read ") + what, DDS_RETCODE_ERROR,
+                 p.string() + ": file is empty");
   }
   if (is_key && (st.st_mode & 077) != 0) {
     char mode[8];
@@ -100,8 +104,8 @@ void append_uri_element(std::string& out, const char* element, const fs::path& p
 // finalizeFunction="finalize_<function>"/> and a URI element per file.
 void append_plugin(std::string& out, const char* element, const char* library, const char* function,
                    std::initializer_list<std::pair<const char*, const fs::path*>> files) {
-  out += std::string("<") + element + R"(><Library path=")" + library + R"(" initFunction="init_)" + function +
-         R"(" finalizeFunction="finalize_)" + function + R"("/>)";
+  out += std::string("<") + element + R"(><Library path=")" + library + R"(" initFunction="init_)" +
+         function + R"(" finalizeFunction="finalize_)" + function + R"("/>)";
   for (const auto& [file_element, path] : files) append_uri_element(out, file_element, *path);
   out += std::string("</") + element + ">";
 }
@@ -119,14 +123,16 @@ SecurityFiles security_files(const fs::path& dir, const std::string& identity) {
     detail::fail(who, "security_files", DDS_RETCODE_BAD_PARAMETER,
                  "an identity must be a non-empty name of [A-Za-z0-9_.-] (a process name)");
   }
-  if (dir.empty()) detail::fail(who, "security_files", DDS_RETCODE_BAD_PARAMETER, "no security directory given");
+  if (dir.empty())
+    detail::fail(who, "security_files", DDS_RETCODE_BAD_PARAMETER, "no security directory given");
   std::error_code ec;
   const fs::path root = fs::absolute(dir, ec).lexically_normal();
-  if (ec) detail::fail(who, "security_files", DDS_RETCODE_ERROR, dir.string() + ": " + ec.message());
+  if (ec)
+    detail::fail(who, "security_files", DDS_RETCODE_ERROR, dir.string() + ": " + ec.message());
   const fs::path id = root / "identities" / identity;
 
-  SecurityFiles f{root / "identity_ca.pem",      id / "cert.pem",         id / "key.pem",
-                  root / "permissions_ca.pem",   root / "governance.p7s", id / "permissions.p7s"};
+  SecurityFiles f{root / "identity_ca.pem",    id / "cert.pem",         id / "key.pem",
+                  root / "permissions_ca.pem", root / "governance.p7s", id / "permissions.p7s"};
   check_file(who, "identity CA", f.identity_ca, false);
   check_file(who, "identity certificate", f.identity_certificate, false);
   check_file(who, "private key", f.private_key, true);
@@ -145,7 +151,9 @@ std::string security_config_xml(const SecurityFiles& f) {
                  {"IdentityCertificate", &f.identity_certificate},
                  {"PrivateKey", &f.private_key}});
   append_plugin(x, "AccessControl", "dds_security_ac", "access_control",
-                {{"PermissionsCA", &f.permissions_ca}, {"Governance", &f.governance}, {"Permissions", &f.permissions}});
+                {{"PermissionsCA", &f.permissions_ca},
+                 {"Governance", &f.governance},
+                 {"Permissions", &f.permissions}});
   append_plugin(x, "Cryptographic", "dds_security_crypto", "crypto", {});
   x += "</Security></Domain></CycloneDDS>";
   return x;

@@ -16,13 +16,13 @@
 namespace teleop::control {
 
 struct CoordinatorOutput {
-  Vec a;         // robot-space acceleration references (m/s²), one per manipulator
-  Vec eps;       // T_j x for position rows (m), T_j F̂ for force rows (N)
-  Vec eps_rate;  // T_j v (m/s)
-  Vec v;         // function-space control outputs after saturation (m/s²)
-  Vec sigma;     // sliding variable of smc/smc_discrete rows (m/s), else 0
-  double eps_x = 0.0;  // x_m − x_s (bilateral indices set), else 0
-  double eps_f = 0.0;  // F̂_m + F̂_s (bilateral indices set), else 0
+  Vec a;                       // robot-space acceleration references (m/s²), one per manipulator
+  Vec eps;                     // T_j x for position rows (m), T_j F̂ for force rows (N)
+  Vec eps_rate;                // T_j v (m/s)
+  Vec v;                       // function-space control outputs after saturation (m/s²)
+  Vec sigma;                   // sliding variable of smc/smc_discrete rows (m/s), else 0
+  double eps_x = 0.0;          // x_m − x_s (bilateral indices set), else 0
+  double eps_f = 0.0;          // F̂_m + F̂_s (bilateral indices set), else 0
   bool force_limited = false;  // a force function's error was clamped this tick
   bool reengaging = false;     // position references are still ramping back
 };
@@ -62,7 +62,8 @@ class FunctionCoordinator {
   // One row's function-space output v_j: a force row's force control, or a
   // position row's controller (with the re-engagement offset), from the
   // row's value eps (written to out) and its rate.
-  double force_row(int j, const Vec& fhat, const SignalSample& ref, CoordinatorOutput& out) noexcept;
+  double force_row(int j, const Vec& fhat, const SignalSample& ref,
+                   CoordinatorOutput& out) noexcept;
   double position_row(int j, const Vec& x, double eps_rate, SignalSample ref,
                       CoordinatorOutput& out) noexcept;
 

@@ -19,8 +19,8 @@ namespace teleop::control {
 inline constexpr int kMaxManipulators = 8;
 
 using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxManipulators, 1>;
-using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxManipulators,
-                          kMaxManipulators>;
+using Mat =
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxManipulators, kMaxManipulators>;
 
 enum class FunctionKind { position, force };
 
@@ -33,12 +33,12 @@ enum class ControllerType {
 
 struct ControllerConfig {
   ControllerType type = ControllerType::smc;
-  double C = 0.0;   // 1/s, sliding-surface slope (smc, smc_discrete)
-  double D = 0.0;   // 1/s, reaching rate (smc, smc_discrete)
-  double Kp = 0.0;  // 1/s² (pd)
-  double Kd = 0.0;  // 1/s (pd)
-  double Kf = 0.0;  // m/(s²·N) (force)
-  double Ku = 0.0;  // dimensionless increment gain, 0 < Ku ≤ 1 (smc_discrete)
+  double C = 0.0;        // 1/s, sliding-surface slope (smc, smc_discrete)
+  double D = 0.0;        // 1/s, reaching rate (smc, smc_discrete)
+  double Kp = 0.0;       // 1/s² (pd)
+  double Kd = 0.0;       // 1/s (pd)
+  double Kf = 0.0;       // m/(s²·N) (force)
+  double Ku = 0.0;       // dimensionless increment gain, 0 < Ku ≤ 1 (smc_discrete)
   double limit = 1.0e4;  // |v| ≤ limit, function-space acceleration (m/s²)
 };
 

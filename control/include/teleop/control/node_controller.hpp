@@ -61,7 +61,8 @@ class NodeController {
   // The same after `elapsed_ticks` ≥ 1 periods since the last observation
   // (realtime: a lost sensor sample): the difference quotient and the filter
   // gains use elapsed_ticks·Ts, so a gap does not fake a velocity jump.
-  NodeEstimate observe(double x_k_m, double applied_current_A, std::uint64_t elapsed_ticks) noexcept;
+  NodeEstimate observe(double x_k_m, double applied_current_A,
+                       std::uint64_t elapsed_ticks) noexcept;
 
   // The current for the acceleration reference a_k (m/s²) using the F̂_dis of
   // the last observe():  I_k = sat((M_n a_k + F̂_dis,k)/K_tn, ±I_max).

@@ -22,8 +22,8 @@ const char* to_string(NodeMode mode) noexcept;
 enum LimitFlag : std::uint32_t {
   limit_workspace = 1u << 0,
   limit_velocity = 1u << 1,
-  limit_current = 1u << 2,   // set by the caller when the current saturated
-  limit_force = 1u << 3,     // set by the coordinator on a force function
+  limit_current = 1u << 2,  // set by the caller when the current saturated
+  limit_force = 1u << 3,    // set by the coordinator on a force function
 };
 
 // The fail-safe settings every node of a system shares. The names are the
@@ -86,8 +86,8 @@ class NodeSafety {
   NodeSafetyConfig c_;
   NodeMode mode_ = NodeMode::active;
   double x_hold_ = 0.0;
-  double blend_from_ = 0.0;   // acceleration applied when the mode changed
-  double blend_start_ = -1.0; // tick time of the change (< 0: no blend)
+  double blend_from_ = 0.0;    // acceleration applied when the mode changed
+  double blend_start_ = -1.0;  // tick time of the change (< 0: no blend)
   double last_accel_ = 0.0;
 };
 

@@ -34,11 +34,11 @@ void add_output_options(CLI::App& app, OutputOptions& options, const std::string
 // A finished run, as summary.json describes it.
 struct RunResult {
   const scenario::Scenario& scenario;
-  std::string mode;          // "inprocess", "lockstep", "realtime"
+  std::string mode;  // "inprocess", "lockstep", "realtime"
   record::Metrics metrics;
   double wall_s = 0.0;
   nlohmann::json extra = nlohmann::json::object();  // merged into summary.json
-  std::uint64_t rows = 0;    // rows in trace.csv (none: no plot)
+  std::uint64_t rows = 0;                           // rows in trace.csv (none: no plot)
 };
 
 struct WrittenOutputs {

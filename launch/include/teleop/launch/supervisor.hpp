@@ -160,8 +160,8 @@ class Supervisor {
   struct Child {
     ChildSpec spec;
     ChildStatus status;
-    int pidfd = -1;    // valid while running
-    int runs = 0;      // number of successful starts
+    int pidfd = -1;  // valid while running
+    int runs = 0;    // number of successful starts
     bool core_dumped = false;
     long peak_rss_kib = 0;
   };

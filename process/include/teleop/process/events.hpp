@@ -15,13 +15,13 @@
 namespace teleop::process {
 
 enum class EventKind : std::uint8_t {
-  mode_change,    // node: `from` → `to` (NodeMode), value = command age (s), flag = HOLD requested
-  joined_in_hold, // node: its first sensor sample was of tick > 0 (a restart): HOLD
+  mode_change,  // node: `from` → `to` (NodeMode), value = command age (s), flag = HOLD requested
+  joined_in_hold,     // node: its first sensor sample was of tick > 0 (a restart): HOLD
   joined_reengaging,  // coordinator: its first states were of tick > 0: re-engaging
-  hold_began,     // coordinator: `who`'s state is `value` seconds old: system HOLD
-  reengaged,      // coordinator: every node fresh again
-  went_safe,      // plant: manipulator `who`'s node sent SAFE: zero current
-  write_failed,   // any: a write of stream `who` (StreamId) failed with DDS code `code`
+  hold_began,         // coordinator: `who`'s state is `value` seconds old: system HOLD
+  reengaged,          // coordinator: every node fresh again
+  went_safe,          // plant: manipulator `who`'s node sent SAFE: zero current
+  write_failed,       // any: a write of stream `who` (StreamId) failed with DDS code `code`
 };
 inline constexpr std::size_t kEventKinds = 7;
 

@@ -20,7 +20,7 @@ void record_truth(const control::PlantSimulator& plant, std::size_t local, std::
                   double t_s, record::TickRecord& record) noexcept;
 
 struct InProcessOptions {
-  std::uint64_t ticks = 0;  // 0: the scenario's own tick count
+  std::uint64_t ticks = 0;                  // 0: the scenario's own tick count
   const std::atomic<bool>* stop = nullptr;  // polled every tick
   std::function<void(std::uint64_t done, std::uint64_t total)> progress;  // ~10 Hz of ticks
 };

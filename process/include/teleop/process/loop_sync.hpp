@@ -72,8 +72,7 @@ class LoopSync {
   void sleep_until(Lock& lk, std::int64_t until_ns) {
     woken_ = false;
     sleeping_until_ = until_ns;
-    const auto deadline =
-        std::chrono::steady_clock::time_point(std::chrono::nanoseconds(until_ns));
+    const auto deadline = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(until_ns));
     while (!woken_ && monotonic_ns() < until_ns) cv_.wait_until(lk, deadline);
     sleeping_until_ = kAwake;
   }

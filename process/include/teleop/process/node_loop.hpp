@@ -27,7 +27,8 @@ namespace teleop::process {
 class NodeLoop {
  public:
   // `ticks`: the run's length; `lockstep`: wait for every command (no deadline).
-  NodeLoop(const scenario::Scenario& s, std::size_t manipulator, std::uint64_t ticks, bool lockstep);
+  NodeLoop(const scenario::Scenario& s, std::size_t manipulator, std::uint64_t ticks,
+           bool lockstep);
 
   // What to write after an event, in this order: the actuation, then the state.
   struct Out {

@@ -42,10 +42,10 @@ namespace teleop::process {
 class PerNodeServer {
  public:
   struct Config {
-    std::size_t n = 0;           // manipulators (nodes)
+    std::size_t n = 0;  // manipulators (nodes)
     double period_s = 0.0;
-    bool watchdog = true;        // HOLD on a stale state
-    double hold_after_s = 0.0;   // a state older than this is stale
+    bool watchdog = true;       // HOLD on a stale state
+    double hold_after_s = 0.0;  // a state older than this is stale
     double reengage_rate_m_per_s = 0.0;
   };
 
@@ -53,14 +53,14 @@ class PerNodeServer {
   enum class Event { none, hold_began, reengaged };
 
   struct Served {
-    std::uint64_t tick = 0;         // node i's tick: the command is for it
-    double accel_m_s2 = 0.0;        // a_i = (T⁻¹ v)_i
-    bool hold = false;              // the system is in HOLD
+    std::uint64_t tick = 0;   // node i's tick: the command is for it
+    double accel_m_s2 = 0.0;  // a_i = (T⁻¹ v)_i
+    bool hold = false;        // the system is in HOLD
     bool force_limited = false;
     std::int64_t sensor_publish_ns = 0;  // of node i's state, echoed back
-    std::int64_t other_age_ns = 0;  // the oldest other node's state, at serve time
-    bool joined = false;            // node i's first state was of tick > 0: it was running
-                                    // before this coordinator (a restart); its chain re-engages
+    std::int64_t other_age_ns = 0;       // the oldest other node's state, at serve time
+    bool joined = false;                 // node i's first state was of tick > 0: it was running
+                          // before this coordinator (a restart); its chain re-engages
     Event event = Event::none;
     std::size_t stale_node = 0;     // hold_began: whose state was stale
     std::int64_t stale_age_ns = 0;  //             and how old

@@ -35,8 +35,8 @@ struct ReleaseClock {
 
 class PlantLoop {
  public:
-  PlantLoop(const scenario::Scenario& s, const std::vector<std::size_t>& local,
-            std::uint64_t ticks, bool lockstep);
+  PlantLoop(const scenario::Scenario& s, const std::vector<std::size_t>& local, std::uint64_t ticks,
+            bool lockstep);
 
   // Opens tick k: actuations for it are taken until `deadline_ns` (realtime).
   void begin_tick(std::uint64_t tick, std::int64_t deadline_ns) noexcept;
@@ -74,10 +74,10 @@ class PlantLoop {
 
   struct Stats {
     std::uint64_t late_actuations = 0;
-    std::uint64_t missed_ticks = 0;     // some actuation did not arrive in its period
-    std::uint64_t missed_on_time = 0;   // … of ticks the plant released on time
-    std::uint64_t overruns = 0;         // the plant itself woke more than half a period late
-    std::uint64_t skipped_ticks = 0;    // woke after the tick's deadline: not published
+    std::uint64_t missed_ticks = 0;    // some actuation did not arrive in its period
+    std::uint64_t missed_on_time = 0;  // … of ticks the plant released on time
+    std::uint64_t overruns = 0;        // the plant itself woke more than half a period late
+    std::uint64_t skipped_ticks = 0;   // woke after the tick's deadline: not published
     std::uint64_t drive_watchdog_ticks = 0;
     std::vector<std::uint64_t> first_misses;  // the first 64 missed ticks, for diagnosis
   };

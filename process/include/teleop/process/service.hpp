@@ -45,8 +45,8 @@ class EventLogger {
 // What the main thread's loop asks of a process loop.
 struct MainLoopHooks {
   std::function<bool()> finished;
-  std::function<std::uint64_t()> tick;  // progress, for heartbeats and messages
-  std::function<bool()> started;        // an input has been accepted
+  std::function<std::uint64_t()> tick;       // progress, for heartbeats and messages
+  std::function<bool()> started;             // an input has been accepted
   std::function<std::string()> waiting_for;  // for the stall message
   // Realtime fallbacks due now; returns the next deadline (0: none).
   std::function<std::int64_t(std::int64_t now_ns)> timed;

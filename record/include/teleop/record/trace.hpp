@@ -46,10 +46,10 @@ using control::kMaxManipulators;
 struct TickRecord {
   std::uint64_t tick = 0;
   double t_s = 0.0;
-  std::array<double, kMaxManipulators> x{};      // true positions (m)
-  std::array<double, kMaxManipulators> v{};      // true velocities (m/s)
-  std::array<double, kMaxManipulators> fhat{};   // RFOB estimates (N)
-  std::array<double, kMaxManipulators> fdis{};   // DOB estimates (N)
+  std::array<double, kMaxManipulators> x{};        // true positions (m)
+  std::array<double, kMaxManipulators> v{};        // true velocities (m/s)
+  std::array<double, kMaxManipulators> fhat{};     // RFOB estimates (N)
+  std::array<double, kMaxManipulators> fdis{};     // DOB estimates (N)
   std::array<double, kMaxManipulators> current{};  // applied currents (A)
   std::array<double, kMaxManipulators> accel{};    // acceleration references (m/s²)
   std::array<double, kMaxManipulators> eps{};      // function values as the coordinator saw them

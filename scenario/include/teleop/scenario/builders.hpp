@@ -35,7 +35,8 @@ struct NodeActuation {
 };
 NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& safety, double t_s,
                            double command_age_s, bool hold_requested, double a_cmd,
-                           std::uint32_t command_limits, const control::NodeEstimate& estimate) noexcept;
+                           std::uint32_t command_limits,
+                           const control::NodeEstimate& estimate) noexcept;
 // The plant for a subset of the manipulators (indices into the scenario),
 // with the operator/environment models attached if their manipulator is in it.
 control::PlantConfig plant_config(const Scenario& scenario,

@@ -20,7 +20,8 @@ namespace teleop::transport {
 /// used on the wire. Two local domains with different ids and the same
 /// external id talk over the loopback network stack inside one process,
 /// instead of through Cyclone's in-process shortcut.
-[[nodiscard]] std::string loopback_config_xml(std::optional<std::uint32_t> domain_id = std::nullopt,
-                                              std::optional<std::uint32_t> external_domain_id = std::nullopt);
+[[nodiscard]] std::string loopback_config_xml(
+    std::optional<std::uint32_t> domain_id = std::nullopt,
+    std::optional<std::uint32_t> external_domain_id = std::nullopt);
 
 }  // namespace teleop::transport

@@ -61,7 +61,9 @@ namespace detail {
 struct Node {
   Node(Entity e, std::shared_ptr<const Node> parent_node, std::shared_ptr<const Node> aux_node,
        std::string entity_name)
-      : parent(std::move(parent_node)), aux(std::move(aux_node)), name(std::move(entity_name)),
+      : parent(std::move(parent_node)),
+        aux(std::move(aux_node)),
+        name(std::move(entity_name)),
         entity(std::move(e)) {}
   std::shared_ptr<const Node> parent;
   std::shared_ptr<const Node> aux;  // e.g. the topic of a reader/writer

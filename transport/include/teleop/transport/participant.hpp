@@ -58,7 +58,8 @@ class Participant : public detail::Wrapper {
   /// Fault injection (dds_domain_set_deafmute): stop receiving (deaf) and/or
   /// sending (mute) on this participant's whole domain, for `duration`
   /// (negative or std::chrono::nanoseconds::max() = until called again).
-  [[nodiscard]] Status set_deafmute(bool deaf, bool mute, std::chrono::nanoseconds duration) const noexcept;
+  [[nodiscard]] Status set_deafmute(bool deaf, bool mute,
+                                    std::chrono::nanoseconds duration) const noexcept;
 
  private:
   std::uint32_t domain_id_;
@@ -75,7 +76,8 @@ class PartitionedEntity : public Wrapper {
 
  protected:
   enum class Kind : std::uint8_t { publisher, subscriber };
-  PartitionedEntity(Kind kind, const Participant& participant, const std::vector<std::string>& partitions);
+  PartitionedEntity(Kind kind, const Participant& participant,
+                    const std::vector<std::string>& partitions);
 
  private:
   std::string partition_;

@@ -37,7 +37,8 @@ struct SecurityFiles {
 /// `chmod 600` it), an identity that is empty or not [A-Za-z0-9_.-], or a
 /// path Cyclone's configuration cannot carry ('$' would be taken for an
 /// environment variable, ',' ends a URI in the configuration list).
-[[nodiscard]] SecurityFiles security_files(const std::filesystem::path& dir, const std::string& identity);
+[[nodiscard]] SecurityFiles security_files(const std::filesystem::path& dir,
+                                           const std::string& identity);
 
 /// A <CycloneDDS><Domain id="any"><Security>…</Security></Domain></CycloneDDS>
 /// fragment (one line) with file: URIs (XML-escaped) for these files and

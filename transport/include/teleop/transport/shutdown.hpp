@@ -24,7 +24,8 @@ class ShutdownSignal {
   /// one instance (and no other launch::StopSignals) may exist at a time
   /// (throws TransportError otherwise). Construction clears the requested()
   /// flag. The destructor joins the thread and restores the previous handlers.
-  explicit ShutdownSignal(GuardCondition guard, std::initializer_list<int> signals = {SIGINT, SIGTERM});
+  explicit ShutdownSignal(GuardCondition guard,
+                          std::initializer_list<int> signals = {SIGINT, SIGTERM});
   ~ShutdownSignal();
   ShutdownSignal(const ShutdownSignal&) = delete;
   ShutdownSignal& operator=(const ShutdownSignal&) = delete;

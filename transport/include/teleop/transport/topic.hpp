@@ -32,8 +32,8 @@ struct SampleInfo {
   /// only the key fields of the sample are meaningful).
   bool valid_data = false;
   InstanceState instance_state = InstanceState::alive;
-  std::int64_t source_timestamp_ns = 0;   // writer's stamp (dds_write: wall clock)
-  std::uint64_t publication_handle = 0;   // == Writer<T>::instance_handle() of the sender
+  std::int64_t source_timestamp_ns = 0;  // writer's stamp (dds_write: wall clock)
+  std::uint64_t publication_handle = 0;  // == Writer<T>::instance_handle() of the sender
   std::uint64_t instance_handle = 0;
 };
 
@@ -55,7 +55,8 @@ NodePtr create_topic(const Participant& participant, const dds_topic_descriptor_
 NodePtr create_writer(const Publisher& publisher, const NodePtr& topic, const Qos& qos);
 NodePtr create_reader(const Subscriber& subscriber, const NodePtr& topic, const Qos& qos);
 std::int32_t write(EntityHandle writer, const void* sample, bool flush) noexcept;
-std::int32_t write_ts(EntityHandle writer, const void* sample, std::int64_t timestamp_ns, bool flush) noexcept;
+std::int32_t write_ts(EntityHandle writer, const void* sample, std::int64_t timestamp_ns,
+                      bool flush) noexcept;
 void flush(EntityHandle writer) noexcept;
 std::int32_t take_one(EntityHandle reader, void* sample, SampleInfo& info) noexcept;
 std::uint64_t instance_handle(EntityHandle entity) noexcept;
@@ -75,7 +76,8 @@ template <WireType T>
 class Topic : public detail::Wrapper {
  public:
   Topic(const Participant& participant, Qos qos, std::string name = TopicTraits<T>::default_name)
-      : Wrapper(detail::create_topic(participant, TopicTraits<T>::descriptor(), name, qos)), qos_(std::move(qos)),
+      : Wrapper(detail::create_topic(participant, TopicTraits<T>::descriptor(), name, qos)),
+        qos_(std::move(qos)),
         name_(std::move(name)) {}
 
   [[nodiscard]] const Qos& qos() const noexcept { return qos_; }
@@ -90,7 +92,8 @@ template <WireType T>
 class Writer : public detail::Wrapper {
  public:
   /// Uses the topic's Qos (the normal case).
-  Writer(const Publisher& publisher, const Topic<T>& topic) : Writer(publisher, topic, topic.qos()) {}
+  Writer(const Publisher& publisher, const Topic<T>& topic)
+      : Writer(publisher, topic, topic.qos()) {}
   /// A different Qos, e.g. qos::exclusive_ownership(topic.qos(), strength).
   Writer(const Publisher& publisher, const Topic<T>& topic, const Qos& qos)
       : Wrapper(detail::create_writer(publisher, topic.node(), qos)) {}
@@ -98,7 +101,9 @@ class Writer : public detail::Wrapper {
   /// Publishes with Cyclone's wall-clock source timestamp, and sends it now
   /// (also when write batching is on). Never throws; a reliable writer may
   /// block up to its max blocking time (then TIMEOUT).
-  Status write(const T& sample) const noexcept { return Status{detail::write(handle(), &sample, true)}; }
+  Status write(const T& sample) const noexcept {
+    return Status{detail::write(handle(), &sample, true)};
+  }
   /// Publishes with an explicit source timestamp (ns; >= 0).
   Status write(const T& sample, std::int64_t source_timestamp_ns) const noexcept {
     return Status{detail::write_ts(handle(), &sample, source_timestamp_ns, true)};
@@ -125,18 +130,22 @@ class Writer : public detail::Wrapper {
   [[nodiscard]] MatchedStatus matched() const { return detail::publication_matched(*node_); }
   /// Waits (on a waitset, no polling) until at least min_readers readers
   /// match; false on timeout. Throws TransportError on DDS errors.
-  [[nodiscard]] bool wait_for_readers(std::uint32_t min_readers, std::chrono::nanoseconds timeout) const {
+  [[nodiscard]] bool wait_for_readers(std::uint32_t min_readers,
+                                      std::chrono::nanoseconds timeout) const {
     return detail::wait_matched(*node_, true, min_readers, timeout);
   }
 
   /// The handle readers see as SampleInfo::publication_handle.
-  [[nodiscard]] std::uint64_t instance_handle() const noexcept { return detail::instance_handle(handle()); }
+  [[nodiscard]] std::uint64_t instance_handle() const noexcept {
+    return detail::instance_handle(handle());
+  }
 };
 
 template <WireType T>
 class Reader : public detail::Wrapper {
  public:
-  Reader(const Subscriber& subscriber, const Topic<T>& topic) : Reader(subscriber, topic, topic.qos()) {}
+  Reader(const Subscriber& subscriber, const Topic<T>& topic)
+      : Reader(subscriber, topic, topic.qos()) {}
   Reader(const Subscriber& subscriber, const Topic<T>& topic, const Qos& qos)
       : Wrapper(detail::create_reader(subscriber, topic.node(), qos)) {}
 
@@ -176,7 +185,8 @@ class Reader : public detail::Wrapper {
   [[nodiscard]] ReadCondition read_condition() const { return ReadCondition{node_}; }
 
   [[nodiscard]] MatchedStatus matched() const { return detail::subscription_matched(*node_); }
-  [[nodiscard]] bool wait_for_writers(std::uint32_t min_writers, std::chrono::nanoseconds timeout) const {
+  [[nodiscard]] bool wait_for_writers(std::uint32_t min_writers,
+                                      std::chrono::nanoseconds timeout) const {
     return detail::wait_matched(*node_, false, min_writers, timeout);
   }
   [[nodiscard]] LivelinessStatus liveliness() const { return detail::liveliness_changed(*node_); }

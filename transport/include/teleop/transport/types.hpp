@@ -30,14 +30,14 @@ namespace teleop::transport {
 template <class T>
 struct TopicTraits {};
 
-#define TELEOP_TRANSPORT_TOPIC_TRAITS(Type, topic_name)                             \
-  template <>                                                                       \
-  struct TopicTraits<::teleop_msg_##Type> {                                         \
-    static const dds_topic_descriptor_t* descriptor() noexcept {                    \
-      return &::teleop_msg_##Type##_desc;                                           \
-    }                                                                               \
-    static constexpr const char* default_name = topic_name;                         \
-    static constexpr const char* type_name = "teleop::msg::" #Type;                 \
+#define TELEOP_TRANSPORT_TOPIC_TRAITS(Type, topic_name)             \
+  template <>                                                       \
+  struct TopicTraits<::teleop_msg_##Type> {                         \
+    static const dds_topic_descriptor_t* descriptor() noexcept {    \
+      return &::teleop_msg_##Type##_desc;                           \
+    }                                                               \
+    static constexpr const char* default_name = topic_name;         \
+    static constexpr const char* type_name = "teleop::msg::" #Type; \
   }
 
 TELEOP_TRANSPORT_TOPIC_TRAITS(SensorSample, topic_names::sensor);

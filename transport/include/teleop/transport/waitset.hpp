@@ -59,7 +59,8 @@ class WaitSet {
   [[nodiscard]] std::int32_t wait(std::chrono::nanoseconds timeout) const noexcept;
   /// As wait(timeout), and writes the tokens of (up to out.size()) triggered
   /// conditions into `out`.
-  [[nodiscard]] std::int32_t wait(std::chrono::nanoseconds timeout, std::span<std::intptr_t> out) const noexcept;
+  [[nodiscard]] std::int32_t wait(std::chrono::nanoseconds timeout,
+                                  std::span<std::intptr_t> out) const noexcept;
 
   [[nodiscard]] EntityHandle handle() const noexcept { return node_->entity.get(); }
 
