@@ -35,6 +35,18 @@ FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
   for (const auto& f : functions_) {
     const ControllerConfig& c = f.controller;
     require(std::isfinite(c.limit) && c.limit > 0.0, f, "controller limit must be > 0");
+    if (f.kind == FunctionKind::impedance) {
+      require(c.type == ControllerType::impedance, f,
+              "an impedance function needs an impedance controller");
+      require(std::isfinite(c.virtual_mass_kg) && c.virtual_mass_kg > 0.0, f,
+              "virtual_mass_kg must be > 0");
+      require(std::isfinite(c.virtual_damping_Ns_per_m) && c.virtual_damping_Ns_per_m >= 0.0, f,
+              "virtual_damping_Ns_per_m must be >= 0");
+      require(std::isfinite(c.virtual_stiffness_N_per_m) && c.virtual_stiffness_N_per_m >= 0.0, f,
+              "virtual_stiffness_N_per_m must be >= 0");
+      require(std::isfinite(c.rest), f, "rest must be finite");
+      continue;
+    }
     if (f.kind == FunctionKind::force) {
       require(c.type == ControllerType::force, f, "a force function needs a force controller");
       require(std::isfinite(c.Kf) && c.Kf > 0.0, f, "Kf must be > 0");
@@ -56,6 +68,7 @@ FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
                 "pd needs Kp >= 0 and Kd >= 0");
         break;
       case ControllerType::force:
+      case ControllerType::impedance:
         require(false, f, "a position function needs an smc, pd or smc_discrete controller");
     }
   }
@@ -110,8 +123,12 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
     const double eps_rate = space_.T.row(j).dot(v);
     out.eps_rate(j) = eps_rate;
     const SignalSample ref = evaluate(f.reference, t_s);
-    const double vj = f.kind == FunctionKind::force ? force_row(j, fhat, ref, out)
-                                                    : position_row(j, x, eps_rate, ref, out);
+    double vj = 0.0;
+    switch (f.kind) {
+      case FunctionKind::force: vj = force_row(j, fhat, ref, out); break;
+      case FunctionKind::position: vj = position_row(j, x, eps_rate, ref, out); break;
+      case FunctionKind::impedance: vj = impedance_row(j, x, fhat, eps_rate, out); break;
+    }
     out.v(j) = std::clamp(vj, -f.controller.limit, f.controller.limit);
   }
   reengage_pending_ = false;
@@ -171,9 +188,23 @@ double FunctionCoordinator::position_row(int j, const Vec& x, double eps_rate, S
       m.started = true;
       return vj;
     }
-    case ControllerType::force: break;
+    case ControllerType::force:
+    case ControllerType::impedance: break;
   }
   return 0.0;
+}
+
+double FunctionCoordinator::impedance_row(int j, const Vec& x, const Vec& fhat, double eps_rate,
+                                          CoordinatorOutput& out) const noexcept {
+  const ControllerConfig& c = functions_[static_cast<std::size_t>(j)].controller;
+  const double eps = space_.T.row(j).dot(x);
+  out.eps(j) = eps;
+  // The force on the row: the nodes' estimates of the force on each
+  // manipulator, projected on T_j (positive along +ε_j).
+  const double force = space_.T.row(j).dot(fhat);
+  return (force - c.virtual_damping_Ns_per_m * eps_rate -
+          c.virtual_stiffness_N_per_m * (eps - c.rest)) /
+         c.virtual_mass_kg;
 }
 
 }  // namespace teleop::control

@@ -12,7 +12,7 @@ Recorder::Recorder(Context& ctx, const std::filesystem::path& trace_path)
       status_in_(ctx.subscriber, topics_.function_status),
       peers_(ctx, Role::recorder, 0),
       trace_(trace_path, record::make_trace_layout(ctx.scenario)),
-      metrics_(trace_.layout(), ctx.scenario.settle_s) {
+      metrics_(ctx.scenario, trace_.layout()) {
   all_truths_ = (1u << ctx.scenario.manipulators.size()) - 1u;
   peers_.announce(PeerState::ready);
 }

@@ -8,8 +8,94 @@
 
 namespace teleop::record {
 
-MetricsAccumulator::MetricsAccumulator(const TraceLayout& layout, double settle_s)
-    : layout_(layout), settle_s_(settle_s) {}
+std::string_view error_unit(control::FunctionKind kind) noexcept {
+  return kind == control::FunctionKind::position ? "m" : "N";
+}
+
+MetricsAccumulator::MetricsAccumulator(const Scenario& s, const TraceLayout& layout)
+    : layout_(layout), settle_s_(s.settle_s) {
+  if (s.op) operator_on_ = s.op->manipulator;
+  if (s.environment) environment_on_ = s.environment->manipulator;
+  std::vector<std::size_t> position_rows, force_rows;
+  for (const control::FunctionConfig& f : s.functions) {
+    FunctionState state;
+    state.config = f;
+    for (std::size_t i = 0; i < f.coefficients.size() && i < state.coefficients.size(); ++i) {
+      state.coefficients[i] = f.coefficients[i];
+    }
+    if (f.kind == control::FunctionKind::position) position_rows.push_back(functions_.size());
+    if (f.kind == control::FunctionKind::force) force_rows.push_back(functions_.size());
+    functions_.push_back(std::move(state));
+  }
+  if (layout_.bilateral && position_rows.size() == 1 &&
+      functions_[position_rows[0]].coefficients[layout_.master] != 0.0) {
+    position_row_ = position_rows[0];
+  }
+  if (layout_.bilateral && force_rows.size() == 1 &&
+      functions_[force_rows[0]].coefficients[layout_.slave] != 0.0) {
+    force_row_ = force_rows[0];
+  }
+  // With function rows but no force row (a virtual object in its place),
+  // f_op + f_env = 0 is no relation the control keeps: no force error.
+  judge_force_ = !force_rows.empty();
+}
+
+MetricsAccumulator::Row MetricsAccumulator::external_forces(const TickRecord& r) const noexcept {
+  Row f{};
+  if (r.has_operator && operator_on_) f[*operator_on_] += r.f_op;
+  if (r.has_environment && environment_on_) f[*environment_on_] += r.f_env;
+  return f;
+}
+
+namespace {
+
+double row_dot(const std::array<double, kMaxManipulators>& row, const double* values,
+               std::size_t n) noexcept {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < n; ++i) sum += row[i] * values[i];
+  return sum;
+}
+
+}  // namespace
+
+void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r,
+                                      const Row& force) const noexcept {
+  const std::size_t n = layout_.n;
+  const control::FunctionConfig& c = f.config;
+  std::optional<double> error;
+  double at = r.t_s;
+  switch (c.kind) {
+    case control::FunctionKind::position:
+      error = row_dot(f.coefficients, r.x.data(), n) - control::evaluate(c.reference, r.t_s).value;
+      break;
+    case control::FunctionKind::force:
+      error =
+          row_dot(f.coefficients, force.data(), n) - control::evaluate(c.reference, r.t_s).value;
+      break;
+    case control::FunctionKind::impedance: {
+      // The residual at the middle one of three consecutive ticks.
+      const double eps = row_dot(f.coefficients, r.x.data(), n);
+      const double rate = row_dot(f.coefficients, r.v.data(), n);
+      if (f.seen >= 2) {
+        const control::ControllerConfig& k = c.controller;
+        const double accel = (rate - f.rate[1]) / (r.t_s - f.t[1]);
+        error = k.virtual_mass_kg * accel + k.virtual_damping_Ns_per_m * f.rate[0] +
+                k.virtual_stiffness_N_per_m * (f.eps[0] - k.rest) - f.force[0];
+        at = f.t[0];
+      }
+      f.t = {r.t_s, f.t[0]};
+      f.eps = {eps, f.eps[0]};
+      f.rate = {rate, f.rate[0]};
+      f.force = {row_dot(f.coefficients, force.data(), n), f.force[0]};
+      f.seen = std::min(f.seen + 1, 2);
+      break;
+    }
+  }
+  if (!error || at < settle_s_) return;
+  ++f.count;
+  f.sq += *error * *error;
+  f.max = std::max(f.max, std::abs(*error));
+}
 
 void MetricsAccumulator::add(const TickRecord& r) noexcept {
   ++ticks_;
@@ -24,12 +110,22 @@ void MetricsAccumulator::add(const TickRecord& r) noexcept {
   fin = fin && (!r.has_environment || (std::isfinite(r.x_e) && std::isfinite(r.f_env)));
   finite_ = finite_ && fin;
 
+  const Row force = external_forces(r);
+  for (FunctionState& f : functions_) add_function(f, r, force);
   if (r.has_environment) peak_force_ = std::max(peak_force_, std::abs(r.f_env));
-  if (!layout_.bilateral || r.t_s < settle_s_) return;
+  if (layout_.bilateral && r.t_s >= settle_s_) add_bilateral(r, force);
+}
 
+void MetricsAccumulator::add_bilateral(const TickRecord& r, const Row& force) noexcept {
+  const std::size_t n = layout_.n;
   const double xm = r.x[layout_.master];
-  const double xs = r.x[layout_.slave];
-  const double e = xm - xs;
+  double e = xm - r.x[layout_.slave];
+  if (position_row_) {
+    const FunctionState& p = functions_[*position_row_];
+    e = (row_dot(p.coefficients, r.x.data(), n) -
+         control::evaluate(p.config.reference, r.t_s).value) /
+        p.coefficients[layout_.master];
+  }
   if (settled_ == 0) {
     xm_min_ = xm_max_ = xm;
   }
@@ -40,7 +136,13 @@ void MetricsAccumulator::add(const TickRecord& r) noexcept {
   xm_max_ = std::max(xm_max_, xm);
   if (r.contact) {
     ++contact_;
-    const double fe = (r.has_operator ? r.f_op : 0.0) + r.f_env;
+    double fe = (r.has_operator ? r.f_op : 0.0) + r.f_env;
+    if (force_row_) {
+      const FunctionState& f = functions_[*force_row_];
+      fe = (row_dot(f.coefficients, force.data(), n) -
+            control::evaluate(f.config.reference, r.t_s).value) /
+           f.coefficients[layout_.slave];
+    }
     force_sq_ += fe * fe;
     const double re = r.fhat[layout_.slave] - r.f_env;
     rfob_sq_ += re * re;
@@ -60,9 +162,17 @@ Metrics MetricsAccumulator::result() const {
     m.peak_contact_force_N = peak_force_;
     if (contact_ > 0) {
       const auto c = static_cast<double>(contact_);
-      m.force_error_rms_N = std::sqrt(force_sq_ / c);
+      if (judge_force_) m.force_error_rms_N = std::sqrt(force_sq_ / c);
       m.rfob_error_rms_N = std::sqrt(rfob_sq_ / c);
     }
+  }
+  for (const FunctionState& f : functions_) {
+    FunctionMetrics fm{f.config.name, f.config.kind, std::nullopt, std::nullopt};
+    if (f.count > 0) {
+      fm.error_rms = std::sqrt(f.sq / static_cast<double>(f.count));
+      fm.error_max = f.max;
+    }
+    m.functions.push_back(std::move(fm));
   }
   return m;
 }
@@ -102,6 +212,14 @@ nlohmann::json make_summary(const Scenario& s, const std::string& mode, const Me
   j["rfob_error_ratio"] = ratio(m.rfob_error_rms_N, m.peak_contact_force_N);
   j["ticks_per_second"] = wall_time_s > 0.0 ? static_cast<double>(m.ticks) / wall_time_s : 0.0;
   j["scenario_hash"] = s.content_hash;
+  nlohmann::json functions = nlohmann::json::object();
+  for (const FunctionMetrics& f : m.functions) {
+    functions[f.name] = {{"kind", control::kind_name(f.kind)},
+                         {"unit", error_unit(f.kind)},
+                         {"error_rms", opt(f.error_rms)},
+                         {"error_max", opt(f.error_max)}};
+  }
+  j["functions"] = std::move(functions);
   for (auto it = extra.begin(); it != extra.end(); ++it) j[it.key()] = it.value();
   return j;
 }

@@ -40,6 +40,17 @@ void print_summary(std::ostream& out, const nlohmann::json& s, const std::filesy
       << pct(get("rfob_error_ratio")) << "\n";
   out << "  contact fraction     " << fmt(get("contact_fraction"), 100.0, "%", 1) << "    finite "
       << (s.value("finite", false) ? "yes" : "NO") << "\n";
+  if (s.contains("functions") && s["functions"].is_object()) {
+    for (const auto& [name, f] : s["functions"].items()) {
+      const std::string unit = f.value("unit", "");
+      const bool metres = unit == "m";
+      out << "  function " << name << " (" << f.value("kind", "?") << ")  error rms "
+          << fmt(f.value("error_rms", nlohmann::json()), metres ? 1e3 : 1.0, metres ? "mm" : "N", 4)
+          << "  max "
+          << fmt(f.value("error_max", nlohmann::json()), metres ? 1e3 : 1.0, metres ? "mm" : "N", 4)
+          << "\n";
+    }
+  }
   if (s.contains("deadline_miss_fraction")) {
     out << "  deadline misses      " << fmt(get("deadline_miss_fraction"), 100.0, "%", 3)
         << "   latency p50/p99/max " << fmt(get("latency_p50_us"), 1.0, "", 1) << "/"

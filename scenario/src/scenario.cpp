@@ -375,7 +375,7 @@ std::optional<std::string> controller_kind_mismatch(FunctionKind kind, Controlle
     if (i > 0) expected += i + 1 == names.size() ? " or " : ", ";
     expected += names[i];
   }
-  return std::string("a ") + (kind == FunctionKind::force ? "force" : "position") +
+  return std::string(kind == FunctionKind::impedance ? "an " : "a ") + control::kind_name(kind) +
          " function needs controller type " + expected + ", got " +
          std::string(shape != nullptr ? shape->type_name : "?");
 }
@@ -442,7 +442,8 @@ void check_functions(const Reporter& r, const Scenario& s) {
                                           " (also functions[" + std::to_string(k) + "])");
       }
     }
-    if (f.kind != FunctionKind::position && f.kind != FunctionKind::force) {
+    if (f.kind != FunctionKind::position && f.kind != FunctionKind::force &&
+        f.kind != FunctionKind::impedance) {
       r.fail(child_path(p, "kind"), "bad function kind");
     }
     const std::string c = child_path(p, "coefficients");
@@ -910,10 +911,11 @@ class Parser {
     note(path, path, line, {});
     control::FunctionConfig f;
     read_fields(m, schema::kFunctionFields, f);
-    f.kind =
-        required_enum(m, "kind",
-                      std::array<std::pair<std::string_view, FunctionKind>, 2>{
-                          {{"position", FunctionKind::position}, {"force", FunctionKind::force}}});
+    f.kind = required_enum(m, "kind",
+                           std::array<std::pair<std::string_view, FunctionKind>, 3>{
+                               {{"position", FunctionKind::position},
+                                {"force", FunctionKind::force},
+                                {"impedance", FunctionKind::impedance}}});
     const auto coefficients = m.get("coefficients");
     if (!coefficients) missing(m, "coefficients", "a list of numbers");
     const std::string cpath = m.at("coefficients");
@@ -930,6 +932,10 @@ class Parser {
       note(ipath, ipath, iline, item.Scalar());
     }
     if (const auto e = m.get("reference")) {
+      if (f.kind == FunctionKind::impedance) {
+        fail(m.at("reference"), e->line,
+             "an impedance function has no reference (its spring's rest is controller.rest)");
+      }
       f.reference =
           parse_signal(sub_map(m, "reference", *e), schema::kSignalShapes, Spelling::plain);
     }

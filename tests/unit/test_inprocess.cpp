@@ -22,7 +22,7 @@ namespace {
 record::Metrics run(const scenario::Scenario& s) {
   scenario::validate(s);
   const record::TraceLayout layout = record::make_trace_layout(s);
-  record::MetricsAccumulator metrics(layout, s.settle_s);
+  record::MetricsAccumulator metrics(s, layout);
   process::run_inprocess(s, {}, [&](const record::TickRecord& r) { metrics.add(r); });
   return metrics.result();
 }

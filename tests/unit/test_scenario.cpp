@@ -382,6 +382,62 @@ TEST(ScenarioParse, PdControllerFillsItsGains) {
   EXPECT_DOUBLE_EQ(c.limit, 200.0);
 }
 
+TEST(ScenarioParse, ImpedanceFunctionFillsItsVirtualObject) {
+  const Scenario s =
+      parse_scenario(edit(edit(kBase, "kind: force", "kind: impedance"), "{type: force, Kf: 5.0}",
+                          "{type: impedance, virtual_mass_kg: 0.1, virtual_damping_Ns_per_m: 2,\n"
+                          "                 virtual_stiffness_N_per_m: 50, rest: 0.01}"),
+                     kSource);
+  const auto& f = s.functions[1];
+  EXPECT_EQ(f.kind, FunctionKind::impedance);
+  EXPECT_EQ(f.controller.type, ControllerType::impedance);
+  EXPECT_DOUBLE_EQ(f.controller.virtual_mass_kg, 0.1);
+  EXPECT_DOUBLE_EQ(f.controller.virtual_damping_Ns_per_m, 2.0);
+  EXPECT_DOUBLE_EQ(f.controller.virtual_stiffness_N_per_m, 50.0);
+  EXPECT_DOUBLE_EQ(f.controller.rest, 0.01);
+  // Stiffness and rest default to 0: inertia manipulation.
+  const Scenario inertia =
+      parse_scenario(edit(edit(kBase, "kind: force", "kind: impedance"), "{type: force, Kf: 5.0}",
+                          "{type: impedance, virtual_mass_kg: 0.5, virtual_damping_Ns_per_m: 0}"),
+                     kSource);
+  EXPECT_EQ(inertia.functions[1].controller.virtual_stiffness_N_per_m, 0.0);
+  EXPECT_EQ(inertia.functions[1].controller.rest, 0.0);
+}
+
+TEST(ScenarioErrors, ImpedanceFunctionMistakesNameTheKey) {
+  const std::string impedance = edit(kBase, "kind: force", "kind: impedance");
+  // A force controller on an impedance row, an impedance controller on a force row.
+  EXPECT_EQ(error_of(impedance),
+            "test.yaml:23: functions[1].controller.type: an impedance function needs controller "
+            "type impedance, got force");
+  EXPECT_EQ(error_of(edit(kBase, "{type: force, Kf: 5.0}",
+                          "{type: impedance, virtual_mass_kg: 1, virtual_damping_Ns_per_m: 0}")),
+            "test.yaml:23: functions[1].controller.type: a force function needs controller type "
+            "force, got impedance");
+  const std::string no_mass =
+      edit(impedance, "{type: force, Kf: 5.0}", "{type: impedance, virtual_damping_Ns_per_m: 1}");
+  EXPECT_NE(error_of(no_mass).find("virtual_mass_kg"), std::string::npos) << error_of(no_mass);
+  const std::string zero_mass =
+      edit(impedance, "{type: force, Kf: 5.0}",
+           "{type: impedance, virtual_mass_kg: 0, virtual_damping_Ns_per_m: 1}");
+  EXPECT_NE(error_of(zero_mass).find("functions[1].controller.virtual_mass_kg"), std::string::npos)
+      << error_of(zero_mass);
+  const std::string negative_spring =
+      edit(impedance, "{type: force, Kf: 5.0}",
+           "{type: impedance, virtual_mass_kg: 1, virtual_damping_Ns_per_m: 1,"
+           " virtual_stiffness_N_per_m: -3}");
+  EXPECT_NE(error_of(negative_spring).find("functions[1].controller.virtual_stiffness_N_per_m"),
+            std::string::npos)
+      << error_of(negative_spring);
+  const std::string with_reference = edit(
+      edit(impedance, "{type: force, Kf: 5.0}",
+           "{type: impedance, virtual_mass_kg: 1, virtual_damping_Ns_per_m: 1}"),
+      "    coefficients: [1, 1]\n", "    coefficients: [1, 1]\n    reference: {type: constant}\n");
+  EXPECT_EQ(error_of(with_reference),
+            "test.yaml:23: functions[1].reference: an impedance function has no reference (its "
+            "spring's rest is controller.rest)");
+}
+
 TEST(ScenarioParse, IntegersAndExponentsAreNumbers) {
   const Scenario s = parse_scenario(
       edit(edit(kBase, "mass_kg: 0.2", "mass_kg: 2"), "period_s: 0.001", "period_s: 1e-3"),
@@ -557,7 +613,7 @@ TEST(ScenarioErrors, MissingRequiredKeyNamesTheEnclosingMap) {
        "missing required key (expected a number)"},
       {"controller type", edit(kBase, "{type: force, Kf: 5.0}", "{Kf: 5.0}"), "{Kf: 5.0}",
        "functions[1].controller.type",
-       "missing required key (expected one of: smc, pd, force, smc_discrete)"},
+       "missing required key (expected one of: smc, pd, force, smc_discrete, impedance)"},
       {"intent",
        edit(kFull, "  intent: {type: sine, offset_m: 0.0, amplitude_m: 0.05, omega_rad_s: 1.0}\n",
             ""),
@@ -682,9 +738,10 @@ TEST(ScenarioErrors, BadIdsAndEnumerationValues) {
       {"role", edit(kBase, "role: slave", "role: boss"), "boss", "manipulators[1].role",
        "expected one of: master, slave, got 'boss'"},
       {"kind", edit(kBase, "kind: force", "kind: velocity"), "velocity", "functions[1].kind",
-       "expected one of: position, force, got 'velocity'"},
+       "expected one of: position, force, impedance, got 'velocity'"},
       {"controller type", edit(kBase, "type: smc,", "type: pid,"), "pid",
-       "functions[0].controller.type", "expected one of: smc, pd, force, smc_discrete, got 'pid'"},
+       "functions[0].controller.type",
+       "expected one of: smc, pd, force, smc_discrete, impedance, got 'pid'"},
       {"reference type",
        edit(kBase, "    kind: force\n", "    kind: force\n    reference: {type: square}\n"),
        "square", "functions[1].reference.type",

@@ -413,7 +413,14 @@ TEST(SchemaKeys, EveryControllerTypeAndKey) {
       if (f.need == Need::required) keys.emplace_back(f.key, "1");
       fields.push_back(f);
     }
-    const std::string base = with_map(kBase, site, keys);
+    std::string base = with_map(kBase, site, keys);
+    if (shape.kind == control::FunctionKind::impedance) {
+      // The position row becomes an impedance row, which takes no
+      // reference (the same line count: comments in their place).
+      base.replace(base.find("kind: position"), 14, "kind: impedance");
+      const std::string reference = "    reference:\n      type: constant\n";
+      base.replace(base.find(reference), reference.size(), "    # no reference\n    # here\n");
+    }
     expect_bounds<control::ControllerConfig>(
         base, site, fields, [force](const Scenario& s) -> const control::ControllerConfig& {
           return s.functions[force ? 1 : 0].controller;
@@ -674,8 +681,7 @@ std::string controller_types() {
         keys.emplace_back(f.key, f.need == Need::required);
       }
     }
-    out += row({code(shape.type_name),
-                shape.kind == control::FunctionKind::force ? "force" : "position", key_list(keys),
+    out += row({code(shape.type_name), control::kind_name(shape.kind), key_list(keys),
                 std::string(shape.doc)});
   }
   return out;

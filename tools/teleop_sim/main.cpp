@@ -88,7 +88,7 @@ int simulate(const SimOptions& o, const scenario::Scenario& s, std::uint64_t tic
   const std::filesystem::path dir(o.out.dir);
   const record::TraceLayout layout = record::make_trace_layout(s);
   record::TraceWriter trace(dir / "trace.csv", layout, record::TraceBuffering::blocks);
-  record::MetricsAccumulator metrics(layout, s.settle_s);
+  record::MetricsAccumulator metrics(s, layout);
   launch::ProgressBar bar(o.out.quiet ? std::string() : s.name);
   process::InProcessOptions options;
   options.ticks = ticks;

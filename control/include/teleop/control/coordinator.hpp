@@ -1,6 +1,6 @@
 // The function coordinator (DESIGN.md §2): from every node's estimates it
-// computes the functions ε = T x (position rows) or F = T F̂ (force rows),
-// runs one controller per function in function space, and maps the
+// computes the functions ε = T x (position and impedance rows) or F = T F̂
+// (force rows), runs one controller per function in function space, and maps the
 // function-space accelerations back to the manipulators, a = T⁻¹ v.
 //
 // Real-time contract: step() is noexcept and allocates nothing.
@@ -16,13 +16,13 @@
 namespace teleop::control {
 
 struct CoordinatorOutput {
-  Vec a;                       // robot-space acceleration references (m/s²), one per manipulator
-  Vec eps;                     // T_j x for position rows (m), T_j F̂ for force rows (N)
-  Vec eps_rate;                // T_j v (m/s)
-  Vec v;                       // function-space control outputs after saturation (m/s²)
-  Vec sigma;                   // sliding variable of smc/smc_discrete rows (m/s), else 0
-  double eps_x = 0.0;          // x_m − x_s (bilateral indices set), else 0
-  double eps_f = 0.0;          // F̂_m + F̂_s (bilateral indices set), else 0
+  Vec a;               // robot-space acceleration references (m/s²), one per manipulator
+  Vec eps;             // T_j x for position and impedance rows (m), T_j F̂ for force rows (N)
+  Vec eps_rate;        // T_j v (m/s)
+  Vec v;               // function-space control outputs after saturation (m/s²)
+  Vec sigma;           // sliding variable of smc/smc_discrete rows (m/s), else 0
+  double eps_x = 0.0;  // x_m − x_s (bilateral indices set), else 0
+  double eps_f = 0.0;  // F̂_m + F̂_s (bilateral indices set), else 0
   bool force_limited = false;  // a force function's error was clamped this tick
   bool reengaging = false;     // position references are still ramping back
 };
@@ -66,6 +66,9 @@ class FunctionCoordinator {
                    CoordinatorOutput& out) noexcept;
   double position_row(int j, const Vec& x, double eps_rate, SignalSample ref,
                       CoordinatorOutput& out) noexcept;
+  // An impedance row's v_j = (T_j F̂ − B_v ε̇_j − K_v (ε_j − ε_0)) / M_v.
+  double impedance_row(int j, const Vec& x, const Vec& fhat, double eps_rate,
+                       CoordinatorOutput& out) const noexcept;
 
   struct DiscreteMemory {
     double v_prev = 0.0;

@@ -22,13 +22,28 @@ using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxManipulators, 1>;
 using Mat =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxManipulators, kMaxManipulators>;
 
-enum class FunctionKind { position, force };
+// position: ε_j = T_j x follows a reference; force: F_j = T_j F̂ follows a
+// reference; impedance: ε_j behaves as a virtual object (mass, damper,
+// spring) under the force projected on the row (thesis §3.2: inertia
+// manipulation, virtual spring).
+enum class FunctionKind { position, force, impedance };
+
+// The kind as a scenario file spells it.
+constexpr const char* kind_name(FunctionKind kind) noexcept {
+  switch (kind) {
+    case FunctionKind::position: return "position";
+    case FunctionKind::force: return "force";
+    case FunctionKind::impedance: return "impedance";
+  }
+  return "?";
+}
 
 enum class ControllerType {
   smc,           // continuous SMC σ̇ + Dσ = 0 (a PD with Kp = D·C, Kd = C + D)
   pd,            // explicit Kp, Kd on the function error
   force,         // v = Kf (F − F_ref)
   smc_discrete,  // chattering-free discrete SMC with increment gain Ku
+  impedance,     // v = (T_j F̂ − B_v ε̇ − K_v (ε − ε_0)) / M_v
 };
 
 struct ControllerConfig {
@@ -40,6 +55,11 @@ struct ControllerConfig {
   double Kf = 0.0;       // m/(s²·N) (force)
   double Ku = 0.0;       // dimensionless increment gain, 0 < Ku ≤ 1 (smc_discrete)
   double limit = 1.0e4;  // |v| ≤ limit, function-space acceleration (m/s²)
+  // impedance: M_v ε̈ + B_v ε̇ + K_v (ε − ε_0) = T_j F̂
+  double virtual_mass_kg = 0.0;            // M_v > 0
+  double virtual_damping_Ns_per_m = 0.0;   // B_v ≥ 0
+  double virtual_stiffness_N_per_m = 0.0;  // K_v ≥ 0 (0: inertia manipulation)
+  double rest = 0.0;                       // ε_0 (m), where the virtual spring is relaxed
 };
 
 struct FunctionConfig {

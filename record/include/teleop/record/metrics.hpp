@@ -2,16 +2,37 @@
 // run of any length needs O(1) memory.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "teleop/control/function_space.hpp"
 
 #include "teleop/record/trace.hpp"
 
 namespace teleop::record {
+
+// One function's error in its own units over t ≥ settle_s, from the true
+// plant values of the trace:
+//   position   |T_j x − ε_ref(t)|  (m)
+//   force      |T_j F − F_ref(t)|  (N), F the true external forces
+//   impedance  |M_v ε̈ + B_v ε̇ + K_v (ε − ε_0) − T_j F|  (N), the residual of
+//              the virtual object's law, with ε = T_j x, ε̇ = T_j ẋ and ε̈ the
+//              central difference of ε̇ over two periods
+struct FunctionMetrics {
+  std::string name;
+  control::FunctionKind kind = control::FunctionKind::position;
+  std::optional<double> error_rms;
+  std::optional<double> error_max;
+};
+
+std::string_view error_unit(control::FunctionKind kind) noexcept;
 
 struct Metrics {
   std::uint64_t ticks = 0;
@@ -24,17 +45,50 @@ struct Metrics {
   std::optional<double> peak_contact_force_N;
   std::optional<double> contact_fraction;
   std::optional<double> rfob_error_rms_N;
+  std::vector<FunctionMetrics> functions;  // in the order of the scenario's functions
 };
 
+// The bilateral figures judge the pair against the relation its functions
+// set. With one position row [c_m, c_s] and one force row [d_m, d_s], the
+// position error is (c_m x_m + c_s x_s − ε_ref)/c_m (master units: x_m − x_s
+// for the default row [1, −1]) and the force error (d_m F_m + d_s F_s −
+// F_ref)/d_s (environment units: f_op + f_env for [1, 1]); a scaled pair
+// [α, −1] / [1, β] is judged against x_s = α x_m and f_op = −β f_env.
+// Otherwise the default relation x_m − x_s, f_op + f_env is used; with no
+// force row at all (a virtual object in its place) there is no force
+// relation to judge, and force_error_rms_N is null.
 class MetricsAccumulator {
  public:
-  MetricsAccumulator(const TraceLayout& layout, double settle_s);
+  MetricsAccumulator(const Scenario& scenario, const TraceLayout& layout);
   void add(const TickRecord& r) noexcept;
   Metrics result() const;
 
  private:
+  using Row = std::array<double, kMaxManipulators>;
+  struct FunctionState {
+    control::FunctionConfig config;
+    Row coefficients{};
+    std::uint64_t count = 0;
+    double sq = 0.0;
+    double max = 0.0;
+    // impedance: the last two ticks' t, ε, ε̇ and T_j F (index 0 the newer)
+    int seen = 0;
+    std::array<double, 2> t{}, eps{}, rate{}, force{};
+  };
+  // The true external force on each manipulator at this tick.
+  Row external_forces(const TickRecord& r) const noexcept;
+  void add_function(FunctionState& f, const TickRecord& r, const Row& force) const noexcept;
+  void add_bilateral(const TickRecord& r, const Row& force) noexcept;
+
   TraceLayout layout_;
   double settle_s_;
+  std::optional<std::size_t> operator_on_;
+  std::optional<std::size_t> environment_on_;
+  std::vector<FunctionState> functions_;
+  // The bilateral relation's rows (see above); empty when the default is used.
+  std::optional<std::size_t> position_row_;
+  std::optional<std::size_t> force_row_;
+  bool judge_force_ = true;
   std::uint64_t ticks_ = 0;
   bool finite_ = true;
   std::uint64_t settled_ = 0;

@@ -135,12 +135,12 @@ inline constexpr Field<control::ObserverCutoffs> kObserverFields[] = {
 inline constexpr Field<control::FunctionConfig> kFunctionFields[] = {
     {"name", &control::FunctionConfig::name, Need::required, Rule::nonempty, "",
      "unique; names the trace column `eps_<name>`"},
-    {"kind", Nested{"`position` or `force`"}, Need::required, Rule::any, "",
+    {"kind", Nested{"`position`, `force` or `impedance`"}, Need::required, Rule::any, "",
      "what the function's value is"},
     {"coefficients", Nested{"list of numbers"}, Need::required, Rule::any, "",
      "the row of T, one finite number per manipulator"},
     {"reference", Nested{"signal"}, Need::optional, Rule::any, "",
-     "the function's reference; default constant 0"},
+     "the function's reference; default constant 0; none for an impedance function"},
     {"controller", Nested{"map"}, Need::required, Rule::any, "", "the function's controller"},
 };
 
@@ -159,13 +159,21 @@ inline constexpr Field<control::ControllerConfig> kControllerFields[] = {
      "force gain"},
     {"limit", &control::ControllerConfig::limit, Need::optional, Rule::positive, "m/s²",
      "bound on the function-space acceleration"},
+    {"virtual_mass_kg", &control::ControllerConfig::virtual_mass_kg, Need::required, Rule::positive,
+     "kg", "the virtual object's mass M_v"},
+    {"virtual_damping_Ns_per_m", &control::ControllerConfig::virtual_damping_Ns_per_m,
+     Need::required, Rule::nonnegative, "N·s/m", "its damping B_v"},
+    {"virtual_stiffness_N_per_m", &control::ControllerConfig::virtual_stiffness_N_per_m,
+     Need::optional, Rule::nonnegative, "N/m", "its spring K_v; 0 (default): inertia manipulation"},
+    {"rest", &control::ControllerConfig::rest, Need::optional, Rule::finite, "m",
+     "ε_0, the function's value where the spring is relaxed"},
 };
 
 struct ControllerShape {
   std::string_view type_name;
   control::ControllerType type;
   control::FunctionKind kind;            // the functions it controls
-  std::array<std::string_view, 4> keys;  // kControllerFields keys; "" ends
+  std::array<std::string_view, 5> keys;  // kControllerFields keys; "" ends
   std::string_view doc;
 };
 
@@ -190,6 +198,11 @@ inline constexpr ControllerShape kControllerShapes[] = {
      control::FunctionKind::position,
      {"C", "D", "Ku", "limit"},
      "chattering-free discrete sliding mode *(added)*"},
+    {"impedance",
+     control::ControllerType::impedance,
+     control::FunctionKind::impedance,
+     {"virtual_mass_kg", "virtual_damping_Ns_per_m", "virtual_stiffness_N_per_m", "rest", "limit"},
+     "virtual object M_v ε̈ + B_v ε̇ + K_v (ε − ε_0) = T_j F̂ (thesis §3.2)"},
 };
 
 // ---------------------------------------------------------------- signals
