@@ -19,12 +19,21 @@ bool all_finite(const Vec& v) noexcept { return v.allFinite(); }
 
 FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
                                          std::size_t n_manipulators, double period_s,
-                                         int master_index, int slave_index)
+                                         int master_index, int slave_index,
+                                         std::vector<PhaseConfig> phases)
     : functions_(std::move(functions)),
-      space_(build_function_space(functions_, n_manipulators)),
+      configs_(std::move(phases)),
       period_s_(period_s),
       master_(master_index),
       slave_(slave_index) {
+  implicit_phase_ = configs_.empty();
+  if (implicit_phase_) {
+    PhaseConfig all;
+    all.name = "all";
+    for (std::size_t j = 0; j < functions_.size(); ++j) all.functions.push_back(j);
+    all.ramp_s = 0.0;
+    configs_.push_back(std::move(all));
+  }
   if (!(std::isfinite(period_s) && period_s > 0.0)) {
     throw std::invalid_argument("coordinator: period_s must be positive");
   }
@@ -72,76 +81,194 @@ FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
         require(false, f, "a position function needs an smc, pd or smc_discrete controller");
     }
   }
+  build_phases(n_manipulators);
+  reset();
+}
+
+void FunctionCoordinator::build_phases(std::size_t n) {
+  if (functions_.size() > static_cast<std::size_t>(kMaxManipulators)) {
+    if (implicit_phase_) (void)build_function_space(functions_, n);  // says why
+    throw FunctionSpaceError("at most " + std::to_string(kMaxManipulators) + " functions, got " +
+                             std::to_string(functions_.size()));
+  }
+  if (configs_.size() > 255) throw std::invalid_argument("coordinator: at most 255 phases");
+  const int f = static_cast<int>(functions_.size());
+  rows_ = Mat::Zero(f, static_cast<int>(n));
+  for (int j = 0; j < f; ++j) {
+    const auto& c = functions_[static_cast<std::size_t>(j)].coefficients;
+    for (std::size_t i = 0; i < c.size() && i < n; ++i) rows_(j, static_cast<int>(i)) = c[i];
+  }
+  for (const PhaseConfig& config : configs_) {
+    std::vector<FunctionConfig> set;
+    Phase p;
+    for (std::size_t r = 0; r < config.functions.size(); ++r) {
+      const std::size_t j = config.functions[r];
+      if (j >= functions_.size() || r >= static_cast<std::size_t>(kMaxManipulators)) {
+        throw FunctionSpaceError("phase '" + config.name + "': no function " + std::to_string(j));
+      }
+      set.push_back(functions_[j]);
+      p.rows[r] = static_cast<int>(j);
+      p.has[j] = true;
+    }
+    try {
+      p.space = build_function_space(set, n);
+    } catch (const FunctionSpaceError& e) {
+      if (implicit_phase_) throw;
+      throw FunctionSpaceError("phase '" + config.name + "': " + e.what());
+    }
+    if (!(std::isfinite(config.ramp_s) && config.ramp_s >= 0.0)) {
+      throw std::invalid_argument("phase '" + config.name + "': ramp_s must be >= 0");
+    }
+    p.ramp_ticks = static_cast<int>(std::lround(config.ramp_s / period_s_));
+    phases_.push_back(std::move(p));
+  }
+  a_prev_ = Vec::Zero(static_cast<int>(n));
+  a_old_ = Vec::Zero(static_cast<int>(n));
+  v_row_ = Vec::Zero(static_cast<int>(n));
 }
 
 void FunctionCoordinator::reset() noexcept {
   memory_ = {};
   ref_offset_ = {};
-  reengage_pending_ = false;
+  offset_pending_ = {};
+  phase_ = previous_ = 0;
+  blend_tick_ = phases_.empty() ? 0 : phases_[0].ramp_ticks;
+  a_prev_.setZero();
 }
 
 void FunctionCoordinator::begin_reengage(double rate_m_per_s) noexcept {
   memory_ = {};
-  reengage_pending_ = true;
   reengage_rate_ = std::abs(rate_m_per_s);
+  offset_pending_.fill(true);
+  offset_rate_.fill(reengage_rate_);
+  blend_tick_ = phases_[phase_].ramp_ticks;  // no blend from a phase left during HOLD
+}
+
+void FunctionCoordinator::begin_phase(std::size_t next) noexcept {
+  const Phase& from = phases_[phase_];
+  const Phase& to = phases_[next];
+  for (int r = 0; r < rows_.cols(); ++r) {
+    const int j = to.rows[static_cast<std::size_t>(r)];
+    const auto ju = static_cast<std::size_t>(j);
+    if (from.has[ju]) continue;
+    // Bumpless: a position function coming into force starts from where
+    // it is; a discrete SMC from the acceleration its row got last tick.
+    if (functions_[ju].kind == FunctionKind::position) {
+      offset_pending_[ju] = true;
+      offset_rate_[ju] = switch_rate_;
+    }
+    memory_[ju] = {rows_.row(j).dot(a_prev_), 0.0, false};
+  }
+  previous_ = phase_;
+  phase_ = next;
+  blend_tick_ = 0;
+}
+
+bool FunctionCoordinator::triggered(const PhaseTrigger& trigger, double t_s, const Vec& x,
+                                    const Vec& fhat, const Vec& eps) const noexcept {
+  double signal = 0.0;
+  switch (trigger.source) {
+    case PhaseTrigger::Source::time: return t_s + 0.5 * period_s_ >= trigger.value;
+    case PhaseTrigger::Source::fhat: signal = fhat(static_cast<int>(trigger.index)); break;
+    case PhaseTrigger::Source::x: signal = x(static_cast<int>(trigger.index)); break;
+    case PhaseTrigger::Source::eps: signal = eps(static_cast<int>(trigger.index)); break;
+  }
+  return trigger.above ? signal > trigger.value : signal < trigger.value;
 }
 
 CoordinatorOutput FunctionCoordinator::make_output() const {
-  const int n = static_cast<int>(size());
+  const int f = static_cast<int>(size());
   CoordinatorOutput out;
-  out.a = Vec::Zero(n);
-  out.eps = Vec::Zero(n);
-  out.eps_rate = Vec::Zero(n);
-  out.v = Vec::Zero(n);
-  out.sigma = Vec::Zero(n);
+  out.a = Vec::Zero(static_cast<int>(manipulators()));
+  out.eps = Vec::Zero(f);
+  out.eps_rate = Vec::Zero(f);
+  out.v = Vec::Zero(f);
+  out.sigma = Vec::Zero(f);
   return out;
+}
+
+void FunctionCoordinator::values(const Vec& x, const Vec& v, const Vec& fhat,
+                                 CoordinatorOutput& out) const noexcept {
+  for (int j = 0; j < rows_.rows(); ++j) {
+    const bool force = functions_[static_cast<std::size_t>(j)].kind == FunctionKind::force;
+    out.eps_rate(j) = rows_.row(j).dot(v);
+    out.eps(j) = force ? rows_.row(j).dot(fhat) : rows_.row(j).dot(x);
+  }
 }
 
 bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec& fhat,
                                CoordinatorOutput& out) noexcept {
-  const int n = static_cast<int>(size());
+  const int n = static_cast<int>(manipulators());
+  const int f = static_cast<int>(size());
   out.a.setZero(n);
-  out.eps.setZero(n);
-  out.eps_rate.setZero(n);
-  out.v.setZero(n);
-  out.sigma.setZero(n);
+  out.eps.setZero(f);
+  out.eps_rate.setZero(f);
+  out.v.setZero(f);
+  out.sigma.setZero(f);
   out.eps_x = 0.0;
   out.eps_f = 0.0;
   out.force_limited = false;
   out.reengaging = false;
+  out.switched = false;
   if (x.size() != n || v.size() != n || fhat.size() != n || !all_finite(x) || !all_finite(v) ||
       !all_finite(fhat)) {
+    out.phase = static_cast<std::uint8_t>(phase_);
     return false;
   }
   if (master_ >= 0 && slave_ >= 0) {
     out.eps_x = x(master_) - x(slave_);
     out.eps_f = fhat(master_) + fhat(slave_);
   }
-
-  for (int j = 0; j < n; ++j) {
-    const FunctionConfig& f = functions_[static_cast<std::size_t>(j)];
-    const double eps_rate = space_.T.row(j).dot(v);
-    out.eps_rate(j) = eps_rate;
-    const SignalSample ref = evaluate(f.reference, t_s);
-    double vj = 0.0;
-    switch (f.kind) {
-      case FunctionKind::force: vj = force_row(j, fhat, ref, out); break;
-      case FunctionKind::position: vj = position_row(j, x, eps_rate, ref, out); break;
-      case FunctionKind::impedance: vj = impedance_row(j, x, fhat, eps_rate, out); break;
-    }
-    out.v(j) = std::clamp(vj, -f.controller.limit, f.controller.limit);
+  values(x, v, fhat, out);
+  if (phase_ + 1 < phases_.size() && triggered(configs_[phase_ + 1].start, t_s, x, fhat, out.eps)) {
+    begin_phase(phase_ + 1);
+    out.switched = true;
   }
-  reengage_pending_ = false;
-  out.a.noalias() = space_.T_inv * out.v;
+  out.phase = static_cast<std::uint8_t>(phase_);
+
+  const Phase& now = phases_[phase_];
+  const bool blending = blend_tick_ < now.ramp_ticks;
+  const Phase& before = phases_[previous_];
+  for (int j = 0; j < f; ++j) {
+    const auto ju = static_cast<std::size_t>(j);
+    if (now.has[ju] || (blending && before.has[ju])) out.v(j) = control(j, t_s, fhat, out);
+  }
+  for (auto& pending : offset_pending_) pending = false;
+  accelerations(now, out.v, out.a);
+  if (blending) {
+    // From the previous set's accelerations to the new set's, linearly.
+    ++blend_tick_;
+    const double w = static_cast<double>(blend_tick_) / static_cast<double>(now.ramp_ticks);
+    accelerations(before, out.v, a_old_);
+    out.a = (1.0 - w) * a_old_ + w * out.a;
+  }
+  a_prev_ = out.a;
   return true;
 }
 
-double FunctionCoordinator::force_row(int j, const Vec& fhat, const SignalSample& ref,
+void FunctionCoordinator::accelerations(const Phase& p, const Vec& v, Vec& a) noexcept {
+  const int n = static_cast<int>(manipulators());
+  for (int r = 0; r < n; ++r) v_row_(r) = v(p.rows[static_cast<std::size_t>(r)]);
+  a.noalias() = p.space.T_inv * v_row_;
+}
+
+double FunctionCoordinator::control(int j, double t_s, const Vec& fhat,
+                                    CoordinatorOutput& out) noexcept {
+  const FunctionConfig& f = functions_[static_cast<std::size_t>(j)];
+  const SignalSample ref = evaluate(f.reference, t_s);
+  double vj = 0.0;
+  switch (f.kind) {
+    case FunctionKind::force: vj = force_row(j, ref, out); break;
+    case FunctionKind::position: vj = position_row(j, ref, out); break;
+    case FunctionKind::impedance: vj = impedance_row(j, fhat, out); break;
+  }
+  return std::clamp(vj, -f.controller.limit, f.controller.limit);
+}
+
+double FunctionCoordinator::force_row(int j, const SignalSample& ref,
                                       CoordinatorOutput& out) noexcept {
   const ControllerConfig& c = functions_[static_cast<std::size_t>(j)].controller;
-  const double force = space_.T.row(j).dot(fhat);
-  out.eps(j) = force;
-  double error = force - ref.value;
+  double error = out.eps(j) - ref.value;
   if (std::abs(error) > force_limit_N_) {
     error = std::copysign(force_limit_N_, error);
     out.force_limited = true;
@@ -149,19 +276,20 @@ double FunctionCoordinator::force_row(int j, const Vec& fhat, const SignalSample
   return c.Kf * error;
 }
 
-double FunctionCoordinator::position_row(int j, const Vec& x, double eps_rate, SignalSample ref,
-                                         CoordinatorOutput& out) noexcept {
-  const ControllerConfig& c = functions_[static_cast<std::size_t>(j)].controller;
-  const double eps = space_.T.row(j).dot(x);
-  out.eps(j) = eps;
-  // Re-engagement: the reference is offset to where the function is and
-  // ramps back at a bounded rate.
-  double& offset = ref_offset_[static_cast<std::size_t>(j)];
-  if (reengage_pending_) offset = eps - ref.value;
+double FunctionCoordinator::position_row(int j, SignalSample ref, CoordinatorOutput& out) noexcept {
+  const auto ju = static_cast<std::size_t>(j);
+  const ControllerConfig& c = functions_[ju].controller;
+  const double eps = out.eps(j);
+  const double eps_rate = out.eps_rate(j);
+  // Re-engagement and phase switches: the reference is offset to where the
+  // function is and ramps back at a bounded rate.
+  double& offset = ref_offset_[ju];
+  if (offset_pending_[ju]) offset = eps - ref.value;
   if (offset != 0.0) {
-    const double step = reengage_rate_ * period_s_;
+    const double rate = offset_rate_[ju];
+    const double step = rate * period_s_;
     ref.value += offset;
-    ref.rate -= std::copysign(reengage_rate_, offset);
+    ref.rate -= std::copysign(rate, offset);
     offset = std::abs(offset) <= step ? 0.0 : offset - std::copysign(step, offset);
     out.reengaging = true;
   }
@@ -180,7 +308,7 @@ double FunctionCoordinator::position_row(int j, const Vec& x, double eps_rate, S
       // plus the reaching term Dσ (σ̇ + Dσ = 0).
       const double sigma = c.C * e + e_rate;
       out.sigma(j) = sigma;
-      DiscreteMemory& m = memory_[static_cast<std::size_t>(j)];
+      DiscreteMemory& m = memory_[ju];
       const double dsigma = m.started ? (sigma - m.sigma_prev) / period_s_ : 0.0;
       const double vj = std::clamp(m.v_prev + c.Ku * (dsigma + c.D * sigma), -c.limit, c.limit);
       m.v_prev = vj;
@@ -194,16 +322,14 @@ double FunctionCoordinator::position_row(int j, const Vec& x, double eps_rate, S
   return 0.0;
 }
 
-double FunctionCoordinator::impedance_row(int j, const Vec& x, const Vec& fhat, double eps_rate,
-                                          CoordinatorOutput& out) const noexcept {
+double FunctionCoordinator::impedance_row(int j, const Vec& fhat,
+                                          const CoordinatorOutput& out) const noexcept {
   const ControllerConfig& c = functions_[static_cast<std::size_t>(j)].controller;
-  const double eps = space_.T.row(j).dot(x);
-  out.eps(j) = eps;
   // The force on the row: the nodes' estimates of the force on each
   // manipulator, projected on T_j (positive along +ε_j).
-  const double force = space_.T.row(j).dot(fhat);
-  return (force - c.virtual_damping_Ns_per_m * eps_rate -
-          c.virtual_stiffness_N_per_m * (eps - c.rest)) /
+  const double force = rows_.row(j).dot(fhat);
+  return (force - c.virtual_damping_Ns_per_m * out.eps_rate(j) -
+          c.virtual_stiffness_N_per_m * (out.eps(j) - c.rest)) /
          c.virtual_mass_kg;
 }
 

@@ -52,7 +52,7 @@ void prepare_output_dir(const std::filesystem::path& dir, bool force) {
       throw std::runtime_error("output directory " + dir.string() +
                                " already exists (use --force to overwrite it)");
     }
-    for (const char* name : {"trace.csv", "summary.json", "plot.png"}) {
+    for (const char* name : {"trace.csv", "summary.json", "plot.png", "events.jsonl"}) {
       fs::remove(dir / name, ec);
     }
     fs::remove_all(dir / "logs", ec);

@@ -29,6 +29,14 @@ WrittenOutputs write_run_outputs(const OutputOptions& o, const RunResult& run,
   } catch (const std::exception& e) {
     error(e.what());
   }
+  if (!run.scenario.phases.empty()) {
+    try {
+      record::write_text_atomic(dir / "events.jsonl",
+                                record::phase_events(run.scenario, run.metrics));
+    } catch (const std::exception& e) {
+      error(e.what());
+    }
+  }
   if (!o.no_plot && run.rows > 0) {
     try {
       write_plot(dir);

@@ -83,8 +83,9 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
       r.accel[i] = act.accel_m_s2;
       r.mode[i] = static_cast<std::uint8_t>(act.mode);
       r.limits[i] = act.limits;
-      r.eps[i] = out.eps(ii);
     }
+    for (int j = 0; j < out.eps.size(); ++j) r.eps[static_cast<std::size_t>(j)] = out.eps(j);
+    r.phase = out.phase;
     r.tick = k;
     r.t_s = t;
     r.eps_x = out.eps_x;

@@ -65,13 +65,19 @@ void Recorder::take() {
       if (info.valid_data) ++late_or_duplicate_;
       continue;
     }
+    if (fs.n != ctx_.scenario.functions.size() ||
+        (!ctx_.scenario.phases.empty() && fs.phase >= ctx_.scenario.phases.size())) {
+      ++late_or_duplicate_;  // not this scenario's functions: never recorded
+      continue;
+    }
     Partial& p = pending_[fs.tick];
     if (p.status) {
       ++late_or_duplicate_;
       continue;
     }
     p.status = true;
-    for (std::size_t j = 0; j < n && j < msg::max_manipulators; ++j) p.record.eps[j] = fs.eps[j];
+    for (std::size_t j = 0; j < fs.n && j < msg::max_manipulators; ++j) p.record.eps[j] = fs.eps[j];
+    p.record.phase = fs.phase;
     p.record.eps_x = fs.eps_x;
     p.record.eps_f = fs.eps_f;
     newest_status_tick_ = std::max(newest_status_tick_, fs.tick);
@@ -85,12 +91,14 @@ void Recorder::emit(Partial& p) {
     last_eps_ = r.eps;
     last_eps_x_ = r.eps_x;
     last_eps_f_ = r.eps_f;
+    last_phase_ = r.phase;
   } else {
     // The coordinator skipped this tick (realtime): keep its last view.
     ++rows_without_status_;
     r.eps = last_eps_;
     r.eps_x = last_eps_x_;
     r.eps_f = last_eps_f_;
+    r.phase = last_phase_;
   }
   trace_.write(r);
   metrics_.add(r);

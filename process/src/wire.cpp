@@ -98,8 +98,12 @@ msg::FunctionStatus status_sample(std::uint32_t coordinator_id, std::uint64_t ti
   msg::FunctionStatus fs{};
   fs.coordinator_id = coordinator_id;
   fs.tick = tick;
-  fs.n = static_cast<std::uint8_t>(n);
-  for (std::size_t j = 0; j < n; ++j) {
+  (void)n;
+  // One entry per function (as many as manipulators without phases).
+  const auto f = static_cast<std::size_t>(o.eps.size());
+  fs.n = static_cast<std::uint8_t>(f);
+  fs.phase = o.phase;
+  for (std::size_t j = 0; j < f && j < msg::max_manipulators; ++j) {
     const int jj = static_cast<int>(j);
     fs.eps[j] = o.eps(jj);
     fs.eps_rate[j] = o.eps_rate(jj);

@@ -1,6 +1,7 @@
 #include "teleop/record/metrics.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -13,7 +14,18 @@ std::string_view error_unit(control::FunctionKind kind) noexcept {
 }
 
 MetricsAccumulator::MetricsAccumulator(const Scenario& s, const TraceLayout& layout)
-    : layout_(layout), settle_s_(s.settle_s) {
+    : layout_(layout), settle_s_(s.settle_s), period_s_(s.period_s) {
+  if (s.phases.empty()) {
+    in_phase_.emplace_back();
+    in_phase_.back().fill(true);
+  }
+  for (const scenario::PhaseSpec& ph : s.phases) {
+    std::array<bool, kMaxManipulators> has{};
+    for (const std::string& f : ph.functions) {
+      if (const auto j = s.find_function(f); j && *j < has.size()) has[*j] = true;
+    }
+    in_phase_.push_back(has);
+  }
   if (s.op) operator_on_ = s.op->manipulator;
   if (s.environment) environment_on_ = s.environment->manipulator;
   std::vector<std::size_t> position_rows, force_rows;
@@ -58,8 +70,8 @@ double row_dot(const std::array<double, kMaxManipulators>& row, const double* va
 
 }  // namespace
 
-void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r,
-                                      const Row& force) const noexcept {
+void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r, const Row& force,
+                                      bool judged) const noexcept {
   const std::size_t n = layout_.n;
   const control::FunctionConfig& c = f.config;
   std::optional<double> error;
@@ -91,7 +103,7 @@ void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r,
       break;
     }
   }
-  if (!error || at < settle_s_) return;
+  if (!judged || !error || at < settle_s_) return;
   ++f.count;
   f.sq += *error * *error;
   f.max = std::max(f.max, std::abs(*error));
@@ -110,13 +122,27 @@ void MetricsAccumulator::add(const TickRecord& r) noexcept {
   fin = fin && (!r.has_environment || (std::isfinite(r.x_e) && std::isfinite(r.f_env)));
   finite_ = finite_ && fin;
 
+  if (spans_.empty() || spans_.back().phase != r.phase) {
+    if (!spans_.empty()) spans_.back().end_s = r.t_s;
+    spans_.push_back({r.phase, r.tick, r.t_s, r.t_s});
+  }
+  last_t_ = r.t_s;
+  const std::size_t phase = r.phase < in_phase_.size() ? r.phase : 0;
   const Row force = external_forces(r);
-  for (FunctionState& f : functions_) add_function(f, r, force);
+  for (std::size_t j = 0; j < functions_.size(); ++j) {
+    // A function is judged while it is in force (an impedance row keeps
+    // its last ticks either way, for its central difference).
+    if (in_phase_[phase][j] || functions_[j].config.kind == control::FunctionKind::impedance) {
+      add_function(functions_[j], r, force, in_phase_[phase][j]);
+    }
+  }
   if (r.has_environment) peak_force_ = std::max(peak_force_, std::abs(r.f_env));
-  if (layout_.bilateral && r.t_s >= settle_s_) add_bilateral(r, force);
+  if (layout_.bilateral && r.t_s >= settle_s_) add_bilateral(r, force, in_phase_[phase]);
 }
 
-void MetricsAccumulator::add_bilateral(const TickRecord& r, const Row& force) noexcept {
+void MetricsAccumulator::add_bilateral(
+    const TickRecord& r, const Row& force,
+    const std::array<bool, kMaxManipulators>& in_force) noexcept {
   const std::size_t n = layout_.n;
   const double xm = r.x[layout_.master];
   double e = xm - r.x[layout_.slave];
@@ -134,8 +160,13 @@ void MetricsAccumulator::add_bilateral(const TickRecord& r, const Row& force) no
   pos_max_ = std::max(pos_max_, std::abs(e));
   xm_min_ = std::min(xm_min_, xm);
   xm_max_ = std::max(xm_max_, xm);
-  if (r.contact) {
-    ++contact_;
+  if (!r.contact) return;
+  ++contact_;
+  const double re = r.fhat[layout_.slave] - r.f_env;
+  rfob_sq_ += re * re;
+  // The force relation is judged while its row is in force.
+  if (!force_row_ || in_force[*force_row_]) {
+    ++force_ticks_;
     double fe = (r.has_operator ? r.f_op : 0.0) + r.f_env;
     if (force_row_) {
       const FunctionState& f = functions_[*force_row_];
@@ -144,8 +175,6 @@ void MetricsAccumulator::add_bilateral(const TickRecord& r, const Row& force) no
            f.coefficients[layout_.slave];
     }
     force_sq_ += fe * fe;
-    const double re = r.fhat[layout_.slave] - r.f_env;
-    rfob_sq_ += re * re;
   }
 }
 
@@ -162,7 +191,9 @@ Metrics MetricsAccumulator::result() const {
     m.peak_contact_force_N = peak_force_;
     if (contact_ > 0) {
       const auto c = static_cast<double>(contact_);
-      if (judge_force_) m.force_error_rms_N = std::sqrt(force_sq_ / c);
+      if (judge_force_ && force_ticks_ > 0) {
+        m.force_error_rms_N = std::sqrt(force_sq_ / static_cast<double>(force_ticks_));
+      }
       m.rfob_error_rms_N = std::sqrt(rfob_sq_ / c);
     }
   }
@@ -174,6 +205,9 @@ Metrics MetricsAccumulator::result() const {
     }
     m.functions.push_back(std::move(fm));
   }
+  if (layout_.phase_names.empty()) return m;  // no phases: nothing to say
+  m.phases = spans_;
+  if (!m.phases.empty()) m.phases.back().end_s = last_t_ + period_s_;
   return m;
 }
 
@@ -220,16 +254,69 @@ nlohmann::json make_summary(const Scenario& s, const std::string& mode, const Me
                          {"error_max", opt(f.error_max)}};
   }
   j["functions"] = std::move(functions);
+  if (!s.phases.empty()) {
+    nlohmann::json phases = nlohmann::json::object();
+    for (const scenario::PhaseSpec& ph : s.phases) {
+      phases[ph.name] = {{"start_s", nullptr}, {"end_s", nullptr}, {"functions", ph.functions}};
+    }
+    // A phase that came into force more than once keeps its first span.
+    for (const PhaseSpan& span : m.phases) {
+      if (span.phase >= s.phases.size()) continue;
+      nlohmann::json& entry = phases[s.phases[span.phase].name];
+      if (!entry["start_s"].is_null()) continue;
+      entry["start_s"] = span.start_s;
+      entry["end_s"] = span.end_s;
+    }
+    j["phases"] = std::move(phases);
+  }
   for (auto it = extra.begin(); it != extra.end(); ++it) j[it.key()] = it.value();
   return j;
 }
 
+namespace {
+
+std::string phase_reason(const scenario::PhaseSpec& ph, std::size_t index) {
+  if (index == 0) return "first phase";
+  if (ph.when) {
+    const bool above = ph.when->above.has_value();
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", above ? *ph.when->above : ph.when->below.value_or(0.0));
+    return "when " + ph.when->signal + (above ? " above " : " below ") + buf;
+  }
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", ph.at_s.value_or(0.0));
+  return std::string("at_s ") + buf;
+}
+
+}  // namespace
+
+std::string phase_events(const Scenario& s, const Metrics& m) {
+  std::string out;
+  std::optional<std::size_t> from;
+  for (const PhaseSpan& span : m.phases) {
+    if (span.phase >= s.phases.size()) continue;
+    nlohmann::json line = {{"tick", span.start_tick},
+                           {"t_s", span.start_s},
+                           {"event", "phase"},
+                           {"phase", s.phases[span.phase].name},
+                           {"from", from ? nlohmann::json(s.phases[*from].name) : nullptr},
+                           {"reason", phase_reason(s.phases[span.phase], span.phase)}};
+    out += line.dump() + '\n';
+    from = span.phase;
+  }
+  return out;
+}
+
 void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& value) {
+  write_text_atomic(path, value.dump(2) + '\n');
+}
+
+void write_text_atomic(const std::filesystem::path& path, const std::string& text) {
   const std::filesystem::path tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp, std::ios::trunc);
     if (!out) throw std::runtime_error("cannot create " + tmp.string());
-    out << value.dump(2) << '\n';
+    out << text;
     out.flush();
     if (!out) throw std::runtime_error("cannot write " + tmp.string());
   }

@@ -58,6 +58,8 @@ TraceLayout make_trace_layout(const Scenario& s) {
   for (std::size_t i : order) c.push_back("limit_" + l.suffix[i]);
   for (std::size_t i : order) c.push_back("act_age_" + l.suffix[i]);
   for (std::size_t i : order) c.push_back("cmd_age_" + l.suffix[i]);
+  for (const auto& ph : s.phases) l.phase_names.push_back(ph.name);
+  if (!l.phase_names.empty()) c.push_back("phase");
   return l;
 }
 
@@ -113,6 +115,8 @@ TraceWriter::TraceWriter(const std::filesystem::path& path, TraceLayout layout,
   }
   // ~26 chars per number is the worst case of shortest round-trip output.
   row_capacity_ = 32 * (layout_.columns.size() + 4);
+  for (const auto& name : layout_.phase_names)
+    row_capacity_ = std::max(row_capacity_, 32 * (layout_.columns.size() + 4) + name.size());
   buffer_.resize(blocks_ ? kBlockBytes + row_capacity_ : row_capacity_);
   std::string header;
   for (std::size_t i = 0; i < layout_.columns.size(); ++i) {
@@ -245,6 +249,11 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
   for (std::size_t k = 0; k < l.n; ++k) put_int(r.limits[order[k]]);
   for (std::size_t k = 0; k < l.n; ++k) put_int(r.actuation_age[order[k]]);
   for (std::size_t k = 0; k < l.n; ++k) put_int(r.command_age[order[k]]);
+  if (!l.phase_names.empty()) {
+    const char* text = r.phase < l.phase_names.size() ? l.phase_names[r.phase].c_str() : "?";
+    for (; *text && p < end; ++text) *p++ = *text;
+    if (p < end) *p++ = ',';
+  }
   p[-1] = '\n';  // replace the last separator
   return static_cast<std::size_t>(p - out);
 }

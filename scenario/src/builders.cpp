@@ -1,5 +1,6 @@
 #include "teleop/scenario/builders.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace teleop::scenario {
@@ -24,22 +25,63 @@ control::NodeSafetyConfig node_safety_config(const Scenario& s, std::size_t i) {
   return c;
 }
 
-double max_command_accel(const Scenario& s, std::size_t i) {
-  const control::FunctionSpace fs =
-      control::build_function_space(s.functions, s.manipulators.size());
-  double sum = 0.0;
-  for (std::size_t j = 0; j < s.functions.size(); ++j) {
-    sum += std::abs(fs.T_inv(static_cast<int>(i), static_cast<int>(j))) *
-           s.functions[j].controller.limit;
+std::vector<control::PhaseConfig> phase_configs(const Scenario& s) {
+  std::vector<control::PhaseConfig> out;
+  for (const PhaseSpec& ph : s.phases) {
+    control::PhaseConfig c;
+    c.name = ph.name;
+    c.ramp_s = ph.ramp_s;
+    for (const std::string& f : ph.functions) c.functions.push_back(s.find_function(f).value());
+    if (ph.when) {
+      const std::string& sig = ph.when->signal;
+      using Source = control::PhaseTrigger::Source;
+      if (sig.rfind("fhat_", 0) == 0) {
+        c.start = {Source::fhat, s.find(sig.substr(5)).value()};
+      } else if (sig.rfind("x_", 0) == 0) {
+        c.start = {Source::x, s.find(sig.substr(2)).value()};
+      } else {
+        c.start = {Source::eps, s.find_function(sig.substr(4)).value()};
+      }
+      c.start.above = ph.when->above.has_value();
+      c.start.value = ph.when->above ? *ph.when->above : ph.when->below.value();
+    } else {
+      c.start = {control::PhaseTrigger::Source::time, 0, true, ph.at_s.value_or(0.0)};
+    }
+    out.push_back(std::move(c));
   }
-  return sum;
+  return out;
+}
+
+double max_command_accel(const Scenario& s, std::size_t i) {
+  // The largest |a_i| any phase's T⁻¹ makes of the functions' limits.
+  std::vector<std::vector<std::size_t>> sets;
+  if (s.phases.empty()) {
+    sets.emplace_back();
+    for (std::size_t j = 0; j < s.functions.size(); ++j) sets.back().push_back(j);
+  }
+  for (const control::PhaseConfig& p : phase_configs(s)) sets.push_back(p.functions);
+  double worst = 0.0;
+  for (const auto& set : sets) {
+    std::vector<control::FunctionConfig> rows;
+    for (const std::size_t j : set) rows.push_back(s.functions[j]);
+    const control::FunctionSpace fs = control::build_function_space(rows, s.manipulators.size());
+    double sum = 0.0;
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      sum +=
+          std::abs(fs.T_inv(static_cast<int>(i), static_cast<int>(r))) * rows[r].controller.limit;
+    }
+    worst = std::max(worst, sum);
+  }
+  return worst;
 }
 
 control::FunctionCoordinator make_coordinator(const Scenario& s) {
   const auto pair = bilateral_pair(s);
   const int master = pair ? static_cast<int>(pair->master) : -1;
   const int slave = pair ? static_cast<int>(pair->slave) : -1;
-  control::FunctionCoordinator c(s.functions, s.manipulators.size(), s.period_s, master, slave);
+  control::FunctionCoordinator c(s.functions, s.manipulators.size(), s.period_s, master, slave,
+                                 phase_configs(s));
+  c.set_switch_rate(s.safety.reengage_rate_m_per_s);
   if (s.safety.limits) c.set_force_limit(s.safety.force_limit_N);
   return c;
 }

@@ -457,10 +457,117 @@ void check_functions(const Reporter& r, const Scenario& s) {
     check_signal(r, child_path(p, "reference"), f.reference);
     check_controller(r, child_path(p, "controller"), f.kind, f.controller);
   }
+  if (!s.phases.empty()) {
+    if (s.functions.size() > static_cast<std::size_t>(control::kMaxManipulators)) {
+      r.fail("functions", "expected at most " + std::to_string(control::kMaxManipulators) +
+                              " functions, got " + std::to_string(s.functions.size()));
+    }
+    return;  // each phase's T is checked with the phase
+  }
   try {
     (void)control::build_function_space(s.functions, n);
   } catch (const control::FunctionSpaceError& e) {
     r.fail("functions", e.what());
+  }
+}
+
+// A `when` signal: what it names, or a message saying what it may name.
+std::optional<std::string> check_when_signal(const Scenario& s, const std::string& signal) {
+  const auto after = [&](std::string_view prefix) -> std::optional<std::string> {
+    if (signal.rfind(prefix, 0) != 0) return std::nullopt;
+    return signal.substr(prefix.size());
+  };
+  if (const auto id = after("fhat_"); id && s.find(*id)) return std::nullopt;
+  if (const auto id = after("x_"); id && s.find(*id)) return std::nullopt;
+  if (const auto f = after("eps_"); f && s.find_function(*f)) return std::nullopt;
+  std::vector<std::string> names;
+  for (const auto& m : s.manipulators) names.push_back("fhat_" + m.id);
+  for (const auto& m : s.manipulators) names.push_back("x_" + m.id);
+  for (const auto& f : s.functions) names.push_back("eps_" + f.name);
+  std::string have;
+  for (std::size_t i = 0; i < names.size(); ++i) have += (i ? ", " : "") + names[i];
+  return "no signal " + quoted(signal) + " (have: " + have + ")";
+}
+
+void check_phase_set(const Reporter& r, const Scenario& s, const PhaseSpec& ph,
+                     const std::string& p) {
+  const std::string fp = child_path(p, "functions");
+  std::vector<control::FunctionConfig> set;
+  for (std::size_t k = 0; k < ph.functions.size(); ++k) {
+    const auto j = s.find_function(ph.functions[k]);
+    if (!j) {
+      std::vector<std::string_view> names;
+      for (const auto& f : s.functions) names.push_back(f.name);
+      r.fail(index_path(fp, k),
+             "no function " + quoted(ph.functions[k]) + " (have: " + join(names) + ")");
+    }
+    for (std::size_t e = 0; e < k; ++e) {
+      if (ph.functions[e] == ph.functions[k]) {
+        r.fail(index_path(fp, k), "function " + quoted(ph.functions[k]) + " twice");
+      }
+    }
+    set.push_back(s.functions[*j]);
+  }
+  if (set.size() != s.manipulators.size()) {
+    r.fail(fp, "expected " + std::to_string(s.manipulators.size()) +
+                   " functions (one per manipulator), got " + std::to_string(set.size()));
+  }
+  try {
+    (void)control::build_function_space(set, s.manipulators.size());
+  } catch (const control::FunctionSpaceError& e) {
+    r.fail(fp, e.what());
+  }
+}
+
+void check_phases(const Reporter& r, const Scenario& s) {
+  // The latest at_s so far (the first phase begins at 0): the times must
+  // grow, a `when` phase between them or not.
+  double last_at = 0.0;
+  for (std::size_t k = 0; k < s.phases.size(); ++k) {
+    const PhaseSpec& ph = s.phases[k];
+    const std::string p = index_path("phases", k);
+    check_fields(r, p, schema::kPhaseFields, ph);
+    for (std::size_t e = 0; e < k; ++e) {
+      if (s.phases[e].name == ph.name) {
+        r.fail(child_path(p, "name"), "duplicate phase name " + quoted(ph.name) + " (also phases[" +
+                                          std::to_string(e) + "])");
+      }
+    }
+    check_phase_set(r, s, ph, p);
+    if (k == 0) {
+      if (ph.when) r.fail(child_path(p, "when"), "the first phase is in force from t = 0");
+      if (ph.at_s && *ph.at_s != 0.0) {
+        r.fail_value(child_path(p, "at_s"), "0 (the first phase is in force from t = 0)", *ph.at_s);
+      }
+      continue;
+    }
+    if (ph.at_s.has_value() == ph.when.has_value()) {
+      r.fail(p, "expected exactly one of at_s and when (what begins the phase)");
+    }
+    if (ph.when) {
+      const std::string wp = child_path(p, "when");
+      check_fields(r, wp, schema::kWhenFields, *ph.when);
+      if (ph.when->above.has_value() == ph.when->below.has_value()) {
+        r.fail(wp, "expected exactly one of above and below");
+      }
+      if (const auto bad = check_when_signal(s, ph.when->signal)) {
+        r.fail(child_path(wp, "signal"), *bad);
+      }
+      continue;
+    }
+    const double at = *ph.at_s;
+    const std::string ap = child_path(p, "at_s");
+    if (!(at > last_at)) {
+      r.fail_value(ap, "a time after the phases before (" + format_number(last_at) + " s)", at);
+    }
+    if (!(at < s.duration_s)) {
+      r.fail_value(ap, "a time before duration_s (" + format_number(s.duration_s) + ")", at);
+    }
+    const double periods = at / s.period_s;
+    if (std::abs(periods - std::round(periods)) > kTickTolerance * std::max(1.0, periods)) {
+      r.fail_value(ap, "a tick boundary (period_s = " + format_number(s.period_s) + ")", at);
+    }
+    last_at = at;
   }
 }
 
@@ -540,6 +647,7 @@ void check_scenario(const Reporter& r, const Scenario& s) {
   }
   check_manipulators(r, s);
   check_functions(r, s);
+  check_phases(r, s);
   if (s.op) {
     check_attachment(r, s, "operator", schema::kOperatorFields, *s.op, s.op->intent, "intent");
   }
@@ -685,6 +793,12 @@ class Parser {
     const Entry functions = required_list(top, "functions");
     for (std::size_t j = 0; j < functions.value.size(); ++j) {
       s.functions.push_back(parse_function(functions.value[j], index_path("functions", j)));
+    }
+    if (top.get("phases")) {
+      const Entry phases = required_list(top, "phases");
+      for (std::size_t k = 0; k < phases.value.size(); ++k) {
+        s.phases.push_back(parse_phase(phases.value[k], index_path("phases", k)));
+      }
     }
     if (const auto op = top.get("operator")) {
       const MapView m(*this, op->value, "operator", op->line);
@@ -943,6 +1057,33 @@ class Parser {
     return f;
   }
 
+  PhaseSpec parse_phase(const YAML::Node& node, const std::string& path) {
+    const int line = line_of(node);
+    const MapView m(*this, node, path, line);
+    m.allow(keys_of(schema::kPhaseFields));
+    note(path, path, line, {});
+    PhaseSpec ph;
+    read_fields(m, schema::kPhaseFields, ph);
+    const Entry list = required_list(m, "functions");
+    const std::string lpath = m.at("functions");
+    for (std::size_t i = 0; i < list.value.size(); ++i) {
+      const YAML::Node item = list.value[i];
+      const std::string ipath = index_path(lpath, i);
+      const int iline = line_of(item) > 0 ? line_of(item) : list.line;
+      if (!item.IsScalar()) fail(ipath, iline, "expected a function name, got " + describe(item));
+      ph.functions.push_back(item.Scalar());
+      note(ipath, ipath, iline, quoted(item.Scalar()));
+    }
+    if (const auto e = m.get("when")) {
+      const MapView w = sub_map(m, "when", *e);
+      w.allow(keys_of(schema::kWhenFields));
+      PhaseWhen when;
+      read_fields(w, schema::kWhenFields, when);
+      ph.when = std::move(when);
+    }
+    return ph;
+  }
+
   // The operator or the environment: the manipulator it acts on (an id),
   // its own keys and its signal under `signal_key`.
   template <typename Spec, std::size_t N, std::size_t S>
@@ -1092,6 +1233,13 @@ std::uint64_t Scenario::ticks() const noexcept {
   const double periods = duration_s / period_s;
   if (!(periods < 9.0e18)) return 0;
   return static_cast<std::uint64_t>(std::llround(periods));
+}
+
+std::optional<std::size_t> Scenario::find_function(const std::string& function) const noexcept {
+  for (std::size_t j = 0; j < functions.size(); ++j) {
+    if (functions[j].name == function) return j;
+  }
+  return std::nullopt;
 }
 
 std::optional<std::size_t> Scenario::find(const std::string& id) const noexcept {

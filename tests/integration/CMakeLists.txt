@@ -21,6 +21,8 @@ teleop_integration(lockstep_thesis_rigid_coupling 155 thesis_rigid_coupling 3)
 teleop_integration(lockstep_thesis_three_legged 162 thesis_three_legged 0.3)
 teleop_integration(lockstep_virtual_spring 170 virtual_spring 3)
 teleop_integration(lockstep_scaled_micro 171 scaled_micro 3)
+# Both phase switches (at_s 9 s, and the `when` near 12.4 s).
+teleop_integration(lockstep_switching 172 switching 13)
 teleop_integration(startup_order 156)
 teleop_integration(two_systems 157)
 teleop_integration(scenario_mismatch 158)

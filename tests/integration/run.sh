@@ -35,6 +35,10 @@ compare_lockstep() {  # scenario duration [extra launch args]
   "$sim" "$scen/$s.yaml" --out "$work/sim" --duration "$d" --no-plot -q --force
   "$launch" "$scen/$s.yaml" --out "$work/dds" --duration "$d" --domain "$domain" --no-plot -q --force "$@"
   cmp "$work/sim/trace.csv" "$work/dds/trace.csv" || fail "$s: lockstep trace differs from the in-process trace"
+  if [ -e "$work/sim/events.jsonl" ]; then
+    cmp "$work/sim/events.jsonl" "$work/dds/events.jsonl" || fail "$s: lockstep events.jsonl differs"
+    echo "$s: $(wc -l < "$work/dds/events.jsonl") phase events identical"
+  fi
   local rows
   rows=$(($(wc -l < "$work/dds/trace.csv") - 1))
   [ "$rows" -gt 100 ] || fail "$s: only $rows rows"

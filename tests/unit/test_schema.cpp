@@ -697,6 +697,8 @@ std::vector<std::pair<std::string, std::string>> doc_tables() {
       {"function", key_table<control::FunctionConfig>(schema::kFunctionFields)},
       {"controller types", controller_types()},
       {"controller keys", key_table<control::ControllerConfig>(schema::kControllerFields)},
+      {"phase", key_table<PhaseSpec>(schema::kPhaseFields)},
+      {"when", key_table<PhaseWhen>(schema::kWhenFields)},
       {"signal types", signal_types(schema::kSignalShapes, false)},
       {"obstacle types", signal_types(schema::kObstacleShapes, true)},
       {"signal keys", signal_table()},

@@ -25,6 +25,8 @@ struct CoordinatorOutput {
   double eps_f = 0.0;  // F̂_m + F̂_s (bilateral indices set), else 0
   bool force_limited = false;  // a force function's error was clamped this tick
   bool reengaging = false;     // position references are still ramping back
+  std::uint8_t phase = 0;      // the phase in force (index into the phases)
+  bool switched = false;       // the phase began at this tick
 };
 
 class FunctionCoordinator {
@@ -32,8 +34,13 @@ class FunctionCoordinator {
   // Builds and checks T (throws FunctionSpaceError) and each controller's
   // gains (throws std::invalid_argument naming the function). master/slave
   // are the column indices used for the bilateral ε_x−, ε_F+ outputs, or −1.
+  // Without phases the functions are the rows of T, as many as
+  // manipulators. With phases each phase names n of them (checked: a
+  // square, full-rank T per phase, FunctionSpaceError naming the phase);
+  // the first is in force from t = 0 and each next one from its trigger.
   FunctionCoordinator(std::vector<FunctionConfig> functions, std::size_t n_manipulators,
-                      double period_s, int master_index = -1, int slave_index = -1);
+                      double period_s, int master_index = -1, int slave_index = -1,
+                      std::vector<PhaseConfig> phases = {});
 
   // One tick at time t_s with the nodes' estimates (each of length n).
   // Non-finite inputs give a zero-acceleration output and return false.
@@ -52,8 +59,15 @@ class FunctionCoordinator {
   // so the functions converge back without a step. Controller memories are
   // reset.
   void begin_reengage(double rate_m_per_s) noexcept;
-  std::size_t size() const noexcept { return space_.size(); }
-  const FunctionSpace& space() const noexcept { return space_; }
+  // The rate at which a position function that comes into force at a phase
+  // switch is brought from where it is to its reference (bumpless).
+  void set_switch_rate(double rate_m_per_s) noexcept { switch_rate_ = std::abs(rate_m_per_s); }
+  // The number of functions (all phases'), and of manipulators.
+  std::size_t size() const noexcept { return functions_.size(); }
+  std::size_t manipulators() const noexcept { return static_cast<std::size_t>(rows_.cols()); }
+  // The function space of the phase in force.
+  const FunctionSpace& space() const noexcept { return phases_[phase_].space; }
+  const std::vector<PhaseConfig>& phases() const noexcept { return configs_; }
   const std::vector<FunctionConfig>& functions() const noexcept { return functions_; }
   // A zero-sized output of the right dimension, for preallocation.
   CoordinatorOutput make_output() const;
@@ -62,29 +76,53 @@ class FunctionCoordinator {
   // One row's function-space output v_j: a force row's force control, or a
   // position row's controller (with the re-engagement offset), from the
   // row's value eps (written to out) and its rate.
-  double force_row(int j, const Vec& fhat, const SignalSample& ref,
-                   CoordinatorOutput& out) noexcept;
-  double position_row(int j, const Vec& x, double eps_rate, SignalSample ref,
-                      CoordinatorOutput& out) noexcept;
+  double force_row(int j, const SignalSample& ref, CoordinatorOutput& out) noexcept;
+  double position_row(int j, SignalSample ref, CoordinatorOutput& out) noexcept;
   // An impedance row's v_j = (T_j F̂ − B_v ε̇_j − K_v (ε_j − ε_0)) / M_v.
-  double impedance_row(int j, const Vec& x, const Vec& fhat, double eps_rate,
-                       CoordinatorOutput& out) const noexcept;
+  double impedance_row(int j, const Vec& fhat, const CoordinatorOutput& out) const noexcept;
 
   struct DiscreteMemory {
     double v_prev = 0.0;
     double sigma_prev = 0.0;
     bool started = false;
   };
+  struct Phase {
+    FunctionSpace space;
+    std::array<int, kMaxManipulators> rows{};  // function index of each row of T
+    std::array<bool, kMaxManipulators> has{};  // which functions are in force
+    int ramp_ticks = 0;
+  };
+  bool triggered(const PhaseTrigger& trigger, double t_s, const Vec& x, const Vec& fhat,
+                 const Vec& eps) const noexcept;
+  void build_phases(std::size_t n);
+  void begin_phase(std::size_t next) noexcept;
+  // Each function's value and rate (written to out).
+  void values(const Vec& x, const Vec& v, const Vec& fhat, CoordinatorOutput& out) const noexcept;
+  // v_j of function j (saturated), from its controller.
+  double control(int j, double t_s, const Vec& fhat, CoordinatorOutput& out) noexcept;
+  // a = T⁻¹ v of a phase from the functions' v.
+  void accelerations(const Phase& p, const Vec& v, Vec& a) noexcept;
 
   std::vector<FunctionConfig> functions_;
-  FunctionSpace space_;
+  Mat rows_;  // every function's coefficients, one row each
+  std::vector<PhaseConfig> configs_;
+  bool implicit_phase_ = false;  // no phases given: one phase of every function
+  std::vector<Phase> phases_;
   double period_s_;
   int master_;
   int slave_;
+  std::size_t phase_ = 0;
+  std::size_t previous_ = 0;  // the phase blended from
+  int blend_tick_ = 0;        // ticks into the blend; the blend is over at ramp_ticks
+  Vec a_prev_;                // the acceleration commanded on the tick before
+  Vec a_old_;                 // scratch: the previous phase's acceleration
+  Vec v_row_;                 // scratch: v in a phase's row order
   std::array<DiscreteMemory, kMaxManipulators> memory_{};
   double force_limit_N_ = std::numeric_limits<double>::infinity();
-  bool reengage_pending_ = false;
+  std::array<bool, kMaxManipulators> offset_pending_{};
   double reengage_rate_ = 0.0;
+  std::array<double, kMaxManipulators> offset_rate_{};  // per function: its reference's return rate
+  double switch_rate_ = 0.05;
   std::array<double, kMaxManipulators> ref_offset_{};
 };
 

@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 
 #include <cstddef>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -68,6 +69,26 @@ struct FunctionConfig {
   std::vector<double> coefficients;  // row of T, one entry per manipulator
   Signal reference;                  // ε_ref (m) or F_ref (N)
   ControllerConfig controller;
+};
+
+// What starts a phase other than the first: a time, or a signal the
+// coordinator sees crossing a value.
+struct PhaseTrigger {
+  enum class Source : std::uint8_t { time, fhat, x, eps };
+  Source source = Source::time;
+  std::size_t index = 0;  // manipulator (fhat, x) or function (eps)
+  bool above = true;      // fires when the signal is > value (above) or < value (below)
+  double value = 0.0;     // the time (s) for Source::time
+};
+
+// A set of functions in force together: their indices into the function
+// list, in priority order (the row order of T), from its trigger on. The
+// accelerations are blended from the previous set to this one over ramp_s.
+struct PhaseConfig {
+  std::string name;
+  std::vector<std::size_t> functions;
+  PhaseTrigger start;
+  double ramp_s = 0.02;
 };
 
 // Thrown when the function rows do not form a square, full-rank T. The

@@ -64,6 +64,7 @@ class Recorder {
   bool any_status_ = false;
   std::array<double, control::kMaxManipulators> last_eps_{};
   double last_eps_x_ = 0.0, last_eps_f_ = 0.0;
+  std::uint8_t last_phase_ = 0;
   std::uint64_t rows_without_status_ = 0;
   std::uint64_t dropped_incomplete_ = 0;
   std::uint64_t late_or_duplicate_ = 0;

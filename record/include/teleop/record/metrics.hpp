@@ -34,6 +34,14 @@ struct FunctionMetrics {
 
 std::string_view error_unit(control::FunctionKind kind) noexcept;
 
+// When a phase was in force (a scenario with phases).
+struct PhaseSpan {
+  std::size_t phase = 0;  // index into the scenario's phases
+  std::uint64_t start_tick = 0;
+  double start_s = 0.0;
+  double end_s = 0.0;  // the start of the next span, or the end of the run
+};
+
 struct Metrics {
   std::uint64_t ticks = 0;
   bool finite = true;
@@ -46,6 +54,7 @@ struct Metrics {
   std::optional<double> contact_fraction;
   std::optional<double> rfob_error_rms_N;
   std::vector<FunctionMetrics> functions;  // in the order of the scenario's functions
+  std::vector<PhaseSpan> phases;           // in the order they came into force
 };
 
 // The bilateral figures judge the pair against the relation its functions
@@ -77,11 +86,19 @@ class MetricsAccumulator {
   };
   // The true external force on each manipulator at this tick.
   Row external_forces(const TickRecord& r) const noexcept;
-  void add_function(FunctionState& f, const TickRecord& r, const Row& force) const noexcept;
-  void add_bilateral(const TickRecord& r, const Row& force) noexcept;
+  void add_function(FunctionState& f, const TickRecord& r, const Row& force,
+                    bool judged) const noexcept;
+  void add_bilateral(const TickRecord& r, const Row& force,
+                     const std::array<bool, kMaxManipulators>& in_force) noexcept;
 
   TraceLayout layout_;
   double settle_s_;
+  double period_s_;
+  // in_phase_[p][j]: function j is in force in phase p (one phase of every
+  // function without phases).
+  std::vector<std::array<bool, kMaxManipulators>> in_phase_;
+  std::vector<PhaseSpan> spans_;
+  double last_t_ = 0.0;
   std::optional<std::size_t> operator_on_;
   std::optional<std::size_t> environment_on_;
   std::vector<FunctionState> functions_;
@@ -93,6 +110,7 @@ class MetricsAccumulator {
   bool finite_ = true;
   std::uint64_t settled_ = 0;
   std::uint64_t contact_ = 0;
+  std::uint64_t force_ticks_ = 0;  // contact ticks with the force row in force
   double pos_sq_ = 0.0;
   double pos_max_ = 0.0;
   double xm_min_ = 0.0;
@@ -107,6 +125,13 @@ class MetricsAccumulator {
 nlohmann::json make_summary(const Scenario& scenario, const std::string& mode,
                             const Metrics& metrics, double wall_time_s,
                             const nlohmann::json& extra = nlohmann::json::object());
+
+// events.jsonl: one line per phase switch (the first phase's start
+// included): tick, t_s, event "phase", phase, from, reason.
+std::string phase_events(const Scenario& scenario, const Metrics& metrics);
+
+// Writes text atomically (temporary file in the same directory, then rename).
+void write_text_atomic(const std::filesystem::path& path, const std::string& text);
 
 // Writes JSON atomically (temporary file in the same directory, then rename).
 void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& value);

@@ -19,7 +19,8 @@
 // Other scenarios use the manipulator ids as suffixes:
 //   t, x_<id>,v_<id> (each), x_h,x_e,f_op,f_env, fhat_<id>..., i_<id>...,
 //   eps_<function>..., contact, a_<id>..., fdis_<id>..., mode_<id>..., limit_<id>...,
-//   act_age_<id>..., cmd_age_<id>... Absent
+//   act_age_<id>..., cmd_age_<id>... A scenario with phases ends each row
+// with `phase`, the name of the phase in force. Absent
 // operator/environment values are empty fields. Numbers are written in the
 // shortest form that round-trips the double exactly (std::to_chars), so equal
 // runs give equal bytes.
@@ -66,8 +67,9 @@ struct TickRecord {
   // the command the node used for it (0 in lockstep and in process).
   std::array<std::uint64_t, kMaxManipulators> actuation_age{};
   std::array<std::uint64_t, kMaxManipulators> command_age{};
-  double eps_x = 0.0;  // x_m − x_s as the coordinator saw it (bilateral)
-  double eps_f = 0.0;  // fhat_m + fhat_s as the coordinator saw it (bilateral)
+  double eps_x = 0.0;      // x_m − x_s as the coordinator saw it (bilateral)
+  double eps_f = 0.0;      // fhat_m + fhat_s as the coordinator saw it (bilateral)
+  std::uint8_t phase = 0;  // the phase in force (index into the scenario's phases)
 };
 
 struct TraceLayout {
@@ -76,7 +78,8 @@ struct TraceLayout {
   std::size_t master = 0;  // column indices when bilateral
   std::size_t slave = 1;
   std::vector<std::string> suffix;          // per manipulator
-  std::vector<std::string> function_names;  // per function row
+  std::vector<std::string> function_names;  // per function
+  std::vector<std::string> phase_names;     // per phase; none: no `phase` column
   std::vector<std::string> columns;         // header, in order
 };
 

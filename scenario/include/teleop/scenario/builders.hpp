@@ -21,7 +21,9 @@ control::NodeConfig node_config(const Scenario& scenario, std::size_t manipulato
 control::NodeSafetyConfig node_safety_config(const Scenario& scenario, std::size_t manipulator);
 // The largest |a| the coordinator can send manipulator i: Σ_j |T⁻¹_ij| limit_j.
 double max_command_accel(const Scenario& scenario, std::size_t manipulator);
-// The coordinator with the scenario's functions and force limit.
+// The scenario's phases for the coordinator (names resolved to indices).
+std::vector<control::PhaseConfig> phase_configs(const Scenario& scenario);
+// The coordinator with the scenario's functions, phases and force limit.
 control::FunctionCoordinator make_coordinator(const Scenario& scenario);
 
 // One node's actuation step, shared by the in-process loop and the node

@@ -67,6 +67,25 @@ struct SafetySpec : control::NodeSafetySettings {
   double force_limit_N = std::numeric_limits<double>::infinity();
 };
 
+// What starts a phase: a signal the coordinator sees crossing a value.
+// signal is fhat_<manipulator id>, x_<manipulator id> or eps_<function>.
+struct PhaseWhen {
+  std::string signal;
+  std::optional<double> above;  // exactly one of above / below
+  std::optional<double> below;
+};
+
+// A set of functions in force together (thesis §3.2.4), in priority order
+// (the rows of T). The first phase is in force from t = 0; each next one
+// from at_s or from its `when`, after the one before it began.
+struct PhaseSpec {
+  std::string name;
+  std::vector<std::string> functions;
+  std::optional<double> at_s;
+  std::optional<PhaseWhen> when;
+  double ramp_s = 0.02;  // the accelerations are blended over this long
+};
+
 struct Scenario {
   std::string name;
   std::string source_path;  // file it was loaded from ("" when built in code)
@@ -76,6 +95,7 @@ struct Scenario {
   double settle_s = 0.0;
   std::vector<ManipulatorSpec> manipulators;  // order = columns of T
   std::vector<control::FunctionConfig> functions;
+  std::vector<PhaseSpec> phases;  // empty: the functions are T, as many as manipulators
   std::optional<OperatorSpec> op;
   std::optional<EnvironmentSpec> environment;
   SafetySpec safety;
@@ -84,6 +104,8 @@ struct Scenario {
 
   // Number of ticks of the run: round(duration_s / period_s).
   std::uint64_t ticks() const noexcept;
+  // Index of the function with this name, or nullopt.
+  std::optional<std::size_t> find_function(const std::string& name) const noexcept;
   // Index of the manipulator with this id, or nullopt.
   std::optional<std::size_t> find(const std::string& id) const noexcept;
 };

@@ -77,7 +77,9 @@ inline constexpr Field<Scenario> kTopFields[] = {
     {"manipulators", Nested{"list of maps"}, Need::required, Rule::any, "",
      "1 to 8; their order is the column order of T"},
     {"functions", Nested{"list of maps"}, Need::required, Rule::any, "",
-     "the rows of T, as many as manipulators"},
+     "the rows of T, as many as manipulators; with `phases`, up to 8 to choose from"},
+    {"phases", Nested{"list of maps"}, Need::optional, Rule::any, "",
+     "function sets switched while running; none: the functions are T throughout"},
     {"operator", Nested{"map"}, Need::optional, Rule::any, "",
      "the operator's hand on one manipulator"},
     {"environment", Nested{"map"}, Need::optional, Rule::any, "",
@@ -142,6 +144,29 @@ inline constexpr Field<control::FunctionConfig> kFunctionFields[] = {
     {"reference", Nested{"signal"}, Need::optional, Rule::any, "",
      "the function's reference; default constant 0; none for an impedance function"},
     {"controller", Nested{"map"}, Need::required, Rule::any, "", "the function's controller"},
+};
+
+// ---------------------------------------------------------------- phases[k]
+
+inline constexpr Field<PhaseSpec> kPhaseFields[] = {
+    {"name", &PhaseSpec::name, Need::required, Rule::identifier, "",
+     "unique; the trace's `phase` column shows it"},
+    {"functions", Nested{"list of function names"}, Need::required, Rule::any, "",
+     "as many as manipulators, in priority order: the rows of T; full rank"},
+    {"at_s", &PhaseSpec::at_s, Need::optional, Rule::nonnegative, "s",
+     "when it begins, a tick boundary after the phase before; not on the first"},
+    {"when", Nested{"map"}, Need::optional, Rule::any, "",
+     "or: it begins when a signal crosses a value; not on the first"},
+    {"ramp_s", &PhaseSpec::ramp_s, Need::optional, Rule::nonnegative, "s",
+     "the accelerations are blended from the set before over this long"},
+};
+
+inline constexpr Field<PhaseWhen> kWhenFields[] = {
+    {"signal", &PhaseWhen::signal, Need::required, Rule::nonempty, "",
+     "`fhat_<id>` (N), `x_<id>` (m) or `eps_<function>`, as the coordinator sees it"},
+    {"above", &PhaseWhen::above, Need::optional, Rule::finite, "",
+     "it begins on the first tick the signal is above this"},
+    {"below", &PhaseWhen::below, Need::optional, Rule::finite, "", "or below this"},
 };
 
 // A controller map is `type` and the keys its type takes.
