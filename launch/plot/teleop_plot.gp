@@ -23,6 +23,9 @@
 #   series_colour[k]  palette colour (1, 2, …) of the palette kinds
 #   series_axis[k]    1 left axis, 2 right axis
 #   series_key[k]     its key entry (enhanced text)
+#   Optional, one element per phase i (a run with phases), by start time:
+#   nphases, phase_start[i], phase_end[i] [s], phase_name[i] (plain text):
+#   shaded in turn behind every panel, named at the top of the first.
 #
 # Curves are drawn in layers (0 shading, 1 references, estimates and noisy
 # errors, 2 the measured trajectories, drawn last so they stay visible); the
@@ -110,7 +113,27 @@ look(k) = series_layer[k] == 0 ? "with fillsteps " . contact_style \
 curve_clause(k) = sprintf("datafile using 1:%d axes x1y%d %s notitle", k + 1, series_axis[k], look(k))
 key_clause(k) = sprintf("keyentry %s title series_key[%d]", look(k), k)
 
+# Phases: alternate shades behind the curves, a line where each begins.
+if (exists("nphases")) {
+  do for [i=1:nphases] {
+    set object 100+i rect from first phase_start[i], graph 0 to first phase_end[i], graph 1 behind \
+      fc rgb (i % 2 ? '#eef0fb' : '#f7f7f7') fs solid 1.0 noborder
+    set arrow 100+i from first phase_start[i], graph 0 to first phase_start[i], graph 1 nohead \
+      back lc rgb '#7777aa' lw 1 dt (4,4)
+  }
+}
+
 do for [p=1:npanels] {
+  if (exists("nphases")) {
+    do for [i=1:nphases] {
+      if (p == 1) {
+        set label 100+i phase_name[i] at first phase_start[i], graph 0.97 offset 0.4,0 left \
+          noenhanced front font ',9' tc rgb '#44448a'
+      } else {
+        unset label 100+i
+      }
+    }
+  }
   # Curves in layer order without titles, then the key as keyentry items in
   # the given order (so the key reads f_op, −f_env, … whatever the drawing
   # order).

@@ -192,6 +192,13 @@ struct Plan {
 
 // kind of function error column eps_<name>: true when force-kind.
 bool is_force_function(std::string_view name, const nlohmann::json* summary) {
+  if (summary != nullptr && summary->contains("functions") && (*summary)["functions"].is_object()) {
+    const nlohmann::json& f = (*summary)["functions"];
+    const auto it = f.find(std::string(name));
+    if (it != f.end() && it->is_object() && it->contains("kind") && (*it)["kind"].is_string()) {
+      return (*it)["kind"].get<std::string>() == "force";
+    }
+  }
   if (summary != nullptr && summary->contains("functions") && (*summary)["functions"].is_array()) {
     for (const auto& f : (*summary)["functions"]) {
       if (f.is_object() && f.value("name", std::string{}) == name && f.contains("kind") &&
@@ -255,17 +262,14 @@ Panel force_panel(const Header& h, const Plan& plan) {
   return force;
 }
 
-// Function errors: position-kind in mm on y1, force-kind in N on y2.
-Panel error_panel(const Header& h, const Plan& plan, const nlohmann::json* summary) {
-  if (plan.bilateral) {
-    Panel err{"ε_x^−  [mm]", "ε_F^+  [N]", {}};
-    add(err, h.find("eps_x"), {"ε_x^− = x_m − x_s  [mm, left]", 0, 1e3, Axis::y1, "eps_x"});
-    add(err, h.find("eps_f"), {"ε_F^+ = f̂_m + f̂_s  [N, right]", 0, 1.0, Axis::y2, "eps_f"});
-    return err;
-  }
-  Panel err{"position error [mm]", "force error [N]", {}};
+// Every function's value eps_<name>: position and impedance kinds in mm on
+// y1, force kinds in N on y2.
+Panel function_panel(const Header& h, const Plan& plan, const nlohmann::json* summary,
+                     std::string ylabel, std::string y2label) {
+  Panel err{std::move(ylabel), std::move(y2label), {}};
   std::size_t n = 0;
   for_each_prefixed(h, "eps_", [&](std::size_t c, std::string_view fn) {
+    if (plan.bilateral && (fn == "x" || fn == "f")) return;  // the pair's ε_x−, ε_F+
     const std::string key = "ε_{" + enh_escape(fn) + "}";
     if (is_force_function(fn, summary)) {
       add(err, c, {key + "  [N, right]", 0, 1.0, Axis::y2, "error_force", ++n});
@@ -274,6 +278,31 @@ Panel error_panel(const Header& h, const Plan& plan, const nlohmann::json* summa
     }
   });
   return err;
+}
+
+// Function errors: position-kind in mm on y1, force-kind in N on y2.
+Panel error_panel(const Header& h, const Plan& plan, const nlohmann::json* summary) {
+  if (plan.bilateral) {
+    Panel err{"ε_x^−  [mm]", "ε_F^+  [N]", {}};
+    add(err, h.find("eps_x"), {"ε_x^− = x_m − x_s  [mm, left]", 0, 1e3, Axis::y1, "eps_x"});
+    add(err, h.find("eps_f"), {"ε_F^+ = f̂_m + f̂_s  [N, right]", 0, 1.0, Axis::y2, "eps_f"});
+    return err;
+  }
+  return function_panel(h, plan, summary, "position error [mm]", "force error [N]");
+}
+
+// A bilateral run whose functions are not only the default pair (phases,
+// a virtual object) gets a function-space panel beside the robot-space ones.
+bool wants_function_panel(const Header& h, const nlohmann::json* summary) {
+  if (h.find("phase")) return true;
+  if (summary == nullptr || !summary->contains("functions") ||
+      !(*summary)["functions"].is_object()) {
+    return false;
+  }
+  for (const auto& [name, f] : (*summary)["functions"].items()) {
+    if (f.is_object() && f.value("kind", std::string{}) == "impedance") return true;
+  }
+  return false;
 }
 
 Plan make_plan(const Header& h, const nlohmann::json* summary) {
@@ -288,6 +317,10 @@ Plan make_plan(const Header& h, const nlohmann::json* summary) {
   plan.panels.push_back(position_panel(h, plan));
   plan.panels.push_back(force_panel(h, plan));
   plan.panels.push_back(error_panel(h, plan, summary));
+  if (plan.bilateral && wants_function_panel(h, summary)) {
+    plan.panels.push_back(
+        function_panel(h, plan, summary, "function value [mm]", "function value [N]"));
+  }
   return plan;
 }
 
@@ -717,6 +750,34 @@ std::string gp_array(const char* name, const Items& items, F&& f) {
   return out + "]";
 }
 
+// The phases of summary.json, by start: nphases and phase_start,
+// phase_end, phase_name (none when the run has no phases).
+std::vector<std::string> phase_variables(const nlohmann::json* summary) {
+  struct Span {
+    double start, end;
+    std::string name;
+  };
+  std::vector<Span> spans;
+  if (summary != nullptr && summary->contains("phases") && (*summary)["phases"].is_object()) {
+    for (const auto& [name, p] : (*summary)["phases"].items()) {
+      if (!p.is_object() || !p.contains("start_s") || !p["start_s"].is_number() ||
+          !p.contains("end_s") || !p["end_s"].is_number()) {
+        continue;
+      }
+      spans.push_back({p["start_s"].get<double>(), p["end_s"].get<double>(), name});
+    }
+  }
+  std::sort(spans.begin(), spans.end(),
+            [](const Span& a, const Span& b) { return a.start < b.start; });
+  if (spans.empty()) return {};
+  std::vector<const Span*> items;
+  for (const Span& sp : spans) items.push_back(&sp);
+  return {"nphases = " + std::to_string(spans.size()),
+          gp_array("phase_start", items, [](const Span& sp) { return num(sp.start, 12); }),
+          gp_array("phase_end", items, [](const Span& sp) { return num(sp.end, 12); }),
+          gp_array("phase_name", items, [](const Span& sp) { return gp_quote(sp.name); })};
+}
+
 // The script's variables (its header), but for datafile and outfile.
 std::vector<std::string> script_variables(const Plan& plan, const std::string& title,
                                           const std::string& note, TimeRange t) {
@@ -923,9 +984,11 @@ void write_plot(const fs::path& run_dir, const PlotOptions& options) {
   const fs::path gnuplot = gnuplot_executable(options);
   const fs::path script = figure_script(options);
 
-  const std::vector<std::string> vars =
+  std::vector<std::string> vars =
       script_variables(plan, make_title(summary, run_dir), decimation_note(samples),
                        time_range(samples, samples.slot(plan.t_column)));
+  for (std::string& v : phase_variables(summary ? &*summary : nullptr))
+    vars.push_back(std::move(v));
   TempFile tmp_data(out.dir, out.data.filename().string());
   TempFile tmp_png(out.dir, out.png.filename().string());
   write_text(tmp_data.path(), make_data(plan, samples, header, fs::absolute(trace)));

@@ -21,7 +21,11 @@
 #include <string>
 #include <vector>
 
+#include "shipped_scenarios.hpp"
 #include "teleop/launch/plot.hpp"
+#include "teleop/process/inprocess.hpp"
+#include "teleop/record/metrics.hpp"
+#include "teleop/record/trace.hpp"
 
 namespace fs = std::filesystem;
 using teleop::launch::find_plot_script;
@@ -222,6 +226,28 @@ TEST_F(PlotTest, UsesSummaryForTheTitle) {
             std::vector<std::string>{});
   EXPECT_EQ(entries(), (std::set<std::string>{"trace.csv", "summary.json", "plot.png", "plot.gp",
                                               "plot.dat"}));
+}
+
+TEST_F(PlotTest, PhasesAreShadedAndTheFunctionsGetAPanel) {
+  REQUIRE_GNUPLOT();
+  // switching.yaml run in process, its trace and summary as a run writes them.
+  const teleop::scenario::Scenario s = teleop::test::load_shipped("switching");
+  const teleop::record::TraceLayout layout = teleop::record::make_trace_layout(s);
+  {
+    teleop::record::TraceWriter trace(dir_ / "trace.csv", layout);
+    teleop::record::MetricsAccumulator metrics(s, layout);
+    teleop::process::run_inprocess(s, {}, [&](const teleop::record::TickRecord& r) {
+      trace.write(r);
+      metrics.add(r);
+    });
+    teleop::record::write_json_atomic(
+        dir_ / "summary.json", teleop::record::make_summary(s, "inprocess", metrics.result(), 1.0));
+  }
+  const std::string script = render_keeping_script(dir_, 2000);
+  EXPECT_EQ(missing(script, {"nphases = 3", "phase_start[3] = [0, 9, 12.4", "phase_name[3] = ",
+                             "'bilateral'", "'heavy'", "'fixture'", "function value [mm]",
+                             "function value [N]", "ε_{carry}", "ε_{force\\_sum}"}),
+            std::vector<std::string>{});
 }
 
 TEST_F(PlotTest, MalformedSummaryIsIgnored) {

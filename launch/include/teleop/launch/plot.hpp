@@ -8,7 +8,11 @@
 //      contact ticks shaded;
 //   3. function errors: position-kind errors in mm on the left axis,
 //      force-kind errors in N on the right axis (bilateral: ε_x− = eps_x,
-//      ε_F+ = eps_f).
+//      ε_F+ = eps_f);
+//   4. (bilateral runs with phases or a virtual object) the function space:
+//      every eps_<function>, mm on the left, N on the right.
+// A run with phases has them shaded behind every panel and named on the
+// first (their spans from summary.json's `phases`).
 // The title comes from run_dir/summary.json when it exists (scenario, mode,
 // position_error_rms_m, force_error_rms_N, peak_contact_force_N).
 //
