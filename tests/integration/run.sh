@@ -230,8 +230,13 @@ PY
       echo "$pid"
     }
     wait_run_time() {  # wait until the run has recorded about $1 seconds
-      for _ in $(seq 300); do
-        if [ -f "$work/run/trace.csv" ] && [ "$(wc -l < "$work/run/trace.csv")" -gt "$(python3 -c "print(int($1/0.001))")" ]; then return 0; fi
+      # The row count is worked out once: a python3 start per poll takes
+      # over a second while the realtime processes hold both vCPUs, and the
+      # fault then lands seconds later than meant.
+      local rows
+      rows=$(python3 -c "print(int($1/0.001))")
+      for _ in $(seq 600); do
+        if [ -f "$work/run/trace.csv" ] && [ "$(wc -l < "$work/run/trace.csv")" -gt "$rows" ]; then return 0; fi
         sleep 0.05
       done
       return 1
