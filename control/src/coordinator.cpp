@@ -220,7 +220,11 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
     out.eps_f = fhat(master_) + fhat(slave_);
   }
   values(x, v, fhat, out);
-  if (phase_ + 1 < phases_.size() && triggered(configs_[phase_ + 1].start, t_s, x, fhat, out.eps)) {
+  // Every phase whose trigger holds begins, in order: one per tick, or
+  // several when a coordinator (re)starts in the middle of a run (its timed
+  // phases are caught up on its first tick).
+  while (phase_ + 1 < phases_.size() &&
+         triggered(configs_[phase_ + 1].start, t_s, x, fhat, out.eps)) {
     begin_phase(phase_ + 1);
     out.switched = true;
   }

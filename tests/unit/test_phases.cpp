@@ -168,6 +168,16 @@ TEST(Phases, WhenFiresOnTheFirstTickTheSignalCrosses) {
   EXPECT_EQ(out.phase, 1);  // phases only go forward
 }
 
+TEST(Phases, ACoordinatorStartedLateCatchesUpItsTimedPhases) {
+  // A restarted coordinator's first tick is at t = 0.5 s: the phase due at
+  // 0.01 s is in force at once.
+  control::FunctionCoordinator c = two_phases(0.0);
+  control::CoordinatorOutput out = c.make_output();
+  ASSERT_TRUE(c.step(0.5, vec(0, 0), vec(0, 0), vec(0, 0), out));
+  EXPECT_EQ(out.phase, 1);
+  EXPECT_TRUE(out.switched);
+}
+
 TEST(Phases, EachPhaseMustBeSquareAndFullRank) {
   control::PhaseConfig first{"ok", {0, 1}, {}, 0.0};
   control::PhaseConfig bad{"bad", {0, 2}, {}, 0.0};
