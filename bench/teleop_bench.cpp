@@ -153,7 +153,7 @@ BENCHMARK(BM_NodeTick);
 
 void run_coordinator(benchmark::State& state, ctl::FunctionCoordinator& coordinator,
                      double period_s) {
-  const int n = static_cast<int>(coordinator.size());
+  const int n = static_cast<int>(coordinator.manipulators());
   ctl::CoordinatorOutput out = coordinator.make_output();
   ctl::Vec x(n), v(n), f(n);
   const Inputs& in = inputs();

@@ -11,7 +11,7 @@ PerNodeServer::PerNodeServer(const control::FunctionCoordinator& prototype, cons
       out_(config.n, prototype.make_output()),
       age_us_(config.n) {
   if (config.n == 0 || config.n > static_cast<std::size_t>(control::kMaxManipulators) ||
-      config.n != prototype.size()) {
+      config.n != prototype.manipulators()) {
     throw std::invalid_argument("PerNodeServer: n must match the coordinator's size (1 .. 8)");
   }
   if (!(std::isfinite(config.period_s) && config.period_s > 0.0)) {

@@ -59,6 +59,23 @@ FunctionCoordinator bilateral() {
       2, kTs, 0, 1);
 }
 
+// The same pair with a third function, x1 + x2 held at its value, in force
+// instead of f_plus from t = 0.1 s (blended over 10 ms).
+FunctionCoordinator phased() {
+  PhaseConfig first{"bilateral", {0, 1}, {}, 0.0};
+  PhaseConfig second{"rigid", {0, 2}, {}, 0.01};
+  second.start = {PhaseTrigger::Source::time, 0, true, 0.1};
+  FunctionCoordinator c(
+      std::vector<FunctionConfig>{row("x_minus", {1.0, -1.0}, discrete_smc(),
+                                      FunctionKind::position, sine_signal(0.0, 0.01, 2.0, 0.0)),
+                                  row("f_plus", {1.0, 1.0}, force(0.5), FunctionKind::force),
+                                  row("x_plus", {1.0, 1.0}, discrete_smc(), FunctionKind::position,
+                                      sine_signal(0.0, 0.0, 1.0, 0.0))},
+      2, kTs, 0, 1, {first, second});
+  c.set_switch_rate(0.05);
+  return c;
+}
+
 PerNodeServer::Config config(bool watchdog = true) { return {2, kTs, watchdog, 0.003, 0.05}; }
 
 Vec vec(double a, double b) {
@@ -145,6 +162,28 @@ TEST(PerNodeServer, StatesOfOneTickServeExactlyWhatTheGatheredCoordinatorCompute
   EXPECT_EQ(server.other_age_us(0).percentile(0.5), 10.0);
   EXPECT_EQ(server.other_age_us(1).percentile(0.5), 30.0);
   EXPECT_EQ(server.stale_serves(), 0u);
+}
+
+TEST(PerNodeServer, PhasedFunctionsServeWhatTheGatheredCoordinatorComputesAcrossTheSwitch) {
+  // Three functions for two manipulators: each chain switches on the same
+  // tick as the gathered coordinator and blends the same way.
+  FunctionCoordinator gathered = phased();
+  CoordinatorOutput out = gathered.make_output();
+  PerNodeServer server(phased(), config());
+  bool switched = false;
+  for (std::uint64_t k = 0; k < 200; ++k) {
+    const Sample m = master_at(k), s = slave_at(k);
+    const std::int64_t now = static_cast<std::int64_t>(k) * kMs;
+    ASSERT_TRUE(server.accept(0, k, m.x, m.v, m.f, 11, now));
+    ASSERT_TRUE(server.accept(1, k, s.x, s.v, s.f, 12, now + 10'000));
+    gathered.step(static_cast<double>(k) * kTs, vec(m.x, s.x), vec(m.v, s.v), vec(m.f, s.f), out);
+    switched = switched || out.switched;
+    ASSERT_EQ(server.serve(0, now + 20'000).accel_m_s2, out.a(0)) << "tick " << k;
+    ASSERT_EQ(server.serve(1, now + 30'000).accel_m_s2, out.a(1)) << "tick " << k;
+    ASSERT_EQ(server.output(0).phase, out.phase) << "tick " << k;
+  }
+  EXPECT_TRUE(switched);
+  EXPECT_EQ(out.phase, 1);
 }
 
 TEST(PerNodeServer, EachNodeIsAnsweredAtOnceFromItsStateAndTheOthersNewest) {
