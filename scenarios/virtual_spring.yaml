@@ -7,7 +7,10 @@
 # coupled (x_m = x_s = x, eps+ = 2x) the operator feels a body of mass
 # 2 M_v = 0.2 kg on a damper 2 B_v = 4 N s/m and a spring 2 K_v = 100 N/m,
 # relaxed at x = rest / 2 = 0, plus the obstacle the slave meets.
-# The operator's hand intends a 5 cm sine at 0.5 Hz.
+# The operator's hand intends a 5 cm sine at 0.5 Hz. At 1 kHz with the
+# DOB at 500 rad/s the node compensates about 0.77 of the arms' own inertia
+# (docs/control.md, "Virtual objects"): the body felt is somewhat lighter
+# than 2 M_v; at Ts = 0.1 ms it is within 2.5 %.
 name: virtual_spring
 duration_s: 20.0
 period_s: 0.001
