@@ -226,6 +226,8 @@ ls = load("%s/sim%s/summary.json" % (work, seconds))
 # Rows where the control is in charge, and the errors over them (one plant's
 # trace by tick; two sites' at equal instants): tests/integration/trace_check.py.
 from trace_check import RECOVERY_S, in_charge_errors, left_out_fraction
+rate = re.search(r"^\s+reengage_rate_m_per_s:\s*([0-9.eE+-]+)", open(scenario).read(), re.M)
+reengage_rate = float(rate.group(1)) if rate else 0.05  # the default of scenario/scenario.hpp
 
 def describe(label, b):
     return ("%s: latency p50 %.1f us, deadline misses %.3f %% on time (%.3f %% in all, plant overruns %d), "
@@ -284,12 +286,13 @@ for case in cases:
     lines.append("    .... other site's state age when a node is served: %s; hold episodes %d"
                  % (ages, c["hold_episodes"]))
     check(rec["complete"], "recorded %d/%d rows" % (rec["ticks"], ticks))
-    eq, left_out = in_charge_errors("%s/rec/trace.csv" % d, period_s, settle_s, plants["master"], plants["slave"])
-    b_left_out = sum(left_out_fraction("%s/%s/trace.csv" % (work, b), period_s, settle_s) for b in (before, after)) / 2
+    eq, left_out = in_charge_errors("%s/rec/trace.csv" % d, period_s, settle_s, plants["master"], plants["slave"],
+                                   rfob_in_charge=True, reengage_rate_m_per_s=reengage_rate)
+    b_left_out = sum(left_out_fraction("%s/%s/trace.csv" % (work, b), period_s, settle_s, reengage_rate) for b in (before, after)) / 2
     check(left_out <= 0.5,
           "control in charge for %.1f %% of the settled rows (at least half; left out: a node in HOLD/SAFE "
-          "or less than %.2f s after; baseline %.1f %% left out; hold episodes %d)"
-          % (100 * (1 - left_out), RECOVERY_S, 100 * b_left_out, c["hold_episodes"]))
+          "or less than %.2f s + the return at %g m/s after; baseline %.1f %% left out; hold episodes %d)"
+          % (100 * (1 - left_out), RECOVERY_S, reengage_rate, 100 * b_left_out, c["hold_episodes"]))
     for key, unit, scale in (("position_error_rms_m", "um", 1e6), ("force_error_rms_N", "N", 1),
                              ("rfob_error_rms_N", "N", 1)):
         check(eq[key] <= 2 * ls[key],
