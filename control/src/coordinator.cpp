@@ -138,9 +138,8 @@ void FunctionCoordinator::reset() noexcept {
 
 void FunctionCoordinator::begin_reengage(double rate_m_per_s) noexcept {
   memory_ = {};
-  reengage_rate_ = std::abs(rate_m_per_s);
   offset_pending_.fill(true);
-  offset_rate_.fill(reengage_rate_);
+  offset_rate_.fill(std::abs(rate_m_per_s));
   blend_tick_ = phases_[phase_].ramp_ticks;  // no blend from a phase left during HOLD
 }
 

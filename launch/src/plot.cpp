@@ -199,14 +199,6 @@ bool is_force_function(std::string_view name, const nlohmann::json* summary) {
       return (*it)["kind"].get<std::string>() == "force";
     }
   }
-  if (summary != nullptr && summary->contains("functions") && (*summary)["functions"].is_array()) {
-    for (const auto& f : (*summary)["functions"]) {
-      if (f.is_object() && f.value("name", std::string{}) == name && f.contains("kind") &&
-          f["kind"].is_string()) {
-        return f["kind"].get<std::string>() == "force";
-      }
-    }
-  }
   return name.find("force") != std::string_view::npos;
 }
 

@@ -78,7 +78,7 @@ void CoordinatorLoop::compute_gathered(std::uint64_t tick) {
         command_sample(i, tick, output_.a(static_cast<int>(i)), false, output_.force_limited,
                        instance_, latest_[i].sensor_ns);
   }
-  out_.statuses[out_.status_count++] = status_sample(instance_, tick, n_, output_);
+  out_.statuses[out_.status_count++] = status_sample(instance_, tick, output_);
   next_tick_ = tick + 1;
   finished_ = next_tick_ >= ticks_;
 }
@@ -93,7 +93,7 @@ void CoordinatorLoop::serve_each(std::int64_t now_ns) {
     ++serves_;
     // One recorded status per tick: the first serve of each new tick.
     if (!last_status_tick_ || r.tick > *last_status_tick_) {
-      out_.statuses[out_.status_count++] = status_sample(instance_, r.tick, n_, server_->output(i));
+      out_.statuses[out_.status_count++] = status_sample(instance_, r.tick, server_->output(i));
       last_status_tick_ = r.tick;
     }
     if (r.joined && !logged_join_) {

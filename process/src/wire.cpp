@@ -93,13 +93,11 @@ msg::ActuationCommand safe_actuation(std::size_t manipulator, std::uint64_t tick
   return a;
 }
 
-msg::FunctionStatus status_sample(std::uint32_t coordinator_id, std::uint64_t tick, std::size_t n,
+msg::FunctionStatus status_sample(std::uint32_t coordinator_id, std::uint64_t tick,
                                   const control::CoordinatorOutput& o) noexcept {
   msg::FunctionStatus fs{};
   fs.coordinator_id = coordinator_id;
   fs.tick = tick;
-  (void)n;
-  // One entry per function (as many as manipulators without phases).
   const auto f = static_cast<std::size_t>(o.eps.size());
   fs.n = static_cast<std::uint8_t>(f);
   fs.phase = o.phase;

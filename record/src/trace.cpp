@@ -114,9 +114,9 @@ TraceWriter::TraceWriter(const std::filesystem::path& path, TraceLayout layout,
     throw std::runtime_error("cannot create " + path.string() + ": " + std::strerror(errno));
   }
   // ~26 chars per number is the worst case of shortest round-trip output.
-  row_capacity_ = 32 * (layout_.columns.size() + 4);
-  for (const auto& name : layout_.phase_names)
-    row_capacity_ = std::max(row_capacity_, 32 * (layout_.columns.size() + 4) + name.size());
+  std::size_t longest_phase = 0;
+  for (const auto& name : layout_.phase_names) longest_phase = std::max(longest_phase, name.size());
+  row_capacity_ = 32 * (layout_.columns.size() + 4) + longest_phase;
   buffer_.resize(blocks_ ? kBlockBytes + row_capacity_ : row_capacity_);
   std::string header;
   for (std::size_t i = 0; i < layout_.columns.size(); ++i) {

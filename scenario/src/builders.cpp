@@ -33,15 +33,7 @@ std::vector<control::PhaseConfig> phase_configs(const Scenario& s) {
     c.ramp_s = ph.ramp_s;
     for (const std::string& f : ph.functions) c.functions.push_back(s.find_function(f).value());
     if (ph.when) {
-      const std::string& sig = ph.when->signal;
-      using Source = control::PhaseTrigger::Source;
-      if (sig.rfind("fhat_", 0) == 0) {
-        c.start = {Source::fhat, s.find(sig.substr(5)).value()};
-      } else if (sig.rfind("x_", 0) == 0) {
-        c.start = {Source::x, s.find(sig.substr(2)).value()};
-      } else {
-        c.start = {Source::eps, s.find_function(sig.substr(4)).value()};
-      }
+      c.start = s.when_trigger(ph.when->signal).value();  // validated at load
       c.start.above = ph.when->above.has_value();
       c.start.value = ph.when->above ? *ph.when->above : ph.when->below.value();
     } else {

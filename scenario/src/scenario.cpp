@@ -473,20 +473,13 @@ void check_functions(const Reporter& r, const Scenario& s) {
 
 // A `when` signal: what it names, or a message saying what it may name.
 std::optional<std::string> check_when_signal(const Scenario& s, const std::string& signal) {
-  const auto after = [&](std::string_view prefix) -> std::optional<std::string> {
-    if (signal.rfind(prefix, 0) != 0) return std::nullopt;
-    return signal.substr(prefix.size());
-  };
-  if (const auto id = after("fhat_"); id && s.find(*id)) return std::nullopt;
-  if (const auto id = after("x_"); id && s.find(*id)) return std::nullopt;
-  if (const auto f = after("eps_"); f && s.find_function(*f)) return std::nullopt;
+  if (s.when_trigger(signal)) return std::nullopt;
   std::vector<std::string> names;
   for (const auto& m : s.manipulators) names.push_back("fhat_" + m.id);
   for (const auto& m : s.manipulators) names.push_back("x_" + m.id);
   for (const auto& f : s.functions) names.push_back("eps_" + f.name);
-  std::string have;
-  for (std::size_t i = 0; i < names.size(); ++i) have += (i ? ", " : "") + names[i];
-  return "no signal " + quoted(signal) + " (have: " + have + ")";
+  const std::vector<std::string_view> views(names.begin(), names.end());
+  return "no signal " + quoted(signal) + " (have: " + join(views) + ")";
 }
 
 void check_phase_set(const Reporter& r, const Scenario& s, const PhaseSpec& ph,
@@ -1233,6 +1226,23 @@ std::uint64_t Scenario::ticks() const noexcept {
   const double periods = duration_s / period_s;
   if (!(periods < 9.0e18)) return 0;
   return static_cast<std::uint64_t>(std::llround(periods));
+}
+
+std::optional<control::PhaseTrigger> Scenario::when_trigger(
+    const std::string& signal) const noexcept {
+  using Source = control::PhaseTrigger::Source;
+  const auto named = [&](std::string_view prefix, Source source,
+                         auto find) -> std::optional<control::PhaseTrigger> {
+    if (signal.rfind(prefix, 0) != 0) return std::nullopt;
+    const auto index = find(signal.substr(prefix.size()));
+    if (!index) return std::nullopt;
+    return control::PhaseTrigger{source, *index};
+  };
+  const auto manipulator = [&](const std::string& id) { return find(id); };
+  const auto function = [&](const std::string& f) { return find_function(f); };
+  if (auto t = named("fhat_", Source::fhat, manipulator)) return t;
+  if (auto t = named("x_", Source::x, manipulator)) return t;
+  return named("eps_", Source::eps, function);
 }
 
 std::optional<std::size_t> Scenario::find_function(const std::string& function) const noexcept {

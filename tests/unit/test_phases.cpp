@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -279,5 +280,9 @@ TEST(PhaseScenario, BlendingMakesTheSwitchSmooth) {
   const double smooth = largest_step_near(blended, 9.0);
   const double step = largest_step_near(sharp, 9.0);
   ASSERT_GT(step, 0.0);
+  std::printf(
+      "largest acceleration step within 50 ms of the switch: %.4f m/s^2 blended over "
+      "20 ms, %.4f m/s^2 with ramp_s 0 (ratio %.3f)\n",
+      smooth, step, smooth / step);
   EXPECT_LE(smooth, 0.2 * step) << "blended " << smooth << " m/s^2, sharp " << step << " m/s^2";
 }

@@ -120,7 +120,6 @@ class FunctionCoordinator {
   std::array<DiscreteMemory, kMaxManipulators> memory_{};
   double force_limit_N_ = std::numeric_limits<double>::infinity();
   std::array<bool, kMaxManipulators> offset_pending_{};
-  double reengage_rate_ = 0.0;
   std::array<double, kMaxManipulators> offset_rate_{};  // per function: its reference's return rate
   double switch_rate_ = 0.05;
   std::array<double, kMaxManipulators> ref_offset_{};

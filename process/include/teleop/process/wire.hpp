@@ -95,7 +95,8 @@ msg::ActuationCommand actuation_sample(std::size_t manipulator, std::uint64_t ti
                                        std::int64_t sensor_publish_ns) noexcept;
 // Zero current in SAFE: what a node sends its drive when it leaves abnormally.
 msg::ActuationCommand safe_actuation(std::size_t manipulator, std::uint64_t tick) noexcept;
-msg::FunctionStatus status_sample(std::uint32_t coordinator_id, std::uint64_t tick, std::size_t n,
+// One entry of eps, eps_rate and v per function (of every phase).
+msg::FunctionStatus status_sample(std::uint32_t coordinator_id, std::uint64_t tick,
                                   const control::CoordinatorOutput& out) noexcept;
 // The plant's truth of `tick` with the current it applied; `applied` is the
 // actuation in force (nullptr: none yet), `latency_us` < 0 when none came

@@ -104,6 +104,9 @@ struct Scenario {
 
   // Number of ticks of the run: round(duration_s / period_s).
   std::uint64_t ticks() const noexcept;
+  // What a phase's `when` signal names (fhat_<id>, x_<id>, eps_<function>),
+  // as a trigger with its value and direction unset; nullopt when nothing.
+  std::optional<control::PhaseTrigger> when_trigger(const std::string& signal) const noexcept;
   // Index of the function with this name, or nullopt.
   std::optional<std::size_t> find_function(const std::string& name) const noexcept;
   // Index of the manipulator with this id, or nullopt.
