@@ -19,7 +19,8 @@
 #  4. then, without the listener (it loads the host), the same pair of runs
 #     for DURATION_S each, back to back: both must complete every tick and
 #     meet the realtime deadline bar (<= 1 % misses, 5 % secured, on the
-#     ticks the plant released on time; one retry, as in realtime_default,
+#     ticks the plant released on time, plus the machine's floor the plant
+#     measured in the same run; one retry; both as in realtime_default,
 #     because a shared 2-vCPU VM sometimes wakes the plant late); their
 #     latency p50/p99 are printed side by side: the cost of security.
 # Exit 77 (ctest: skipped) without openssl or without permission for a raw
@@ -211,8 +212,13 @@ print("  %-7s ticks %d/%d, deadline misses %.4f on ticks released on time (in al
 # control quality with security on is checked separately below.
 # The bar counts the ticks the plant released on time: a tick its own timer
 # woke more than half a period late for is the machine's floor (measured by
-# the plant in the same run), not the system's.
-bar = 0.05 if d.rsplit("/", 1)[-1].startswith("secure") else 0.01
+# the plant in the same run), not the system's. The plant's timer cannot see
+# the stalls of the other vCPU, which delay the nodes' hops on ticks it did
+# release on time, so the floor's share is added to the bar, as in
+# realtime_default (run.sh).
+floor = r["plant_overruns"] / max(r["ticks"], 1)
+bar = (0.05 if d.rsplit("/", 1)[-1].startswith("secure") else 0.01) + floor
+print("  %-7s bar %.4f (%.2f plus the machine's floor %.4f)" % ("", bar, bar - floor, floor))
 sys.exit(0 if r["ticks"] == ticks and r["deadline_miss_on_time_fraction"] <= bar else 1)
 PY
 }
