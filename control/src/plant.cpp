@@ -107,12 +107,34 @@ PlantSimulator::PlantSimulator(PlantConfig config) : config_(std::move(config)) 
     require(std::isfinite(m.initial_position_m), at + "initial_position_m must be finite");
     require(m.encoder_resolution_m >= 0.0, at + "encoder_resolution_m must be >= 0");
   }
+  for (std::size_t i = 0; i < n; ++i) {
+    const double d = config_.manipulators[i].mount.direction;
+    require(std::isfinite(config_.manipulators[i].mount.origin_m) && (d == 1.0 || d == -1.0),
+            "manipulator " + std::to_string(i) + ": mount direction must be +1 or -1");
+  }
+  if (config_.load) {
+    const LoadModel& l = *config_.load;
+    require(std::isfinite(l.mass_kg) && l.mass_kg > 0.0, "load mass_kg must be > 0");
+    require(std::isfinite(l.width_m) && l.width_m >= 0.0, "load width_m must be >= 0");
+    require(std::isfinite(l.stiffness_N_per_m) && l.stiffness_N_per_m > 0.0,
+            "load stiffness_N_per_m must be > 0");
+    require(std::isfinite(l.damping_Ns_per_m) && l.damping_Ns_per_m >= 0.0,
+            "load damping_Ns_per_m must be >= 0");
+    require(std::isfinite(l.initial_position_m), "load initial_position_m must be finite");
+  }
+  for (const HandForce& h : config_.hands) {
+    require(h.on == HandForce::kOnLoad ? config_.load.has_value()
+                                       : (h.on >= 0 && static_cast<std::size_t>(h.on) < n),
+            "a hand acts on nothing (manipulator out of range, or no load)");
+    require(h.from_s >= 0.0 && h.to_s > h.from_s, "a hand needs 0 <= from_s < to_s");
+  }
   require(!config_.operator_on || *config_.operator_on < n, "operator manipulator out of range");
   require(!config_.environment_on || *config_.environment_on < n,
           "environment manipulator out of range");
   const auto stages = 2 * static_cast<std::size_t>(config_.substeps) + 1;
   if (config_.operator_on) intent_at_stage_.resize(stages);
   if (config_.environment_on) obstacle_at_stage_.resize(stages);
+  if (coupled()) hand_at_stage_.resize(stages * (n + 1));
   reset();
 }
 
@@ -121,6 +143,28 @@ void PlantSimulator::reset() noexcept {
     x_[i] = config_.manipulators[i].initial_position_m;
     v_[i] = 0.0;
   }
+  x_[size()] = config_.load ? config_.load->initial_position_m : 0.0;
+  v_[size()] = 0.0;
+}
+
+double PlantSimulator::load_contact(std::size_t i, double x, double v, double x_load,
+                                    double v_load) const noexcept {
+  if (!config_.load) return 0.0;
+  const LoadModel& l = *config_.load;
+  const Mount& m = config_.manipulators[i].mount;
+  const double depth = m.direction * (m.origin_m + m.direction * x - x_load) + 0.5 * l.width_m;
+  if (!(depth > 0.0)) return 0.0;
+  const double rate = v - m.direction * v_load;
+  return std::max(0.0, l.stiffness_N_per_m * depth + l.damping_Ns_per_m * rate);
+}
+
+double PlantSimulator::hand_force(std::size_t i, double t_s) const noexcept {
+  const int on = i == size() ? HandForce::kOnLoad : static_cast<int>(i);
+  double f = 0.0;
+  for (const HandForce& h : config_.hands) {
+    if (h.on == on && t_s >= h.from_s && t_s < h.to_s) f += evaluate(h.force, t_s).value;
+  }
+  return f;
 }
 
 double PlantSimulator::measured_position(std::size_t i) const noexcept {
@@ -143,10 +187,103 @@ PlantTruthSample PlantSimulator::truth(std::size_t i, double t_s) const noexcept
     s.env = environment_force(config_.environment, t_s, x_[i], v_[i]);
     s.f_ext_N += s.env.f_env_N;
   }
+  if (coupled()) {
+    s.f_hand_N = hand_force(i, t_s);
+    s.f_ext_N += s.f_hand_N;
+  }
+  if (config_.load) {
+    s.has_load = true;
+    s.x_load_m = load_position();
+    s.v_load_m_s = load_velocity();
+    s.f_load_N = -load_contact(i, x_[i], v_[i], load_position(), load_velocity());
+    s.f_ext_N += s.f_load_N;
+    s.f_hand_load_N = hand_force(size(), t_s);
+  }
   return s;
 }
 
 void PlantSimulator::advance(double t_s, const double* currents_A) noexcept {
+  if (coupled()) {
+    advance_coupled(t_s, currents_A);
+  } else {
+    advance_lanes(t_s, currents_A);
+  }
+}
+
+void PlantSimulator::advance_coupled(double t_s, const double* currents_A) noexcept {
+  const std::size_t n = size();
+  const std::size_t bodies = n + 1;  // the load's slot is used only with a load
+  const int substeps = config_.substeps;
+  const double h = config_.period_s / static_cast<double>(substeps);
+  const double half = 0.5 * h;
+  sample_stages(config_.op.intent, t_s, half, intent_at_stage_);
+  sample_stages(config_.environment.obstacle, t_s, half, obstacle_at_stage_);
+  const std::size_t stages = hand_at_stage_.size() / bodies;
+  for (std::size_t j = 0; j < stages; ++j) {
+    const double t = t_s + static_cast<double>(j) * half;
+    for (std::size_t b = 0; b < bodies; ++b) hand_at_stage_[j * bodies + b] = hand_force(b, t);
+  }
+  std::array<double, kMaxManipulators> u{};
+  for (std::size_t i = 0; i < n; ++i) u[i] = std::isfinite(currents_A[i]) ? currents_A[i] : 0.0;
+  using State = std::array<double, kMaxManipulators + 1>;
+  const bool load = config_.load.has_value();
+  // The accelerations of every body at stage j for positions x and velocities v.
+  const auto accelerations = [&](std::size_t j, const State& x, const State& v, State& a) {
+    double on_load = 0.0 + hand_at_stage_[j * bodies + n];
+    for (std::size_t i = 0; i < n; ++i) {
+      const ManipulatorParams& p = config_.manipulators[i].params;
+      double f = 0.0;
+      if (config_.operator_on == i) {
+        f += operator_force_at(config_.op, intent_at_stage_[j], x[i], v[i]).f_op_N;
+      }
+      if (config_.environment_on == i) {
+        f += environment_force_at(config_.environment, obstacle_at_stage_[j], x[i], v[i]).f_env_N;
+      }
+      f += hand_at_stage_[j * bodies + i];
+      if (load) {
+        const double contact = load_contact(i, x[i], v[i], x[n], v[n]);
+        f -= contact;
+        on_load += config_.manipulators[i].mount.direction * contact;
+      }
+      a[i] = (p.force_constant_N_per_A * u[i] - p.viscous_friction_Ns_per_m * v[i] -
+              p.coulomb_friction_N * sgn(v[i]) + f) /
+             p.mass_kg;
+    }
+    a[n] = load ? on_load / config_.load->mass_kg : 0.0;
+  };
+  State x = x_, v = v_;
+  State k1v{}, k2v{}, k3v{}, k4v{}, xs{}, vs{};
+  for (int s = 0; s < substeps; ++s) {
+    const auto j = static_cast<std::size_t>(2 * s);
+    accelerations(j, x, v, k1v);
+    for (std::size_t b = 0; b < bodies; ++b) {
+      xs[b] = x[b] + 0.5 * h * v[b];
+      vs[b] = v[b] + 0.5 * h * k1v[b];
+    }
+    const State k2x = vs;
+    accelerations(j + 1, xs, vs, k2v);
+    for (std::size_t b = 0; b < bodies; ++b) {
+      xs[b] = x[b] + 0.5 * h * k2x[b];
+      vs[b] = v[b] + 0.5 * h * k2v[b];
+    }
+    const State k3x = vs;
+    accelerations(j + 1, xs, vs, k3v);
+    for (std::size_t b = 0; b < bodies; ++b) {
+      xs[b] = x[b] + h * k3x[b];
+      vs[b] = v[b] + h * k3v[b];
+    }
+    const State k4x = vs;
+    accelerations(j + 2, xs, vs, k4v);
+    for (std::size_t b = 0; b < bodies; ++b) {
+      x[b] += h / 6.0 * (v[b] + 2.0 * k2x[b] + 2.0 * k3x[b] + k4x[b]);
+      v[b] += h / 6.0 * (k1v[b] + 2.0 * k2v[b] + 2.0 * k3v[b] + k4v[b]);
+    }
+  }
+  x_ = x;
+  v_ = v;
+}
+
+void PlantSimulator::advance_lanes(double t_s, const double* currents_A) noexcept {
   const int substeps = config_.substeps;
   const double h = config_.period_s / static_cast<double>(substeps);
   const double half = 0.5 * h;

@@ -26,6 +26,14 @@ void record_truth(const control::PlantSimulator& plant, std::size_t local, std::
     r.f_env = truth.env.f_env_N;
     r.contact = truth.env.contact;
   }
+  r.f_hand[global] = truth.f_hand_N;
+  r.f_load[global] = truth.f_load_N;
+  if (truth.has_load) {
+    r.has_load = true;
+    r.x_load = truth.x_load_m;
+    r.v_load = truth.v_load_m_s;
+    r.f_hand_load = truth.f_hand_load_N;
+  }
 }
 
 InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options,

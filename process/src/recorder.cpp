@@ -58,6 +58,14 @@ void Recorder::take() {
       r.f_env = t.f_env_N;
       r.contact = t.contact;
     }
+    r.f_hand[i] = t.f_hand_N;
+    r.f_load[i] = t.f_load_N;
+    if (t.has_load) {
+      r.has_load = true;
+      r.x_load = t.x_load_m;
+      r.v_load = t.v_load_m_s;
+      r.f_hand_load = t.f_hand_load_N;
+    }
   }
   msg::FunctionStatus fs{};
   while (status_in_.take(fs, info) > 0) {

@@ -130,6 +130,12 @@ msg::PlantTruth truth_sample(std::size_t manipulator, std::uint64_t tick,
   out.x_e_m = truth.env.x_e_m;
   out.f_env_N = truth.env.f_env_N;
   out.contact = truth.env.contact;
+  out.f_hand_N = truth.f_hand_N;
+  out.has_load = truth.has_load;
+  out.f_load_N = truth.f_load_N;
+  out.x_load_m = truth.x_load_m;
+  out.v_load_m_s = truth.v_load_m_s;
+  out.f_hand_load_N = truth.f_hand_load_N;
   if (a) {
     out.applied_tick = a->tick;
     out.accel_m_s2 = a->accel_m_s2;

@@ -56,6 +56,7 @@ MetricsAccumulator::Row MetricsAccumulator::external_forces(const TickRecord& r)
   Row f{};
   if (r.has_operator && operator_on_) f[*operator_on_] += r.f_op;
   if (r.has_environment && environment_on_) f[*environment_on_] += r.f_env;
+  for (std::size_t i = 0; i < layout_.n; ++i) f[i] += r.f_hand[i] + r.f_load[i];
   return f;
 }
 

@@ -58,6 +58,17 @@ TraceLayout make_trace_layout(const Scenario& s) {
   for (std::size_t i : order) c.push_back("limit_" + l.suffix[i]);
   for (std::size_t i : order) c.push_back("act_age_" + l.suffix[i]);
   for (std::size_t i : order) c.push_back("cmd_age_" + l.suffix[i]);
+  l.load = s.load.has_value();
+  l.hands = !s.hands.empty();
+  if (l.load) {
+    c.push_back("x_load");
+    c.push_back("v_load");
+    for (std::size_t i : order) c.push_back("f_load_" + l.suffix[i]);
+  }
+  if (l.hands) {
+    for (std::size_t i : order) c.push_back("f_hand_" + l.suffix[i]);
+    if (l.load) c.push_back("f_hand_load");
+  }
   for (const auto& ph : s.phases) l.phase_names.push_back(ph.name);
   if (!l.phase_names.empty()) c.push_back("phase");
   return l;
@@ -249,6 +260,15 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
   for (std::size_t k = 0; k < l.n; ++k) put_int(r.limits[order[k]]);
   for (std::size_t k = 0; k < l.n; ++k) put_int(r.actuation_age[order[k]]);
   for (std::size_t k = 0; k < l.n; ++k) put_int(r.command_age[order[k]]);
+  if (l.load) {
+    put(p, end, r.x_load);
+    put(p, end, r.v_load);
+    for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.f_load[order[k]]);
+  }
+  if (l.hands) {
+    for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.f_hand[order[k]]);
+    if (l.load) put(p, end, r.f_hand_load);
+  }
   if (!l.phase_names.empty()) {
     const char* text = r.phase < l.phase_names.size() ? l.phase_names[r.phase].c_str() : "?";
     for (; *text && p < end; ++text) *p++ = *text;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace teleop::scenario {
 
@@ -106,7 +107,10 @@ control::PlantConfig plant_config(const Scenario& s, const std::vector<std::size
   c.substeps = s.plant_substeps;
   for (std::size_t local = 0; local < subset.size(); ++local) {
     const ManipulatorSpec& m = s.manipulators.at(subset[local]);
-    c.manipulators.push_back({m.plant, m.initial_position_m, m.encoder_resolution_m});
+    c.manipulators.push_back({m.plant,
+                              m.initial_position_m,
+                              m.encoder_resolution_m,
+                              {m.mount.origin_m, m.mount.direction}});
     if (s.op && s.op->manipulator == subset[local]) {
       c.operator_on = local;
       c.op = {s.op->stiffness_N_per_m, s.op->damping_Ns_per_m, s.op->intent};
@@ -116,6 +120,27 @@ control::PlantConfig plant_config(const Scenario& s, const std::vector<std::size
       c.environment = {s.environment->stiffness_N_per_m, s.environment->damping_Ns_per_m,
                        s.environment->obstacle};
     }
+  }
+  if (s.load) {
+    // The load touches every manipulator: one plant simulates them all.
+    if (subset.size() != s.manipulators.size()) {
+      throw std::invalid_argument(
+          "the scenario's load couples every manipulator: simulate them all in one plant_sim "
+          "(no --manipulators)");
+    }
+    c.load = control::LoadModel{s.load->mass_kg, s.load->width_m, s.load->stiffness_N_per_m,
+                                s.load->damping_Ns_per_m, s.load->initial_position_m};
+  }
+  for (const HandSpec& h : s.hands) {
+    int on = control::HandForce::kOnLoad;
+    if (h.manipulator) {
+      const auto local = std::find(subset.begin(), subset.end(), *h.manipulator);
+      if (local == subset.end()) continue;  // another plant_sim simulates it
+      on = static_cast<int>(local - subset.begin());
+    } else if (!s.load) {
+      continue;
+    }
+    c.hands.push_back({on, h.force, h.from_s, h.to_s});
   }
   return c;
 }

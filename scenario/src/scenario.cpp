@@ -427,6 +427,62 @@ void check_manipulators(const Reporter& r, const Scenario& s) {
     check_fields(r, p, schema::kPlantFields, m.plant);
     check_fields(r, child_path(p, "nominal"), schema::kPlantFields, m.nominal);
     check_fields(r, child_path(p, "observer"), schema::kObserverFields, m.observer);
+    check_fields(r, child_path(p, "mount"), schema::kMountFields, m.mount);
+    if (m.mount.direction != 1.0 && m.mount.direction != -1.0) {
+      r.fail_value(child_path(p, "mount.direction"), "+1 or -1", m.mount.direction);
+    }
+  }
+}
+
+// The world positions of the manipulators' tips at t = 0 (w = origin + direction · x).
+double world_position(const ManipulatorSpec& m) {
+  return m.mount.origin_m + m.mount.direction * m.initial_position_m;
+}
+
+// The load between the arms: it fits, and touches none of them at t = 0.
+void check_load(const Reporter& r, const Scenario& s) {
+  if (!s.load) return;
+  const LoadSpec& l = *s.load;
+  check_fields(r, "load", schema::kLoadFields, l);
+  // The arms meeting its lower face (direction +1) and its upper face (−1).
+  double lower = -std::numeric_limits<double>::infinity();
+  double upper = std::numeric_limits<double>::infinity();
+  for (const ManipulatorSpec& m : s.manipulators) {
+    const double w = world_position(m);
+    if (m.mount.direction > 0.0) lower = std::max(lower, w);
+    if (m.mount.direction < 0.0) upper = std::min(upper, w);
+  }
+  if (!(l.width_m <= upper - lower)) {
+    r.fail_value("load.width_m",
+                 "a width that fits between the arms at t = 0 (" + format_number(upper - lower) +
+                     " m apart)",
+                 l.width_m);
+  }
+  const double lo = l.initial_position_m - 0.5 * l.width_m;
+  const double hi = l.initial_position_m + 0.5 * l.width_m;
+  if (!(lo >= lower && hi <= upper)) {
+    r.fail_value("load.initial_position_m",
+                 "a centre that puts the load between the arms at t = 0 (its faces in [" +
+                     format_number(lower) + ", " + format_number(upper) + "])",
+                 l.initial_position_m);
+  }
+}
+
+void check_hands(const Reporter& r, const Scenario& s) {
+  for (std::size_t k = 0; k < s.hands.size(); ++k) {
+    const HandSpec& h = s.hands[k];
+    const std::string p = index_path("hand", k);
+    check_fields(r, p, schema::kHandFields, h);
+    if (h.manipulator ? *h.manipulator >= s.manipulators.size() : !s.load) {
+      r.fail(child_path(p, "on"),
+             h.manipulator ? "no manipulator with index " + std::to_string(*h.manipulator)
+                           : "no load in this scenario (add `load:`)");
+    }
+    check_signal(r, child_path(p, "force"), h.force);
+    if (!(h.to_s > h.from_s)) {
+      r.fail_value(child_path(p, "to_s"), "a time after from_s (" + format_number(h.from_s) + " s)",
+                   h.to_s);
+    }
   }
 }
 
@@ -648,6 +704,8 @@ void check_scenario(const Reporter& r, const Scenario& s) {
     check_attachment(r, s, "environment", schema::kEnvironmentFields, *s.environment,
                      s.environment->obstacle, "obstacle");
   }
+  check_load(r, s);
+  check_hands(r, s);
   check_safety(r, s);
 }
 
@@ -802,6 +860,19 @@ class Parser {
       const MapView m(*this, env->value, "environment", env->line);
       s.environment = parse_attachment(m, s, schema::kEnvironmentFields, &EnvironmentSpec::obstacle,
                                        "obstacle", schema::kObstacleShapes, Spelling::position);
+    }
+    if (const auto load = top.get("load")) {
+      const MapView m(*this, load->value, "load", load->line);
+      m.allow(keys_of(schema::kLoadFields));
+      note("load", "load", load->line, {});
+      s.load.emplace();
+      read_fields(m, schema::kLoadFields, *s.load);
+    }
+    if (top.get("hand")) {
+      const Entry hands = required_list(top, "hand");
+      for (std::size_t k = 0; k < hands.value.size(); ++k) {
+        s.hands.push_back(parse_hand(hands.value[k], index_path("hand", k), s));
+      }
     }
     // Watchdog defaults are sized for 1 kHz (3 ms, 50 ms); slower loops get
     // at least 3 and 50 periods.
@@ -1008,7 +1079,37 @@ class Parser {
       o.allow(keys_of(schema::kObserverFields));
       read_fields(o, schema::kObserverFields, spec.observer);
     }
+    if (const auto e = m.get("mount")) {
+      const MapView o = sub_map(m, "mount", *e);
+      o.allow(keys_of(schema::kMountFields));
+      read_fields(o, schema::kMountFields, spec.mount);
+    }
     return spec;
+  }
+
+  HandSpec parse_hand(const YAML::Node& node, const std::string& path, const Scenario& s) {
+    const int line = line_of(node);
+    const MapView m(*this, node, path, line);
+    m.allow(keys_of(schema::kHandFields));
+    note(path, path, line, {});
+    HandSpec hand;
+    read_fields(m, schema::kHandFields, hand);
+    const std::string on = required_string(m, "on");
+    if (on == "load") {
+      if (!s.load) fail(m.at("on"), m.get("on")->line, "no load in this scenario (add `load:`)");
+    } else if (const auto index = s.find(on)) {
+      hand.manipulator = *index;
+    } else {
+      std::vector<std::string_view> ids;
+      for (const auto& spec : s.manipulators) ids.push_back(spec.id);
+      fail(m.at("on"), m.get("on")->line,
+           "no manipulator with id " + quoted(on) + " (have: " + join(ids) +
+               (s.load ? "; or load)" : ")"));
+    }
+    const auto e = m.get("force");
+    if (!e) missing(m, "force", "a signal map");
+    hand.force = parse_signal(sub_map(m, "force", *e), schema::kSignalShapes, Spelling::plain);
+    return hand;
   }
 
   control::FunctionConfig parse_function(const YAML::Node& node, const std::string& path) {

@@ -67,7 +67,7 @@ TEST(DisturbanceObserver, AccelerationControlRejectsMassMismatchAndLoad) {
   // estimate of a constant disturbance converges exactly); without it the
   // push would leave x = F/(M_n Kp) = 2/(0.5·400) = 10 mm.
   PlantConfig pc;
-  pc.manipulators = {{{0.75, 2.0, 0.8, 0.0}, 0.0, 0.0}};
+  pc.manipulators = {{{0.75, 2.0, 0.8, 0.0}, 0.0, 0.0, {}}};
   pc.operator_on = 0;
   pc.op = {0.0, 4.0, ramp_signal(0.0, 0.5, 0.0)};  // f ≈ 2 N push
   pc.period_s = 1e-3;
@@ -92,7 +92,7 @@ TEST(ReactionForceObserver, RecoversAKnownExternalForceWithModelledFriction) {
   // operator spring pushes with a known force. After the observer settles,
   // F̂_ext tracks the true F_ext within the filter lag.
   PlantConfig pc;
-  pc.manipulators = {{{0.5, 2.0, 0.6, 0.2}, 0.0, 0.0}};
+  pc.manipulators = {{{0.5, 2.0, 0.6, 0.2}, 0.0, 0.0, {}}};
   pc.operator_on = 0;
   pc.op = {50.0, 1.0, sine_signal(0.0, 0.05, 2.0)};
   pc.period_s = 1e-3;
@@ -126,7 +126,7 @@ TEST(ReactionForceObserver, FrictionMismatchBiasesTheEstimateByTheUnmodelledFric
   // velocity by the loop, F̂_ext settles at F_ext − B v (friction is seen as
   // an external force pushing against the motion).
   PlantConfig pc;
-  pc.manipulators = {{{0.5, 2.0, 1.0, 0.0}, 0.0, 0.0}};
+  pc.manipulators = {{{0.5, 2.0, 1.0, 0.0}, 0.0, 0.0, {}}};
   pc.period_s = 1e-3;
   pc.substeps = 4;
   PlantSimulator plant(pc);

@@ -114,7 +114,7 @@ TEST(NodeSafety, HeldSlaveComesToRestWithinAMillimetre) {
   // A slave moving at 5 cm/s when HOLD begins: the hold loop stops it close
   // to where HOLD began (closed loop with the plant and the node).
   PlantConfig pc;
-  pc.manipulators = {{{0.2, 1.0, 0.5, 0.0}, 0.0, 0.0}};
+  pc.manipulators = {{{0.2, 1.0, 0.5, 0.0}, 0.0, 0.0, {}}};
   pc.period_s = 1e-3;
   PlantSimulator plant(pc);
   NodeConfig nc;

@@ -14,7 +14,7 @@ namespace {
 
 PlantConfig single(ManipulatorParams p, double x0 = 0.0, double ts = 1e-3, int substeps = 10) {
   PlantConfig c;
-  c.manipulators = {{p, x0, 0.0}};
+  c.manipulators = {{p, x0, 0.0, {}}};
   c.period_s = ts;
   c.substeps = substeps;
   return c;
@@ -133,7 +133,7 @@ TEST(Plant, RejectsBadParametersAndNonFiniteCurrents) {
 
 TEST(Plant, AdvanceAllocatesNothing) {
   PlantConfig c;
-  c.manipulators = {{{0.2, 1.0, 0.5, 0.1}, 0.0, 0.0}, {{0.2, 1.0, 0.5, 0.1}, 0.0, 0.0}};
+  c.manipulators = {{{0.2, 1.0, 0.5, 0.1}, 0.0, 0.0, {}}, {{0.2, 1.0, 0.5, 0.1}, 0.0, 0.0, {}}};
   c.operator_on = 0;
   c.op = {200.0, 5.0, sine_signal(0.0, 0.05, 1.0)};
   c.environment_on = 1;
@@ -213,9 +213,9 @@ void expect_matches_reference(PlantSimulator& plant, int periods, double rel_tol
 
 PlantConfig with_signals() {
   PlantConfig c;
-  c.manipulators = {{{0.2, 1.0, 0.5, 0.05}, 0.0, 0.0},
-                    {{0.3, 1.2, 0.4, 0.02}, 0.01, 0.0},
-                    {{0.25, 0.9, 0.6, 0.0}, -0.01, 0.0}};
+  c.manipulators = {{{0.2, 1.0, 0.5, 0.05}, 0.0, 0.0, {}},
+                    {{0.3, 1.2, 0.4, 0.02}, 0.01, 0.0, {}},
+                    {{0.25, 0.9, 0.6, 0.0}, -0.01, 0.0, {}}};
   c.operator_on = 0;
   c.op = {200.0, 5.0, sine_signal(0.0, 0.05, 7.0, 0.3)};
   c.environment_on = 1;

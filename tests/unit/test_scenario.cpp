@@ -220,7 +220,8 @@ TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
                                          .encoder_resolution_m = 1.0e-6,
                                          .observer = {800.0, 600.0, 400.0},
                                          .workspace_min_m = {},
-                                         .workspace_max_m = {}});
+                                         .workspace_max_m = {},
+                                         .mount = {}});
   expect_manipulator(s.manipulators[1], {.id = "slave",
                                          .role = Role::slave,
                                          .plant = {0.3, 1.5, 0.6, 0.0},
@@ -230,7 +231,8 @@ TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
                                          .encoder_resolution_m = 0.0,
                                          .observer = {1000.0, 700.0, 300.0},
                                          .workspace_min_m = {},
-                                         .workspace_max_m = {}});
+                                         .workspace_max_m = {},
+                                         .mount = {}});
 
   ASSERT_EQ(s.functions.size(), 2u);
   expect_function(s.functions[0], {.name = "position_difference",

@@ -10,12 +10,26 @@
 // midpoint stages share t_{2s+1}, and the last stage of one substep is the
 // first of the next), into buffers sized at construction.
 //
+// With a load between the manipulators, or hand forces (thesis §3.2.3–3.2.4),
+// the plant is one coupled system: every manipulator and the load are
+// integrated together, stage by stage (advance_coupled). Without them each
+// manipulator is its own lane, as before.
+//
+// Load geometry: manipulator i's coordinate x_i lies on the common world axis
+// at w_i = origin_i + direction_i · x_i. A manipulator with direction +1
+// meets the load's lower face (x_L − width/2), one with −1 its upper face.
+// Its penetration δ_i = direction_i · (w_i − x_L) + width/2 (δ̇_i = ẋ_i −
+// direction_i · ẋ_L); in contact (δ_i > 0) the one-sided spring-damper
+// pushes with f_i = max(0, K δ_i + D δ̇_i): −f_i on the manipulator (along its
+// own −x) and direction_i · f_i on the load (world axis).
+//
 // Real-time contract: advance(), truth() and measured_position() are noexcept
 // and allocate nothing.
 #pragma once
 
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <vector>
@@ -56,10 +70,36 @@ OperatorForce operator_force(const OperatorModel& model, double t_s, double x_m,
 EnvironmentForce environment_force(const EnvironmentModel& model, double t_s, double x_m,
                                    double v_m_s) noexcept;
 
+// Where a manipulator's coordinate lies on the world axis: w = origin + direction · x.
+struct Mount {
+  double origin_m = 0.0;
+  double direction = 1.0;  // +1 or −1
+};
+
+// A body on the world axis between manipulators (one-sided contacts).
+struct LoadModel {
+  double mass_kg = 0.0;
+  double width_m = 0.0;
+  double stiffness_N_per_m = 0.0;
+  double damping_Ns_per_m = 0.0;
+  double initial_position_m = 0.0;  // of its centre, world axis
+};
+
+// An external force by hand, f(t) for from_s <= t < to_s, 0 otherwise: on a
+// manipulator (its own coordinate) or on the load (world axis).
+struct HandForce {
+  static constexpr int kOnLoad = -1;
+  int on = kOnLoad;  // local manipulator index, or kOnLoad
+  Signal force;
+  double from_s = 0.0;
+  double to_s = std::numeric_limits<double>::infinity();
+};
+
 struct PlantManipulator {
   ManipulatorParams params;  // the true parameters
   double initial_position_m = 0.0;
   double encoder_resolution_m = 0.0;  // 0: ideal encoder
+  Mount mount;
 };
 
 struct PlantConfig {
@@ -69,6 +109,8 @@ struct PlantConfig {
   OperatorModel op;
   std::optional<std::size_t> environment_on;
   EnvironmentModel environment;
+  std::optional<LoadModel> load;  // touches every manipulator in `manipulators`
+  std::vector<HandForce> hands;
   double period_s = 0.001;
   int substeps = 10;
 };
@@ -77,11 +119,17 @@ struct PlantConfig {
 struct PlantTruthSample {
   double x_m = 0.0;
   double v_m_s = 0.0;
-  double f_ext_N = 0.0;  // f_op + f_env acting on it
+  double f_ext_N = 0.0;  // f_op + f_env (+ f_hand + f_load) acting on it
   bool has_operator = false;
   OperatorForce op;
   bool has_environment = false;
   EnvironmentForce env;
+  double f_hand_N = 0.0;  // the hands' forces on it
+  bool has_load = false;
+  double f_load_N = 0.0;  // the load's contact force on it (<= 0 along its x)
+  double x_load_m = 0.0;  // the load's centre (world axis)
+  double v_load_m_s = 0.0;
+  double f_hand_load_N = 0.0;  // the hands' forces on the load
 };
 
 class PlantSimulator {
@@ -106,11 +154,26 @@ class PlantSimulator {
   const PlantConfig& config() const noexcept { return config_; }
   double position(std::size_t i) const noexcept { return x_[i]; }
   double velocity(std::size_t i) const noexcept { return v_[i]; }
+  bool coupled() const noexcept { return config_.load.has_value() || !config_.hands.empty(); }
+  double load_position() const noexcept { return x_[size()]; }
+  double load_velocity() const noexcept { return v_[size()]; }
+  // The contact force magnitude f_i >= 0 between manipulator i and the load
+  // for the given states (0 without a load).
+  double load_contact(std::size_t i, double x, double v, double x_load,
+                      double v_load) const noexcept;
+  // The hands' forces at t on manipulator i (i = size(): on the load).
+  double hand_force(std::size_t i, double t_s) const noexcept;
 
  private:
+  void advance_lanes(double t_s, const double* currents_A) noexcept;
+  void advance_coupled(double t_s, const double* currents_A) noexcept;
+
   PlantConfig config_;
-  std::array<double, kMaxManipulators> x_{};
-  std::array<double, kMaxManipulators> v_{};
+  // Manipulators 0..n−1, then the load (index n) when there is one.
+  std::array<double, kMaxManipulators + 1> x_{};
+  std::array<double, kMaxManipulators + 1> v_{};
+  // The hands' forces at the stage times, (n + 1) per stage (coupled only).
+  std::vector<double> hand_at_stage_;
   // x_h and x_e (with their rates) at the stage times t_j of the period being
   // integrated: 2·substeps + 1 entries each when the model is present.
   std::vector<SignalSample> intent_at_stage_;

@@ -19,7 +19,10 @@
 // Other scenarios use the manipulator ids as suffixes:
 //   t, x_<id>,v_<id> (each), x_h,x_e,f_op,f_env, fhat_<id>..., i_<id>...,
 //   eps_<function>..., contact, a_<id>..., fdis_<id>..., mode_<id>..., limit_<id>...,
-//   act_age_<id>..., cmd_age_<id>... A scenario with phases ends each row
+//   act_age_<id>..., cmd_age_<id>... A scenario with a load adds
+// x_load,v_load,f_load_<suffix>... (the load's centre on the world axis and
+// its contact force on each manipulator), one with hands f_hand_<suffix>...
+// (and f_hand_load with a load). A scenario with phases ends each row
 // with `phase`, the name of the phase in force. Absent
 // operator/environment values are empty fields. Numbers are written in the
 // shortest form that round-trips the double exactly (std::to_chars), so equal
@@ -67,9 +70,15 @@ struct TickRecord {
   // the command the node used for it (0 in lockstep and in process).
   std::array<std::uint64_t, kMaxManipulators> actuation_age{};
   std::array<std::uint64_t, kMaxManipulators> command_age{};
-  double eps_x = 0.0;      // x_m − x_s as the coordinator saw it (bilateral)
-  double eps_f = 0.0;      // fhat_m + fhat_s as the coordinator saw it (bilateral)
-  std::uint8_t phase = 0;  // the phase in force (index into the scenario's phases)
+  std::array<double, kMaxManipulators> f_hand{};  // hands' forces on each (N)
+  std::array<double, kMaxManipulators> f_load{};  // the load's contact force on each (N)
+  bool has_load = false;
+  double x_load = 0.0;  // the load's centre, world axis (m)
+  double v_load = 0.0;
+  double f_hand_load = 0.0;  // hands' forces on the load (N)
+  double eps_x = 0.0;        // x_m − x_s as the coordinator saw it (bilateral)
+  double eps_f = 0.0;        // fhat_m + fhat_s as the coordinator saw it (bilateral)
+  std::uint8_t phase = 0;    // the phase in force (index into the scenario's phases)
 };
 
 struct TraceLayout {
@@ -80,6 +89,8 @@ struct TraceLayout {
   std::vector<std::string> suffix;          // per manipulator
   std::vector<std::string> function_names;  // per function
   std::vector<std::string> phase_names;     // per phase; none: no `phase` column
+  bool load = false;                        // x_load, v_load, f_load_<suffix>... columns
+  bool hands = false;                       // f_hand_<suffix>... (and f_hand_load) columns
   std::vector<std::string> columns;         // header, in order
 };
 

@@ -19,6 +19,14 @@ namespace teleop::scenario {
 
 enum class Role { master, slave };
 
+// Where a manipulator's own coordinate lies on the common world axis of a
+// load (thesis §3.2.3): w = origin_m + direction · x. Two arms facing each
+// other have opposite directions (mirrored mounts).
+struct MountSpec {
+  double origin_m = 0.0;
+  double direction = 1.0;  // +1 or −1
+};
+
 struct ManipulatorSpec {
   std::string id;
   Role role = Role::master;
@@ -31,6 +39,26 @@ struct ManipulatorSpec {
   // This manipulator's workspace walls (default: safety.workspace_min/max_m).
   std::optional<double> workspace_min_m;
   std::optional<double> workspace_max_m;
+  MountSpec mount;
+};
+
+// A body on the world axis that the manipulators touch through one-sided
+// spring-dampers (compression only), e.g. an object grasped between two arms.
+struct LoadSpec {
+  double mass_kg = 0.0;
+  double width_m = 0.0;
+  double stiffness_N_per_m = 0.0;
+  double damping_Ns_per_m = 0.0;
+  double initial_position_m = 0.0;  // of its centre, on the world axis
+};
+
+// An external force by hand: force(t) while from_s <= t < to_s, on a
+// manipulator (along its own x) or on the load (along the world axis).
+struct HandSpec {
+  std::optional<std::size_t> manipulator;  // index; nullopt: on the load
+  control::Signal force;                   // N
+  double from_s = 0.0;
+  double to_s = std::numeric_limits<double>::infinity();
 };
 
 // The operator's hand: f_op = C_h (x_h − x) + D_h (ẋ_h − ẋ) on one manipulator.
@@ -98,6 +126,8 @@ struct Scenario {
   std::vector<PhaseSpec> phases;  // empty: the functions are T, as many as manipulators
   std::optional<OperatorSpec> op;
   std::optional<EnvironmentSpec> environment;
+  std::optional<LoadSpec> load;
+  std::vector<HandSpec> hands;
   SafetySpec safety;
   // FNV-1a 64 of the file's bytes: peers compare it to refuse mismatched runs.
   std::uint64_t content_hash = 0;

@@ -84,6 +84,10 @@ inline constexpr Field<Scenario> kTopFields[] = {
      "the operator's hand on one manipulator"},
     {"environment", Nested{"map"}, Need::optional, Rule::any, "",
      "contact with a moving surface on one manipulator"},
+    {"load", Nested{"map"}, Need::optional, Rule::any, "",
+     "a body between the manipulators on the world axis (`mount`) *(added)*"},
+    {"hand", Nested{"list of maps"}, Need::optional, Rule::any, "",
+     "external forces by hand on a manipulator or the load *(added)*"},
     {"safety", Nested{"map"}, Need::optional, Rule::any, "", "the fail-safe layer *(added)*"},
 };
 
@@ -121,6 +125,16 @@ inline constexpr Field<ManipulatorSpec> kManipulatorFields[] = {
      "this manipulator's lower wall; default safety.workspace_min_m *(added)*"},
     {"workspace_max_m", &ManipulatorSpec::workspace_max_m, Need::optional, Rule::finite, "m",
      "this manipulator's upper wall; default safety.workspace_max_m *(added)*"},
+    {"mount", Nested{"map"}, Need::optional, Rule::any, "",
+     "where its coordinate lies on the load's world axis; default origin 0, direction +1 "
+     "*(added)*"},
+};
+
+inline constexpr Field<MountSpec> kMountFields[] = {
+    {"origin_m", &MountSpec::origin_m, Need::optional, Rule::finite, "m",
+     "world position of its x = 0"},
+    {"direction", &MountSpec::direction, Need::optional, Rule::any, "",
+     "+1 or -1: its +x along or against the world axis"},
 };
 
 inline constexpr Field<control::ObserverCutoffs> kObserverFields[] = {
@@ -329,6 +343,29 @@ inline constexpr Field<EnvironmentSpec> kEnvironmentFields[] = {
      "N·s/m", "contact damping"},
     {"obstacle", Nested{"obstacle"}, Need::required, Rule::any, "",
      "the surface's position x_e(t)"},
+};
+
+// ---------------------------------------------------------------- load, hand
+
+inline constexpr Field<LoadSpec> kLoadFields[] = {
+    {"mass_kg", &LoadSpec::mass_kg, Need::required, Rule::positive, "kg", "the load's mass"},
+    {"width_m", &LoadSpec::width_m, Need::required, Rule::nonnegative, "m",
+     "its extent on the world axis; it fits between the arms at t = 0"},
+    {"stiffness_N_per_m", &LoadSpec::stiffness_N_per_m, Need::required, Rule::positive, "N/m",
+     "stiffness of each face's contact (compression only)"},
+    {"damping_Ns_per_m", &LoadSpec::damping_Ns_per_m, Need::optional, Rule::nonnegative, "N·s/m",
+     "damping of each face's contact"},
+    {"initial_position_m", &LoadSpec::initial_position_m, Need::optional, Rule::finite, "m",
+     "its centre at t = 0, world axis; touching no arm"},
+};
+
+inline constexpr Field<HandSpec> kHandFields[] = {
+    {"on", Nested{"id or `load`"}, Need::required, Rule::any, "",
+     "the manipulator it pushes (along its x) or the load (along the world axis)"},
+    {"force", Nested{"signal"}, Need::required, Rule::any, "", "the force, N"},
+    {"from_s", &HandSpec::from_s, Need::optional, Rule::nonnegative, "s", "when it starts"},
+    {"to_s", &HandSpec::to_s, Need::optional, Rule::any, "s",
+     "when it lets go, after from_s; default never"},
 };
 
 // ---------------------------------------------------------------- safety
