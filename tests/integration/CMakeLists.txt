@@ -23,6 +23,11 @@ teleop_integration(lockstep_virtual_spring 170 virtual_spring 3)
 teleop_integration(lockstep_scaled_micro 171 scaled_micro 3)
 # Both phase switches (at_s 9 s, and the `when` near 12.4 s).
 teleop_integration(lockstep_switching 172 switching 13)
+# A load between the arms and hands: one plant simulates the coupled bodies.
+teleop_integration(lockstep_thesis_grasp 173 thesis_grasp 2)
+teleop_integration(lockstep_thesis_grasp_inertia 174 thesis_grasp_inertia 1.2)
+# The grasp switch at 10 s and the carry switch at 20 s, with a hand push after it.
+teleop_integration(lockstep_thesis_switching 175 thesis_switching 22.1)
 teleop_integration(startup_order 156)
 teleop_integration(two_systems 157)
 teleop_integration(scenario_mismatch 158)

@@ -64,19 +64,8 @@ control::FunctionCoordinator two_phases(double ramp_s) {
   return c;
 }
 
-std::string shipped_text(const std::string& name) {
-  std::ifstream in(std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
-
-std::string replaced(std::string text, const std::string& from, const std::string& to) {
-  const auto at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << from;
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
-}
+using teleop::test::replaced;
+using teleop::test::shipped_text;
 
 std::string error_of(const std::string& text) {
   return teleop::test::scenario_error(text, "switching.yaml");

@@ -525,11 +525,11 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
   expect_cases({
       {"top level", kBase + "colour: red\n", "colour", "colour",
        "unknown key (expected one of: name, duration_s, period_s, plant_substeps, settle_s, "
-       "manipulators, functions, phases, operator, environment, safety)"},
+       "manipulators, functions, phases, operator, environment, load, hand, safety)"},
       {"manipulator", edit(kBase, "mass_kg: 0.2", "mas_kg: 0.2"), "mas_kg",
        "manipulators[0].mas_kg",
        "unknown key (expected one of: id, role, current_limit_A, initial_position_m, "
-       "encoder_resolution_m, nominal, observer, workspace_min_m, workspace_max_m, mass_kg, "
+       "encoder_resolution_m, nominal, observer, workspace_min_m, workspace_max_m, mount, mass_kg, "
        "force_constant_N_per_A, viscous_friction_Ns_per_m, coulomb_friction_N); did you mean "
        "'mass_kg'?"},
       {"nominal",

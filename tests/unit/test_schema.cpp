@@ -694,6 +694,7 @@ std::vector<std::pair<std::string, std::string>> doc_tables() {
       {"manipulator", key_table<ManipulatorSpec>(schema::kManipulatorFields)},
       {"plant", key_table<control::ManipulatorParams>(schema::kPlantFields)},
       {"observer", key_table<control::ObserverCutoffs>(schema::kObserverFields)},
+      {"mount", key_table<MountSpec>(schema::kMountFields)},
       {"function", key_table<control::FunctionConfig>(schema::kFunctionFields)},
       {"controller types", controller_types()},
       {"controller keys", key_table<control::ControllerConfig>(schema::kControllerFields)},
@@ -704,6 +705,8 @@ std::vector<std::pair<std::string, std::string>> doc_tables() {
       {"signal keys", signal_table()},
       {"operator", key_table<OperatorSpec>(schema::kOperatorFields)},
       {"environment", key_table<EnvironmentSpec>(schema::kEnvironmentFields)},
+      {"load", key_table<LoadSpec>(schema::kLoadFields)},
+      {"hand", key_table<HandSpec>(schema::kHandFields)},
       {"safety", key_table<SafetySpec>(schema::kSafetyFields)},
   };
 }
