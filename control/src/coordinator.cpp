@@ -154,7 +154,7 @@ void FunctionCoordinator::begin_phase(std::size_t next) noexcept {
     // it is; a discrete SMC from the acceleration its row got last tick.
     if (functions_[ju].kind == FunctionKind::position) {
       offset_pending_[ju] = true;
-      offset_rate_[ju] = switch_rate_;
+      offset_rate_[ju] = configs_[next].keep_offset ? 0.0 : switch_rate_;
     }
     memory_[ju] = {rows_.row(j).dot(a_prev_), 0.0, false};
   }
@@ -290,11 +290,13 @@ double FunctionCoordinator::position_row(int j, SignalSample ref, CoordinatorOut
   if (offset_pending_[ju]) offset = eps - ref.value;
   if (offset != 0.0) {
     const double rate = offset_rate_[ju];
-    const double step = rate * period_s_;
     ref.value += offset;
-    ref.rate -= std::copysign(rate, offset);
-    offset = std::abs(offset) <= step ? 0.0 : offset - std::copysign(step, offset);
-    out.reengaging = true;
+    if (rate > 0.0) {  // returning; a kept offset (rate 0) is the new reference
+      const double step = rate * period_s_;
+      ref.rate -= std::copysign(rate, offset);
+      offset = std::abs(offset) <= step ? 0.0 : offset - std::copysign(step, offset);
+      out.reengaging = true;
+    }
   }
   const double e = ref.value - eps;
   const double e_rate = ref.rate - eps_rate;

@@ -231,6 +231,9 @@ Panel position_panel(const Header& h, const Plan& plan) {
   }
   add(pos, plan.x_e, {"x_e  obstacle", 0, 1e3, Axis::y1, "obstacle", 0, Needs::environment});
   add(pos, plan.x_h, {"x_h  operator intent", 0, 1e3, Axis::y1, "intent", 0, Needs::op});
+  // A load's centre is on the world axis (the mounts' frame), in the
+  // obstacle's style: a scenario with a load has no obstacle.
+  add(pos, h.find("x_load"), {"x_{load}  load centre (world)", 0, 1e3, Axis::y1, "obstacle"});
   return pos;
 }
 

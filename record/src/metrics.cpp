@@ -18,6 +18,7 @@ MetricsAccumulator::MetricsAccumulator(const Scenario& s, const TraceLayout& lay
   if (s.phases.empty()) {
     in_phase_.emplace_back();
     in_phase_.back().fill(true);
+    keeps_offset_.push_back(false);
   }
   for (const scenario::PhaseSpec& ph : s.phases) {
     std::array<bool, kMaxManipulators> has{};
@@ -25,6 +26,7 @@ MetricsAccumulator::MetricsAccumulator(const Scenario& s, const TraceLayout& lay
       if (const auto j = s.find_function(f); j && *j < has.size()) has[*j] = true;
     }
     in_phase_.push_back(has);
+    keeps_offset_.push_back(ph.keep_offset);
   }
   if (s.op) operator_on_ = s.op->manipulator;
   if (s.environment) environment_on_ = s.environment->manipulator;
@@ -35,7 +37,13 @@ MetricsAccumulator::MetricsAccumulator(const Scenario& s, const TraceLayout& lay
     for (std::size_t i = 0; i < f.coefficients.size() && i < state.coefficients.size(); ++i) {
       state.coefficients[i] = f.coefficients[i];
     }
-    if (f.kind == control::FunctionKind::position) position_rows.push_back(functions_.size());
+    // The pair's position relation is a row on both of them (a row on one
+    // alone, such as a clutch's hold, relates nothing).
+    if (f.kind == control::FunctionKind::position &&
+        (!layout_.bilateral ||
+         (state.coefficients[layout_.master] != 0.0 && state.coefficients[layout_.slave] != 0.0))) {
+      position_rows.push_back(functions_.size());
+    }
     if (f.kind == control::FunctionKind::force) force_rows.push_back(functions_.size());
     functions_.push_back(std::move(state));
   }
@@ -50,6 +58,10 @@ MetricsAccumulator::MetricsAccumulator(const Scenario& s, const TraceLayout& lay
   // With function rows but no force row (a virtual object in its place),
   // f_op + f_env = 0 is no relation the control keeps: no force error.
   judge_force_ = !force_rows.empty();
+  // Two arms holding a load are no master and slave whose positions
+  // should agree: without one position row to judge them by, there is no
+  // position relation (the per-function errors say how each row did).
+  judge_position_ = !s.load || position_row_.has_value();
 }
 
 MetricsAccumulator::Row MetricsAccumulator::external_forces(const TickRecord& r) const noexcept {
@@ -79,7 +91,8 @@ void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r, con
   double at = r.t_s;
   switch (c.kind) {
     case control::FunctionKind::position:
-      error = row_dot(f.coefficients, r.x.data(), n) - control::evaluate(c.reference, r.t_s).value;
+      error = row_dot(f.coefficients, r.x.data(), n) - control::evaluate(c.reference, r.t_s).value -
+              f.offset;
       break;
     case control::FunctionKind::force:
       error =
@@ -110,6 +123,21 @@ void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r, con
   f.max = std::max(f.max, std::abs(*error));
 }
 
+void MetricsAccumulator::enter_phase(std::size_t from, std::size_t to,
+                                     const TickRecord& r) noexcept {
+  if (from >= in_phase_.size() || to >= in_phase_.size()) return;
+  for (std::size_t j = 0; j < functions_.size(); ++j) {
+    FunctionState& f = functions_[j];
+    if (f.config.kind != control::FunctionKind::position || !in_phase_[to][j] ||
+        in_phase_[from][j]) {
+      continue;
+    }
+    f.offset = keeps_offset_[to] ? row_dot(f.coefficients, r.x.data(), layout_.n) -
+                                       control::evaluate(f.config.reference, r.t_s).value
+                                 : 0.0;
+  }
+}
+
 void MetricsAccumulator::add(const TickRecord& r) noexcept {
   ++ticks_;
   const std::size_t n = layout_.n;
@@ -124,7 +152,10 @@ void MetricsAccumulator::add(const TickRecord& r) noexcept {
   finite_ = finite_ && fin;
 
   if (spans_.empty() || spans_.back().phase != r.phase) {
-    if (!spans_.empty()) spans_.back().end_s = r.t_s;
+    if (!spans_.empty()) {
+      spans_.back().end_s = r.t_s;
+      enter_phase(spans_.back().phase, r.phase, r);
+    }
     spans_.push_back({r.phase, r.tick, r.t_s, r.t_s});
   }
   last_t_ = r.t_s;
@@ -150,15 +181,20 @@ void MetricsAccumulator::add_bilateral(
   if (position_row_) {
     const FunctionState& p = functions_[*position_row_];
     e = (row_dot(p.coefficients, r.x.data(), n) -
-         control::evaluate(p.config.reference, r.t_s).value) /
+         control::evaluate(p.config.reference, r.t_s).value - p.offset) /
         p.coefficients[layout_.master];
   }
   if (settled_ == 0) {
     xm_min_ = xm_max_ = xm;
   }
   ++settled_;
-  pos_sq_ += e * e;
-  pos_max_ = std::max(pos_max_, std::abs(e));
+  // The position relation is judged while its row is in force (not while
+  // clutched, say).
+  if (!position_row_ || in_force[*position_row_]) {
+    ++position_ticks_;
+    pos_sq_ += e * e;
+    pos_max_ = std::max(pos_max_, std::abs(e));
+  }
   xm_min_ = std::min(xm_min_, xm);
   xm_max_ = std::max(xm_max_, xm);
   if (!r.contact) return;
@@ -185,8 +221,10 @@ Metrics MetricsAccumulator::result() const {
   m.finite = finite_;
   if (layout_.bilateral && settled_ > 0) {
     const auto settled = static_cast<double>(settled_);
-    m.position_error_rms_m = std::sqrt(pos_sq_ / settled);
-    m.position_error_max_m = pos_max_;
+    if (judge_position_ && position_ticks_ > 0) {
+      m.position_error_rms_m = std::sqrt(pos_sq_ / static_cast<double>(position_ticks_));
+      m.position_error_max_m = pos_max_;
+    }
     m.master_motion_p2p_m = xm_max_ - xm_min_;
     m.contact_fraction = static_cast<double>(contact_) / settled;
     m.peak_contact_force_N = peak_force_;

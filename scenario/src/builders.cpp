@@ -32,6 +32,7 @@ std::vector<control::PhaseConfig> phase_configs(const Scenario& s) {
     control::PhaseConfig c;
     c.name = ph.name;
     c.ramp_s = ph.ramp_s;
+    c.keep_offset = ph.keep_offset;
     for (const std::string& f : ph.functions) c.functions.push_back(s.find_function(f).value());
     if (ph.when) {
       c.start = s.when_trigger(ph.when->signal).value();  // validated at load

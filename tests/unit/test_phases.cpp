@@ -17,6 +17,7 @@
 #include "teleop/control/coordinator.hpp"
 #include "teleop/process/inprocess.hpp"
 #include "teleop/record/metrics.hpp"
+#include "teleop/record/trace.hpp"
 #include "teleop/scenario/builders.hpp"
 #include "teleop/scenario/scenario.hpp"
 
@@ -51,10 +52,11 @@ Vec vec(double a, double b) {
 }
 
 // position_difference, force_sum and sum_position (x1 + x2 → 0); phase one
-// the first two, phase two from t = 0.01 s the difference and the sum.
-control::FunctionCoordinator two_phases(double ramp_s) {
+// the first two, phase two from t = 0.01 s the difference and the sum
+// (keeping the sum's offset when keep_offset).
+control::FunctionCoordinator two_phases(double ramp_s, bool keep_offset = false) {
   control::PhaseConfig first{"bilateral", {0, 1}, {}, 0.0};
-  control::PhaseConfig second{"rigid", {0, 2}, {}, ramp_s};
+  control::PhaseConfig second{"rigid", {0, 2}, {}, ramp_s, keep_offset};
   second.start = {control::PhaseTrigger::Source::time, 0, true, 0.01};
   control::FunctionCoordinator c({row("difference", control::FunctionKind::position, {1, -1}),
                                   row("force_sum", control::FunctionKind::force, {1, 1}),
@@ -274,4 +276,60 @@ TEST(PhaseScenario, BlendingMakesTheSwitchSmooth) {
       "20 ms, %.4f m/s^2 with ramp_s 0 (ratio %.3f)\n",
       smooth, step, smooth / step);
   EXPECT_LE(smooth, 0.2 * step) << "blended " << smooth << " m/s^2, sharp " << step << " m/s^2";
+}
+
+TEST(Phases, KeepOffsetMakesThePresentValueTheNewReference) {
+  // Indexing: the sum row comes into force 0.04 from its reference and
+  // keeps that offset instead of returning at the switch rate.
+  control::FunctionCoordinator c = two_phases(0.0, true);
+  control::CoordinatorOutput out = c.make_output();
+  const Vec x = vec(0.03, 0.01), v = vec(0, 0), f = vec(0, 0);
+  for (int k = 0; k < 2000; ++k) {
+    ASSERT_TRUE(c.step(1e-3 * k, x, v, f, out));
+    if (k >= 10) {
+      EXPECT_EQ(out.sigma(2), 0.0) << k;  // at its kept reference: no error, ever
+      EXPECT_EQ(out.v(2), 0.0) << k;
+      EXPECT_FALSE(out.reengaging) << k;
+    }
+  }
+}
+
+TEST(PhaseScenario, ClutchIndexesTheSlave) {
+  // clutch.yaml: three 3 cm strokes of the master, clutched on the way
+  // back. While clutched the slave holds; on release the pair re-engages at
+  // the new offset (no jump), and the slave ends 3 strokes up.
+  const scenario::Scenario s = teleop::test::load_shipped("clutch");
+  const record::TraceLayout layout = record::make_trace_layout(s);
+  record::MetricsAccumulator metrics(s, layout);
+  double held_from = 0.0, held_worst = 0.0, step_worst = 0.0, a_prev = 0.0;
+  double x_m_end = 0.0, x_s_end = 0.0;
+  std::uint8_t phase = 0;
+  process::run_inprocess(s, {}, [&](const record::TickRecord& r) {
+    metrics.add(r);
+    const bool clutched = r.phase == 1 || r.phase == 3;
+    if (clutched && r.phase != phase) held_from = r.x[1];
+    if (clutched) held_worst = std::max(held_worst, std::abs(r.x[1] - held_from));
+    for (const double at : {4.0, 8.0}) {
+      if (std::abs(r.t_s - at) <= 0.05 && r.tick > 0) {
+        step_worst = std::max(step_worst, std::abs(r.accel[1] - a_prev));
+      }
+    }
+    a_prev = r.accel[1];
+    phase = r.phase;
+    x_m_end = r.x[0];
+    x_s_end = r.x[1];
+  });
+  const record::Metrics m = metrics.result();
+  std::printf(
+      "clutch: slave held within %.3g m, largest slave acceleration step at release %.4f m/s^2, "
+      "position error max %.3g m of %.4f m motion, x_s - x_m at the end %.5f m\n",
+      held_worst, step_worst, m.position_error_max_m.value(), m.master_motion_p2p_m.value(),
+      x_s_end - x_m_end);
+  // It was still settling from the stroke as the clutch began (the 20 ms
+  // blend hands it over): a few µm, 0.03 % of the stroke.
+  EXPECT_LE(held_worst, 1e-5);
+  // Judged from the kept offset while engaged: within 0.5 % of the motion.
+  EXPECT_LE(m.position_error_max_m.value(), 0.005 * m.master_motion_p2p_m.value());
+  EXPECT_NEAR(x_s_end - x_m_end, 2.0 * m.master_motion_p2p_m.value(), 0.01 * 0.06);
+  EXPECT_LE(step_worst, 0.05);  // the slave's smooth stroke, no step
 }

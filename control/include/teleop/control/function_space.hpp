@@ -89,6 +89,10 @@ struct PhaseConfig {
   std::vector<std::size_t> functions;
   PhaseTrigger start;
   double ramp_s = 0.02;
+  // Position functions coming into force keep the offset to where they
+  // are (indexing, as after a clutch) instead of returning to their
+  // reference at the switch rate.
+  bool keep_offset = false;
 };
 
 // Thrown when the function rows do not form a square, full-rank T. The

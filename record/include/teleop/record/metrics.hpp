@@ -58,14 +58,17 @@ struct Metrics {
 };
 
 // The bilateral figures judge the pair against the relation its functions
-// set. With one position row [c_m, c_s] and one force row [d_m, d_s], the
+// set. With one position row [c_m, c_s] on both of them (c_m, c_s != 0),
+// judged while it is in force and from the offset a keep_offset phase gave
+// it, and one force row [d_m, d_s], the
 // position error is (c_m x_m + c_s x_s − ε_ref)/c_m (master units: x_m − x_s
 // for the default row [1, −1]) and the force error (d_m F_m + d_s F_s −
 // F_ref)/d_s (environment units: f_op + f_env for [1, 1]); a scaled pair
 // [α, −1] / [1, β] is judged against x_s = α x_m and f_op = −β f_env.
 // Otherwise the default relation x_m − x_s, f_op + f_env is used; with no
 // force row at all (a virtual object in its place) there is no force
-// relation to judge, and force_error_rms_N is null.
+// relation to judge, and force_error_rms_N is null. With a load and no
+// single position row there is no position relation: position_error_* null.
 class MetricsAccumulator {
  public:
   MetricsAccumulator(const Scenario& scenario, const TraceLayout& layout);
@@ -80,6 +83,8 @@ class MetricsAccumulator {
     std::uint64_t count = 0;
     double sq = 0.0;
     double max = 0.0;
+    // position: the offset a phase with keep_offset gave its reference
+    double offset = 0.0;
     // impedance: the last two ticks' t, ε, ε̇ and T_j F (index 0 the newer)
     int seen = 0;
     std::array<double, 2> t{}, eps{}, rate{}, force{};
@@ -97,6 +102,10 @@ class MetricsAccumulator {
   // in_phase_[p][j]: function j is in force in phase p (one phase of every
   // function without phases).
   std::vector<std::array<bool, kMaxManipulators>> in_phase_;
+  std::vector<bool> keeps_offset_;  // per phase: its position functions keep their offset
+  // Gives the position functions that come into force with phase `to` the
+  // offset they keep (or none), as the coordinator does.
+  void enter_phase(std::size_t from, std::size_t to, const TickRecord& r) noexcept;
   std::vector<PhaseSpan> spans_;
   double last_t_ = 0.0;
   std::optional<std::size_t> operator_on_;
@@ -106,9 +115,11 @@ class MetricsAccumulator {
   std::optional<std::size_t> position_row_;
   std::optional<std::size_t> force_row_;
   bool judge_force_ = true;
+  bool judge_position_ = true;
   std::uint64_t ticks_ = 0;
   bool finite_ = true;
   std::uint64_t settled_ = 0;
+  std::uint64_t position_ticks_ = 0;  // settled ticks with the position relation in force
   std::uint64_t contact_ = 0;
   std::uint64_t force_ticks_ = 0;  // contact ticks with the force row in force
   double pos_sq_ = 0.0;

@@ -111,7 +111,8 @@ struct PhaseSpec {
   std::vector<std::string> functions;
   std::optional<double> at_s;
   std::optional<PhaseWhen> when;
-  double ramp_s = 0.02;  // the accelerations are blended over this long
+  double ramp_s = 0.02;      // the accelerations are blended over this long
+  bool keep_offset = false;  // indexing: see control::PhaseConfig
 };
 
 struct Scenario {

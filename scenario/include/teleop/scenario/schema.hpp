@@ -173,6 +173,9 @@ inline constexpr Field<PhaseSpec> kPhaseFields[] = {
      "or: it begins when a signal crosses a value; not on the first"},
     {"ramp_s", &PhaseSpec::ramp_s, Need::optional, Rule::nonnegative, "s",
      "the accelerations are blended from the set before over this long"},
+    {"keep_offset", &PhaseSpec::keep_offset, Need::optional, Rule::any, "",
+     "position functions coming into force keep their offset from the reference (indexing, "
+     "after a clutch) instead of returning to it"},
 };
 
 inline constexpr Field<PhaseWhen> kWhenFields[] = {
