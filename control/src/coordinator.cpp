@@ -134,6 +134,8 @@ void FunctionCoordinator::reset() noexcept {
   phase_ = previous_ = 0;
   blend_tick_ = phases_.empty() ? 0 : phases_[0].ramp_ticks;
   a_prev_.setZero();
+  scheduled_count_ = retune_count_ = 0;
+  manual_ = clutched_ = false;
 }
 
 void FunctionCoordinator::begin_reengage(double rate_m_per_s) noexcept {
@@ -143,7 +145,7 @@ void FunctionCoordinator::begin_reengage(double rate_m_per_s) noexcept {
   blend_tick_ = phases_[phase_].ramp_ticks;  // no blend from a phase left during HOLD
 }
 
-void FunctionCoordinator::begin_phase(std::size_t next) noexcept {
+void FunctionCoordinator::begin_phase(std::size_t next, bool keep_offset) noexcept {
   const Phase& from = phases_[phase_];
   const Phase& to = phases_[next];
   for (int r = 0; r < rows_.cols(); ++r) {
@@ -154,13 +156,98 @@ void FunctionCoordinator::begin_phase(std::size_t next) noexcept {
     // it is; a discrete SMC from the acceleration its row got last tick.
     if (functions_[ju].kind == FunctionKind::position) {
       offset_pending_[ju] = true;
-      offset_rate_[ju] = configs_[next].keep_offset ? 0.0 : switch_rate_;
+      offset_rate_[ju] = keep_offset ? 0.0 : switch_rate_;
     }
     memory_[ju] = {rows_.row(j).dot(a_prev_), 0.0, false};
   }
   previous_ = phase_;
   phase_ = next;
   blend_tick_ = 0;
+}
+
+bool FunctionCoordinator::schedule(const OperatorRequest& request, std::uint64_t tick) noexcept {
+  if (scheduled_count_ >= scheduled_.size()) return false;
+  scheduled_[scheduled_count_++] = {request, tick};
+  return true;
+}
+
+bool FunctionCoordinator::apply_requests(std::uint64_t tick) noexcept {
+  advance_retunes();
+  const std::size_t before = phase_;
+  bool switched = false;
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < scheduled_count_; ++k) {
+    if (scheduled_[k].tick <= tick) {
+      apply(scheduled_[k].request);
+      switched = switched || scheduled_[k].request.kind != OperatorRequest::Kind::set;
+    } else {
+      scheduled_[kept++] = scheduled_[k];  // in the order they were scheduled
+    }
+  }
+  scheduled_count_ = kept;
+  return switched && phase_ != before;
+}
+
+double* FunctionCoordinator::tunable(std::size_t function, double ControllerConfig::*key) noexcept {
+  FunctionConfig& f = functions_[function];
+  return key == nullptr ? &f.reference.value : &(f.controller.*key);
+}
+
+void FunctionCoordinator::apply(const OperatorRequest& r) noexcept {
+  switch (r.kind) {
+    case OperatorRequest::Kind::phase:
+      manual_ = true;
+      clutched_ = false;
+      if (r.phase != phase_) begin_phase(r.phase, configs_[r.phase].keep_offset);
+      break;
+    case OperatorRequest::Kind::clutch_on:
+      if (clutched_ || r.phase == phase_) break;
+      manual_ = true;
+      clutched_ = true;
+      clutched_from_ = phase_;
+      begin_phase(r.phase, true);
+      break;
+    case OperatorRequest::Kind::clutch_off:
+      if (!clutched_) break;
+      clutched_ = false;
+      begin_phase(clutched_from_, true);
+      break;
+    case OperatorRequest::Kind::set: {
+      double* value = tunable(r.function, r.key);
+      const int ticks = std::max(1, phases_[phase_].ramp_ticks);
+      // One retune per value: a new one replaces one under way.
+      std::size_t slot = 0;
+      while (slot < retune_count_ &&
+             !(retunes_[slot].function == r.function && retunes_[slot].key == r.key)) {
+        ++slot;
+      }
+      // The first step of the ramp takes effect on this tick.
+      const double step = (r.value - *value) / ticks;
+      *value = ticks == 1 ? r.value : *value + step;
+      if (slot == retune_count_) {
+        if (ticks == 1) break;
+        if (retune_count_ == retunes_.size()) {
+          *value = r.value;  // no room to ramp: at once
+          break;
+        }
+        ++retune_count_;
+      }
+      retunes_[slot] = {r.function, r.key, step, r.value, ticks - 1};
+      break;
+    }
+  }
+}
+
+void FunctionCoordinator::advance_retunes() noexcept {
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < retune_count_; ++k) {
+    Retune& t = retunes_[k];
+    if (t.ticks_left <= 0) continue;
+    double* value = tunable(t.function, t.key);
+    *value = --t.ticks_left == 0 ? t.target : *value + t.step;
+    if (t.ticks_left > 0) retunes_[kept++] = t;
+  }
+  retune_count_ = kept;
 }
 
 bool FunctionCoordinator::triggered(const PhaseTrigger& trigger, double t_s, const Vec& x,
@@ -222,9 +309,12 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
   // Every phase whose trigger holds begins, in order: one per tick, or
   // several when a coordinator (re)starts in the middle of a run (its timed
   // phases are caught up on its first tick).
-  while (phase_ + 1 < phases_.size() &&
+  if (apply_requests(static_cast<std::uint64_t>(std::llround(t_s / period_s_)))) {
+    out.switched = true;
+  }
+  while (!manual_ && phase_ + 1 < phases_.size() &&
          triggered(configs_[phase_ + 1].start, t_s, x, fhat, out.eps)) {
-    begin_phase(phase_ + 1);
+    begin_phase(phase_ + 1, configs_[phase_ + 1].keep_offset);
     out.switched = true;
   }
   out.phase = static_cast<std::uint8_t>(phase_);

@@ -29,10 +29,10 @@ WrittenOutputs write_run_outputs(const OutputOptions& o, const RunResult& run,
   } catch (const std::exception& e) {
     error(e.what());
   }
-  if (!run.scenario.phases.empty()) {
+  if (!run.scenario.phases.empty() || !run.requests.empty()) {
     try {
       record::write_text_atomic(dir / "events.jsonl",
-                                record::phase_events(run.scenario, run.metrics));
+                                record::phase_events(run.scenario, run.metrics, run.requests));
     } catch (const std::exception& e) {
       error(e.what());
     }

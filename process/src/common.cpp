@@ -62,8 +62,6 @@ int parse_command_line(CLI::App& app, int argc, char** argv) {
   return -1;
 }
 
-namespace {
-
 // The participant's Cyclone configuration: --dds-config (nullopt without
 // it: Cyclone reads CYCLONEDDS_URI itself) and, with --security, the DDS
 // Security fragment of this identity before it (Cyclone uses the first
@@ -87,8 +85,6 @@ std::optional<std::string> participant_config(const CommonOptions& o) {
       transport::security_config_xml(transport::security_files(o.security_dir, o.identity));
   return config.empty() ? security : security + "," + config;
 }
-
-}  // namespace
 
 Context::Context(CommonOptions opts, scenario::Scenario s, std::shared_ptr<spdlog::logger> logger)
     : options(std::move(opts)),

@@ -1,6 +1,11 @@
 #include "teleop/process/coordinator_loop.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "teleop/scenario/requests.hpp"
 
 #include "teleop/scenario/builders.hpp"
 
@@ -8,7 +13,8 @@ namespace teleop::process {
 
 CoordinatorLoop::CoordinatorLoop(const scenario::Scenario& s, std::uint64_t ticks, bool lockstep,
                                  std::uint32_t instance)
-    : n_(s.manipulators.size()),
+    : scenario_(s),
+      n_(s.manipulators.size()),
       ticks_(ticks),
       period_s_(s.period_s),
       lockstep_(lockstep),
@@ -43,6 +49,49 @@ bool CoordinatorLoop::on_state(const msg::ManipulatorState& st, std::int64_t now
   l = {true, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N, st.sensor_publish_ns};
   started_ = true;
   return true;
+}
+
+msg::ControlReply CoordinatorLoop::on_request(const msg::ControlRequest& request) {
+  msg::ControlReply reply{};
+  reply.request_id = request.request_id;
+  reply.coordinator_id = instance_;
+  const std::string text(request.text, strnlen(request.text, sizeof request.text));
+  std::snprintf(reply.text, sizeof reply.text, "%s", text.c_str());
+  const auto reject = [&](const std::string& why) {
+    std::snprintf(reply.reason, sizeof reply.reason, "%s", why.c_str());
+    events_.push({.kind = EventKind::request,
+                  .tick = next_tick_,
+                  .who = static_cast<std::uint32_t>(request.request_id)});
+    return reply;
+  };
+  auto parsed = scenario::parse_request(scenario_, text);
+  if (const auto* why = std::get_if<std::string>(&parsed)) return reject(*why);
+  const control::OperatorRequest& r = std::get<control::OperatorRequest>(parsed);
+  using Kind = control::OperatorRequest::Kind;
+  const std::uint64_t tick = request.has_at_tick ? request.at_tick : next_tick_;
+  // Clutched at `tick`, by the accepted requests of ticks up to it.
+  const auto after = clutched_from_tick_.upper_bound(tick);
+  const bool clutched = after != clutched_from_tick_.begin() && std::prev(after)->second;
+  if (r.kind == Kind::clutch_on && clutched) return reject("already clutched at that tick");
+  if (r.kind == Kind::clutch_off && !clutched) return reject("not clutched at that tick");
+  if (tick < next_tick_) {
+    return reject("tick " + std::to_string(tick) + " is already computed (next is " +
+                  std::to_string(next_tick_) + ")");
+  }
+  if (tick >= ticks_) {
+    return reject("tick " + std::to_string(tick) + " is after the run's last (" +
+                  std::to_string(ticks_ - 1) + ")");
+  }
+  const bool room = lockstep_ ? coordinator_.schedule(r, tick) : server_->schedule(r, tick);
+  if (!room) return reject("too many requests waiting for their tick");
+  if (r.kind != Kind::set) clutched_from_tick_[tick] = r.kind == Kind::clutch_on;
+  reply.accepted = true;
+  reply.tick = tick;
+  events_.push({.kind = EventKind::request,
+                .tick = tick,
+                .who = static_cast<std::uint32_t>(request.request_id),
+                .flag = true});
+  return reply;
 }
 
 const CoordinatorLoop::Out& CoordinatorLoop::serve(std::int64_t now_ns) {

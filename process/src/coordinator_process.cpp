@@ -25,7 +25,9 @@ struct CoordinatorIo {
   CoordinatorIo(Context& ctx, bool standby)
       : topics(ctx),
         state_in(ctx.subscriber, topics.state),
-        status_out(ctx.publisher, topics.function_status) {
+        status_out(ctx.publisher, topics.function_status),
+        request_in(ctx.subscriber, topics.control_request),
+        reply_out(ctx.publisher, topics.control_reply) {
     const std::size_t n = ctx.scenario.manipulators.size();
     transport::Qos accel_qos = topics.accel.qos();
     if (ctx.options.mode == Mode::realtime) {
@@ -49,6 +51,9 @@ struct CoordinatorIo {
   std::vector<transport::Publisher> accel_pub;
   std::vector<transport::Writer<msg::AccelerationCommand>> accel_out;
   transport::Writer<msg::FunctionStatus> status_out;
+  // Operator requests (teleop_ctl) and the replies.
+  transport::Reader<msg::ControlRequest> request_in;
+  transport::Writer<msg::ControlReply> reply_out;
 };
 
 StartupResult wait_for_nodes(Context& ctx, Peers& peers, const CoordinatorIo& io) {
@@ -81,6 +86,12 @@ class CoordinatorService {
     transport::SampleInfo info;
     while (io_.state_in.take(st, info) > 0) {
       if (info.valid_data) (void)loop_.on_state(st, monotonic_ns());
+    }
+    // Requests are taken before the tick is computed: one scheduled for
+    // the next tick applies to it.
+    msg::ControlRequest request{};
+    while (io_.request_in.take(request, info) > 0) {
+      if (info.valid_data) (void)io_.reply_out.write(loop_.on_request(request));
     }
     const CoordinatorLoop::Out& out = loop_.serve(monotonic_ns());
     const bool lockstep = ctx_.options.mode == Mode::lockstep;

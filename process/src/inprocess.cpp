@@ -1,6 +1,8 @@
 #include "teleop/process/inprocess.hpp"
 
 #include <array>
+#include <stdexcept>
+#include <string>
 
 #include "teleop/scenario/builders.hpp"
 
@@ -36,6 +38,24 @@ void record_truth(const control::PlantSimulator& plant, std::size_t local, std::
   }
 }
 
+namespace {
+
+// A request is scheduled on its tick and applied by that tick's step, as
+// the distributed coordinator applies the ones it was sent earlier.
+void schedule_due(control::FunctionCoordinator& coordinator,
+                  const std::vector<std::pair<std::uint64_t, control::OperatorRequest>>& requests,
+                  std::size_t& next, std::uint64_t tick) {
+  for (; next < requests.size() && requests[next].first <= tick; ++next) {
+    if (!coordinator.schedule(requests[next].second, tick)) {
+      throw std::runtime_error("more than " +
+                               std::to_string(control::FunctionCoordinator::kMaxScheduled) +
+                               " operator requests at tick " + std::to_string(tick));
+    }
+  }
+}
+
+}  // namespace
+
 InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options,
                               const std::function<void(const TickRecord&)>& sink) {
   const std::size_t n = s.manipulators.size();
@@ -60,6 +80,7 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
   std::array<double, kMaxManipulators> current{};
   TickRecord r;
   InProcessResult result;
+  std::size_t next_request = 0;
 
   for (std::uint64_t k = 0; k < total; ++k) {
     if (options.stop && options.stop->load(std::memory_order_relaxed)) {
@@ -79,6 +100,7 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
       r.fhat[i] = e.fhat_ext_N;
       r.fdis[i] = e.fhat_dis_N;
     }
+    schedule_due(coordinator, options.requests, next_request, k);
     coordinator.step(t, x, v, f, out);
     for (std::size_t i = 0; i < n; ++i) {
       const int ii = static_cast<int>(i);

@@ -112,4 +112,13 @@ PerNodeServer::Served PerNodeServer::serve(std::size_t i, std::int64_t now_ns) n
   return r;
 }
 
+bool PerNodeServer::schedule(const control::OperatorRequest& request, std::uint64_t tick) noexcept {
+  // All or none: a request is never applied by some chains only.
+  for (const control::FunctionCoordinator& chain : chains_) {
+    if (!chain.can_schedule()) return false;
+  }
+  for (control::FunctionCoordinator& chain : chains_) (void)chain.schedule(request, tick);
+  return true;
+}
+
 }  // namespace teleop::process

@@ -1,5 +1,8 @@
 #include "teleop/process/recorder.hpp"
 
+#include <algorithm>
+#include <cstring>
+
 #include <cmath>
 #include <thread>
 
@@ -10,11 +13,24 @@ Recorder::Recorder(Context& ctx, const std::filesystem::path& trace_path)
       topics_(ctx),
       truth_in_(ctx.subscriber, topics_.plant_truth),
       status_in_(ctx.subscriber, topics_.function_status),
+      reply_in_(ctx.subscriber, topics_.control_reply),
       peers_(ctx, Role::recorder, 0),
       trace_(trace_path, record::make_trace_layout(ctx.scenario)),
       metrics_(ctx.scenario, trace_.layout()) {
   all_truths_ = (1u << ctx.scenario.manipulators.size()) - 1u;
   peers_.announce(PeerState::ready);
+}
+
+void Recorder::take_replies() {
+  transport::SampleInfo info;
+  msg::ControlReply reply{};
+  while (reply_in_.take(reply, info) > 0) {
+    if (!info.valid_data || !reply.accepted || reply.tick >= ctx_.ticks) continue;
+    requests_.try_emplace(
+        reply.request_id,
+        record::AppliedRequest{reply.tick,
+                               std::string(reply.text, strnlen(reply.text, sizeof reply.text))});
+  }
 }
 
 void Recorder::take() {
@@ -67,6 +83,7 @@ void Recorder::take() {
       r.f_hand_load = t.f_hand_load_N;
     }
   }
+  take_replies();
   msg::FunctionStatus fs{};
   while (status_in_.take(fs, info) > 0) {
     if (!info.valid_data || fs.tick >= ctx_.ticks || fs.tick < next_row_) {
@@ -180,6 +197,16 @@ nlohmann::json Recorder::stats() const {
           {"rows_without_function_status", rows_without_status_},
           {"incomplete_rows_dropped", dropped_incomplete_},
           {"late_or_duplicate_samples", late_or_duplicate_}};
+}
+
+std::vector<record::AppliedRequest> Recorder::requests() const {
+  std::vector<record::AppliedRequest> out;
+  for (const auto& [id, r] : requests_) out.push_back(r);
+  // In tick order; requests of one tick in the order the coordinator
+  // accepted them (its request ids grow with time, and stable_sort keeps that).
+  std::stable_sort(out.begin(), out.end(),
+                   [](const auto& a, const auto& b) { return a.tick < b.tick; });
+  return out;
 }
 
 }  // namespace teleop::process

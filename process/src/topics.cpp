@@ -34,6 +34,8 @@ Topics::Topics(Context& ctx)
       accel(ctx.participant, command_qos(ctx)),
       actuation(ctx.participant, control_qos(ctx)),
       function_status(ctx.participant, recording_qos()),
-      plant_truth(ctx.participant, recording_qos()) {}
+      plant_truth(ctx.participant, recording_qos()),
+      control_request(ctx.participant, recording_qos()),
+      control_reply(ctx.participant, recording_qos()) {}
 
 }  // namespace teleop::process

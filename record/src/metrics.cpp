@@ -329,19 +329,72 @@ std::string phase_reason(const scenario::PhaseSpec& ph, std::size_t index) {
 
 }  // namespace
 
-std::string phase_events(const Scenario& s, const Metrics& m) {
+std::string phase_events(const Scenario& s, const Metrics& m,
+                         const std::vector<AppliedRequest>& requests) {
   std::string out;
   std::optional<std::size_t> from;
+  std::size_t next_request = 0;
+  const auto requests_until = [&](std::uint64_t tick) {
+    for (; next_request < requests.size() && requests[next_request].tick <= tick; ++next_request) {
+      const AppliedRequest& r = requests[next_request];
+      out += nlohmann::json({{"tick", r.tick},
+                             {"t_s", static_cast<double>(r.tick) * s.period_s},
+                             {"event", "request"},
+                             {"request", r.text}})
+                 .dump() +
+             '\n';
+    }
+  };
   for (const PhaseSpan& span : m.phases) {
     if (span.phase >= s.phases.size()) continue;
-    nlohmann::json line = {{"tick", span.start_tick},
-                           {"t_s", span.start_s},
-                           {"event", "phase"},
-                           {"phase", s.phases[span.phase].name},
-                           {"from", from ? nlohmann::json(s.phases[*from].name) : nullptr},
-                           {"reason", phase_reason(s.phases[span.phase], span.phase)}};
+    requests_until(span.start_tick);
+    // A switch on the tick of an operator's phase or clutch request is its doing.
+    std::string requested;
+    for (const AppliedRequest& r : requests) {
+      if (r.tick == span.start_tick &&
+          (r.text.rfind("phase ", 0) == 0 || r.text.rfind("clutch ", 0) == 0)) {
+        requested = "request " + r.text;
+      }
+    }
+    nlohmann::json line = {
+        {"tick", span.start_tick},
+        {"t_s", span.start_s},
+        {"event", "phase"},
+        {"phase", s.phases[span.phase].name},
+        {"from", from ? nlohmann::json(s.phases[*from].name) : nullptr},
+        {"reason", requested.empty() ? phase_reason(s.phases[span.phase], span.phase) : requested}};
     out += line.dump() + '\n';
     from = span.phase;
+  }
+  requests_until(UINT64_MAX);
+  return out;
+}
+
+std::vector<AppliedRequest> read_request_events(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path.string());
+  std::vector<AppliedRequest> out;
+  std::string text;
+  for (int line = 1; std::getline(in, text); ++line) {
+    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto fail = [&](const std::string& why) {
+      return std::runtime_error(path.string() + ":" + std::to_string(line) + ": " + why);
+    };
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::exception& e) {
+      throw fail(std::string("not a JSON line (") + e.what() + ")");
+    }
+    if (!j.is_object() || !j.contains("event") || !j["event"].is_string()) {
+      throw fail("expected an object with an \"event\"");
+    }
+    if (j["event"] != "request") continue;
+    if (!j.contains("tick") || !j["tick"].is_number_unsigned() || !j.contains("request") ||
+        !j["request"].is_string()) {
+      throw fail("a request event needs \"tick\" (an unsigned integer) and \"request\" (text)");
+    }
+    out.push_back({j["tick"].get<std::uint64_t>(), j["request"].get<std::string>()});
   }
   return out;
 }

@@ -26,6 +26,14 @@ cleanup() {
 trap cleanup EXIT
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
+# wait_for_file_line FILE PATTERN: until FILE has a line matching PATTERN (60 s).
+wait_for_file_line() {
+  for _ in $(seq 600); do
+    grep -q "$2" "$1" 2>/dev/null && return 0
+    sleep 0.1
+  done
+  return 1
+}
 json() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(d$2)" "$1"; }
 
 # Lockstep over DDS vs in-process, byte for byte.
@@ -49,6 +57,45 @@ compare_lockstep() {  # scenario duration [extra launch args]
 case "$case_name" in
   lockstep_*)
     compare_lockstep "$1" "$2"
+    ;;
+  operator_requests)
+    # teleop_ctl requests during a lockstep run (a phase switch, a clutch
+    # and its release, a retune, and requests that must be refused), then
+    # teleop_sim --events replays the run's events.jsonl: the same trace,
+    # byte for byte, and the same events.
+    ctl="$build/tools/teleop_ctl/teleop_ctl"
+    "$ctl" --help > /dev/null || fail "teleop_ctl --help"
+    c=(--domain "$domain" --timeout 60)
+    # The release is sent once the clutch is accepted (it is checked
+    # against the clutch state at its tick).
+    "$ctl" "${c[@]}" --at-tick 1500 clutch on > "$work/ctl1" 2>&1 &
+    p1=$!
+    (wait_for_file_line "$work/ctl1" accepted && "$ctl" "${c[@]}" --at-tick 4500 clutch off) > "$work/ctl2" 2>&1 &
+    p2=$!
+    "$ctl" "${c[@]}" --at-tick 5000 set position_difference.C 30 > "$work/ctl3" 2>&1 &
+    p3=$!
+    "$ctl" "${c[@]}" set position_difference.C -1 > "$work/ctl4" 2>&1 &
+    p4=$!
+    "$ctl" "${c[@]}" phase nowhere > "$work/ctl5" 2>&1 &
+    p5=$!
+    "$launch" "$scen/clutch.yaml" --out "$work/dds" --duration 6 --domain "$domain" --no-plot -q \
+      || fail "the lockstep run failed"
+    for p in $p1 $p2 $p3; do wait "$p" || fail "an accepted request exited $? ($(cat "$work"/ctl[123]))"; done
+    rc=0; wait $p4 || rc=$?
+    [ $rc -eq 1 ] || fail "an out-of-bounds gain: exit $rc, expected 1 (rejected)"
+    grep -q "rejected: value out of bounds" "$work/ctl4" || fail "no reason given: $(cat "$work/ctl4")"
+    rc=0; wait $p5 || rc=$?
+    [ $rc -eq 1 ] || fail "an unknown phase: exit $rc, expected 1"
+    grep -q "rejected: no phase 'nowhere'" "$work/ctl5" || fail "no reason given: $(cat "$work/ctl5")"
+    cat "$work"/ctl[1-5] | grep -v multicast
+    [ "$(grep -c '"event":"request"' "$work/dds/events.jsonl")" -eq 3 ] \
+      || fail "expected the 3 accepted requests in events.jsonl: $(cat "$work/dds/events.jsonl")"
+    "$sim" "$scen/clutch.yaml" --out "$work/sim" --duration 6 --events "$work/dds/events.jsonl" --no-plot -q
+    cmp "$work/sim/trace.csv" "$work/dds/trace.csv" || fail "the replayed run differs from the lockstep run"
+    cmp "$work/sim/events.jsonl" "$work/dds/events.jsonl" || fail "the replayed events differ"
+    "$sim" "$scen/clutch.yaml" --out "$work/plain" --duration 6 --no-plot -q
+    if cmp -s "$work/plain/trace.csv" "$work/dds/trace.csv"; then fail "the requests changed nothing"; fi
+    echo "operator requests: applied at their ticks, refused with reasons, replayed bit for bit"
     ;;
   startup_order)
     # Processes started in a shuffled order, 400 ms apart: same trace.

@@ -196,8 +196,13 @@ int Launch::write_outputs() {
   extra["complete"] = rows == ctx_->ticks;
   extra["domain"] = opt_.common.domain;
   extra["system_id"] = opt_.common.system_id;
-  const launch::RunResult result{
-      plan_.scenario, tp::to_string(opt_.common.mode), recorder_->metrics(), wall_s_, extra, rows};
+  const launch::RunResult result{plan_.scenario,
+                                 tp::to_string(opt_.common.mode),
+                                 recorder_->metrics(),
+                                 wall_s_,
+                                 extra,
+                                 rows,
+                                 recorder_->requests()};
   const launch::WrittenOutputs written = launch::write_run_outputs(
       opt_.out, result, [this](const std::string& error) { log_->error("{}", error); });
   if (!written.summary_written) exit_code_ = launch::kExitFailure;

@@ -181,7 +181,7 @@ int finish_recording(const Options& o, const Recording& rec, const Outcome& outc
                                 {"system_id", o.common.system_id}};
   const launch::RunResult result{
       ctx.scenario, tp::to_string(o.common.mode), rec.recorder->metrics(), outcome.wall_s, extra,
-      rows};
+      rows,         rec.recorder->requests()};
   const launch::WrittenOutputs written = launch::write_run_outputs(
       o.out, result, [&log](const std::string& error) { log.error("{}", error); });
   if (!written.summary_written) exit_code = launch::kExitFailure;

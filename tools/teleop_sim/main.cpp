@@ -13,6 +13,7 @@
 #include "teleop/record/metrics.hpp"
 #include "teleop/launch/outputs.hpp"
 #include "teleop/record/recording_queue.hpp"
+#include "teleop/scenario/requests.hpp"
 #include "teleop/scenario/scenario.hpp"
 #include "teleop/process/inprocess.hpp"
 #include "teleop/scenario/builders.hpp"
@@ -34,6 +35,13 @@ struct SimOptions {
   std::string scenario_path;
   launch::OutputOptions out;
   double duration_s = 0.0;
+  std::string events_path;  // replay the operator requests of this events.jsonl
+};
+
+// The operator requests replayed (--events): to apply, and to record.
+struct Replay {
+  std::vector<std::pair<std::uint64_t, teleop::control::OperatorRequest>> requests;
+  std::vector<record::AppliedRequest> applied;
 };
 
 // Parses the command line; returns -1 to go on, else the exit code.
@@ -54,6 +62,10 @@ int parse(int argc, char** argv, SimOptions& o) {
             return "expected a positive number of seconds, got '" + v + "'";
           },
           "SECONDS"));
+  app.add_option("--events", o.events_path,
+                 "replay the operator requests (teleop_ctl) of a run's events.jsonl, each at its "
+                 "tick: a distributed run switched by hand, reproduced in process")
+      ->check(CLI::ExistingFile);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -65,13 +77,23 @@ int parse(int argc, char** argv, SimOptions& o) {
 // The scenario and its tick count, checked before the disk is touched, so
 // bad parameters leave no output directory behind; 0 ticks on a bad input
 // (said on stderr).
-std::uint64_t load(const SimOptions& o, scenario::Scenario& s) {
+std::uint64_t load(const SimOptions& o, scenario::Scenario& s, Replay& replay) {
   try {
     s = scenario::load_scenario(o.scenario_path);
     (void)scenario::make_coordinator(s);  // every object the run builds
+    if (!o.events_path.empty()) replay.applied = record::read_request_events(o.events_path);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_sim: %s\n", e.what());
     return 0;
+  }
+  for (const record::AppliedRequest& r : replay.applied) {
+    auto parsed = scenario::parse_request(s, r.text);
+    if (const auto* why = std::get_if<std::string>(&parsed)) {
+      std::fprintf(stderr, "teleop_sim: %s: tick %llu: '%s': %s\n", o.events_path.c_str(),
+                   static_cast<unsigned long long>(r.tick), r.text.c_str(), why->c_str());
+      return 0;
+    }
+    replay.requests.emplace_back(r.tick, std::get<teleop::control::OperatorRequest>(parsed));
   }
   if (o.duration_s <= 0.0) return s.ticks();
   const auto ticks = static_cast<std::uint64_t>(std::llround(o.duration_s / s.period_s));
@@ -84,7 +106,7 @@ std::uint64_t load(const SimOptions& o, scenario::Scenario& s) {
 
 // Runs the scenario, writing trace.csv and the other outputs into o.out.dir.
 int simulate(const SimOptions& o, const scenario::Scenario& s, std::uint64_t ticks,
-             const std::atomic<bool>& stop) {
+             const Replay& replay, const std::atomic<bool>& stop) {
   const std::filesystem::path dir(o.out.dir);
   const record::TraceLayout layout = record::make_trace_layout(s);
   record::TraceWriter trace(dir / "trace.csv", layout, record::TraceBuffering::blocks);
@@ -93,6 +115,7 @@ int simulate(const SimOptions& o, const scenario::Scenario& s, std::uint64_t tic
   process::InProcessOptions options;
   options.ticks = ticks;
   options.stop = &stop;
+  options.requests = replay.requests;
   if (!o.out.quiet) options.progress = [&](std::uint64_t d, std::uint64_t t) { bar.update(d, t); };
 
   // The rows are formatted, written and measured on the queue's writer
@@ -118,8 +141,12 @@ int simulate(const SimOptions& o, const scenario::Scenario& s, std::uint64_t tic
                  std::strerror(trace.error()));
     return launch::kExitFailure;
   }
-  const launch::RunResult run{
-      s, "inprocess", metrics.result(), wall, {{"interrupted", result.interrupted}}, result.ticks};
+  launch::RunResult run{
+      s, "inprocess", metrics.result(), wall, {{"interrupted", result.interrupted}}, result.ticks,
+      {}};
+  for (const record::AppliedRequest& r : replay.applied) {
+    if (r.tick < result.ticks) run.requests.push_back(r);
+  }
   const launch::WrittenOutputs written =
       launch::write_run_outputs(o.out, run, [](const std::string& e) {
         std::fprintf(stderr, "teleop_sim: %s\n", e.c_str());
@@ -134,7 +161,8 @@ int main(int argc, char** argv) {
   SimOptions o;
   if (const int rc = parse(argc, argv, o); rc >= 0) return rc;
   scenario::Scenario s;
-  const std::uint64_t ticks = load(o, s);
+  Replay replay;
+  const std::uint64_t ticks = load(o, s, replay);
   if (ticks == 0) return launch::kExitUsage;
   try {
     launch::prepare_output_dir(std::filesystem::path(o.out.dir), o.out.force);
@@ -144,7 +172,7 @@ int main(int argc, char** argv) {
   }
   const std::atomic<bool>& stop = launch::install_stop_signals();
   try {
-    return simulate(o, s, ticks, stop);
+    return simulate(o, s, ticks, replay, stop);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "teleop_sim: %s\n", e.what());
     return launch::kExitFailure;

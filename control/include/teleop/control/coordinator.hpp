@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <cstddef>
 #include <limits>
 #include <vector>
@@ -27,6 +28,19 @@ struct CoordinatorOutput {
   bool reengaging = false;     // position references are still ramping back
   std::uint8_t phase = 0;      // the phase in force (index into the phases)
   bool switched = false;       // the phase began at this tick
+};
+
+// An operator's request while running (teleop_ctl), already validated
+// against the scenario (scenario::parse_request). Applied by the coordinator
+// at the tick boundary of the tick it is scheduled for.
+struct OperatorRequest {
+  enum class Kind : std::uint8_t { phase, clutch_on, clutch_off, set };
+  Kind kind = Kind::phase;
+  std::size_t phase = 0;     // phase: the phase to go to; clutch_on: the clutch phase
+  std::size_t function = 0;  // set: the function
+  // set: the controller key (nullptr: the function's constant reference value)
+  double ControllerConfig::*key = nullptr;
+  double value = 0.0;  // set: the new value
 };
 
 class FunctionCoordinator {
@@ -72,6 +86,24 @@ class FunctionCoordinator {
   // A zero-sized output of the right dimension, for preallocation.
   CoordinatorOutput make_output() const;
 
+  // Schedules an operator request for the step at `tick` (or the first
+  // step after it): false when kMaxScheduled are already waiting.
+  //   phase       switch to the phase (bumpless, blended over its ramp_s, with
+  //               its keep_offset); from then on the phases' own triggers no
+  //               longer fire: the operator is in charge;
+  //   clutch_on   switch to the clutch phase, remembering the phase left;
+  //   clutch_off  back to that phase, its position functions keeping their
+  //               offset (indexing);
+  //   set         the value is reached linearly over the ramp_s of the phase
+  //               in force (at once when it is 0).
+  static constexpr std::size_t kMaxScheduled = 16;
+  bool schedule(const OperatorRequest& request, std::uint64_t tick) noexcept;
+  bool can_schedule() const noexcept { return scheduled_count_ < kMaxScheduled; }
+  bool manual() const noexcept { return manual_; }
+  std::size_t phase() const noexcept { return phase_; }
+  std::size_t clutched_from() const noexcept { return clutched_from_; }
+  bool clutched() const noexcept { return clutched_; }
+
  private:
   // One row's function-space output v_j: a force row's force control, or a
   // position row's controller (with the re-engagement offset), from the
@@ -95,7 +127,12 @@ class FunctionCoordinator {
   bool triggered(const PhaseTrigger& trigger, double t_s, const Vec& x, const Vec& fhat,
                  const Vec& eps) const noexcept;
   void build_phases(std::size_t n);
-  void begin_phase(std::size_t next) noexcept;
+  void begin_phase(std::size_t next, bool keep_offset) noexcept;
+  // Applies the requests scheduled for ticks up to `tick`; moves the retunes.
+  bool apply_requests(std::uint64_t tick) noexcept;
+  void apply(const OperatorRequest& r) noexcept;
+  void advance_retunes() noexcept;
+  double* tunable(std::size_t function, double ControllerConfig::*key) noexcept;
   // Each function's value and rate (written to out).
   void values(const Vec& x, const Vec& v, const Vec& fhat, CoordinatorOutput& out) const noexcept;
   // v_j of function j (saturated), from its controller.
@@ -123,6 +160,25 @@ class FunctionCoordinator {
   std::array<double, kMaxManipulators> offset_rate_{};  // per function: its reference's return rate
   double switch_rate_ = 0.05;
   std::array<double, kMaxManipulators> ref_offset_{};
+  // Operator requests waiting for their tick, and retunes under way.
+  struct Scheduled {
+    OperatorRequest request;
+    std::uint64_t tick = 0;
+  };
+  std::array<Scheduled, kMaxScheduled> scheduled_{};
+  std::size_t scheduled_count_ = 0;
+  struct Retune {
+    std::size_t function = 0;
+    double ControllerConfig::*key = nullptr;
+    double step = 0.0;
+    double target = 0.0;
+    int ticks_left = 0;
+  };
+  std::array<Retune, kMaxScheduled> retunes_{};
+  std::size_t retune_count_ = 0;
+  bool manual_ = false;
+  bool clutched_ = false;
+  std::size_t clutched_from_ = 0;
 };
 
 }  // namespace teleop::control

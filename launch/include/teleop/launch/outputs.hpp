@@ -39,6 +39,7 @@ struct RunResult {
   double wall_s = 0.0;
   nlohmann::json extra = nlohmann::json::object();  // merged into summary.json
   std::uint64_t rows = 0;                           // rows in trace.csv (none: no plot)
+  std::vector<record::AppliedRequest> requests;     // operator requests applied (events.jsonl)
 };
 
 struct WrittenOutputs {

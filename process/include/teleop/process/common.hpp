@@ -69,6 +69,10 @@ void add_common_options(CLI::App& app, CommonOptions& options);
 // (0 for --help, 2 for bad arguments).
 int parse_command_line(CLI::App& app, int argc, char** argv);
 
+// The participant's Cyclone configuration: --dds-config, and with
+// --security the security fragment of options.identity (before it).
+std::optional<std::string> participant_config(const CommonOptions& options);
+
 // Everything a process loop needs, built once at start-up (throws on any
 // setup error: the scenario, the DDS config, the partition).
 struct Context {

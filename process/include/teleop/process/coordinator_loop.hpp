@@ -12,6 +12,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <optional>
 
 #include "teleop/control/coordinator.hpp"
@@ -38,6 +39,10 @@ class CoordinatorLoop {
 
   // Takes one node state; false when it is rejected (and counted).
   bool on_state(const msg::ManipulatorState& state, std::int64_t now_ns);
+  // An operator request: checked against the scenario and scheduled for
+  // its tick (its at_tick, or the next one to compute); the reply to write.
+  msg::ControlReply on_request(const msg::ControlRequest& request);
+
   // After the states at hand are taken: computes what is due.
   const Out& serve(std::int64_t now_ns);
 
@@ -62,6 +67,10 @@ class CoordinatorLoop {
     std::int64_t sensor_ns = 0;
   };
 
+  const scenario::Scenario& scenario_;
+  // Whether the system is clutched from a tick on, as the accepted
+  // requests leave it (clutch on/off, and a phase request ends a clutch).
+  std::map<std::uint64_t, bool> clutched_from_tick_;
   std::size_t n_;
   std::uint64_t ticks_;
   double period_s_;

@@ -7,6 +7,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <utility>
+#include <vector>
+
+#include "teleop/control/coordinator.hpp"
 
 #include "teleop/control/plant.hpp"
 #include "teleop/record/trace.hpp"
@@ -23,6 +27,9 @@ struct InProcessOptions {
   std::uint64_t ticks = 0;                  // 0: the scenario's own tick count
   const std::atomic<bool>* stop = nullptr;  // polled every tick
   std::function<void(std::uint64_t done, std::uint64_t total)> progress;  // ~10 Hz of ticks
+  // Operator requests to apply, each at its tick (in order): a replayed
+  // run's events.jsonl (teleop_sim --events).
+  std::vector<std::pair<std::uint64_t, control::OperatorRequest>> requests;
 };
 
 struct InProcessResult {

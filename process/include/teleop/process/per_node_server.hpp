@@ -82,6 +82,10 @@ class PerNodeServer {
   // The newest tick held for node i (0 before any).
   std::uint64_t tick(std::size_t i) const noexcept { return i < config_.n ? states_[i].tick : 0; }
 
+  // An operator request for every node's chain, applied by each at its
+  // first step at or after `tick`; false when a chain has no room.
+  bool schedule(const control::OperatorRequest& request, std::uint64_t tick) noexcept;
+
   // Node i's command from its pending state. Requires ready() && pending(i).
   Served serve(std::size_t i, std::int64_t now_ns) noexcept;
 

@@ -38,6 +38,9 @@ class Recorder {
   // Recorder counters for summary.json.
   nlohmann::json stats() const;
   bool trace_ok() const noexcept { return trace_.ok(); }
+  // The operator requests the coordinator accepted (its replies), in tick
+  // order, once each (a hot standby's reply to the same request is the same).
+  std::vector<record::AppliedRequest> requests() const;
 
  private:
   struct Partial {
@@ -46,6 +49,7 @@ class Recorder {
     bool status = false;
   };
   void take();
+  void take_replies();
   void emit_ready(bool flushing);
   void emit(Partial& p);
 
@@ -53,6 +57,8 @@ class Recorder {
   Topics topics_;
   transport::Reader<msg::PlantTruth> truth_in_;
   transport::Reader<msg::FunctionStatus> status_in_;
+  transport::Reader<msg::ControlReply> reply_in_;
+  std::map<std::uint64_t, record::AppliedRequest> requests_;  // by request id
   Peers peers_;
   record::TraceWriter trace_;
   record::MetricsAccumulator metrics_;

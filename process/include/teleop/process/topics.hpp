@@ -16,6 +16,9 @@ struct Topics {
   // Recording streams: reliable keep-all, never on the control path.
   transport::Topic<msg::FunctionStatus> function_status;
   transport::Topic<msg::PlantTruth> plant_truth;
+  // Operator requests and their replies: reliable keep-all, volatile.
+  transport::Topic<msg::ControlRequest> control_request;
+  transport::Topic<msg::ControlReply> control_reply;
 };
 
 // Control streams: lockstep → reliable keep-all; realtime → best-effort keep-last-1.

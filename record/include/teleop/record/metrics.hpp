@@ -137,9 +137,23 @@ nlohmann::json make_summary(const Scenario& scenario, const std::string& mode,
                             const Metrics& metrics, double wall_time_s,
                             const nlohmann::json& extra = nlohmann::json::object());
 
+// An operator request the coordinator accepted (teleop_ctl), at its tick.
+struct AppliedRequest {
+  std::uint64_t tick = 0;
+  std::string text;  // 'phase NAME', 'clutch on|off', 'set FUNCTION.KEY VALUE'
+};
+
 // events.jsonl: one line per phase switch (the first phase's start
-// included): tick, t_s, event "phase", phase, from, reason.
-std::string phase_events(const Scenario& scenario, const Metrics& metrics);
+// included): tick, t_s, event "phase", phase, from, reason; and one per
+// applied operator request: tick, t_s, event "request", request (before the
+// phase line it causes). In tick order.
+std::string phase_events(const Scenario& scenario, const Metrics& metrics,
+                         const std::vector<AppliedRequest>& requests = {});
+
+// The operator requests of an events.jsonl (its "request" lines, in order),
+// for replaying a run (teleop_sim --events). Throws std::runtime_error
+// naming the file and line of a line it cannot read.
+std::vector<AppliedRequest> read_request_events(const std::filesystem::path& path);
 
 // Writes text atomically (temporary file in the same directory, then rename).
 void write_text_atomic(const std::filesystem::path& path, const std::string& text);

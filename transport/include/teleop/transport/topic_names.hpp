@@ -12,5 +12,7 @@ inline constexpr const char* actuation = "teleop/actuation";              // Act
 inline constexpr const char* function_status = "teleop/function_status";  // FunctionStatus
 inline constexpr const char* plant_truth = "teleop/plant_truth";          // PlantTruth
 inline constexpr const char* heartbeat = "teleop/heartbeat";              // Heartbeat
+inline constexpr const char* control_request = "teleop/control_request";  // ControlRequest
+inline constexpr const char* control_reply = "teleop/control_reply";      // ControlReply
 
 }  // namespace teleop::transport::topic_names

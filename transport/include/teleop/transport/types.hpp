@@ -18,6 +18,8 @@ using ActuationCommand = ::teleop_msg_ActuationCommand;
 using FunctionStatus = ::teleop_msg_FunctionStatus;
 using PlantTruth = ::teleop_msg_PlantTruth;
 using Heartbeat = ::teleop_msg_Heartbeat;
+using ControlRequest = ::teleop_msg_ControlRequest;
+using ControlReply = ::teleop_msg_ControlReply;
 
 inline constexpr unsigned max_manipulators = teleop_msg_MAX_MANIPULATORS;
 
@@ -47,6 +49,8 @@ TELEOP_TRANSPORT_TOPIC_TRAITS(ActuationCommand, topic_names::actuation);
 TELEOP_TRANSPORT_TOPIC_TRAITS(FunctionStatus, topic_names::function_status);
 TELEOP_TRANSPORT_TOPIC_TRAITS(PlantTruth, topic_names::plant_truth);
 TELEOP_TRANSPORT_TOPIC_TRAITS(Heartbeat, topic_names::heartbeat);
+TELEOP_TRANSPORT_TOPIC_TRAITS(ControlRequest, topic_names::control_request);
+TELEOP_TRANSPORT_TOPIC_TRAITS(ControlReply, topic_names::control_reply);
 
 #undef TELEOP_TRANSPORT_TOPIC_TRAITS
 
