@@ -21,13 +21,17 @@
 #   plant_sim             pub sensor, plant_truth          sub actuation
 #   master_node, slave_node
 #                         pub state, actuation             sub sensor, accel_cmd
-#   function_coordinator  pub accel_cmd, function_status   sub state
-#   recorder              —                                sub plant_truth, function_status
+#   function_coordinator  pub accel_cmd, function_status,  sub state, control_request
+#                             control_reply
+#   recorder              —                                sub plant_truth, function_status,
+#                                                              control_reply
+#   operator              pub control_request              sub control_reply
+#                         (teleop_ctl: only an operator may switch, clutch or retune)
 #   all                   pub and sub every teleop topic (test and diagnostic tools)
 # Everyone publishes and subscribes teleop/heartbeat. The role defaults to
 # the name when the name is one of the roles ("plant_sim" = "plant_sim:plant_sim");
 # other names need one ("master_node_2:master_node", "probe:all").
-# Without identities: plant_sim master_node slave_node function_coordinator recorder.
+# Without identities: plant_sim master_node slave_node function_coordinator recorder operator.
 #
 # Re-running is safe: existing keys and certificates are kept (delete
 # identities/<name> to renew one), missing ones are made, and every
@@ -75,7 +79,7 @@ command -v openssl >/dev/null 2>&1 || die "openssl not found (apt-get install op
 
 dir=${args[0]}
 identities=("${args[@]:1}")
-[ ${#identities[@]} -gt 0 ] || identities=(plant_sim master_node slave_node function_coordinator recorder)
+[ ${#identities[@]} -gt 0 ] || identities=(plant_sim master_node slave_node function_coordinator recorder operator)
 
 [[ $domains =~ ^([0-9]+)-([0-9]+)$ ]] || die "--domains must be MIN-MAX, got '$domains'"
 dmin=${BASH_REMATCH[1]} dmax=${BASH_REMATCH[2]}
@@ -230,13 +234,14 @@ fi
 sign "$gov" "$dir/governance.p7s"
 
 # --- identities -------------------------------------------------------------
-all_topics="sensor state accel_cmd actuation function_status plant_truth heartbeat"
+all_topics="sensor state accel_cmd actuation function_status plant_truth heartbeat control_request control_reply"
 grants() {  # role -> "pub topics|sub topics" (without the teleop/ prefix)
   case "$1" in
     plant_sim) echo "sensor plant_truth heartbeat|actuation heartbeat" ;;
     master_node|slave_node) echo "state actuation heartbeat|sensor accel_cmd heartbeat" ;;
-    function_coordinator) echo "accel_cmd function_status heartbeat|state heartbeat" ;;
-    recorder) echo "heartbeat|plant_truth function_status heartbeat" ;;
+    function_coordinator) echo "accel_cmd function_status control_reply heartbeat|state control_request heartbeat" ;;
+    recorder) echo "heartbeat|plant_truth function_status control_reply heartbeat" ;;
+    operator) echo "control_request heartbeat|control_reply heartbeat" ;;
     all) echo "$all_topics|$all_topics" ;;
     *) return 1 ;;
   esac
@@ -261,7 +266,7 @@ for spec in "${identities[@]}"; do
   if [[ ! $name =~ ^[A-Za-z0-9_.-]{1,64}$ ]] || [ "$name" = . ] || [ "$name" = .. ]; then
     die "identity '$name': use 1..64 of [A-Za-z0-9_.-]"
   fi
-  g=$(grants "$role") || die "identity '$name': unknown role '$role' (plant_sim, master_node, slave_node, function_coordinator, recorder, all); give one as $name:ROLE"
+  g=$(grants "$role") || die "identity '$name': unknown role '$role' (plant_sim, master_node, slave_node, function_coordinator, recorder, operator, all); give one as $name:ROLE"
   pub=${g%%|*} sub=${g#*|}
   others=""
   for t in $all_topics; do

@@ -25,9 +25,17 @@ struct CoordinatorIo {
   CoordinatorIo(Context& ctx, bool standby)
       : topics(ctx),
         state_in(ctx.subscriber, topics.state),
-        status_out(ctx.publisher, topics.function_status),
-        request_in(ctx.subscriber, topics.control_request),
-        reply_out(ctx.publisher, topics.control_reply) {
+        status_out(ctx.publisher, topics.function_status) {
+    // Operator requests are optional: under DDS Security an identity whose
+    // permissions predate them (or do not grant them) runs without.
+    try {
+      request_in.emplace(ctx.subscriber, topics.control_request);
+      reply_out.emplace(ctx.publisher, topics.control_reply);
+    } catch (const std::exception& e) {
+      request_in.reset();
+      reply_out.reset();
+      requests_off = e.what();
+    }
     const std::size_t n = ctx.scenario.manipulators.size();
     transport::Qos accel_qos = topics.accel.qos();
     if (ctx.options.mode == Mode::realtime) {
@@ -52,8 +60,9 @@ struct CoordinatorIo {
   std::vector<transport::Writer<msg::AccelerationCommand>> accel_out;
   transport::Writer<msg::FunctionStatus> status_out;
   // Operator requests (teleop_ctl) and the replies.
-  transport::Reader<msg::ControlRequest> request_in;
-  transport::Writer<msg::ControlReply> reply_out;
+  std::optional<transport::Reader<msg::ControlRequest>> request_in;
+  std::optional<transport::Writer<msg::ControlReply>> reply_out;
+  std::string requests_off;  // why there are none
 };
 
 StartupResult wait_for_nodes(Context& ctx, Peers& peers, const CoordinatorIo& io) {
@@ -90,8 +99,8 @@ class CoordinatorService {
     // Requests are taken before the tick is computed: one scheduled for
     // the next tick applies to it.
     msg::ControlRequest request{};
-    while (io_.request_in.take(request, info) > 0) {
-      if (info.valid_data) (void)io_.reply_out.write(loop_.on_request(request));
+    while (io_.request_in && io_.request_in->take(request, info) > 0) {
+      if (info.valid_data) (void)io_.reply_out->write(loop_.on_request(request));
     }
     const CoordinatorLoop::Out& out = loop_.serve(monotonic_ns());
     const bool lockstep = ctx_.options.mode == Mode::lockstep;
@@ -166,6 +175,10 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
   const StartupResult waited = wait_for_nodes(ctx, peers, io);
   if (!waited.ready()) return waited.exit_code;
   peers.announce(PeerState::ready);
+  if (!io.requests_off.empty()) {
+    ctx.log->warn("operator requests (teleop_ctl) off: {} (re-run make-pki.sh for the grants)",
+                  io.requests_off);
+  }
   ctx.log->info("function coordinator{} ready: {} functions over {} manipulators",
                 standby ? " (hot standby)" : "", s.functions.size(), s.manipulators.size());
 

@@ -13,10 +13,15 @@ Recorder::Recorder(Context& ctx, const std::filesystem::path& trace_path)
       topics_(ctx),
       truth_in_(ctx.subscriber, topics_.plant_truth),
       status_in_(ctx.subscriber, topics_.function_status),
-      reply_in_(ctx.subscriber, topics_.control_reply),
       peers_(ctx, Role::recorder, 0),
       trace_(trace_path, record::make_trace_layout(ctx.scenario)),
       metrics_(ctx.scenario, trace_.layout()) {
+  try {
+    reply_in_.emplace(ctx.subscriber, topics_.control_reply);
+  } catch (const std::exception& e) {
+    ctx.log->warn("operator requests not recorded: {} (re-run make-pki.sh for the grants)",
+                  e.what());
+  }
   all_truths_ = (1u << ctx.scenario.manipulators.size()) - 1u;
   peers_.announce(PeerState::ready);
 }
@@ -24,7 +29,7 @@ Recorder::Recorder(Context& ctx, const std::filesystem::path& trace_path)
 void Recorder::take_replies() {
   transport::SampleInfo info;
   msg::ControlReply reply{};
-  while (reply_in_.take(reply, info) > 0) {
+  while (reply_in_ && reply_in_->take(reply, info) > 0) {
     if (!info.valid_data || !reply.accepted || reply.tick >= ctx_.ticks) continue;
     requests_.try_emplace(
         reply.request_id,

@@ -249,11 +249,30 @@ PY
   [ $attempt -eq 2 ] && fail "a run missed the deadline bar twice"
 done
 
+# Operator requests under security: only the operator identity may send
+# them. A node's identity is refused by its own permissions (the request
+# writer cannot be made); the operator's request is answered during the
+# secured run below, and recorded.
+ctl="$build/tools/teleop_ctl/teleop_ctl"
+rc=0
+"$ctl" --domain "$domain" --system-id "$system_id" --security "$pki" --identity master_node \
+  --timeout 2 set force_sum.Kf 5 > "$work/ctl_node.out" 2>&1 || rc=$?
+[ $rc -eq 4 ] || fail "a node identity sending an operator request: exit $rc, expected 4 (refused): $(cat "$work/ctl_node.out")"
+echo "  a node identity may not send operator requests: $(grep -v multicast "$work/ctl_node.out" | head -1)"
+"$ctl" --domain "$domain" --system-id "$system_id" --security "$pki" --timeout 60 \
+  set force_sum.Kf 5 > "$work/ctl_operator.out" 2>&1 &
+ctl_pid=$!
+pids+=("$ctl_pid")
+
 # The control quality with security on: the launcher (recorder included,
 # identity "recorder") in realtime, against the control core's bars.
 "$build/tools/teleop_launch/teleop_launch" "$scenario" --out "$work/secure_launch" --mode realtime \
   --duration "$duration" --domain "$domain" --system-id "$system_id" --security "$pki" --no-plot -q \
   || fail "secured launcher run failed"
+wait "$ctl_pid" || fail "the operator's request was not accepted: $(cat "$work/ctl_operator.out")"
+grep -q '"request":"set force_sum.Kf 5"' "$work/secure_launch/events.jsonl" \
+  || fail "the operator's request is not in events.jsonl"
+echo "  the operator's request: $(grep -v multicast "$work/ctl_operator.out")"
 python3 - "$work/secure_launch/summary.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))

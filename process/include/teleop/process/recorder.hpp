@@ -13,6 +13,8 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -57,8 +59,8 @@ class Recorder {
   Topics topics_;
   transport::Reader<msg::PlantTruth> truth_in_;
   transport::Reader<msg::FunctionStatus> status_in_;
-  transport::Reader<msg::ControlReply> reply_in_;
-  std::map<std::uint64_t, record::AppliedRequest> requests_;  // by request id
+  std::optional<transport::Reader<msg::ControlReply>> reply_in_;  // none: not granted
+  std::map<std::uint64_t, record::AppliedRequest> requests_;      // by request id
   Peers peers_;
   record::TraceWriter trace_;
   record::MetricsAccumulator metrics_;
