@@ -125,6 +125,7 @@ void FunctionCoordinator::build_phases(std::size_t n) {
   a_prev_ = Vec::Zero(static_cast<int>(n));
   a_old_ = Vec::Zero(static_cast<int>(n));
   v_row_ = Vec::Zero(static_cast<int>(n));
+  augmented_ = Mat::Zero(static_cast<int>(n), 2 * static_cast<int>(n));
 }
 
 void FunctionCoordinator::reset() noexcept {
@@ -212,6 +213,7 @@ void FunctionCoordinator::apply(const OperatorRequest& r) noexcept {
       clutched_ = false;
       begin_phase(clutched_from_, true);
       break;
+    case OperatorRequest::Kind::coefficient: set_coefficient(r.function, r.column, r.value); break;
     case OperatorRequest::Kind::set: {
       double* value = tunable(r.function, r.key);
       const int ticks = std::max(1, phases_[phase_].ramp_ticks);
@@ -235,6 +237,56 @@ void FunctionCoordinator::apply(const OperatorRequest& r) noexcept {
       retunes_[slot] = {r.function, r.key, step, r.value, ticks - 1};
       break;
     }
+  }
+}
+
+namespace {
+
+// T⁻¹ by Gauss-Jordan elimination with partial pivoting on [T | I], in the
+// preallocated `aug` (n × 2n): no allocation. False (T_inv untouched) when
+// a pivot vanishes.
+bool invert_in_place(const Mat& t, Mat& t_inv, Mat& aug) noexcept {
+  const Eigen::Index n = t.rows();
+  aug.leftCols(n) = t;
+  aug.rightCols(n).setIdentity();
+  for (Eigen::Index c = 0; c < n; ++c) {
+    Eigen::Index pivot = c;
+    for (Eigen::Index r = c + 1; r < n; ++r) {
+      if (std::abs(aug(r, c)) > std::abs(aug(pivot, c))) pivot = r;
+    }
+    if (!(std::abs(aug(pivot, c)) > 1e-12)) return false;
+    if (pivot != c) aug.row(pivot).swap(aug.row(c));
+    aug.row(c) /= aug(c, c);
+    for (Eigen::Index r = 0; r < n; ++r) {
+      if (r != c) aug.row(r) -= aug(r, c) * aug.row(c);
+    }
+  }
+  t_inv = aug.rightCols(n);
+  return true;
+}
+
+}  // namespace
+
+void FunctionCoordinator::set_coefficient(std::size_t function, std::size_t column,
+                                          double value) noexcept {
+  const int j = static_cast<int>(function), i = static_cast<int>(column);
+  const double before = rows_(j, i);
+  rows_(j, i) = value;
+  for (Phase& p : phases_) {
+    if (!p.has[function]) continue;
+    for (int r = 0; r < rows_.cols(); ++r) {
+      if (p.rows[static_cast<std::size_t>(r)] == j) p.space.T(r, i) = value;
+    }
+    if (!invert_in_place(p.space.T, p.space.T_inv, augmented_)) {
+      // Checked against the scenario before it was accepted; kept safe anyway.
+      for (int r = 0; r < rows_.cols(); ++r) {
+        if (p.rows[static_cast<std::size_t>(r)] == j) p.space.T(r, i) = before;
+      }
+    }
+  }
+  if (functions_[function].kind == FunctionKind::position) {
+    offset_pending_[function] = true;
+    offset_rate_[function] = switch_rate_;
   }
 }
 
@@ -305,13 +357,15 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
     out.eps_x = x(master_) - x(slave_);
     out.eps_f = fhat(master_) + fhat(slave_);
   }
-  values(x, v, fhat, out);
-  // Every phase whose trigger holds begins, in order: one per tick, or
-  // several when a coordinator (re)starts in the middle of a run (its timed
-  // phases are caught up on its first tick).
+  // The operator's requests of this tick first (a changed row is valued
+  // with its new coefficients); then every phase whose trigger holds
+  // begins, in order: one per tick, or several when a coordinator
+  // (re)starts in the middle of a run (its timed phases are caught up on
+  // its first tick).
   if (apply_requests(static_cast<std::uint64_t>(std::llround(t_s / period_s_)))) {
     out.switched = true;
   }
+  values(x, v, fhat, out);
   while (!manual_ && phase_ + 1 < phases_.size() &&
          triggered(configs_[phase_ + 1].start, t_s, x, fhat, out.eps)) {
     begin_phase(phase_ + 1, configs_[phase_ + 1].keep_offset);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <sstream>
 #include <vector>
@@ -49,7 +50,23 @@ Result parse_set(const Scenario& s, const std::string& target, const std::string
   r.value = value;
   Scenario changed = s;
   control::FunctionConfig& f = changed.functions[*j];
-  if (key == "reference") {
+  const std::string prefix = "coefficients[";
+  std::size_t column = 0;
+  const bool is_coefficient =
+      key.size() > prefix.size() + 1 && key.rfind(prefix, 0) == 0 && key.back() == ']' &&
+      std::from_chars(key.data() + prefix.size(), key.data() + key.size() - 1, column).ptr ==
+          key.data() + key.size() - 1;
+  if (is_coefficient) {
+    // A scale: an entry of the row. The rank of every phase's T is checked
+    // below, with the scenario's own message naming the phase and the row.
+    if (column >= f.coefficients.size()) {
+      return "no coefficients[" + std::to_string(column) + "] (" + function + " has " +
+             std::to_string(f.coefficients.size()) + ")";
+    }
+    r.kind = control::OperatorRequest::Kind::coefficient;
+    r.column = column;
+    f.coefficients[column] = value;
+  } else if (key == "reference") {
     if (f.reference.type != control::SignalType::constant) {
       return "only a constant reference can be set (" + function + "'s is not)";
     }
@@ -61,7 +78,7 @@ Result parse_set(const Scenario& s, const std::string& target, const std::string
     }
     if (shape == nullptr ||
         std::find(shape->keys.begin(), shape->keys.end(), key) == shape->keys.end()) {
-      std::string keys = "reference";
+      std::string keys = "reference, coefficients[i]";
       for (const auto k : shape ? shape->keys : decltype(shape->keys){}) {
         if (!k.empty()) keys += ", " + std::string(k);
       }
@@ -79,8 +96,11 @@ Result parse_set(const Scenario& s, const std::string& target, const std::string
     alone.coefficients = {1.0};
     (void)control::FunctionCoordinator({alone}, 1, s.period_s);
   } catch (const ScenarioError& e) {
-    return "value out of bounds: " +
-           std::string(e.what()).substr(std::string("<scenario>: ").size());
+    const std::string what = std::string(e.what()).substr(std::string("<scenario>: ").size());
+    if (r.kind == control::OperatorRequest::Kind::coefficient) {
+      return "would leave a T without full rank: " + what;
+    }
+    return "value out of bounds: " + what;
   } catch (const std::exception& e) {
     return std::string("value out of bounds: ") + e.what();
   }

@@ -59,8 +59,8 @@ case "$case_name" in
     compare_lockstep "$1" "$2"
     ;;
   operator_requests)
-    # teleop_ctl requests during a lockstep run (a phase switch, a clutch
-    # and its release, a retune, and requests that must be refused), then
+    # teleop_ctl requests during a lockstep run (a clutch and its release,
+    # a gain, a scale, and requests that must be refused), then
     # teleop_sim --events replays the run's events.jsonl: the same trace,
     # byte for byte, and the same events.
     ctl="$build/tools/teleop_ctl/teleop_ctl"
@@ -74,22 +74,24 @@ case "$case_name" in
     p2=$!
     "$ctl" "${c[@]}" --at-tick 5000 set position_difference.C 30 > "$work/ctl3" 2>&1 &
     p3=$!
+    "$ctl" "${c[@]}" --at-tick 5200 set 'force_sum.coefficients[1]' 2 > "$work/ctl6" 2>&1 &
+    p6=$!
     "$ctl" "${c[@]}" set position_difference.C -1 > "$work/ctl4" 2>&1 &
     p4=$!
     "$ctl" "${c[@]}" phase nowhere > "$work/ctl5" 2>&1 &
     p5=$!
     "$launch" "$scen/clutch.yaml" --out "$work/dds" --duration 6 --domain "$domain" --no-plot -q \
       || fail "the lockstep run failed"
-    for p in $p1 $p2 $p3; do wait "$p" || fail "an accepted request exited $? ($(cat "$work"/ctl[123]))"; done
+    for p in $p1 $p2 $p3 $p6; do wait "$p" || fail "an accepted request exited $? ($(cat "$work"/ctl[1236]))"; done
     rc=0; wait $p4 || rc=$?
     [ $rc -eq 1 ] || fail "an out-of-bounds gain: exit $rc, expected 1 (rejected)"
     grep -q "rejected: value out of bounds" "$work/ctl4" || fail "no reason given: $(cat "$work/ctl4")"
     rc=0; wait $p5 || rc=$?
     [ $rc -eq 1 ] || fail "an unknown phase: exit $rc, expected 1"
     grep -q "rejected: no phase 'nowhere'" "$work/ctl5" || fail "no reason given: $(cat "$work/ctl5")"
-    cat "$work"/ctl[1-5] | grep -v multicast
-    [ "$(grep -c '"event":"request"' "$work/dds/events.jsonl")" -eq 3 ] \
-      || fail "expected the 3 accepted requests in events.jsonl: $(cat "$work/dds/events.jsonl")"
+    cat "$work"/ctl[1-6] | grep -v multicast
+    [ "$(grep -c '"event":"request"' "$work/dds/events.jsonl")" -eq 4 ] \
+      || fail "expected the 4 accepted requests in events.jsonl: $(cat "$work/dds/events.jsonl")"
     "$sim" "$scen/clutch.yaml" --out "$work/sim" --duration 6 --events "$work/dds/events.jsonl" --no-plot -q
     cmp "$work/sim/trace.csv" "$work/dds/trace.csv" || fail "the replayed run differs from the lockstep run"
     cmp "$work/sim/events.jsonl" "$work/dds/events.jsonl" || fail "the replayed events differ"

@@ -55,8 +55,9 @@ TEST(RequestText, NamesWhatItChangesOrSaysWhyNot) {
   EXPECT_EQ(accepted(s, "set force_sum.reference 0.5").key, nullptr);
   EXPECT_EQ(rejection(s, "phase nowhere"),
             "no phase 'nowhere' (have: engaged, clutch, released, clutch_2, released_2)");
-  EXPECT_EQ(rejection(s, "set position_difference.Kf 2"),
-            "position_difference has no key 'Kf' (can set: reference, C, D, limit)");
+  EXPECT_EQ(
+      rejection(s, "set position_difference.Kf 2"),
+      "position_difference has no key 'Kf' (can set: reference, coefficients[i], C, D, limit)");
   EXPECT_EQ(rejection(s, "set nothing.C 2"), "no function 'nothing'");
   EXPECT_EQ(rejection(s, "set position_difference.C x"), "expected a finite number, got 'x'");
   EXPECT_EQ(rejection(s, "set position_difference.C inf"), "expected a finite number, got 'inf'");
@@ -163,4 +164,36 @@ TEST(RequestEvents, ReadsTheRequestLinesAndNamesABadOne) {
         << e.what();
   }
   std::filesystem::remove(path);
+}
+
+TEST(RequestApplied, ACoefficientRebuildsEveryTItIsInWithoutAJump) {
+  // scaled_micro.yaml: position scale 0.1 in [0.1, -1]; the operator makes
+  // it 0.2. T and T⁻¹ are rebuilt in place (T·T⁻¹ = I), and the position
+  // row re-engages from where it is: no error step.
+  const scenario::Scenario s = teleop::test::load_shipped("scaled_micro");
+  const std::string row = s.functions[0].name;
+  // [1, 10] and [0.1, 1] are dependent.
+  EXPECT_NE(rejection(s, "set " + row + ".coefficients[1] 1")
+                .find("would leave a T without full rank: functions:"),
+            std::string::npos)
+      << rejection(s, "set " + row + ".coefficients[1] 1");
+  EXPECT_EQ(rejection(s, "set " + row + ".coefficients[2] 1"),
+            "no coefficients[2] (" + row + " has 2)");
+  const OperatorRequest r = accepted(s, "set " + row + ".coefficients[0] 0.2");
+  EXPECT_EQ(r.kind, OperatorRequest::Kind::coefficient);
+  control::FunctionCoordinator c = scenario::make_coordinator(s);
+  control::CoordinatorOutput out = c.make_output();
+  ASSERT_TRUE(c.schedule(r, 3));
+  const Vec x = vec(0.05, 0.005), z = vec(0, 0);
+  for (int k = 0; k < 6; ++k) {
+    ASSERT_TRUE(c.step(1e-3 * k, x, z, z, out));
+    EXPECT_NEAR(out.eps(0), (k < 3 ? 0.1 : 0.2) * 0.05 - 0.005, 1e-15) << k;
+    if (k == 3) {
+      // Zero error from where it is; only the reference's return rate shows
+      // (instead of C · 0.005 without the re-engagement).
+      EXPECT_NEAR(out.sigma(0), -s.safety.reengage_rate_m_per_s, 1e-12);
+    }
+  }
+  EXPECT_EQ(c.space().T(0, 0), 0.2);
+  EXPECT_TRUE((c.space().T * c.space().T_inv).isIdentity(1e-12));
 }

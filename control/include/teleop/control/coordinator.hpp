@@ -34,13 +34,14 @@ struct CoordinatorOutput {
 // against the scenario (scenario::parse_request). Applied by the coordinator
 // at the tick boundary of the tick it is scheduled for.
 struct OperatorRequest {
-  enum class Kind : std::uint8_t { phase, clutch_on, clutch_off, set };
+  enum class Kind : std::uint8_t { phase, clutch_on, clutch_off, set, coefficient };
   Kind kind = Kind::phase;
   std::size_t phase = 0;     // phase: the phase to go to; clutch_on: the clutch phase
   std::size_t function = 0;  // set: the function
   // set: the controller key (nullptr: the function's constant reference value)
   double ControllerConfig::*key = nullptr;
-  double value = 0.0;  // set: the new value
+  std::size_t column = 0;  // coefficient: which manipulator's entry of the row
+  double value = 0.0;      // set, coefficient: the new value
 };
 
 class FunctionCoordinator {
@@ -95,7 +96,11 @@ class FunctionCoordinator {
   //   clutch_off  back to that phase, its position functions keeping their
   //               offset (indexing);
   //   set         the value is reached linearly over the ramp_s of the phase
-  //               in force (at once when it is 0).
+  //               in force (at once when it is 0);
+  //   coefficient an entry of a function's row (a scale) changes at once: T
+  //               and T⁻¹ of every phase holding the row are rebuilt in place
+  //               (no allocation), and a position row re-engages from where
+  //               it is, as after a switch (parse_request checked the rank).
   static constexpr std::size_t kMaxScheduled = 16;
   bool schedule(const OperatorRequest& request, std::uint64_t tick) noexcept;
   bool can_schedule() const noexcept { return scheduled_count_ < kMaxScheduled; }
@@ -133,6 +138,7 @@ class FunctionCoordinator {
   void apply(const OperatorRequest& r) noexcept;
   void advance_retunes() noexcept;
   double* tunable(std::size_t function, double ControllerConfig::*key) noexcept;
+  void set_coefficient(std::size_t function, std::size_t column, double value) noexcept;
   // Each function's value and rate (written to out).
   void values(const Vec& x, const Vec& v, const Vec& fhat, CoordinatorOutput& out) const noexcept;
   // v_j of function j (saturated), from its controller.
@@ -154,6 +160,7 @@ class FunctionCoordinator {
   Vec a_prev_;                // the acceleration commanded on the tick before
   Vec a_old_;                 // scratch: the previous phase's acceleration
   Vec v_row_;                 // scratch: v in a phase's row order
+  Mat augmented_;             // scratch: [T | I] for inverting a T in place
   std::array<DiscreteMemory, kMaxManipulators> memory_{};
   double force_limit_N_ = std::numeric_limits<double>::infinity();
   std::array<bool, kMaxManipulators> offset_pending_{};

@@ -4,8 +4,11 @@
 //   phase NAME                 switch to the named phase
 //   clutch on | clutch off     to the phase named `clutch` and back (indexing)
 //   set FUNCTION.KEY VALUE     a controller gain of the function (a key its
-//                              controller type takes), or FUNCTION.reference
-//                              for a constant reference's value
+//                              controller type takes), FUNCTION.reference
+//                              for a constant reference's value, or
+//                              FUNCTION.coefficients[I] for an entry of its
+//                              row of T (a scale; every phase's T keeps full
+//                              rank or the request is refused)
 //
 // A value is checked by the rule the scenario schema gives its key (and the
 // controller's own checks): what cannot be applied is rejected with a reason,
