@@ -26,14 +26,6 @@ cleanup() {
 trap cleanup EXIT
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
-# wait_for_file_line FILE PATTERN: until FILE has a line matching PATTERN (60 s).
-wait_for_file_line() {
-  for _ in $(seq 600); do
-    grep -q "$2" "$1" 2>/dev/null && return 0
-    sleep 0.1
-  done
-  return 1
-}
 json() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(d$2)" "$1"; }
 
 # Lockstep over DDS vs in-process, byte for byte.
@@ -59,28 +51,33 @@ case "$case_name" in
     compare_lockstep "$1" "$2"
     ;;
   operator_requests)
-    # teleop_ctl requests during a lockstep run (a clutch and its release,
-    # a gain, a scale, and requests that must be refused), then
+    # teleop_ctl requests during a lockstep run (to the clutch phase and
+    # back, a gain, a scale, and requests that must be refused), then
     # teleop_sim --events replays the run's events.jsonl: the same trace,
     # byte for byte, and the same events.
     ctl="$build/tools/teleop_ctl/teleop_ctl"
     "$ctl" --help > /dev/null || fail "teleop_ctl --help"
     c=(--domain "$domain" --timeout 60)
-    # The release is sent once the clutch is accepted (it is checked
-    # against the clutch state at its tick).
-    "$ctl" "${c[@]}" --at-tick 1500 clutch on > "$work/ctl1" 2>&1 &
+    # Phase requests, which hold whatever order they arrive in (a clutch
+    # release is checked against the clutch at its tick, so it must come
+    # after the clutch: CoordinatorLoop's unit test covers that order).
+    "$ctl" "${c[@]}" --at-tick 5000 phase clutch > "$work/ctl1" 2>&1 &
     p1=$!
-    (wait_for_file_line "$work/ctl1" accepted && "$ctl" "${c[@]}" --at-tick 4500 clutch off) > "$work/ctl2" 2>&1 &
+    "$ctl" "${c[@]}" --at-tick 7000 phase released > "$work/ctl2" 2>&1 &
     p2=$!
-    "$ctl" "${c[@]}" --at-tick 5000 set position_difference.C 30 > "$work/ctl3" 2>&1 &
+    "$ctl" "${c[@]}" --at-tick 8000 set position_difference.C 30 > "$work/ctl3" 2>&1 &
     p3=$!
-    "$ctl" "${c[@]}" --at-tick 5200 set 'force_sum.coefficients[1]' 2 > "$work/ctl6" 2>&1 &
+    "$ctl" "${c[@]}" --at-tick 8200 set 'force_sum.coefficients[1]' 2 > "$work/ctl6" 2>&1 &
     p6=$!
     "$ctl" "${c[@]}" set position_difference.C -1 > "$work/ctl4" 2>&1 &
     p4=$!
     "$ctl" "${c[@]}" phase nowhere > "$work/ctl5" 2>&1 &
     p5=$!
-    "$launch" "$scen/clutch.yaml" --out "$work/dds" --duration 6 --domain "$domain" --no-plot -q \
+    # Up and waiting before the run starts; the first request's tick is
+    # well into the run, so a slow discovery on a loaded machine still
+    # makes it.
+    sleep 0.5
+    "$launch" "$scen/clutch.yaml" --out "$work/dds" --duration 10 --domain "$domain" --no-plot -q \
       || fail "the lockstep run failed"
     for p in $p1 $p2 $p3 $p6; do wait "$p" || fail "an accepted request exited $? ($(cat "$work"/ctl[1236]))"; done
     rc=0; wait $p4 || rc=$?
@@ -92,10 +89,10 @@ case "$case_name" in
     cat "$work"/ctl[1-6] | grep -v multicast
     [ "$(grep -c '"event":"request"' "$work/dds/events.jsonl")" -eq 4 ] \
       || fail "expected the 4 accepted requests in events.jsonl: $(cat "$work/dds/events.jsonl")"
-    "$sim" "$scen/clutch.yaml" --out "$work/sim" --duration 6 --events "$work/dds/events.jsonl" --no-plot -q
+    "$sim" "$scen/clutch.yaml" --out "$work/sim" --duration 10 --events "$work/dds/events.jsonl" --no-plot -q
     cmp "$work/sim/trace.csv" "$work/dds/trace.csv" || fail "the replayed run differs from the lockstep run"
     cmp "$work/sim/events.jsonl" "$work/dds/events.jsonl" || fail "the replayed events differ"
-    "$sim" "$scen/clutch.yaml" --out "$work/plain" --duration 6 --no-plot -q
+    "$sim" "$scen/clutch.yaml" --out "$work/plain" --duration 10 --no-plot -q
     if cmp -s "$work/plain/trace.csv" "$work/dds/trace.csv"; then fail "the requests changed nothing"; fi
     echo "operator requests: applied at their ticks, refused with reasons, replayed bit for bit"
     ;;

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <optional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -328,3 +330,48 @@ TEST(Loops, WiredInLockstepTheyReproduceTheInProcessRunBitForBit) {
 }
 
 }  // namespace
+
+namespace {
+msg::ControlRequest request(const char* text, std::optional<std::uint64_t> at = std::nullopt) {
+  msg::ControlRequest r{};
+  static std::uint64_t id = 0;
+  r.request_id = ++id;
+  r.has_at_tick = at.has_value();
+  r.at_tick = at.value_or(0);
+  std::snprintf(r.text, sizeof r.text, "%s", text);
+  return r;
+}
+std::string reason(const msg::ControlReply& r) { return std::string(r.reason); }
+}  // namespace
+
+TEST(CoordinatorLoop, OperatorRequestsAreCheckedAgainstTheClutchAtTheirTick) {
+  const scenario::Scenario s =
+      scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/clutch.yaml");
+  CoordinatorLoop coord(s, 10000, true, 7);
+  // A release with no clutch before its tick, then the clutch, then the
+  // release again; a second clutch while clutched; a computed tick.
+  msg::ControlReply r = coord.on_request(request("clutch off", 4000));
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(reason(r), "not clutched at that tick");
+  r = coord.on_request(request("clutch on", 2000));
+  EXPECT_TRUE(r.accepted);
+  EXPECT_EQ(r.tick, 2000u);
+  EXPECT_EQ(r.coordinator_id, 7u);
+  EXPECT_EQ(std::string(r.text), "clutch on");
+  EXPECT_EQ(reason(coord.on_request(request("clutch on", 3000))), "already clutched at that tick");
+  EXPECT_EQ(reason(coord.on_request(request("clutch off", 1000))), "not clutched at that tick");
+  EXPECT_TRUE(coord.on_request(request("clutch off", 4000)).accepted);
+  EXPECT_EQ(reason(coord.on_request(request("phase engaged", 10000))),
+            "tick 10000 is after the run's last (9999)");
+  // Without --at-tick: the next tick to compute.
+  r = coord.on_request(request("set force_sum.Kf 4"));
+  EXPECT_TRUE(r.accepted);
+  EXPECT_EQ(r.tick, 0u);
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    ASSERT_TRUE(coord.on_state(state(0, k), 0));
+    ASSERT_TRUE(coord.on_state(state(1, k), 0));
+    (void)coord.serve(0);
+  }
+  EXPECT_EQ(reason(coord.on_request(request("phase engaged", 2))),
+            "tick 2 is already computed (next is 3)");
+}

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
@@ -71,7 +72,13 @@ bool wait_until(double timeout_s, const std::function<bool()>& done) {
 int send(const Args& a) {
   CommonOptions o = a.common;
   if (o.identity.empty()) o.identity = "operator";
-  transport::Participant participant(o.domain, teleop::process::participant_config(o));
+  std::optional<std::string> config = teleop::process::participant_config(o);
+  if (o.dds_config.empty() && std::getenv("CYCLONEDDS_URI") == nullptr) {
+    // As teleop_launch runs: pinned to loopback.
+    const std::string loopback = transport::loopback_config_xml(o.domain);
+    config = config ? *config + "," + loopback : loopback;
+  }
+  transport::Participant participant(o.domain, config);
   transport::Publisher publisher(participant, o.system_id);
   transport::Subscriber subscriber(participant, o.system_id);
   transport::Topic<msg::ControlRequest> request_topic(participant,
@@ -134,7 +141,10 @@ int main(int argc, char** argv) {
   app.add_option("--system-id", a.common.system_id, "system id (DDS partition teleop.<id>)")
       ->check(teleop::process::system_id_error)
       ->default_val("default");
-  app.add_option("--dds-config", a.common.dds_config, "Cyclone DDS configuration file")
+  app.add_option("--dds-config", a.common.dds_config,
+                 "Cyclone DDS configuration file (default: CYCLONEDDS_URI, or else pinned to "
+                 "loopback as teleop_launch runs are; a deployment gives its own, e.g. "
+                 "deploy/cyclonedds/two-host.xml)")
       ->check(CLI::ExistingFile);
   app.add_option("--security", a.common.security_dir,
                  "DDS Security on: the directory make-pki.sh wrote; uses the identity's files")
