@@ -175,18 +175,16 @@ bool FunctionCoordinator::schedule(const OperatorRequest& request, std::uint64_t
 bool FunctionCoordinator::apply_requests(std::uint64_t tick) noexcept {
   advance_retunes();
   const std::size_t before = phase_;
-  bool switched = false;
   std::size_t kept = 0;
   for (std::size_t k = 0; k < scheduled_count_; ++k) {
     if (scheduled_[k].tick <= tick) {
       apply(scheduled_[k].request);
-      switched = switched || scheduled_[k].request.kind != OperatorRequest::Kind::set;
     } else {
       scheduled_[kept++] = scheduled_[k];  // in the order they were scheduled
     }
   }
   scheduled_count_ = kept;
-  return switched && phase_ != before;
+  return phase_ != before;
 }
 
 double* FunctionCoordinator::tunable(std::size_t function, double ControllerConfig::*key) noexcept {
@@ -247,6 +245,7 @@ namespace {
 // a pivot vanishes.
 bool invert_in_place(const Mat& t, Mat& t_inv, Mat& aug) noexcept {
   const Eigen::Index n = t.rows();
+  const double scale = t.cwiseAbs().maxCoeff();  // the pivot test is relative to T's size
   aug.leftCols(n) = t;
   aug.rightCols(n).setIdentity();
   for (Eigen::Index c = 0; c < n; ++c) {
@@ -254,7 +253,7 @@ bool invert_in_place(const Mat& t, Mat& t_inv, Mat& aug) noexcept {
     for (Eigen::Index r = c + 1; r < n; ++r) {
       if (std::abs(aug(r, c)) > std::abs(aug(pivot, c))) pivot = r;
     }
-    if (!(std::abs(aug(pivot, c)) > 1e-12)) return false;
+    if (!(std::abs(aug(pivot, c)) > 1e-12 * scale)) return false;
     if (pivot != c) aug.row(pivot).swap(aug.row(c));
     aug.row(c) /= aug(c, c);
     for (Eigen::Index r = 0; r < n; ++r) {
@@ -267,22 +266,29 @@ bool invert_in_place(const Mat& t, Mat& t_inv, Mat& aug) noexcept {
 
 }  // namespace
 
-void FunctionCoordinator::set_coefficient(std::size_t function, std::size_t column,
-                                          double value) noexcept {
+bool FunctionCoordinator::rebuild_phases(std::size_t function, std::size_t column,
+                                         double value) noexcept {
   const int j = static_cast<int>(function), i = static_cast<int>(column);
-  const double before = rows_(j, i);
   rows_(j, i) = value;
+  bool ok = true;
   for (Phase& p : phases_) {
     if (!p.has[function]) continue;
     for (int r = 0; r < rows_.cols(); ++r) {
       if (p.rows[static_cast<std::size_t>(r)] == j) p.space.T(r, i) = value;
     }
-    if (!invert_in_place(p.space.T, p.space.T_inv, augmented_)) {
-      // Checked against the scenario before it was accepted; kept safe anyway.
-      for (int r = 0; r < rows_.cols(); ++r) {
-        if (p.rows[static_cast<std::size_t>(r)] == j) p.space.T(r, i) = before;
-      }
-    }
+    ok = invert_in_place(p.space.T, p.space.T_inv, augmented_) && ok;
+  }
+  return ok;
+}
+
+void FunctionCoordinator::set_coefficient(std::size_t function, std::size_t column,
+                                          double value) noexcept {
+  const double before = rows_(static_cast<int>(function), static_cast<int>(column));
+  if (!rebuild_phases(function, column, value)) {
+    // parse_request checked the rank; should a pivot vanish all the same,
+    // every phase goes back to the old row (whose T was invertible).
+    (void)rebuild_phases(function, column, before);
+    return;
   }
   if (functions_[function].kind == FunctionKind::position) {
     offset_pending_[function] = true;

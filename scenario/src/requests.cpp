@@ -28,13 +28,6 @@ std::string names_of_phases(const Scenario& s) {
   return out.empty() ? "none" : out;
 }
 
-std::optional<std::size_t> phase_named(const Scenario& s, const std::string& name) {
-  for (std::size_t k = 0; k < s.phases.size(); ++k) {
-    if (s.phases[k].name == name) return k;
-  }
-  return std::nullopt;
-}
-
 Result parse_set(const Scenario& s, const std::string& target, const std::string& number) {
   const auto dot = target.rfind('.');
   if (dot == std::string::npos) return "expected FUNCTION.KEY, got '" + target + "'";
@@ -113,12 +106,12 @@ Result parse_request(const Scenario& s, const std::string& text) {
   const std::vector<std::string> w = words_of(text);
   using Kind = control::OperatorRequest::Kind;
   if (w.size() == 2 && w[0] == "phase") {
-    const auto k = phase_named(s, w[1]);
+    const auto k = s.find_phase(w[1]);
     if (!k) return "no phase '" + w[1] + "' (have: " + names_of_phases(s) + ")";
     return control::OperatorRequest{.kind = Kind::phase, .phase = *k};
   }
   if (w.size() == 2 && w[0] == "clutch" && (w[1] == "on" || w[1] == "off")) {
-    const auto k = phase_named(s, "clutch");
+    const auto k = s.find_phase("clutch");
     if (!k) return "the scenario has no phase named 'clutch' (have: " + names_of_phases(s) + ")";
     return control::OperatorRequest{.kind = w[1] == "on" ? Kind::clutch_on : Kind::clutch_off,
                                     .phase = *k};

@@ -1353,6 +1353,13 @@ std::optional<std::size_t> Scenario::find_function(const std::string& function) 
   return std::nullopt;
 }
 
+std::optional<std::size_t> Scenario::find_phase(const std::string& phase) const noexcept {
+  for (std::size_t k = 0; k < phases.size(); ++k) {
+    if (phases[k].name == phase) return k;
+  }
+  return std::nullopt;
+}
+
 std::optional<std::size_t> Scenario::find(const std::string& id) const noexcept {
   for (std::size_t i = 0; i < manipulators.size(); ++i) {
     if (manipulators[i].id == id) return i;

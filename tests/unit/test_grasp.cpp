@@ -232,6 +232,21 @@ TEST(ThesisGrasp, InertiaManipulationMovesTheGraspedLoadByTheImpulse) {
   }
   // The second push stops the load; it stays grasped.
   EXPECT_NEAR(rate(2.9), 0.0, 0.005 * std::abs(rate(1.5)));
+  // Why the scenario runs at 0.1 ms: at table 3-1's 1 ms the node's DOB
+  // compensates only part of the arm's inertia (docs/control.md) and the
+  // row moves further than the closed form by more than the 5 % bar.
+  const scenario::Scenario at_1ms = scenario::parse_scenario(
+      replaced(shipped_text("thesis_grasp_inertia"), "period_s: 0.0001", "period_s: 0.001"),
+      "thesis_grasp_inertia.yaml");
+  const auto slow = run(at_1ms);
+  const auto& before = slow[950];
+  const auto& after = slow[1300];
+  const double change_1ms = (after.v[0] - after.v[1]) - (before.v[0] - before.v[1]);
+  const double closed = 2.0 * 1.7 * 0.1 / (2.0 * mv + ml);
+  std::printf(
+      "at Ts = 1 ms the same push changes the rate by %.4f m/s (%+.1f %% of the closed form)\n",
+      change_1ms, 100.0 * (change_1ms / closed - 1.0));
+  EXPECT_GT(change_1ms, 1.05 * closed);
   EXPECT_NEAR(rows.back().fhat[0], -1.5, 0.03);
 }
 
@@ -257,6 +272,11 @@ TEST(ThesisSwitching, TheThreeTasksKeepTheirBars) {
   };
   over(rows, 12.0, 20.0, steady);
   over(rows, 25.0, 28.0, steady);
+  double impact = 0.0;
+  over(rows, 10.0, 11.0,
+       [&](const record::TickRecord& r) { impact = std::max(impact, -r.f_load[0]); });
+  std::printf("the arms meet the load: contact force peaks at %.1f N\n", impact);
+  EXPECT_LT(impact, 20.0);
   std::printf("steady grasp: largest |RFOB + 1.5 N| %.3g N\n", grasp);
   EXPECT_LE(grasp, 0.03);
   EXPECT_EQ(rows[9999].phase, 0);

@@ -34,24 +34,25 @@ struct Args {
   CommonOptions common;
   std::optional<std::uint64_t> at_tick;
   double timeout_s = 10.0;
-  std::string text;
+  std::string phase, clutch, target, value;  // the subcommands' arguments
+  std::string text;                          // the request they make
 };
 
 void add_requests(CLI::App& app, Args& a) {
-  static std::string phase, clutch, target, value;
   auto* p = app.add_subcommand("phase", "switch to the named phase (scheduled phases stop firing)");
-  p->add_option("name", phase, "the phase")->required();
-  p->callback([&a] { a.text = "phase " + phase; });
+  p->add_option("name", a.phase, "the phase")->required();
+  p->callback([&a] { a.text = "phase " + a.phase; });
   auto* c =
       app.add_subcommand("clutch", "clutch on: to the phase named clutch; off: back, indexed");
-  c->add_option("state", clutch, "on or off")->required()->check(CLI::IsMember({"on", "off"}));
-  c->callback([&a] { a.text = "clutch " + clutch; });
+  c->add_option("state", a.clutch, "on or off")->required()->check(CLI::IsMember({"on", "off"}));
+  c->callback([&a] { a.text = "clutch " + a.clutch; });
   auto* s = app.add_subcommand("set",
-                               "retune FUNCTION.KEY (a controller gain, or reference) "
-                               "to VALUE, ramped over the phase's ramp_s");
-  s->add_option("target", target, "FUNCTION.KEY, e.g. position_difference.C")->required();
-  s->add_option("value", value, "the new value")->required();
-  s->callback([&a] { a.text = "set " + target + " " + value; });
+                               "retune FUNCTION.KEY to VALUE: a controller gain or the "
+                               "reference, ramped over the phase's ramp_s, or coefficients[I] "
+                               "(a scale), at once");
+  s->add_option("target", a.target, "FUNCTION.KEY, e.g. position_difference.C")->required();
+  s->add_option("value", a.value, "the new value")->required();
+  s->callback([&a] { a.text = "set " + a.target + " " + a.value; });
   app.require_subcommand(1);
 }
 

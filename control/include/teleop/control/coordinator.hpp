@@ -105,8 +105,6 @@ class FunctionCoordinator {
   bool schedule(const OperatorRequest& request, std::uint64_t tick) noexcept;
   bool can_schedule() const noexcept { return scheduled_count_ < kMaxScheduled; }
   bool manual() const noexcept { return manual_; }
-  std::size_t phase() const noexcept { return phase_; }
-  std::size_t clutched_from() const noexcept { return clutched_from_; }
   bool clutched() const noexcept { return clutched_; }
 
  private:
@@ -139,6 +137,9 @@ class FunctionCoordinator {
   void advance_retunes() noexcept;
   double* tunable(std::size_t function, double ControllerConfig::*key) noexcept;
   void set_coefficient(std::size_t function, std::size_t column, double value) noexcept;
+  // Puts `value` in the row and rebuilds T⁻¹ of every phase holding it;
+  // false when one of them is singular.
+  bool rebuild_phases(std::size_t function, std::size_t column, double value) noexcept;
   // Each function's value and rate (written to out).
   void values(const Vec& x, const Vec& v, const Vec& fhat, CoordinatorOutput& out) const noexcept;
   // v_j of function j (saturated), from its controller.

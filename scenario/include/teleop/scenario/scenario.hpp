@@ -140,6 +140,8 @@ struct Scenario {
   std::optional<control::PhaseTrigger> when_trigger(const std::string& signal) const noexcept;
   // Index of the function with this name, or nullopt.
   std::optional<std::size_t> find_function(const std::string& name) const noexcept;
+  // Index of the phase with this name, or nullopt.
+  std::optional<std::size_t> find_phase(const std::string& phase) const noexcept;
   // Index of the manipulator with this id, or nullopt.
   std::optional<std::size_t> find(const std::string& id) const noexcept;
 };
