@@ -12,9 +12,8 @@ using control::kMaxManipulators;
 using record::TickRecord;
 using scenario::Scenario;
 
-void record_truth(const control::PlantSimulator& plant, std::size_t local, std::size_t global,
-                  double t_s, TickRecord& r) noexcept {
-  const control::PlantTruthSample truth = plant.truth(local, t_s);
+void record_truth_sample(const control::PlantTruthSample& truth, std::size_t global,
+                         TickRecord& r) noexcept {
   r.x[global] = truth.x_m;
   r.v[global] = truth.v_m_s;
   if (truth.has_operator) {
@@ -36,6 +35,11 @@ void record_truth(const control::PlantSimulator& plant, std::size_t local, std::
     r.v_load = truth.v_load_m_s;
     r.f_hand_load = truth.f_hand_load_N;
   }
+}
+
+void record_truth(const control::PlantSimulator& plant, std::size_t local, std::size_t global,
+                  double t_s, TickRecord& r) noexcept {
+  record_truth_sample(plant.truth(local, t_s), global, r);
 }
 
 namespace {

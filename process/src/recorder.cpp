@@ -1,5 +1,8 @@
 #include "teleop/process/recorder.hpp"
 
+#include "teleop/process/inprocess.hpp"
+#include "teleop/process/wire.hpp"
+
 #include <algorithm>
 #include <cstring>
 
@@ -58,8 +61,6 @@ void Recorder::take() {
     const std::size_t i = t.manipulator;
     r.tick = t.tick;
     r.t_s = static_cast<double>(t.tick) * ctx_.scenario.period_s;
-    r.x[i] = t.position_m;
-    r.v[i] = t.velocity_m_s;
     r.current[i] = t.current_A;
     r.accel[i] = t.accel_m_s2;
     r.fhat[i] = t.fhat_ext_N;
@@ -68,25 +69,7 @@ void Recorder::take() {
     r.limits[i] = t.limit_flags;
     r.actuation_age[i] = t.tick >= t.applied_tick ? t.tick - t.applied_tick : 0;
     r.command_age[i] = t.tick >= t.command_tick ? t.tick - t.command_tick : 0;
-    if (t.has_operator) {
-      r.has_operator = true;
-      r.x_h = t.x_h_m;
-      r.f_op = t.f_op_N;
-    }
-    if (t.has_environment) {
-      r.has_environment = true;
-      r.x_e = t.x_e_m;
-      r.f_env = t.f_env_N;
-      r.contact = t.contact;
-    }
-    r.f_hand[i] = t.f_hand_N;
-    r.f_load[i] = t.f_load_N;
-    if (t.has_load) {
-      r.has_load = true;
-      r.x_load = t.x_load_m;
-      r.v_load = t.v_load_m_s;
-      r.f_hand_load = t.f_hand_load_N;
-    }
+    record_truth_sample(truth_of(t), i, r);
   }
   take_replies();
   msg::FunctionStatus fs{};

@@ -151,4 +151,20 @@ msg::PlantTruth truth_sample(std::size_t manipulator, std::uint64_t tick,
   return out;
 }
 
+control::PlantTruthSample truth_of(const msg::PlantTruth& s) noexcept {
+  return {.x_m = s.position_m,
+          .v_m_s = s.velocity_m_s,
+          .f_ext_N = s.external_force_N,
+          .has_operator = s.has_operator,
+          .op = {s.x_h_m, s.f_op_N},
+          .has_environment = s.has_environment,
+          .env = {s.x_e_m, s.f_env_N, s.contact},
+          .f_hand_N = s.f_hand_N,
+          .has_load = s.has_load,
+          .f_load_N = s.f_load_N,
+          .x_load_m = s.x_load_m,
+          .v_load_m_s = s.v_load_m_s,
+          .f_hand_load_N = s.f_hand_load_N};
+}
+
 }  // namespace teleop::process

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "alloc_counter.hpp"
+#include "vec.hpp"
 
 using namespace teleop::control;
 
@@ -40,13 +41,6 @@ ControllerConfig smc(double c, double d, double limit = 1e9) {
   k.D = d;
   k.limit = limit;
   return k;
-}
-
-Vec vec(std::initializer_list<double> v) {
-  Vec out(static_cast<int>(v.size()));
-  int i = 0;
-  for (double x : v) out(i++) = x;
-  return out;
 }
 
 // The bilateral pair, master column 0 and slave column 1: ε_x− = x_m − x_s

@@ -13,6 +13,7 @@
 #include "teleop/process/inprocess.hpp"
 #include "teleop/record/metrics.hpp"
 #include "teleop/scenario/scenario.hpp"
+#include "vec.hpp"
 
 namespace control = teleop::control;
 namespace scenario = teleop::scenario;
@@ -34,13 +35,6 @@ control::FunctionConfig impedance_row(std::vector<double> c, double m, double b,
   f.controller.virtual_stiffness_N_per_m = k;
   f.controller.rest = rest;
   return f;
-}
-
-Vec vec(std::initializer_list<double> v) {
-  Vec out(static_cast<int>(v.size()));
-  int i = 0;
-  for (double x : v) out(i++) = x;
-  return out;
 }
 
 // The operator's hand, a spring C_h = 200 N/m and damper D_h = 2 N·s/m,

@@ -18,8 +18,12 @@
 
 namespace teleop::process {
 
-// Fills the plant-side fields of a tick record (truth of manipulator
-// `global`, local index `local` in `plant`) at time t.
+// Fills the plant-side fields of a tick record from the truth of
+// manipulator `global`: the in-process run's and the recorder's one path.
+void record_truth_sample(const control::PlantTruthSample& truth, std::size_t global,
+                         record::TickRecord& record) noexcept;
+
+// The same from `plant` (local index `local`) at time t.
 void record_truth(const control::PlantSimulator& plant, std::size_t local, std::size_t global,
                   double t_s, record::TickRecord& record) noexcept;
 

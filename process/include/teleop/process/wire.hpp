@@ -105,5 +105,7 @@ msg::PlantTruth truth_sample(std::size_t manipulator, std::uint64_t tick,
                              const control::PlantTruthSample& truth, double current_A,
                              const msg::ActuationCommand* applied, double latency_us,
                              bool safe) noexcept;
+// The plant-side truth a PlantTruth sample carries, back as the plant's own.
+control::PlantTruthSample truth_of(const msg::PlantTruth& sample) noexcept;
 
 }  // namespace teleop::process
