@@ -21,6 +21,9 @@ foreach(src ${TELEOP_UNIT_TESTS})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endforeach()
 
+# test_thesis_table reads docs/thesis.md's keys in the scenario files with yaml-cpp itself.
+target_link_libraries(test_thesis_table PRIVATE yaml-cpp)
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
