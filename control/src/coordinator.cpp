@@ -57,8 +57,14 @@ FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
       continue;
     }
     if (f.kind == FunctionKind::force) {
-      require(c.type == ControllerType::force, f, "a force function needs a force controller");
+      require(c.type == ControllerType::force || c.type == ControllerType::force_pd, f,
+              "a force function needs a force or force_pd controller");
       require(std::isfinite(c.Kf) && c.Kf > 0.0, f, "Kf must be > 0");
+      if (c.type == ControllerType::force_pd) {
+        require(std::isfinite(c.Kd) && c.Kd >= 0.0, f, "force_pd needs Kd >= 0");
+        require(std::isfinite(c.derivative_cutoff_rad_s) && c.derivative_cutoff_rad_s > 0.0, f,
+                "force_pd needs derivative_cutoff_rad_s > 0");
+      }
       continue;
     }
     switch (c.type) {
@@ -77,6 +83,7 @@ FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
                 "pd needs Kp >= 0 and Kd >= 0");
         break;
       case ControllerType::force:
+      case ControllerType::force_pd:
       case ControllerType::impedance:
         require(false, f, "a position function needs an smc, pd or smc_discrete controller");
     }
@@ -159,7 +166,7 @@ void FunctionCoordinator::begin_phase(std::size_t next, bool keep_offset) noexce
       offset_pending_[ju] = true;
       offset_rate_[ju] = keep_offset ? 0.0 : switch_rate_;
     }
-    memory_[ju] = {rows_.row(j).dot(a_prev_), 0.0, false};
+    memory_[ju] = {rows_.row(j).dot(a_prev_), 0.0, false, 0.0, 0.0};
   }
   previous_ = phase_;
   phase_ = next;
@@ -426,7 +433,16 @@ double FunctionCoordinator::force_row(int j, const SignalSample& ref,
     error = std::copysign(force_limit_N_, error);
     out.force_limited = true;
   }
-  return c.Kf * error;
+  if (c.type != ControllerType::force_pd) return c.Kf * error;
+  // The error's rate through g_d s / (s + g_d), backward Euler; no rate on
+  // a row's first tick in force (after a reset, a HOLD or a switch).
+  DiscreteMemory& m = memory_[static_cast<std::size_t>(j)];
+  const double g = c.derivative_cutoff_rad_s;
+  m.error_rate =
+      m.started ? (m.error_rate + g * (error - m.error_prev)) / (1.0 + g * period_s_) : 0.0;
+  m.error_prev = error;
+  m.started = true;
+  return c.Kf * error + c.Kd * m.error_rate;
 }
 
 double FunctionCoordinator::position_row(int j, SignalSample ref, CoordinatorOutput& out) noexcept {
@@ -472,6 +488,7 @@ double FunctionCoordinator::position_row(int j, SignalSample ref, CoordinatorOut
       return vj;
     }
     case ControllerType::force:
+    case ControllerType::force_pd:
     case ControllerType::impedance: break;
   }
   return 0.0;

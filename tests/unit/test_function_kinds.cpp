@@ -271,3 +271,79 @@ TEST(ScaledPair, JudgedAgainstTheScaledRelations) {
   EXPECT_NEAR(*m.functions[0].error_rms, 0.1 * *m.position_error_rms_m,
               1e-9 * *m.position_error_rms_m);
 }
+
+namespace {
+
+// A force row F = F̂_1 + F̂_2 under force_pd, and a PD holding x1 − x2.
+control::FunctionCoordinator force_pd_pair(double kf, double kd, double cutoff) {
+  control::FunctionConfig hold;
+  hold.name = "difference";
+  hold.coefficients = {1, -1};
+  hold.controller.type = control::ControllerType::pd;
+  hold.controller.Kp = 100.0;
+  hold.controller.Kd = 20.0;
+  control::FunctionConfig force;
+  force.name = "force_sum";
+  force.kind = control::FunctionKind::force;
+  force.coefficients = {1, 1};
+  force.controller.type = control::ControllerType::force_pd;
+  force.controller.Kf = kf;
+  force.controller.Kd = kd;
+  force.controller.derivative_cutoff_rad_s = cutoff;
+  return control::FunctionCoordinator({hold, force}, 2, 1e-3);
+}
+
+}  // namespace
+
+TEST(ForcePdLaw, RateTermFollowsTheBackwardEulerFilterOnARamp) {
+  // e_k = r k Ts: the filtered rate from rest is r (1 − (1 + g Ts)^−k), the
+  // first tick's 0; v = Kf e_k + Kd ė_k.
+  const double kf = 2.0, kd = 0.04, g = 500.0, ts = 1e-3, r = 3.0;  // r in N/s
+  control::FunctionCoordinator c = force_pd_pair(kf, kd, g);
+  control::CoordinatorOutput out = c.make_output();
+  const Vec z = vec({0, 0});
+  for (int k = 0; k < 50; ++k) {
+    const double e = r * k * ts;
+    ASSERT_TRUE(c.step(k * ts, z, z, vec({0.25 * e, 0.75 * e}), out));
+    const double rate = r * (1.0 - std::pow(1.0 + g * ts, -k));
+    EXPECT_NEAR(out.v(1), kf * e + kd * rate, 1e-12) << k;
+  }
+}
+
+TEST(ForcePdLaw, WithoutRateGainItIsTheForceControllerBitForBit) {
+  control::FunctionCoordinator pd = force_pd_pair(1.5, 0.0, 300.0);
+  std::vector<control::FunctionConfig> f = pd.functions();
+  f[1].controller.type = control::ControllerType::force;
+  control::FunctionCoordinator plain(f, 2, 1e-3);
+  control::CoordinatorOutput a = pd.make_output(), b = plain.make_output();
+  for (int k = 0; k < 20; ++k) {
+    const Vec fhat = vec({std::sin(0.3 * k), 0.1 * k});
+    ASSERT_TRUE(pd.step(k * 1e-3, vec({0.001 * k, 0}), vec({0.1, 0}), fhat, a));
+    ASSERT_TRUE(plain.step(k * 1e-3, vec({0.001 * k, 0}), vec({0.1, 0}), fhat, b));
+    EXPECT_EQ(a.a(0), b.a(0));
+    EXPECT_EQ(a.a(1), b.a(1));
+  }
+}
+
+TEST(ForcePdLaw, RateStartsAfreshAfterAHold) {
+  // A step in the error gives a rate on the tick after it, none on the
+  // first tick after begin_reengage.
+  control::FunctionCoordinator c = force_pd_pair(1.0, 0.1, 1000.0);
+  control::CoordinatorOutput out = c.make_output();
+  const Vec z = vec({0, 0});
+  ASSERT_TRUE(c.step(0.0, z, z, z, out));
+  ASSERT_TRUE(c.step(1e-3, z, z, vec({1.0, 0.0}), out));
+  EXPECT_NEAR(out.v(1), 1.0 + 0.1 * 1000.0 * 1.0 / 2.0, 1e-12);  // ė = g Δe / (1 + g Ts)
+  c.begin_reengage(0.05);
+  ASSERT_TRUE(c.step(2e-3, z, z, vec({2.0, 0.0}), out));
+  EXPECT_DOUBLE_EQ(out.v(1), 2.0);
+}
+
+TEST(ForcePdLaw, RejectsANegativeRateGainNoCutoffAndAPositionRow) {
+  EXPECT_THROW(force_pd_pair(1.0, -0.1, 100.0), std::invalid_argument);
+  EXPECT_THROW(force_pd_pair(1.0, 0.1, 0.0), std::invalid_argument);
+  control::FunctionCoordinator ok = force_pd_pair(1.0, 0.1, 100.0);
+  std::vector<control::FunctionConfig> f = ok.functions();
+  f[0].controller = f[1].controller;  // force_pd on the position row
+  EXPECT_THROW(control::FunctionCoordinator(f, 2, 1e-3), std::invalid_argument);
+}

@@ -116,10 +116,14 @@ class FunctionCoordinator {
   // An impedance row's v_j = (T_j F̂ − B_v ε̇_j − K_v (ε_j − ε_0)) / M_v.
   double impedance_row(int j, const Vec& fhat, const CoordinatorOutput& out) const noexcept;
 
+  // A row's controller memory: the discrete SMC's v and σ of the tick
+  // before; force_pd's error of the tick before and its filtered rate.
   struct DiscreteMemory {
     double v_prev = 0.0;
     double sigma_prev = 0.0;
     bool started = false;
+    double error_prev = 0.0;
+    double error_rate = 0.0;
   };
   struct Phase {
     FunctionSpace space;

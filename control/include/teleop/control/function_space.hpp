@@ -45,15 +45,19 @@ enum class ControllerType {
   force,         // v = Kf (F − F_ref)
   smc_discrete,  // chattering-free discrete SMC with increment gain Ku
   impedance,     // v = (T_j F̂ − B_v ε̇ − K_v (ε − ε_0)) / M_v
+  force_pd,      // v = Kf e_F + Kd ė_F, e_F = F − F_ref, ė_F filtered (docs/control.md)
 };
 
 struct ControllerConfig {
   ControllerType type = ControllerType::smc;
-  double C = 0.0;        // 1/s, sliding-surface slope (smc, smc_discrete)
-  double D = 0.0;        // 1/s, reaching rate (smc, smc_discrete)
-  double Kp = 0.0;       // 1/s² (pd)
-  double Kd = 0.0;       // 1/s (pd)
-  double Kf = 0.0;       // m/(s²·N) (force)
+  double C = 0.0;   // 1/s, sliding-surface slope (smc, smc_discrete)
+  double D = 0.0;   // 1/s, reaching rate (smc, smc_discrete)
+  double Kp = 0.0;  // 1/s² (pd)
+  double Kd = 0.0;  // 1/s (pd); m/(s·N) on the force error's rate (force_pd)
+  double Kf = 0.0;  // m/(s²·N) (force, force_pd)
+  // force_pd: cutoff g_d of the derivative filter g_d s / (s + g_d), backward
+  // Euler: ė_k = (ė_{k−1} + g_d (e_k − e_{k−1})) / (1 + g_d Ts).
+  double derivative_cutoff_rad_s = 0.0;
   double Ku = 0.0;       // dimensionless increment gain, 0 < Ku ≤ 1 (smc_discrete)
   double limit = 1.0e4;  // |v| ≤ limit, function-space acceleration (m/s²)
   // impedance: M_v ε̈ + B_v ε̇ + K_v (ε − ε_0) = T_j F̂
