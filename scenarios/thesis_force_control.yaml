@@ -12,11 +12,11 @@ settle_s: 2.0
 manipulators:
   - id: master
     role: master
-    # Table 4-2: inertia 16.9e-3 kg m^2 about the motor shaft and force
-    # coefficient 11e-3 (N m/A). Taken to the tip of the 0.162 m arm of
-    # table 3-1: mass = J / r^2 = 0.644 kg, force constant = 11e-3 * 43
-    # (planetary gearhead, table 3-1) / 0.162 = 2.92 N/A. Friction is not
-    # given: a small viscous term is chosen, modelled by the node.
+    # Table 4-2's arm (J = 16.9e-3 kg m^2, K_F = 11e-3 N m/A) at the tip of
+    # table 3-1's 0.162 m arm through its 43:1 gearhead: J / r^2 = 0.644 kg,
+    # 43 K_F / r = 2.92 N/A; the conversion and why J is not multiplied by
+    # 43^2 are in docs/control.md, "Thesis values in SI units". Friction is
+    # not given: a small viscous term is chosen, modelled by the node.
     mass_kg: 0.644
     force_constant_N_per_A: 2.92
     viscous_friction_Ns_per_m: 0.1
@@ -30,11 +30,7 @@ manipulators:
     observer: {velocity_cutoff_rad_s: 3141.6, dob_cutoff_rad_s: 3141.6, rfob_cutoff_rad_s: 3141.6}
   - id: slave
     role: slave
-    # Table 4-2: inertia 16.9e-3 kg m^2 about the motor shaft and force
-    # coefficient 11e-3 (N m/A). Taken to the tip of the 0.162 m arm of
-    # table 3-1: mass = J / r^2 = 0.644 kg, force constant = 11e-3 * 43
-    # (planetary gearhead, table 3-1) / 0.162 = 2.92 N/A. Friction is not
-    # given: a small viscous term is chosen, modelled by the node.
+    # As the master (table 4-2's arm at the tip).
     mass_kg: 0.644
     force_constant_N_per_A: 2.92
     viscous_friction_Ns_per_m: 0.1
@@ -51,17 +47,31 @@ functions:
     kind: position
     coefficients: [1, -1]
     reference: {type: constant, value: 0.0}
-    # Table 4-4's PD (Kp = 10, Kd = 0.889) is in motor units; chosen as
-    # acceleration gains: a 100 rad/s critically damped loop.
-    controller: {type: pd, Kp: 10000.0, Kd: 200.0, limit: 1.0e4}
+    # Table 4-4's PD, Kp = 10 A/rad and Kd = 0.888999 A s/rad, converted
+    # by N K_F / J = 27.988 (rad/s^2)/A (docs/control.md, "Thesis values in
+    # SI units"): Kp = 279.88 1/s^2, Kd = 24.881 1/s, a 16.7 rad/s loop
+    # damped at 0.74.
+    controller: {type: pd, Kp: 279.88, Kd: 24.881, limit: 1.0e4}
   - name: force_sum
     kind: force
     coefficients: [1, 1]
     reference: {type: constant, value: 0.0}
-    # Table 4-3's force Kp = 100 is in motor units; Kf = 10 (a 0.2 kg virtual
-    # mass) is chosen. Table 4-4 limits the force channel to +-1 in its
-    # units; here the limit is the function-space acceleration it may ask for.
-    controller: {type: force, Kf: 10.0, limit: 200.0}
+    # Table 4-3's force controller, a PD on the force error (force_pd).
+    # Converted as the PD above, its Kp = 100 A/N and Kd = 0.04 A s/N would
+    # be Kf = 100 N K_F / (r m) = 453.4 m/(s^2 N) and Kd = 0.1814 m/(s N);
+    # both limit-cycle the loop at the +-200 bound (measured: 8.9 mm and
+    # 1.8 mm rms position error), as does Kf = 100. Replaced:
+    # - Kf = 10 (a 0.2 kg virtual common mode; the force loop's
+    #   Kf (D_h + D_e) / 2 = 229 rad/s stays well below the RFOB's 3141.6);
+    # - Kd = 0.04 m/(s N), the printed number taken as the SI rate gain,
+    #   through a 20 rad/s filter (chosen: the thesis gives none; at 50 rad/s
+    #   and above the rate term limit-cycles the loop through the dampers
+    #   D_h + D_e and the RFOB).
+    # Table 4-4 limits the force channel to +-1 in its units; here the limit
+    # is the function-space acceleration it may ask for. Table 4-4's P
+    # (Kp = 2.5) is the force gain of its Fig. 4-11 variant (force control
+    # on the slave's input), which this file does not model.
+    controller: {type: force_pd, Kf: 10.0, Kd: 0.04, derivative_cutoff_rad_s: 20.0, limit: 200.0}
 operator:
   manipulator: master
   # Table 4-5 gives C and D in N/m and Ns/m, but the thesis's positions are

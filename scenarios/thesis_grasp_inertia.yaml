@@ -39,9 +39,9 @@ manipulators:
     viscous_friction_Ns_per_m: 0.1
     current_limit_A: 10.0
     nominal: {mass_kg: 0.644, force_constant_N_per_A: 2.92, viscous_friction_Ns_per_m: 0.1}
-    # Table 3-1's DOB cutoff is 500 Hz = 3141.6 rad/s; at Ts = 1 ms that
-    # leaves the discrete filter nothing to filter (g Ts = 3.1), so the
-    # observers use 500 rad/s (chosen), as thesis_position_control does.
+    # The observers of the 1 ms grasp files (500 rad/s, not table 3-1's
+    # 3141.6: see docs/control.md, "Thesis values in SI units"), kept at
+    # 0.1 ms so that the sampling time is the one difference from them.
     observer: {velocity_cutoff_rad_s: 500, dob_cutoff_rad_s: 500, rfob_cutoff_rad_s: 500}
     mount: {origin_m: 0.0, direction: 1}
   - id: motor_2

@@ -17,8 +17,11 @@ manipulators:
     viscous_friction_Ns_per_m: 0.1
     current_limit_A: 10.0
     nominal: {mass_kg: 0.644, force_constant_N_per_A: 2.92, viscous_friction_Ns_per_m: 0.1}
-    # Table 3-1: DOB cutoff 500 Hz. Velocity and RFOB cutoffs chosen.
-    observer: {velocity_cutoff_rad_s: 1000, dob_cutoff_rad_s: 3141.6, rfob_cutoff_rad_s: 500}
+    # Table 3-1's DOB cutoff is 500 Hz = 3141.6 rad/s; at Ts = 1 ms that
+    # leaves the discrete filter nothing to filter (g Ts = 3.1), so the DOB
+    # uses 500 rad/s (g Ts = 0.5), the rule of docs/control.md ("Thesis
+    # values in SI units"). Velocity and RFOB cutoffs chosen.
+    observer: {velocity_cutoff_rad_s: 1000, dob_cutoff_rad_s: 500, rfob_cutoff_rad_s: 500}
   - id: motor_2
     role: slave
     mass_kg: 0.644
@@ -26,7 +29,7 @@ manipulators:
     viscous_friction_Ns_per_m: 0.1
     current_limit_A: 10.0
     nominal: {mass_kg: 0.644, force_constant_N_per_A: 2.92, viscous_friction_Ns_per_m: 0.1}
-    observer: {velocity_cutoff_rad_s: 1000, dob_cutoff_rad_s: 3141.6, rfob_cutoff_rad_s: 500}
+    observer: {velocity_cutoff_rad_s: 1000, dob_cutoff_rad_s: 500, rfob_cutoff_rad_s: 500}
 functions:
   - name: rigid_coupling
     kind: position

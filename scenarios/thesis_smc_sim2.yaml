@@ -11,11 +11,11 @@ settle_s: 2.0
 manipulators:
   - id: master
     role: master
-    # Table 4-2: inertia 16.9e-3 kg m^2 about the motor shaft and force
-    # coefficient 11e-3 (N m/A). Taken to the tip of the 0.162 m arm of
-    # table 3-1: mass = J / r^2 = 0.644 kg, force constant = 11e-3 * 43
-    # (planetary gearhead, table 3-1) / 0.162 = 2.92 N/A. Friction is not
-    # given: a small viscous term is chosen, modelled by the node.
+    # Table 4-2's arm (J = 16.9e-3 kg m^2, K_F = 11e-3 N m/A) at the tip of
+    # table 3-1's 0.162 m arm through its 43:1 gearhead: J / r^2 = 0.644 kg,
+    # 43 K_F / r = 2.92 N/A; the conversion and why J is not multiplied by
+    # 43^2 are in docs/control.md, "Thesis values in SI units". Friction is
+    # not given: a small viscous term is chosen, modelled by the node.
     mass_kg: 0.644
     force_constant_N_per_A: 2.92
     viscous_friction_Ns_per_m: 0.1
@@ -29,11 +29,7 @@ manipulators:
     observer: {velocity_cutoff_rad_s: 3141.6, dob_cutoff_rad_s: 3141.6, rfob_cutoff_rad_s: 3141.6}
   - id: slave
     role: slave
-    # Table 4-2: inertia 16.9e-3 kg m^2 about the motor shaft and force
-    # coefficient 11e-3 (N m/A). Taken to the tip of the 0.162 m arm of
-    # table 3-1: mass = J / r^2 = 0.644 kg, force constant = 11e-3 * 43
-    # (planetary gearhead, table 3-1) / 0.162 = 2.92 N/A. Friction is not
-    # given: a small viscous term is chosen, modelled by the node.
+    # As the master (table 4-2's arm at the tip).
     mass_kg: 0.644
     force_constant_N_per_A: 2.92
     viscous_friction_Ns_per_m: 0.1

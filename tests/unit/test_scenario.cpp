@@ -415,7 +415,7 @@ TEST(ScenarioErrors, ImpedanceFunctionMistakesNameTheKey) {
   EXPECT_EQ(error_of(edit(kBase, "{type: force, Kf: 5.0}",
                           "{type: impedance, virtual_mass_kg: 1, virtual_damping_Ns_per_m: 0}")),
             "test.yaml:23: functions[1].controller.type: a force function needs controller type "
-            "force, got impedance");
+            "force or force_pd, got impedance");
   const std::string no_mass =
       edit(impedance, "{type: force, Kf: 5.0}", "{type: impedance, virtual_damping_Ns_per_m: 1}");
   EXPECT_NE(error_of(no_mass).find("virtual_mass_kg"), std::string::npos) << error_of(no_mass);
@@ -615,7 +615,7 @@ TEST(ScenarioErrors, MissingRequiredKeyNamesTheEnclosingMap) {
        "missing required key (expected a number)"},
       {"controller type", edit(kBase, "{type: force, Kf: 5.0}", "{Kf: 5.0}"), "{Kf: 5.0}",
        "functions[1].controller.type",
-       "missing required key (expected one of: smc, pd, force, smc_discrete, impedance)"},
+       "missing required key (expected one of: smc, pd, force, force_pd, smc_discrete, impedance)"},
       {"intent",
        edit(kFull, "  intent: {type: sine, offset_m: 0.0, amplitude_m: 0.05, omega_rad_s: 1.0}\n",
             ""),
@@ -743,7 +743,7 @@ TEST(ScenarioErrors, BadIdsAndEnumerationValues) {
        "expected one of: position, force, impedance, got 'velocity'"},
       {"controller type", edit(kBase, "type: smc,", "type: pid,"), "pid",
        "functions[0].controller.type",
-       "expected one of: smc, pd, force, smc_discrete, impedance, got 'pid'"},
+       "expected one of: smc, pd, force, force_pd, smc_discrete, impedance, got 'pid'"},
       {"reference type",
        edit(kBase, "    kind: force\n", "    kind: force\n    reference: {type: square}\n"),
        "square", "functions[1].reference.type",
@@ -758,7 +758,7 @@ TEST(ScenarioErrors, ControllerMustSuitTheFunctionKind) {
       edit(kBase, "{type: force, Kf: 5.0}", "{type: smc, C: 40.0, D: 100.0}");
   EXPECT_EQ(error_of(force_smc),
             "test.yaml:23: functions[1].controller.type: a force function needs controller type "
-            "force, got smc");
+            "force or force_pd, got smc");
   const std::string position_force =
       edit(kBase, "{type: smc, C: 40.0, D: 100.0}", "{type: force, Kf: 1}");
   EXPECT_EQ(error_of(position_force),
@@ -864,7 +864,7 @@ TEST(ScenarioValidate, RejectsBadValuesInCodeBuiltScenarios) {
       {[](Scenario& s) { s.environment->obstacle.value = std::numeric_limits<double>::infinity(); },
        "environment.obstacle.value: expected a finite number, got inf"},
       {[](Scenario& s) { s.functions[1].controller = {.type = ControllerType::pd, .Kp = 1.0}; },
-       "functions[1].controller.type: a force function needs controller type force, got pd"},
+       "functions[1].controller.type: a force function needs controller type force or force_pd, got pd"},
       {[](Scenario& s) {
          s.functions[1].coefficients = {-2.0, 2.0};
        },
