@@ -23,6 +23,17 @@ using control::Vec;
 
 namespace {
 
+// x1 − x2 held by a PD (Kp 100, Kd 20).
+control::FunctionConfig difference_pd() {
+  control::FunctionConfig hold;
+  hold.name = "difference";
+  hold.coefficients = {1, -1};
+  hold.controller.type = control::ControllerType::pd;
+  hold.controller.Kp = 100.0;
+  hold.controller.Kd = 20.0;
+  return hold;
+}
+
 control::FunctionConfig impedance_row(std::vector<double> c, double m, double b, double k,
                                       double rest) {
   control::FunctionConfig f;
@@ -100,12 +111,7 @@ record::Metrics metrics_of(const scenario::Scenario& s) {
 TEST(ImpedanceLaw, VirtualObjectAccelerationFromTheProjectedForce) {
   // v = (T_j F̂ − B_v T_j ẋ − K_v (T_j x − ε_0)) / M_v, here for ε = x1 + x2
   // with M_v 0.5, B_v 3, K_v 40, ε_0 0.01; a second row x1 − x2 held by PD.
-  control::FunctionConfig hold;
-  hold.name = "difference";
-  hold.coefficients = {1, -1};
-  hold.controller.type = control::ControllerType::pd;
-  hold.controller.Kp = 100.0;
-  hold.controller.Kd = 20.0;
+  const control::FunctionConfig hold = difference_pd();
   control::FunctionCoordinator c({impedance_row({1, 1}, 0.5, 3.0, 40.0, 0.01), hold}, 2, 1e-3);
   control::CoordinatorOutput out = c.make_output();
   const Vec x = vec({0.02, 0.01});
@@ -276,12 +282,7 @@ namespace {
 
 // A force row F = F̂_1 + F̂_2 under force_pd, and a PD holding x1 − x2.
 control::FunctionCoordinator force_pd_pair(double kf, double kd, double cutoff) {
-  control::FunctionConfig hold;
-  hold.name = "difference";
-  hold.coefficients = {1, -1};
-  hold.controller.type = control::ControllerType::pd;
-  hold.controller.Kp = 100.0;
-  hold.controller.Kd = 20.0;
+  const control::FunctionConfig hold = difference_pd();
   control::FunctionConfig force;
   force.name = "force_sum";
   force.kind = control::FunctionKind::force;
