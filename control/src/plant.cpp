@@ -21,11 +21,13 @@ OperatorForce operator_force_at(const OperatorModel& m, const SignalSample& h, d
 
 EnvironmentForce environment_force_at(const EnvironmentModel& m, const SignalSample& e, double x,
                                       double v) noexcept {
-  EnvironmentForce out{e.value, 0.0, false};
+  EnvironmentForce out;
+  out.x_e_m = e.value;
   if (x > e.value) {
-    out.contact = true;
+    out.penetration = true;
     const double push = m.stiffness_N_per_m * (x - e.value) + m.damping_Ns_per_m * (v - e.rate);
     out.f_env_N = -std::max(0.0, push);
+    out.contact = out.f_env_N != 0.0;
   }
   return out;
 }

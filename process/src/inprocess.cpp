@@ -26,6 +26,7 @@ void record_truth_sample(const control::PlantTruthSample& truth, std::size_t glo
     r.x_e = truth.env.x_e_m;
     r.f_env = truth.env.f_env_N;
     r.contact = truth.env.contact;
+    r.penetration = truth.env.penetration;
   }
   r.f_hand[global] = truth.f_hand_N;
   r.f_load[global] = truth.f_load_N;

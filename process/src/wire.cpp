@@ -130,6 +130,7 @@ msg::PlantTruth truth_sample(std::size_t manipulator, std::uint64_t tick,
   out.x_e_m = truth.env.x_e_m;
   out.f_env_N = truth.env.f_env_N;
   out.contact = truth.env.contact;
+  out.penetration = truth.env.penetration;
   out.f_hand_N = truth.f_hand_N;
   out.has_load = truth.has_load;
   out.f_load_N = truth.f_load_N;
@@ -158,7 +159,10 @@ control::PlantTruthSample truth_of(const msg::PlantTruth& s) noexcept {
           .has_operator = s.has_operator,
           .op = {s.x_h_m, s.f_op_N},
           .has_environment = s.has_environment,
-          .env = {s.x_e_m, s.f_env_N, s.contact},
+          .env = {.x_e_m = s.x_e_m,
+                  .f_env_N = s.f_env_N,
+                  .contact = s.contact,
+                  .penetration = s.penetration},
           .f_hand_N = s.f_hand_N,
           .has_load = s.has_load,
           .f_load_N = s.f_load_N,

@@ -45,12 +45,14 @@ TraceLayout make_trace_layout(const Scenario& s) {
     c.push_back("eps_x");
     c.push_back("eps_f");
     c.push_back("contact");
+    c.push_back("penetration");
     for (std::size_t i : order) c.push_back("a_" + l.suffix[i]);
     for (std::size_t i : order) c.push_back("fdis_" + l.suffix[i]);
     for (const auto& f : l.function_names) c.push_back("eps_" + f);
   } else {
     for (const auto& f : l.function_names) c.push_back("eps_" + f);
     c.push_back("contact");
+    c.push_back("penetration");
     for (std::size_t i : order) c.push_back("a_" + l.suffix[i]);
     for (std::size_t i : order) c.push_back("fdis_" + l.suffix[i]);
   }
@@ -228,6 +230,12 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
   const auto put_eps_rows = [&] {
     for (std::size_t j = 0; j < l.function_names.size(); ++j) put(p, end, r.eps[j]);
   };
+  const auto put_flags = [&] {
+    for (const bool flag : {r.contact, r.penetration}) {
+      if (p < end) *p++ = flag ? '1' : '0';
+      if (p < end) *p++ = ',';
+    }
+  };
   const auto put_tail = [&] {
     for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.accel[order[k]]);
     for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.fdis[order[k]]);
@@ -235,14 +243,12 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
   if (l.bilateral) {
     put(p, end, r.eps_x);
     put(p, end, r.eps_f);
-    if (p < end) *p++ = r.contact ? '1' : '0';
-    if (p < end) *p++ = ',';
+    put_flags();
     put_tail();
     put_eps_rows();
   } else {
     put_eps_rows();
-    if (p < end) *p++ = r.contact ? '1' : '0';
-    if (p < end) *p++ = ',';
+    put_flags();
     put_tail();
   }
   static constexpr const char* kModes[] = {"active", "hold", "safe"};

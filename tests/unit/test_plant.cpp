@@ -73,18 +73,81 @@ TEST(EnvironmentModel, PushesBackOnlyInContactAndNeverPulls) {
   EnvironmentModel wall{1000.0, 10.0, constant_signal(0.02)};
   const EnvironmentForce free = environment_force(wall, 0.0, 0.019, 1.0);
   EXPECT_FALSE(free.contact);
+  EXPECT_FALSE(free.penetration);
   EXPECT_EQ(free.f_env_N, 0.0);
   const EnvironmentForce in = environment_force(wall, 0.0, 0.021, 0.0);
   EXPECT_TRUE(in.contact);
+  EXPECT_TRUE(in.penetration);
   EXPECT_NEAR(in.f_env_N, -1000.0 * 0.001, 1e-12);  // pushes toward −x
   // Leaving fast: the damper would pull; the unilateral contact gives 0.
   const EnvironmentForce leaving = environment_force(wall, 0.0, 0.0201, -1.0);
-  EXPECT_TRUE(leaving.contact);
+  EXPECT_TRUE(leaving.penetration);
+  EXPECT_FALSE(leaving.contact);
   EXPECT_EQ(leaving.f_env_N, 0.0);
   // A moving obstacle's surface velocity enters the damper term.
   EnvironmentModel sine{0.0, 10.0, sine_signal(0.0, 0.01, 1.0)};
   EXPECT_NEAR(environment_force(sine, 0.0, 0.001, 0.0).f_env_N, -std::max(0.0, 10.0 * -0.01),
               1e-15);
+}
+
+TEST(EnvironmentModel, ContactIsThePushPenetrationIsXBeyondTheSurface) {
+  // C_e = 1000 N/m, D_e = 10 N·s/m, wall at 0: 1 mm in, the push is
+  // 1 N + 10 N·s/m · v, which is > 0 for v > −0.1 m/s.
+  EnvironmentModel wall{1000.0, 10.0, constant_signal(0.0)};
+  // Pressing in (the push 1 N − 0.5 N > 0): contact, the surface pushes.
+  const EnvironmentForce pressing = environment_force(wall, 0.0, 0.001, -0.05);
+  EXPECT_TRUE(pressing.penetration);
+  EXPECT_TRUE(pressing.contact);
+  EXPECT_NEAR(pressing.f_env_N, -0.5, 1e-12);
+  EXPECT_LT(pressing.f_env_N, 0.0);
+  // Moving out at exactly the rate where the push is 0: no force, no contact.
+  const EnvironmentForce balanced = environment_force(wall, 0.0, 0.001, -0.1);
+  EXPECT_TRUE(balanced.penetration);
+  EXPECT_FALSE(balanced.contact);
+  EXPECT_EQ(balanced.f_env_N, 0.0);
+  // Moving out faster (the push −1 N ≤ 0, clamped): penetration without contact.
+  const EnvironmentForce leaving = environment_force(wall, 0.0, 0.001, -0.2);
+  EXPECT_TRUE(leaving.penetration);
+  EXPECT_FALSE(leaving.contact);
+  EXPECT_EQ(leaving.f_env_N, 0.0);
+}
+
+TEST(EnvironmentModel, DampedBounceLeavesTheForceBeforeTheSurface) {
+  // A mass coasting into a damped wall: on the way out the damper cancels
+  // the spring while the mass is still beyond the surface, so the plant's
+  // truth shows ticks of penetration without contact (f_env = 0, not in
+  // f_ext) between the ticks in contact and the free flight after.
+  const double m = 0.3, k = 5000.0, d = 20.0, x_e = 0.001;
+  PlantConfig c = single({m, 1.0, 0.0, 0.0}, 0.0, 1e-4, 10);
+  c.environment_on = 0;
+  c.environment = {k, d, constant_signal(x_e)};
+  PlantSimulator plant(c);
+  double i = 0.3;  // accelerate toward the wall for 20 ms, then coast
+  for (int n = 0; n < 200; ++n) plant.advance(n * 1e-4, &i);
+  i = 0.0;
+  int in_contact = 0, penetrating_only = 0;
+  bool contact_after_penetration_only = false;
+  for (int n = 200; n < 4000; ++n) {
+    const PlantTruthSample t = plant.truth(0, n * 1e-4);
+    ASSERT_EQ(t.env.penetration, t.x_m > x_e) << n;
+    ASSERT_EQ(t.env.contact, t.env.f_env_N != 0.0) << n;
+    if (t.env.contact) {
+      ASSERT_LT(t.env.f_env_N, 0.0) << n;
+      ASSERT_TRUE(t.env.penetration) << n;
+      contact_after_penetration_only = contact_after_penetration_only || penetrating_only > 0;
+      ++in_contact;
+    } else if (t.env.penetration) {
+      ASSERT_EQ(t.env.f_env_N, 0.0) << n;
+      ASSERT_EQ(t.f_ext_N, 0.0) << n;
+      ASSERT_LT(t.v_m_s, 0.0) << n;  // only on the way out
+      ++penetrating_only;
+    }
+    plant.advance(n * 1e-4, &i);
+  }
+  EXPECT_GT(in_contact, 10);
+  EXPECT_GT(penetrating_only, 0);
+  EXPECT_FALSE(contact_after_penetration_only);  // one bounce: contact, then penetration only
+  EXPECT_LT(plant.velocity(0), 0.0);
 }
 
 TEST(EnvironmentModel, UndampedBounceConservesEnergy) {
@@ -111,6 +174,7 @@ TEST(EnvironmentModel, UndampedBounceConservesEnergy) {
   EXPECT_NEAR(penetration, v_in * std::sqrt(m / k), 0.02 * v_in * std::sqrt(m / k));
   const PlantTruthSample t = plant.truth(0, 0.2);
   EXPECT_FALSE(t.env.contact);
+  EXPECT_FALSE(t.env.penetration);
 }
 
 TEST(Plant, EncoderQuantisesToTheNearestCount) {

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -84,6 +85,52 @@ TEST_F(TraceTest, BlocksGiveTheSameBytesAsRowByRow) {
     const std::string expected = per_row(s, rs);
     ASSERT_GT(expected.size(), 3 * record::TraceWriter::kBlockBytes);
     EXPECT_EQ(written(s, rs, record::TraceBuffering::blocks), expected);
+  }
+}
+
+TEST_F(TraceTest, PenetrationFollowsContactInBothLayouts) {
+  // The contract header (DESIGN.md §4) stays the bilateral layout's prefix;
+  // `penetration` comes right after `contact`, and a row of penetration
+  // without contact writes contact 0, penetration 1.
+  const std::string contract =
+      "t,x_m,v_m,x_s,v_s,x_h,x_e,f_op,f_env,fhat_m,fhat_s,i_m,i_s,eps_x,eps_f,contact";
+  for (const char* name : {"default", "thesis_three_legged"}) {
+    SCOPED_TRACE(name);
+    const scenario::Scenario s = load_shipped(name);
+    const record::TraceLayout layout = record::make_trace_layout(s);
+    const auto& c = layout.columns;
+    const auto contact = std::find(c.begin(), c.end(), "contact");
+    ASSERT_NE(contact, c.end());
+    ASSERT_NE(contact + 1, c.end());
+    EXPECT_EQ(*(contact + 1), "penetration");
+    const auto at = static_cast<std::size_t>(contact - c.begin());
+    std::vector<record::TickRecord> rs = records(s, 2);
+    rs[0].contact = false;
+    rs[0].penetration = true;
+    rs[1].contact = true;
+    rs[1].penetration = true;
+    const std::string text = per_row(s, rs);
+    std::istringstream lines(text);
+    std::string header, row0, row1;
+    std::getline(lines, header);
+    std::getline(lines, row0);
+    std::getline(lines, row1);
+    if (layout.bilateral) {
+      EXPECT_EQ(header.rfind(contract + ",penetration,", 0), 0u) << header;
+    }
+    const auto field = [](const std::string& row, std::size_t i) {
+      std::istringstream in(row);
+      std::string f;
+      for (std::size_t k = 0; k <= i; ++k) std::getline(in, f, ',');
+      return f;
+    };
+    EXPECT_EQ(field(row0, at), "0");
+    EXPECT_EQ(field(row0, at + 1), "1");
+    EXPECT_EQ(field(row1, at), "1");
+    EXPECT_EQ(field(row1, at + 1), "1");
+    // The row has as many fields as the header.
+    EXPECT_EQ(std::count(row0.begin(), row0.end(), ','),
+              std::count(header.begin(), header.end(), ','));
   }
 }
 

@@ -47,8 +47,10 @@ struct OperatorModel {
   Signal intent;  // x_h(t)
 };
 
-// Environment: in contact (x > x_e) f_env = −max(0, C_e (x − x_e) + D_e (ẋ − ẋ_e)),
-// otherwise 0 (force ON the manipulator).
+// Environment: where the manipulator penetrates the surface (x > x_e)
+// f_env = −max(0, C_e (x − x_e) + D_e (ẋ − ẋ_e)), otherwise 0 (force ON the
+// manipulator). It is in contact where the surface pushes (f_env ≠ 0): moving
+// out fast, the damper would pull and f_env is 0, penetration without contact.
 struct EnvironmentModel {
   double stiffness_N_per_m = 0.0;
   double damping_Ns_per_m = 0.0;
@@ -62,7 +64,8 @@ struct OperatorForce {
 struct EnvironmentForce {
   double x_e_m = 0.0;
   double f_env_N = 0.0;
-  bool contact = false;
+  bool contact = false;      // the surface pushes: f_env_N != 0
+  bool penetration = false;  // x > x_e (with or without a push)
 };
 
 OperatorForce operator_force(const OperatorModel& model, double t_s, double x_m,

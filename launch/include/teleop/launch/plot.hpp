@@ -5,7 +5,7 @@
 //      operator intent x_h (thin grey);
 //   2. forces [N]: f_op, −f_env, the RFOB estimates (thin dashed; bilateral:
 //      fhat_m and −fhat_s, so action and reaction overlap under transparency),
-//      contact ticks shaded;
+//      contact ticks (the environment pushing, f_env ≠ 0) shaded;
 //   3. function errors: position-kind errors in mm on the left axis,
 //      force-kind errors in N on the right axis (bilateral: ε_x− = eps_x,
 //      ε_F+ = eps_f);

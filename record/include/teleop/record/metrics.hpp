@@ -46,6 +46,8 @@ struct Metrics {
   std::uint64_t ticks = 0;
   bool finite = true;
   // Bilateral figures over t ≥ settle_s (nullopt when not bilateral / no contact).
+  // The force figures are over the contact ticks: TickRecord::contact, the
+  // environment pushing (f_env ≠ 0), not penetration alone.
   std::optional<double> position_error_rms_m;
   std::optional<double> position_error_max_m;
   std::optional<double> master_motion_p2p_m;
@@ -120,8 +122,8 @@ class MetricsAccumulator {
   bool finite_ = true;
   std::uint64_t settled_ = 0;
   std::uint64_t position_ticks_ = 0;  // settled ticks with the position relation in force
-  std::uint64_t contact_ = 0;
-  std::uint64_t force_ticks_ = 0;  // contact ticks with the force row in force
+  std::uint64_t contact_ = 0;         // settled ticks with f_env ≠ 0 (TickRecord::contact)
+  std::uint64_t force_ticks_ = 0;     // contact ticks with the force row in force
   double pos_sq_ = 0.0;
   double pos_max_ = 0.0;
   double xm_min_ = 0.0;

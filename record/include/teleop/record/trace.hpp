@@ -11,15 +11,19 @@
 // Column layout. Bilateral scenarios (n = 2, one master and one slave) start
 // with the fixed contract columns
 //   t,x_m,v_m,x_s,v_s,x_h,x_e,f_op,f_env,fhat_m,fhat_s,i_m,i_s,eps_x,eps_f,contact
-// followed by  a_m,a_s,fdis_m,fdis_s  (acceleration references, DOB estimates),
-// eps_<function>..., then mode_m,mode_s (active / hold / safe) and
-// limit_m,limit_s (bits of the active limit functions: 1 workspace,
+// followed by  penetration,a_m,a_s,fdis_m,fdis_s  (acceleration references,
+// DOB estimates), eps_<function>..., then mode_m,mode_s (active / hold / safe)
+// and limit_m,limit_s (bits of the active limit functions: 1 workspace,
 // 2 velocity, 4 current, 8 force), act_age_m,act_age_s and cmd_age_m,cmd_age_s
 // (ticks since the applied actuation / the command it used was made).
 // Other scenarios use the manipulator ids as suffixes:
 //   t, x_<id>,v_<id> (each), x_h,x_e,f_op,f_env, fhat_<id>..., i_<id>...,
-//   eps_<function>..., contact, a_<id>..., fdis_<id>..., mode_<id>..., limit_<id>...,
-//   act_age_<id>..., cmd_age_<id>... A scenario with a load adds
+//   eps_<function>..., contact, penetration, a_<id>..., fdis_<id>...,
+//   mode_<id>..., limit_<id>..., act_age_<id>..., cmd_age_<id>...
+// `contact` (0/1) is the environment pushing (f_env != 0): the summary's
+// force figures are taken over these ticks. `penetration` (0/1) is x > x_e,
+// also where the one-sided force is 0 (moving out faster than the
+// spring-damper pushes). A scenario with a load adds
 // x_load,v_load,f_load_<suffix>... (the load's centre on the world axis and
 // its contact force on each manipulator), one with hands f_hand_<suffix>...
 // (and f_hand_load with a load). A scenario with phases ends each row
@@ -63,7 +67,8 @@ struct TickRecord {
   bool has_environment = false;
   double x_e = 0.0;
   double f_env = 0.0;
-  bool contact = false;
+  bool contact = false;                                  // the environment pushes (f_env != 0)
+  bool penetration = false;                              // x > x_e, with or without a push
   std::array<std::uint8_t, kMaxManipulators> mode{};     // control::NodeMode
   std::array<std::uint32_t, kMaxManipulators> limits{};  // control::LimitFlag bits
   // Realtime staleness, in ticks: of the actuation the plant applied and of
