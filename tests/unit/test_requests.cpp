@@ -2,12 +2,14 @@
 // the coordinator applying them at their tick, and events.jsonl replay.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <variant>
 
+#include "alloc_counter.hpp"
 #include "shipped_scenarios.hpp"
 #include "teleop/control/coordinator.hpp"
 #include "teleop/record/metrics.hpp"
@@ -196,4 +198,36 @@ TEST(RequestApplied, ACoefficientRebuildsEveryTItIsInWithoutAJump) {
   }
   EXPECT_EQ(c.space().T(0, 0), 0.2);
   EXPECT_TRUE((c.space().T * c.space().T_inv).isIdentity(1e-12));
+}
+
+TEST(RequestApplied, PhasedStepsWithEveryKindOfRequestAllocateNothing) {
+  // The tick path of a phased coordinator (clutch.yaml) through a clutch,
+  // a retune ramp, a coefficient change with its T⁻¹ rebuild, the clutch's
+  // release and a phase request: no allocation, once the requests are parsed
+  // (parsing happens off the tick path, on the receive thread).
+  const scenario::Scenario s = teleop::test::load_shipped("clutch");
+  const std::array<std::pair<std::uint64_t, OperatorRequest>, 5> requests = {{
+      {10, accepted(s, "clutch on")},
+      {30, accepted(s, "set position_difference.C 60")},
+      {50, accepted(s, "set position_difference.coefficients[0] 1.5")},
+      {70, accepted(s, "clutch off")},
+      {90, accepted(s, "phase released")},
+  }};
+  control::FunctionCoordinator c = scenario::make_coordinator(s);
+  control::CoordinatorOutput out = c.make_output();
+  const Vec x = vec(0.01, 0.002), v = vec(0.05, 0.04), f = vec(0.5, -0.4);
+  int switches = 0;
+  const long n = teleop::test::allocations_during([&] {
+    std::size_t next = 0;
+    for (std::uint64_t k = 0; k < 200; ++k) {
+      for (; next < requests.size() && requests[next].first == k; ++next) {
+        (void)c.schedule(requests[next].second, k);
+      }
+      (void)c.step(1e-3 * static_cast<double>(k), x, v, f, out);
+      switches += out.switched ? 1 : 0;
+    }
+  });
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(switches, 3);  // clutch, back, released
+  EXPECT_EQ(c.space().T(0, 0), 1.5);
 }
