@@ -19,6 +19,9 @@ manipulators:
     coulomb_friction_N: 0.0
     current_limit_A: 50.0
     initial_position_m: 0.0
+    # In SAFE the drive shorts its windings: K_t^2 / R = 1^2 / 0.2 ohm
+    # (chosen) = 5 N s/m of damping instead of coasting.
+    brake_damping_Ns_per_m: 5.0
     nominal: {mass_kg: 0.2, force_constant_N_per_A: 1.0,
               viscous_friction_Ns_per_m: 0.5, coulomb_friction_N: 0.0}
     observer: {velocity_cutoff_rad_s: 500, dob_cutoff_rad_s: 500, rfob_cutoff_rad_s: 500}
@@ -30,6 +33,7 @@ manipulators:
     coulomb_friction_N: 0.0
     current_limit_A: 50.0
     initial_position_m: 0.0
+    brake_damping_Ns_per_m: 5.0  # as the master's
     nominal: {mass_kg: 0.2, force_constant_N_per_A: 1.0,
               viscous_friction_Ns_per_m: 0.5, coulomb_friction_N: 0.0}
     observer: {velocity_cutoff_rad_s: 500, dob_cutoff_rad_s: 500, rfob_cutoff_rad_s: 500}

@@ -45,14 +45,15 @@ void sample_stages(const Signal& signal, double t_s, double half,
 template <typename ExternalForce>
 struct Lane {
   const ManipulatorParams& p;
+  double viscous;  // B, plus the brake's damping while braking
   double u;
   double x;
   double v;
   ExternalForce f_ext;
 
   double acceleration(std::size_t j, double xs, double vs) const noexcept {
-    return (p.force_constant_N_per_A * u - p.viscous_friction_Ns_per_m * vs -
-            p.coulomb_friction_N * sgn(vs) + f_ext(j, xs, vs)) /
+    return (p.force_constant_N_per_A * u - viscous * vs - p.coulomb_friction_N * sgn(vs) +
+            f_ext(j, xs, vs)) /
            p.mass_kg;
   }
 
@@ -105,6 +106,8 @@ PlantSimulator::PlantSimulator(PlantConfig config) : config_(std::move(config)) 
     require(std::isfinite(m.params.force_constant_N_per_A) && m.params.force_constant_N_per_A > 0.0,
             at + "force_constant_N_per_A must be > 0");
     require(m.params.viscous_friction_Ns_per_m >= 0.0, at + "viscous friction must be >= 0");
+    require(std::isfinite(m.brake_damping_Ns_per_m) && m.brake_damping_Ns_per_m >= 0.0,
+            at + "brake damping must be >= 0");
     require(m.params.coulomb_friction_N >= 0.0, at + "coulomb friction must be >= 0");
     require(std::isfinite(m.initial_position_m), at + "initial_position_m must be finite");
     require(m.encoder_resolution_m >= 0.0, at + "encoder_resolution_m must be >= 0");
@@ -147,6 +150,7 @@ void PlantSimulator::reset() noexcept {
   }
   x_[size()] = config_.load ? config_.load->initial_position_m : 0.0;
   v_[size()] = 0.0;
+  braking_ = {};
 }
 
 double PlantSimulator::load_contact(std::size_t i, double x, double v, double x_load,
@@ -173,6 +177,16 @@ double PlantSimulator::measured_position(std::size_t i) const noexcept {
   const double res = config_.manipulators[i].encoder_resolution_m;
   if (res <= 0.0) return x_[i];
   return res * std::round(x_[i] / res);
+}
+
+void PlantSimulator::set_braking(std::size_t i, bool on) noexcept {
+  if (i < size()) braking_[i] = on;
+}
+
+double PlantSimulator::viscous(std::size_t i) const noexcept {
+  const PlantManipulator& m = config_.manipulators[i];
+  // B + 0.0 is B: a drive that is not braking integrates as before.
+  return m.params.viscous_friction_Ns_per_m + (braking_[i] ? m.brake_damping_Ns_per_m : 0.0);
 }
 
 PlantTruthSample PlantSimulator::truth(std::size_t i, double t_s) const noexcept {
@@ -247,7 +261,7 @@ void PlantSimulator::advance_coupled(double t_s, const double* currents_A) noexc
         f -= contact;
         on_load += config_.manipulators[i].mount.direction * contact;
       }
-      a[i] = (p.force_constant_N_per_A * u[i] - p.viscous_friction_Ns_per_m * v[i] -
+      a[i] = (p.force_constant_N_per_A * u[i] - viscous(i) * v[i] -
               p.coulomb_friction_N * sgn(v[i]) + f) /
              p.mass_kg;
     }
@@ -303,7 +317,10 @@ void PlantSimulator::advance_lanes(double t_s, const double* currents_A) noexcep
   const auto with_lane = [&](std::size_t i, auto&& fn) {
     const ManipulatorParams& p = config_.manipulators[i].params;
     const double u = std::isfinite(currents_A[i]) ? currents_A[i] : 0.0;
-    const auto lane = [&](auto f_ext) { return Lane<decltype(f_ext)>{p, u, x_[i], v_[i], f_ext}; };
+    const double b = viscous(i);
+    const auto lane = [&](auto f_ext) {
+      return Lane<decltype(f_ext)>{p, b, u, x_[i], v_[i], f_ext};
+    };
     const bool has_op = config_.operator_on == i;
     const bool has_env = config_.environment_on == i;
     if (has_op && has_env) {

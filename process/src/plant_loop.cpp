@@ -112,6 +112,9 @@ void PlantLoop::finish() noexcept {
     }
     truths_[l] = truth_sample(local_[l], k_, plant_.truth(l, t), currents_[l],
                               a.have ? &a.cmd : nullptr, latency_us, safe_latched_[l] || starved);
+    // SAFE brakes: zero current and the windings shorted (the drive's own
+    // watchdog does the same).
+    plant_.set_braking(l, safe_latched_[l] || starved);
   }
   plant_.advance(t, currents_.data());
 }

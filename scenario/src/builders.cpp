@@ -111,7 +111,8 @@ control::PlantConfig plant_config(const Scenario& s, const std::vector<std::size
     c.manipulators.push_back({m.plant,
                               m.initial_position_m,
                               m.encoder_resolution_m,
-                              {m.mount.origin_m, m.mount.direction}});
+                              {m.mount.origin_m, m.mount.direction},
+                              m.brake_damping_Ns_per_m});
     if (s.op && s.op->manipulator == subset[local]) {
       c.operator_on = local;
       c.op = {s.op->stiffness_N_per_m, s.op->damping_Ns_per_m, s.op->intent};

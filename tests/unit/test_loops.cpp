@@ -375,3 +375,104 @@ TEST(CoordinatorLoop, OperatorRequestsAreCheckedAgainstTheClutchAtTheirTick) {
   EXPECT_EQ(reason(coord.on_request(request("phase engaged", 2))),
             "tick 2 is already computed (next is 3)");
 }
+
+namespace {
+
+// The slave's travel after the coordinator dies, the three loops wired by
+// hand in realtime on a synthetic clock (the nodes' watchdogs and the
+// plant's SAFE latch as they run): default.yaml without its obstacle, the
+// hand's intent moving at v0 from t = 0, the coordinator silent from 1.5 s.
+// Returns the speed at the kill, the farthest the slave went from where it
+// was then, where it ended, and how far it moved in SAFE (m/s, m).
+struct Stop {
+  double speed = 0.0;
+  double farthest = 0.0;
+  double end = 0.0;
+  double in_safe = 0.0;
+  double speed_at_safe = 0.0;
+  double safe_for_s = 0.0;  // from SAFE to the end of the run
+};
+
+Stop stop_after_coordinator_kill(double v0, double brake_Ns_per_m) {
+  scenario::Scenario s = default_scenario();
+  s.environment.reset();
+  s.op->intent = {};
+  s.op->intent.type = teleop::control::SignalType::ramp;
+  s.op->intent.rate_per_s = v0;
+  s.manipulators[1].brake_damping_Ns_per_m = brake_Ns_per_m;
+  const std::uint64_t ticks = 2500, kill = 1500;
+  const std::size_t n = s.manipulators.size(), slave = 1;
+  PlantLoop plant(s, scenario::all_manipulators(s), ticks, false);
+  CoordinatorLoop coord(s, ticks, true, 0);
+  std::vector<NodeLoop> nodes;
+  for (std::size_t i = 0; i < n; ++i) nodes.emplace_back(s, i, ticks, false);
+  Stop stop;
+  double x_kill = 0.0, x_safe = 0.0;
+  bool safe = false;
+  for (std::uint64_t k = 0; k < ticks; ++k) {
+    const std::int64_t t = static_cast<std::int64_t>(k) * kMs;
+    plant.begin_tick(k, t);
+    for (std::size_t i = 0; i < n; ++i) {
+      const NodeLoop::Out st = nodes[i].on_sensor(plant.sensor_sample(i, t), t);
+      if (k < kill && st.state) (void)coord.on_state(*st.state, t);
+    }
+    if (k < kill) {
+      const CoordinatorLoop::Out& out = coord.serve(t);
+      for (std::size_t c = 0; c < out.command_count; ++c) {
+        const NodeLoop::Out act = nodes[out.commands[c].manipulator].on_command(out.commands[c], t);
+        if (act.actuation) plant.on_actuation(*act.actuation, t);
+      }
+    } else {
+      for (std::size_t i = 0; i < n; ++i) {
+        const NodeLoop::Out act = nodes[i].on_deadline(nodes[i].deadline_ns());
+        if (act.actuation) plant.on_actuation(*act.actuation, t);
+      }
+    }
+    plant.finish();
+    const msg::PlantTruth& truth = plant.truths()[slave];
+    if (k == kill) {
+      x_kill = truth.position_m;
+      stop.speed = truth.velocity_m_s;
+    }
+    if (k >= kill) stop.farthest = std::max(stop.farthest, std::abs(truth.position_m - x_kill));
+    if (!safe && truth.node_mode == static_cast<std::uint8_t>(NodeMode::safe)) {
+      safe = true;
+      x_safe = truth.position_m;
+      stop.speed_at_safe = truth.velocity_m_s;
+      stop.safe_for_s = static_cast<double>(ticks - k) * s.period_s;
+    }
+  }
+  const double x_end = plant.truths()[slave].position_m;
+  stop.end = x_end - x_kill;
+  stop.in_safe = safe ? x_end - x_safe : 0.0;
+  return stop;
+}
+
+TEST(StopDistance, AfterACoordinatorKill) {
+  // default.yaml's slave (0.2 kg) with its dynamic brake, and the same
+  // without one (it coasts in SAFE): the stop table of docs/architecture.md.
+  const double brake = default_scenario().manipulators[1].brake_damping_Ns_per_m;
+  ASSERT_GT(brake, 0.0);
+  for (const double b : {brake, 0.0}) {
+    for (const double v0 : {0.01, 0.03, 0.033, 0.10}) {
+      const Stop s = stop_after_coordinator_kill(v0, b);
+      std::printf(
+          "brake %.1f N s/m, %.3f m/s at the kill: farthest %.3f mm, at rest %.3f mm, %.3f mm in "
+          "SAFE (entered at %.4f m/s)\n",
+          b, s.speed, 1e3 * s.farthest, 1e3 * s.end, 1e3 * s.in_safe, s.speed_at_safe);
+      EXPECT_NEAR(s.speed, v0, 0.02 * v0);
+      if (b > 0.0 && v0 >= 0.03 && v0 < 0.05) {
+        EXPECT_LE(s.farthest, 5e-4) << v0;  // within 0.5 mm at 3 cm/s
+      }
+      // In SAFE no current: the arm decays under B + b alone, from the speed
+      // it had, x − x_safe = (M v_safe / c)(1 − e^{−c T / M}), c = B + b.
+      const auto& arm = default_scenario().manipulators[1].plant;
+      const double c = arm.viscous_friction_Ns_per_m + b;
+      const double coast =
+          arm.mass_kg * s.speed_at_safe / c * (1.0 - std::exp(-c * s.safe_for_s / arm.mass_kg));
+      EXPECT_NEAR(s.in_safe, coast, 0.03 * std::abs(coast)) << v0;
+    }
+  }
+}
+
+}  // namespace

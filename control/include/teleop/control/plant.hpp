@@ -103,6 +103,9 @@ struct PlantManipulator {
   double initial_position_m = 0.0;
   double encoder_resolution_m = 0.0;  // 0: ideal encoder
   Mount mount;
+  // Dynamic braking while the drive is braking (SAFE): the windings
+  // shorted, a damping force −b·ẋ (b = K_t²/R at the tip). 0: it coasts.
+  double brake_damping_Ns_per_m = 0.0;
 };
 
 struct PlantConfig {
@@ -154,6 +157,10 @@ class PlantSimulator {
   void advance(double t_s, const double* currents_A) noexcept;
 
   void reset() noexcept;
+  // The drive of manipulator i brakes (SAFE: zero current, windings
+  // shorted) from the next advance on, until switched off.
+  void set_braking(std::size_t i, bool on) noexcept;
+  bool braking(std::size_t i) const noexcept { return braking_[i]; }
   const PlantConfig& config() const noexcept { return config_; }
   double position(std::size_t i) const noexcept { return x_[i]; }
   double velocity(std::size_t i) const noexcept { return v_[i]; }
@@ -171,7 +178,11 @@ class PlantSimulator {
   void advance_lanes(double t_s, const double* currents_A) noexcept;
   void advance_coupled(double t_s, const double* currents_A) noexcept;
 
+  // B_i plus the brake's damping while manipulator i's drive brakes.
+  double viscous(std::size_t i) const noexcept;
+
   PlantConfig config_;
+  std::array<bool, kMaxManipulators> braking_{};
   // Manipulators 0..n−1, then the load (index n) when there is one.
   std::array<double, kMaxManipulators + 1> x_{};
   std::array<double, kMaxManipulators + 1> v_{};

@@ -34,7 +34,8 @@ struct ManipulatorSpec {
   control::ManipulatorParams nominal;  // what the node believes
   double current_limit_A = 0.0;
   double initial_position_m = 0.0;
-  double encoder_resolution_m = 0.0;  // 0: ideal encoder
+  double encoder_resolution_m = 0.0;    // 0: ideal encoder
+  double brake_damping_Ns_per_m = 0.0;  // the drive's dynamic braking in SAFE; 0: coasts
   control::ObserverCutoffs observer;
   // This manipulator's workspace walls (default: safety.workspace_min/max_m).
   std::optional<double> workspace_min_m;

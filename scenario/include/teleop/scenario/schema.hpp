@@ -118,6 +118,10 @@ inline constexpr Field<ManipulatorSpec> kManipulatorFields[] = {
      "position at t = 0; inside the workspace"},
     {"encoder_resolution_m", &ManipulatorSpec::encoder_resolution_m, Need::optional,
      Rule::nonnegative, "m", "encoder quantum; 0 is an ideal encoder *(added)*"},
+    {"brake_damping_Ns_per_m", &ManipulatorSpec::brake_damping_Ns_per_m, Need::optional,
+     Rule::nonnegative, "N·s/m",
+     "the drive's dynamic braking in SAFE (windings shorted: K_t²/R at the tip), a force "
+     "−b·ẋ; 0 (default): it coasts *(added)*"},
     {"nominal", Nested{"map"}, Need::optional, Rule::any, "",
      "the node's model: the plant's keys, each defaulting to the plant's value"},
     {"observer", Nested{"map"}, Need::optional, Rule::any, "", "the node's observer cutoffs"},
