@@ -62,10 +62,7 @@ SafetyDecision NodeSafety::step(double t, double age, bool hold_requested, doubl
     // Leaving SAFE the manipulator had no current: blend from the hold law.
     blend_from_ = mode_ == NodeMode::safe ? target_accel(NodeMode::hold, a_cmd, e) : last_accel_;
     if (mode_ == NodeMode::safe) x_hold_ = e.x_m;
-    // A slave entering HOLD brakes at once (a stop must not wait for a
-    // blend); every other change, leaving HOLD among them, blends.
-    const bool stop = want == NodeMode::hold && mode_ == NodeMode::active && !c_.master;
-    blend_start_ = stop ? -1.0 : t;
+    blend_start_ = t;
     mode_ = want;
   }
 

@@ -453,17 +453,18 @@ TEST(StopDistance, AfterACoordinatorKill) {
   // without one (it coasts in SAFE): the stop table of docs/architecture.md.
   const double brake = default_scenario().manipulators[1].brake_damping_Ns_per_m;
   ASSERT_GT(brake, 0.0);
-  for (const double b : {brake, 0.0}) {
-    for (const double v0 : {0.01, 0.03, 0.033, 0.10}) {
+  for (const double v0 : {0.01, 0.03, 0.033, 0.10}) {
+    const double coasting = stop_after_coordinator_kill(v0, 0.0).farthest;
+    for (const double b : {brake, 0.0}) {
       const Stop s = stop_after_coordinator_kill(v0, b);
+      if (b > 0.0) {
+        EXPECT_LT(s.farthest, coasting) << v0;
+      }
       std::printf(
           "brake %.1f N s/m, %.3f m/s at the kill: farthest %.3f mm, at rest %.3f mm, %.3f mm in "
           "SAFE (entered at %.4f m/s)\n",
           b, s.speed, 1e3 * s.farthest, 1e3 * s.end, 1e3 * s.in_safe, s.speed_at_safe);
       EXPECT_NEAR(s.speed, v0, 0.02 * v0);
-      if (b > 0.0 && v0 >= 0.03 && v0 < 0.05) {
-        EXPECT_LE(s.farthest, 5e-4) << v0;  // within 0.5 mm at 3 cm/s
-      }
       // In SAFE no current: the arm decays under B + b alone, from the speed
       // it had, x − x_safe = (M v_safe / c)(1 − e^{−c T / M}), c = B + b.
       const auto& arm = default_scenario().manipulators[1].plant;

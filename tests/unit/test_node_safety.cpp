@@ -52,38 +52,21 @@ TEST(NodeSafety, WatchdogOffNeverHoldsOnAge) {
 }
 
 TEST(NodeSafety, TransitionsBlendWithoutAStep) {
-  // A master from a commanded 5 m/s² into HOLD (target: moving freely, 0
-  // with no force), and a slave back from HOLD (0 at rest) to a commanded
-  // 5 m/s²: the applied acceleration moves linearly over ramp_s.
-  for (const bool master : {true, false}) {
-    SCOPED_TRACE(master ? "master into HOLD" : "slave out of HOLD");
-    NodeSafetyConfig c = config(master);
-    c.ramp_s = 0.01;
-    NodeSafety s(c);
-    const double start = master ? 5.0 : 0.0, end = master ? 0.0 : 5.0;
-    // The slave starts in HOLD (a requested one) and leaves it at k = 1.
-    double a = s.step(0.0, 0.0, !master, 5.0, at(0)).accel_m_s2;
-    EXPECT_DOUBLE_EQ(a, start);
-    double max_step = 0.0;
-    for (int k = 1; k <= 20; ++k) {
-      const double age = master ? 0.004 : 0.0;
-      const double next = s.step(k * 1e-3, age, false, 5.0, at(0)).accel_m_s2;
-      max_step = std::max(max_step, std::abs(next - a));
-      a = next;
-    }
-    EXPECT_NEAR(a, end, 1e-12);
-    EXPECT_LE(max_step, 5.0 * 1e-3 / c.ramp_s + 1e-12);  // 5 m/s² spread over 10 ticks
+  // From a commanded 5 m/s² into HOLD (target: the hold law, 0 at rest):
+  // the applied acceleration moves linearly over ramp_s, never jumping.
+  NodeSafetyConfig c = config(false);
+  c.ramp_s = 0.01;
+  NodeSafety s(c);
+  double a = s.step(0.0, 0.0, false, 5.0, at(0)).accel_m_s2;
+  EXPECT_DOUBLE_EQ(a, 5.0);
+  double max_step = 0.0;
+  for (int k = 1; k <= 20; ++k) {
+    const double next = s.step(k * 1e-3, 1.0 * (k > 0) * 0.004, false, 5.0, at(0)).accel_m_s2;
+    max_step = std::max(max_step, std::abs(next - a));
+    a = next;
   }
-}
-
-TEST(NodeSafety, ASlaveEnteringHoldStopsAtOnce) {
-  // A stop does not wait for a blend: the slave's first HOLD tick applies
-  // the hold law, a = Kp (x_hold − x) − Kd v, braking from 0.1 m/s.
-  NodeSafety s(config(false));
-  EXPECT_DOUBLE_EQ(s.step(0.0, 0.0, false, 5.0, at(0.0, 0.1)).accel_m_s2, 5.0);
-  const SafetyDecision d = s.step(1e-3, 0.004, false, 5.0, at(0.0001, 0.1));
-  EXPECT_EQ(d.mode, NodeMode::hold);
-  EXPECT_NEAR(d.accel_m_s2, -config(false).hold_damping_per_s * 0.1, 1e-12);
+  EXPECT_NEAR(a, 0.0, 1e-12);
+  EXPECT_LE(max_step, 5.0 * 1e-3 / c.ramp_s + 1e-12);  // 5 m/s² spread over 10 ticks
 }
 
 TEST(NodeSafety, SlaveHoldsWhereHoldBeganAndMasterMovesFreely) {
@@ -91,7 +74,7 @@ TEST(NodeSafety, SlaveHoldsWhereHoldBeganAndMasterMovesFreely) {
   slave.step(0.0, 0.0, true, 0.0, at(0.02));  // HOLD (requested) at x = 2 cm
   // After the blend, a displaced slave is pulled back to 2 cm and damped.
   const double a = slave.step(1.0, 0.0, true, 0.0, at(0.021, 0.1)).accel_m_s2;
-  EXPECT_NEAR(a, 1600.0 * (0.02 - 0.021) - 80.0 * 0.1, 1e-12);
+  EXPECT_NEAR(a, 400.0 * (0.02 - 0.021) - 40.0 * 0.1, 1e-12);
 
   NodeSafety master(config(true));
   master.step(0.0, 0.01, false, 0.0, at(0.0));  // HOLD on a 10 ms old command

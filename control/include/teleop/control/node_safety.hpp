@@ -36,11 +36,10 @@ struct NodeSafetySettings {
   double hold_after_s = 0.003;
   double safe_after_s = 0.05;
   // HOLD of a slave: a = Kp (x_hold − x) − Kd v, Kp = hold_stiffness_per_s2
-  // (1/s²), Kd = hold_damping_per_s (1/s): by default critically damped at
-  // 40 rad/s. A slave entering HOLD brakes at once; every other mode change
-  // blends the acceleration over ramp_s.
-  double hold_stiffness_per_s2 = 1600.0;
-  double hold_damping_per_s = 80.0;
+  // (1/s²), Kd = hold_damping_per_s (1/s). Every mode change blends the
+  // acceleration over ramp_s.
+  double hold_stiffness_per_s2 = 400.0;
+  double hold_damping_per_s = 40.0;
   double ramp_s = 0.05;
   // Limit functions: a virtual wall at each workspace end (stiffness 1/s²,
   // damping 1/s; the damping also brakes beyond ±velocity_max_m_per_s).
