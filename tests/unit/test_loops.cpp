@@ -385,11 +385,8 @@ namespace {
 // Returns the speed at the kill, the farthest the slave went from where it
 // was then, where it ended, and how far it moved in SAFE (m/s, m).
 struct Stop {
-  double speed = 0.0;
-  double farthest = 0.0;
-  double end = 0.0;
-  double in_safe = 0.0;
-  double speed_at_safe = 0.0;
+  double speed = 0.0, farthest = 0.0, end = 0.0;
+  double in_safe = 0.0, speed_at_safe = 0.0;
   double safe_for_s = 0.0;  // from SAFE to the end of the run
 };
 
