@@ -59,8 +59,8 @@ functions:
     # Table 4-3's force controller, a PD on the force error (force_pd).
     # Converted as the PD above, its Kp = 100 A/N and Kd = 0.04 A s/N would
     # be Kf = 100 N K_F / (r m) = 453.4 m/(s^2 N) and Kd = 0.1814 m/(s N);
-    # both limit-cycle the loop at the +-200 bound (measured: 8.9 mm and
-    # 1.8 mm rms position error), as does Kf = 100. Replaced:
+    # both limit-cycle the loop at the +-200 bound (measured: 36 mm rms
+    # position error each, test_inprocess), as does Kf = 100. Replaced:
     # - Kf = 10 (a 0.2 kg virtual common mode; the force loop's
     #   Kf (D_h + D_e) / 2 = 229 rad/s stays well below the RFOB's 3141.6);
     # - Kd = 0.04 m/(s N), the printed number taken as the SI rate gain,

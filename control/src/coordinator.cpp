@@ -166,7 +166,7 @@ void FunctionCoordinator::begin_phase(std::size_t next, bool keep_offset) noexce
       offset_pending_[ju] = true;
       offset_rate_[ju] = keep_offset ? 0.0 : switch_rate_;
     }
-    memory_[ju] = {rows_.row(j).dot(a_prev_), 0.0, false, 0.0, 0.0};
+    memory_[ju] = RowMemory{.v_prev = rows_.row(j).dot(a_prev_)};
   }
   previous_ = phase_;
   phase_ = next;
@@ -436,7 +436,7 @@ double FunctionCoordinator::force_row(int j, const SignalSample& ref,
   if (c.type != ControllerType::force_pd) return c.Kf * error;
   // The error's rate through g_d s / (s + g_d), backward Euler; no rate on
   // a row's first tick in force (after a reset, a HOLD or a switch).
-  DiscreteMemory& m = memory_[static_cast<std::size_t>(j)];
+  RowMemory& m = memory_[static_cast<std::size_t>(j)];
   const double g = c.derivative_cutoff_rad_s;
   m.error_rate =
       m.started ? (m.error_rate + g * (error - m.error_prev)) / (1.0 + g * period_s_) : 0.0;
@@ -479,7 +479,7 @@ double FunctionCoordinator::position_row(int j, SignalSample ref, CoordinatorOut
       // plus the reaching term Dσ (σ̇ + Dσ = 0).
       const double sigma = c.C * e + e_rate;
       out.sigma(j) = sigma;
-      DiscreteMemory& m = memory_[ju];
+      RowMemory& m = memory_[ju];
       const double dsigma = m.started ? (sigma - m.sigma_prev) / period_s_ : 0.0;
       const double vj = std::clamp(m.v_prev + c.Ku * (dsigma + c.D * sigma), -c.limit, c.limit);
       m.v_prev = vj;

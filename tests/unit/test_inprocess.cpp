@@ -3,6 +3,8 @@
 // heavier than its nominal mass; Coulomb friction the nodes do not model).
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <cmath>
 #include <string>
 
@@ -154,4 +156,36 @@ TEST(ThreeLegged, TranslationTracksItsReferenceAndRotationsStayZero) {
   // far below 1 % of the 2 µm amplitude; the rotations see no excitation.
   EXPECT_LT(worst_translation, 0.01 * 2e-6);
   EXPECT_LT(worst_rotation, 1e-12);
+}
+
+TEST(ThesisForceControl, Table43GainsConvertedLimitCycleTheForceLoop) {
+  // docs/control.md, "Thesis values in SI units": table 4-3's force gains,
+  // converted (Kf 453.4, Kd 0.1814) or Kf as printed (100), make the loop
+  // limit-cycle at its ±200 bound; the file's Kf 10, Kd 0.04 does not.
+  const scenario::Scenario base = load_shipped("thesis_force_control");
+  const auto row = [&] {
+    for (std::size_t j = 0; j < base.functions.size(); ++j) {
+      if (base.functions[j].name == "force_sum") return j;
+    }
+    return base.functions.size();
+  }();
+  ASSERT_LT(row, base.functions.size());
+  struct Gains {
+    double kf, kd, at_least_m;
+  };
+  for (const Gains g : {Gains{453.4, 0.04, 5e-3}, Gains{100.0, 0.04, 5e-3},
+                        Gains{10.0, 0.1814, 1e-3}, Gains{10.0, 0.04, 0.0}}) {
+    scenario::Scenario s = base;
+    s.functions[row].controller.Kf = g.kf;
+    s.functions[row].controller.Kd = g.kd;
+    const record::Metrics m = run(s);
+    ASSERT_TRUE(m.position_error_rms_m);
+    std::printf("force_sum Kf %g, Kd %g: position error rms %.4g mm\n", g.kf, g.kd,
+                1e3 * *m.position_error_rms_m);
+    if (g.at_least_m > 0.0) {
+      EXPECT_GE(*m.position_error_rms_m, g.at_least_m) << g.kf << " " << g.kd;
+    } else {
+      EXPECT_LE(*m.position_error_rms_m, 1e-5);  // the file's: 7.7 µm
+    }
+  }
 }

@@ -118,7 +118,7 @@ class FunctionCoordinator {
 
   // A row's controller memory: the discrete SMC's v and σ of the tick
   // before; force_pd's error of the tick before and its filtered rate.
-  struct DiscreteMemory {
+  struct RowMemory {
     double v_prev = 0.0;
     double sigma_prev = 0.0;
     bool started = false;
@@ -166,7 +166,7 @@ class FunctionCoordinator {
   Vec a_old_;                 // scratch: the previous phase's acceleration
   Vec v_row_;                 // scratch: v in a phase's row order
   Mat augmented_;             // scratch: [T | I] for inverting a T in place
-  std::array<DiscreteMemory, kMaxManipulators> memory_{};
+  std::array<RowMemory, kMaxManipulators> memory_{};
   double force_limit_N_ = std::numeric_limits<double>::infinity();
   std::array<bool, kMaxManipulators> offset_pending_{};
   std::array<double, kMaxManipulators> offset_rate_{};  // per function: its reference's return rate

@@ -160,7 +160,6 @@ class PlantSimulator {
   // The drive of manipulator i brakes (SAFE: zero current, windings
   // shorted) from the next advance on, until switched off.
   void set_braking(std::size_t i, bool on) noexcept;
-  bool braking(std::size_t i) const noexcept { return braking_[i]; }
   const PlantConfig& config() const noexcept { return config_; }
   double position(std::size_t i) const noexcept { return x_[i]; }
   double velocity(std::size_t i) const noexcept { return v_[i]; }
