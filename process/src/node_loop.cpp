@@ -109,6 +109,13 @@ msg::ActuationCommand NodeLoop::actuate(bool fresh) {
                   .value = age_s});
     last_mode_ = act.mode;
   }
+  if (safety_.braking() && !braking_) {
+    events_.push({.kind = EventKind::braking,
+                  .tick = k,
+                  .who = static_cast<std::uint32_t>(me_),
+                  .value = age_s});
+  }
+  braking_ = safety_.braking();
   const msg::ActuationCommand out = actuation_sample(
       me_, k, act, estimate_, fresh, newest_ ? &*newest_ : nullptr, pending_sensor_ns_);
   if (!fresh) ++stats_.no_fresh_command;

@@ -47,6 +47,8 @@ std::string describe(const Event& e, const scenario::Scenario& s) {
     case EventKind::write_failed:
       return fmt::format("{} write for tick {} failed: {}", to_string(static_cast<StreamId>(e.who)),
                          e.tick, transport::retcode_text(e.code));
+    case EventKind::braking:
+      return fmt::format("tick {}: no command for {:.1f} ms: braking", e.tick, e.value * 1e3);
     case EventKind::request:
       return e.flag ? fmt::format("operator request {} accepted for tick {}", e.who, e.tick)
                     : fmt::format("operator request {} rejected (the reply says why)", e.who);

@@ -23,6 +23,7 @@ control::NodeSafetyConfig node_safety_config(const Scenario& s, std::size_t i) {
   control::NodeSafetyConfig c{s.safety, m.role == Role::master, m.nominal.mass_kg};
   c.workspace_min_m = m.workspace_min_m.value_or(s.safety.workspace_min_m);
   c.workspace_max_m = m.workspace_max_m.value_or(s.safety.workspace_max_m);
+  c.period_s = s.period_s;
   return c;
 }
 

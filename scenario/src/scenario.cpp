@@ -874,9 +874,10 @@ class Parser {
         s.hands.push_back(parse_hand(hands.value[k], index_path("hand", k), s));
       }
     }
-    // Watchdog defaults are sized for 1 kHz (3 ms, 50 ms); slower loops get
-    // at least 3 and 50 periods.
+    // Watchdog defaults are sized for 1 kHz (3 ms, 5 ms, 50 ms); slower
+    // loops get at least 3, 5 and 50 periods.
     s.safety.hold_after_s = std::max(s.safety.hold_after_s, 3.0 * s.period_s);
+    s.safety.brake_after_s = std::max(s.safety.brake_after_s, 5.0 * s.period_s);
     s.safety.safe_after_s = std::max(s.safety.safe_after_s, 50.0 * s.period_s);
     if (const auto safety = top.get("safety")) {
       const MapView m(*this, safety->value, "safety", safety->line);

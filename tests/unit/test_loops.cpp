@@ -114,7 +114,7 @@ TEST(NodeLoop, HoldsAfterHoldAfterSOfCommandSilenceInRealtime) {
   ASSERT_DOUBLE_EQ(s.safety.hold_after_s, 0.003);
   NodeLoop node(s, 1, 100, false);
   std::vector<std::uint8_t> modes;
-  for (std::uint64_t k = 0; k < 8; ++k) {
+  for (std::uint64_t k = 0; k < 12; ++k) {
     const std::int64_t t = static_cast<std::int64_t>(k) * kMs;
     (void)node.on_sensor(sensor(1, k), t);
     EXPECT_EQ(node.deadline_ns(), t + 6 * kMs / 10);
@@ -130,10 +130,19 @@ TEST(NodeLoop, HoldsAfterHoldAfterSOfCommandSilenceInRealtime) {
   // once it exceeds 3 ms.
   const auto hold = static_cast<std::uint8_t>(NodeMode::hold);
   const auto active = static_cast<std::uint8_t>(NodeMode::active);
-  EXPECT_EQ(modes,
-            (std::vector<std::uint8_t>{active, active, active, active, active, hold, hold, hold}));
+  EXPECT_EQ(modes, (std::vector<std::uint8_t>{active, active, active, active, active, hold, hold,
+                                              hold, hold, hold, hold, hold}));
   EXPECT_EQ(node.events().count(EventKind::mode_change), 1u);
-  EXPECT_EQ(node.stats().no_fresh_command, 6u);
+  EXPECT_EQ(node.stats().no_fresh_command, 10u);
+  // The slave's sixth tick of silent HOLD (brake_after_s = 5 ms) brakes, once.
+  ASSERT_EQ(node.events().count(EventKind::braking), 1u);
+  std::vector<teleop::process::Event> braking;
+  node.events().drain([&](const teleop::process::Event& e) {
+    if (e.kind == EventKind::braking) braking.push_back(e);
+  });
+  ASSERT_EQ(braking.size(), 1u);
+  EXPECT_EQ(braking[0].tick, 10u);
+  EXPECT_NEAR(braking[0].value, 0.009, 1e-12);
 }
 
 TEST(NodeLoop, LockstepNeverActsWithoutItsCommand) {
@@ -448,23 +457,33 @@ Stop stop_after_coordinator_kill(double v0, double brake_Ns_per_m) {
 TEST(StopDistance, AfterACoordinatorKill) {
   // default.yaml's slave (0.2 kg) with its dynamic brake, and the same
   // without one (it coasts in SAFE): the stop table of docs/architecture.md.
-  const double brake = default_scenario().manipulators[1].brake_damping_Ns_per_m;
+  const scenario::Scenario d = default_scenario();
+  const double brake = d.manipulators[1].brake_damping_Ns_per_m;
   ASSERT_GT(brake, 0.0);
+  // Before braking the slave runs on for hold_after_s + brake_after_s and
+  // the tick or two the watchdog needs to see the age; a critically damped
+  // brake at ω_b then goes on at most v/(e ω_b).
+  const double run_on_s = d.safety.hold_after_s + d.safety.brake_after_s + 2.0 * d.period_s;
+  const double brake_s = 1.0 / (std::exp(1.0) * d.safety.brake_rate_rad_s);
   for (const double v0 : {0.01, 0.03, 0.033, 0.10}) {
-    const double coasting = stop_after_coordinator_kill(v0, 0.0).farthest;
+    const Stop coasting = stop_after_coordinator_kill(v0, 0.0);
     for (const double b : {brake, 0.0}) {
-      const Stop s = stop_after_coordinator_kill(v0, b);
-      if (b > 0.0) {
-        EXPECT_LT(s.farthest, coasting) << v0;
-      }
+      const Stop s = b > 0.0 ? stop_after_coordinator_kill(v0, b) : coasting;
       std::printf(
           "brake %.1f N s/m, %.3f m/s at the kill: farthest %.3f mm, at rest %.3f mm, %.3f mm in "
           "SAFE (entered at %.4f m/s)\n",
           b, s.speed, 1e3 * s.farthest, 1e3 * s.end, 1e3 * s.in_safe, s.speed_at_safe);
       EXPECT_NEAR(s.speed, v0, 0.02 * v0);
+      EXPECT_LE(s.farthest, v0 * (run_on_s + brake_s)) << v0;
+      if (v0 >= 0.03 && v0 < 0.05) {
+        EXPECT_LE(s.farthest, 0.5e-3) << v0;  // the bar
+      }
+      if (b > 0.0) {
+        EXPECT_LT(std::abs(s.in_safe), 0.2 * std::abs(coasting.in_safe)) << v0;
+      }
       // In SAFE no current: the arm decays under B + b alone, from the speed
       // it had, x − x_safe = (M v_safe / c)(1 − e^{−c T / M}), c = B + b.
-      const auto& arm = default_scenario().manipulators[1].plant;
+      const auto& arm = d.manipulators[1].plant;
       const double c = arm.viscous_friction_Ns_per_m + b;
       const double coast =
           arm.mass_kg * s.speed_at_safe / c * (1.0 - std::exp(-c * s.safe_for_s / arm.mass_kg));

@@ -56,6 +56,7 @@ TEST(NodeSafety, TransitionsBlendWithoutAStep) {
   // the applied acceleration moves linearly over ramp_s, never jumping.
   NodeSafetyConfig c = config(false);
   c.ramp_s = 0.01;
+  c.brake_after_s = 1.0;  // no brake stage (that one is a step by design)
   NodeSafety s(c);
   double a = s.step(0.0, 0.0, false, 5.0, at(0)).accel_m_s2;
   EXPECT_DOUBLE_EQ(a, 5.0);
@@ -81,6 +82,100 @@ TEST(NodeSafety, SlaveHoldsWhereHoldBeganAndMasterMovesFreely) {
   // Master in HOLD: accelerates along the operator's force as its own mass,
   // whatever the (stale) command says: no force feedback.
   EXPECT_NEAR(master.step(1.0, 0.01, false, -50.0, at(0.0, 0.0, 2.0)).accel_m_s2, 2.0 / 0.5, 1e-12);
+}
+
+namespace {
+// A slave's watchdog HOLD at 1 kHz: ticks k ≥ 1 with the command k ms old.
+struct Silence {
+  NodeSafety s;
+  int k = 0;
+  explicit Silence(const NodeSafetyConfig& c) : s(c) {
+    (void)s.step(0.0, 0.0, false, 2.0, at(0.0));  // active, commanded 2 m/s²
+  }
+  SafetyDecision tick(const NodeEstimate& e, double age_extra_s = 0.0) {
+    ++k;
+    return s.step(k * 1e-3, k * 1e-3 + age_extra_s, false, 2.0, e);
+  }
+};
+}  // namespace
+
+TEST(NodeSafety, SlaveBrakesAtOnceAfterBrakeAfterTicksOfSilentHold) {
+  NodeSafetyConfig c = config(false);
+  c.brake_after_s = 0.005;
+  Silence q(c);
+  // HOLD from the 4th tick (age 4 ms > 3 ms); its first 5 ticks blend from
+  // the 2 m/s² it had towards the hold law, the 6th brakes.
+  for (int k = 1; k <= 8; ++k) {
+    const double x = 1e-4 * k, v = 0.03;
+    const SafetyDecision d = q.tick(at(x, v));
+    if (k < 4) {
+      EXPECT_EQ(d.mode, NodeMode::active) << k;
+    } else if (k < 9) {
+      EXPECT_EQ(d.mode, NodeMode::hold) << k;
+    }
+    EXPECT_EQ(q.s.braking(), k >= 9) << k;
+    if (k >= 4) {
+      const double lambda = (k - 4) * 1e-3 / c.ramp_s;
+      const double hold_law = 400.0 * (4e-4 - x) - 40.0 * v;
+      EXPECT_NEAR(d.accel_m_s2, (1.0 - lambda) * 2.0 + lambda * hold_law, 1e-9) << k;
+    }
+  }
+  // The 9th tick (the 6th in HOLD): the brake, a step, around where it began.
+  const double w = c.brake_rate_rad_s;
+  SafetyDecision d = q.tick(at(9e-4, 0.03));
+  EXPECT_TRUE(q.s.braking());
+  EXPECT_NEAR(d.accel_m_s2, -2.0 * w * 0.03, 1e-12);
+  d = q.tick(at(9.5e-4, 0.01));
+  EXPECT_NEAR(d.accel_m_s2, w * w * (9e-4 - 9.5e-4) - 2.0 * w * 0.01, 1e-12);
+  // SAFE still comes at safe_after_s, and then there is no current at all.
+  for (int k = 11; k <= 50; ++k) EXPECT_EQ(q.tick(at(9e-4)).mode, NodeMode::hold) << k;
+  EXPECT_TRUE(q.tick(at(9e-4)).zero_current);
+}
+
+TEST(NodeSafety, AMachineStallTheNodeSleptThroughDoesNotCountTowardsTheBrake) {
+  // The node's ticks are what count: a 20 ms jump of the age between two of
+  // them (the whole machine stopped) is one HOLD tick, not twenty.
+  NodeSafetyConfig c = config(false);
+  Silence q(c);
+  EXPECT_EQ(q.tick(at(0.0), 0.020).mode, NodeMode::hold);
+  for (int k = 0; k < 4; ++k) (void)q.tick(at(0.0), 0.020);
+  EXPECT_FALSE(q.s.braking());  // 5 HOLD ticks: brake_after_s is 5 ms
+  (void)q.tick(at(0.0), 0.020);
+  EXPECT_TRUE(q.s.braking());
+}
+
+TEST(NodeSafety, OnlyASilentSlaveBrakes) {
+  // A HOLD the coordinator asks for (its commands are fresh) holds with the
+  // hold law however long it lasts; a master in HOLD always moves freely.
+  NodeSafety slave(config(false));
+  for (int k = 0; k < 100; ++k) (void)slave.step(k * 1e-3, 0.0, true, 0.0, at(0.0));
+  EXPECT_FALSE(slave.braking());
+  EXPECT_NEAR(slave.step(0.1, 0.0, true, 0.0, at(1e-3, 0.1)).accel_m_s2, 400.0 * -1e-3 - 40.0 * 0.1,
+              1e-12);
+  Silence master(config(true));
+  for (int k = 0; k < 40; ++k) (void)master.tick(at(0.0, 0.0, 1.0));
+  EXPECT_FALSE(master.s.braking());
+  EXPECT_NEAR(master.tick(at(0.0, 0.0, 1.0)).accel_m_s2, 1.0 / 0.5, 1e-12);
+}
+
+TEST(NodeSafety, FreshCommandsEndTheBrakeAndTheCountStartsAgain) {
+  NodeSafetyConfig c = config(false);
+  c.brake_after_s = 0.0;  // brake on the first HOLD tick
+  Silence q(c);
+  for (int k = 0; k < 4; ++k) (void)q.tick(at(0.0, 0.02));
+  EXPECT_TRUE(q.s.braking());
+  const double braking = -2.0 * c.brake_rate_rad_s * 0.02;
+  // Back to ACTIVE: blend from the brake's last acceleration (no step).
+  const SafetyDecision d = q.s.step(0.005, 0.0, false, 2.0, at(0.0, 0.02));
+  EXPECT_EQ(d.mode, NodeMode::active);
+  EXPECT_FALSE(q.s.braking());
+  EXPECT_NEAR(d.accel_m_s2, braking, 1e-12);
+}
+
+TEST(NodeSafety, RefusesANegativeBrakeDelay) {
+  NodeSafetyConfig bad = config(false);
+  bad.brake_after_s = -1e-3;
+  EXPECT_THROW(NodeSafety{bad}, std::invalid_argument);
 }
 
 TEST(NodeSafety, WorkspaceWallsPushBackAndNeverPullOutward) {

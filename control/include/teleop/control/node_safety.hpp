@@ -41,6 +41,17 @@ struct NodeSafetySettings {
   double hold_stiffness_per_s2 = 400.0;
   double hold_damping_per_s = 40.0;
   double ramp_s = 0.05;
+  // Brake stage of a slave's watchdog HOLD: once the node has run
+  // brake_after_s of its own ticks in HOLD with no fresh command, the
+  // coordinator is taken for dead and the slave stops at once (no blend):
+  // a = ω_b² (x_b − x) − 2 ω_b v around the position x_b where braking
+  // began, critically damped at ω_b = brake_rate_rad_s (it goes on at most
+  // v/(e ω_b) beyond x_b). Counted in ticks the node ran, not by the clock, so
+  // a stall of the whole machine, which the node sleeps through too, does not
+  // count; a short gap (a few lost commands, a host stall of the
+  // coordinator) only ever sees the blend.
+  double brake_after_s = 0.005;
+  double brake_rate_rad_s = 60.0;
   // Limit functions: a virtual wall at each workspace end (stiffness 1/s²,
   // damping 1/s; the damping also brakes beyond ±velocity_max_m_per_s).
   bool limits = true;
@@ -56,6 +67,7 @@ struct NodeSafetySettings {
 struct NodeSafetyConfig : NodeSafetySettings {
   bool master = false;  // HOLD: master moves freely, slave holds position
   double nominal_mass_kg = 1.0;
+  double period_s = 0.001;  // of the node's ticks (brake_after_s counts them)
 };
 
 struct SafetyDecision {
@@ -75,6 +87,8 @@ class NodeSafety {
                       const NodeEstimate& estimate) noexcept;
 
   NodeMode mode() const noexcept { return mode_; }
+  // A slave's watchdog HOLD has reached its brake stage.
+  bool braking() const noexcept { return braking_; }
   void reset() noexcept;
   // Starts in HOLD at x (a node joining a running system): the first fresh
   // commands are blended in over ramp_s.
@@ -82,6 +96,7 @@ class NodeSafety {
 
  private:
   double target_accel(NodeMode mode, double a_cmd, const NodeEstimate& e) const noexcept;
+  void count_hold_tick(bool watchdog_hold, const NodeEstimate& e) noexcept;
 
   NodeSafetyConfig c_;
   NodeMode mode_ = NodeMode::active;
@@ -89,6 +104,11 @@ class NodeSafety {
   double blend_from_ = 0.0;    // acceleration applied when the mode changed
   double blend_start_ = -1.0;  // tick time of the change (< 0: no blend)
   double last_accel_ = 0.0;
+  // The brake stage: ticks run in watchdog HOLD, and where braking began.
+  std::uint64_t hold_ticks_ = 0;
+  std::uint64_t brake_after_ticks_ = 0;
+  bool braking_ = false;
+  double x_brake_ = 0.0;
 };
 
 }  // namespace teleop::control

@@ -23,8 +23,9 @@ enum class EventKind : std::uint8_t {
   went_safe,          // plant: manipulator `who`'s node sent SAFE: zero current
   write_failed,       // any: a write of stream `who` (StreamId) failed with DDS code `code`
   request,  // coordinator: operator request `who` (low bits of its id) accepted (flag) for `tick`
+  braking,  // node: a slave's silent HOLD reached its brake stage; value = command age (s)
 };
-inline constexpr std::size_t kEventKinds = 8;
+inline constexpr std::size_t kEventKinds = 9;
 
 // The streams a write_failed event names.
 enum class StreamId : std::uint32_t { sensor, state, command, actuation };

@@ -93,6 +93,7 @@ class NodeLoop {
   std::optional<std::uint64_t> first_sensed_;
   std::optional<std::uint64_t> last_observed_;
   control::NodeMode last_mode_ = control::NodeMode::active;
+  bool braking_ = false;
 };
 
 }  // namespace teleop::process

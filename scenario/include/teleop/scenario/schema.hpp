@@ -398,7 +398,13 @@ inline constexpr Field<SafetySpec> kSafetyFields[] = {
     {"hold_damping_per_s", &SafetySpec::hold_damping_per_s, Need::optional, Rule::positive, "1/s",
      "damping of that loop"},
     {"ramp_s", &SafetySpec::ramp_s, Need::optional, Rule::positive, "s",
-     "blending time of every mode change (no acceleration step)"},
+     "blending time of every mode change but braking (no acceleration step)"},
+    {"brake_after_s", &SafetySpec::brake_after_s, Need::optional, Rule::nonnegative, "s",
+     "a slave's watchdog HOLD this long, in the node's own ticks, brakes at once (the "
+     "coordinator is taken for dead); from safe_after_s − hold_after_s on, never; default at "
+     "least 5 periods"},
+    {"brake_rate_rad_s", &SafetySpec::brake_rate_rad_s, Need::optional, Rule::positive, "rad/s",
+     "that brake's critically damped rate"},
     {"reengage_rate_m_per_s", &SafetySpec::reengage_rate_m_per_s, Need::optional, Rule::positive,
      "m/s", "rate at which position functions return to their reference after HOLD"},
     {"limits", &SafetySpec::limits, Need::optional, Rule::any, "",
