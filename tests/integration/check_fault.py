@@ -65,6 +65,8 @@ if case in ("coordinator_kill", "coordinator_restart"):
     xs0 = f(rows[hold], "x_s")
     moved = max(abs(f(rows[i], "x_s") - xs0) for i in range(hold, end_hold))
     check(moved < 1e-3, f"slave moved {moved * 1e3:.3f} mm while holding (< 1 mm)")
+    log = open(f"{run}/logs/slave_node.log").read()
+    check(": braking" in log, "the slave braked (its node logged the brake stage)")
     check(any(r["contact"] == "1" for r in rows[dead - 200:dead]), "the outage began during contact")
     if case == "coordinator_restart":
         back = first(lambda r: r["mode_m"] == "active" and r["mode_s"] == "active", end_hold)
