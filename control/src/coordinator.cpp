@@ -42,6 +42,17 @@ FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
     throw std::invalid_argument("coordinator: bilateral index out of range");
   }
   for (const auto& f : functions_) {
+    for (const MapTerm& m : f.maps) {
+      require(m.map != nullptr && m.joints.size() == m.map->joints(), f,
+              "a map needs one joint per coordinate");
+      for (std::size_t q : m.joints)
+        require(q < n_manipulators, f, "a map's joint is out of range");
+      require(std::isfinite(m.coefficient) && std::isfinite(m.min_manipulability) &&
+                  m.min_manipulability >= 0.0,
+              f, "a map's coefficient and min_manipulability must be finite (and >= 0)");
+    }
+    require(f.maps.empty() || f.kind != FunctionKind::impedance, f,
+            "an impedance function cannot have maps");
     const ControllerConfig& c = f.controller;
     require(std::isfinite(c.limit) && c.limit > 0.0, f, "controller limit must be > 0");
     if (f.kind == FunctionKind::impedance) {
@@ -117,8 +128,18 @@ void FunctionCoordinator::build_phases(std::size_t n) {
       p.rows[r] = static_cast<int>(j);
       p.has[j] = true;
     }
+    for (const FunctionConfig& fc : set) p.nonlinear = p.nonlinear || !fc.maps.empty();
     try {
-      p.space = build_function_space(set, n);
+      if (p.nonlinear) {
+        // J(q) is known at run time only: its rank is checked every tick.
+        if (set.size() != n) (void)build_function_space(set, n);  // says why
+        p.space.T = Mat::Zero(static_cast<int>(n), static_cast<int>(n));
+        for (std::size_t r = 0; r < n; ++r)
+          p.space.T.row(static_cast<int>(r)) = rows_.row(p.rows[r]);
+        p.space.T_inv = Mat::Zero(static_cast<int>(n), static_cast<int>(n));
+      } else {
+        p.space = build_function_space(set, n);
+      }
     } catch (const FunctionSpaceError& e) {
       if (implicit_phase_) throw;
       throw FunctionSpaceError("phase '" + config.name + "': " + e.what());
@@ -133,6 +154,10 @@ void FunctionCoordinator::build_phases(std::size_t n) {
   a_old_ = Vec::Zero(static_cast<int>(n));
   v_row_ = Vec::Zero(static_cast<int>(n));
   augmented_ = Mat::Zero(static_cast<int>(n), 2 * static_cast<int>(n));
+  jac_ = rows_;
+  jdq_ = Vec::Zero(f);
+  j_phase_ = Mat::Zero(static_cast<int>(n), static_cast<int>(n));
+  j_inv_ = j_phase_;
 }
 
 void FunctionCoordinator::reset() noexcept {
@@ -166,7 +191,8 @@ void FunctionCoordinator::begin_phase(std::size_t next, bool keep_offset) noexce
       offset_pending_[ju] = true;
       offset_rate_[ju] = keep_offset ? 0.0 : switch_rate_;
     }
-    memory_[ju] = RowMemory{.v_prev = rows_.row(j).dot(a_prev_)};
+    const double v_prev = jac_.row(j).dot(a_prev_);
+    memory_[ju] = RowMemory{.v_prev = functions_[ju].maps.empty() ? v_prev : v_prev + jdq_(j)};
   }
   previous_ = phase_;
   phase_ = next;
@@ -277,6 +303,7 @@ bool FunctionCoordinator::rebuild_phases(std::size_t function, std::size_t colum
                                          double value) noexcept {
   const int j = static_cast<int>(function), i = static_cast<int>(column);
   rows_(j, i) = value;
+  if (functions_[function].maps.empty()) jac_(j, i) = value;
   bool ok = true;
   for (Phase& p : phases_) {
     if (!p.has[function]) continue;
@@ -338,13 +365,53 @@ CoordinatorOutput FunctionCoordinator::make_output() const {
   return out;
 }
 
-void FunctionCoordinator::values(const Vec& x, const Vec& v, const Vec& fhat,
-                                 CoordinatorOutput& out) const noexcept {
+bool FunctionCoordinator::values(const Vec& x, const Vec& v, const Vec& fhat,
+                                 CoordinatorOutput& out) noexcept {
+  bool defined = true;
   for (int j = 0; j < rows_.rows(); ++j) {
     const bool force = functions_[static_cast<std::size_t>(j)].kind == FunctionKind::force;
     out.eps_rate(j) = rows_.row(j).dot(v);
     out.eps(j) = force ? rows_.row(j).dot(fhat) : rows_.row(j).dot(x);
+    if (!functions_[static_cast<std::size_t>(j)].maps.empty()) {
+      defined = map_row(j, x, v, fhat, out) && defined;
+    }
   }
+  return defined;
+}
+
+bool FunctionCoordinator::map_row(int j, const Vec& x, const Vec& v, const Vec& fhat,
+                                  CoordinatorOutput& out) noexcept {
+  const FunctionConfig& f = functions_[static_cast<std::size_t>(j)];
+  const bool force = f.kind == FunctionKind::force;
+  jac_.row(j) = rows_.row(j);
+  jdq_(j) = 0.0;
+  std::array<double, MapEval::kMaxJoints> q{}, qd{}, tau{};
+  for (const MapTerm& m : f.maps) {
+    const std::size_t k = m.joints.size();
+    for (std::size_t i = 0; i < k; ++i) {
+      const int col = static_cast<int>(m.joints[i]);
+      q[i] = x(col);
+      qd[i] = v(col);
+      tau[i] = fhat(col);
+    }
+    const std::span<const double> qs(q.data(), k), qds(qd.data(), k), taus(tau.data(), k);
+    MapEval e;
+    double w = 0.0, f_task = 0.0;
+    if (!m.map->evaluate(qs, qds, e) || (force && !m.map->task_force(qs, taus, f_task))) {
+      return false;
+    }
+    // A map without a manipulability measure passes only an unset bound.
+    if (!m.map->manipulability(qs, w) ? m.min_manipulability > 0.0 : w < m.min_manipulability) {
+      return false;
+    }
+    for (std::size_t i = 0; i < k; ++i) {
+      jac_(j, static_cast<int>(m.joints[i])) += m.coefficient * e.jacobian[i];
+    }
+    jdq_(j) += m.coefficient * e.jdot_qdot;
+    out.eps(j) += m.coefficient * (force ? f_task : e.value);
+  }
+  out.eps_rate(j) = jac_.row(j).dot(v);
+  return true;
 }
 
 bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec& fhat,
@@ -361,6 +428,7 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
   out.force_limited = false;
   out.reengaging = false;
   out.switched = false;
+  out.singular = false;
   if (x.size() != n || v.size() != n || fhat.size() != n || !all_finite(x) || !all_finite(v) ||
       !all_finite(fhat)) {
     out.phase = static_cast<std::uint8_t>(phase_);
@@ -378,7 +446,7 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
   if (apply_requests(static_cast<std::uint64_t>(std::llround(t_s / period_s_)))) {
     out.switched = true;
   }
-  values(x, v, fhat, out);
+  const bool defined = values(x, v, fhat, out);
   while (!manual_ && phase_ + 1 < phases_.size() &&
          triggered(configs_[phase_ + 1].start, t_s, x, fhat, out.eps)) {
     begin_phase(phase_ + 1, configs_[phase_ + 1].keep_offset);
@@ -394,22 +462,39 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
     if (now.has[ju] || (blending && before.has[ju])) out.v(j) = control(j, t_s, fhat, out);
   }
   for (auto& pending : offset_pending_) pending = false;
-  accelerations(now, out.v, out.a);
+  bool regular = defined && accelerations(now, out.v, out.a);
   if (blending) {
     // From the previous set's accelerations to the new set's, linearly.
     ++blend_tick_;
     const double w = static_cast<double>(blend_tick_) / static_cast<double>(now.ramp_ticks);
-    accelerations(before, out.v, a_old_);
+    regular = accelerations(before, out.v, a_old_) && regular;
     out.a = (1.0 - w) * a_old_ + w * out.a;
   }
+  if (!regular || !all_finite(out.a)) {
+    // Singular: no acceleration and a HOLD, never a NaN.
+    out.singular = true;
+    out.a.setZero();
+  }
   a_prev_ = out.a;
-  return true;
+  return !out.singular;
 }
 
-void FunctionCoordinator::accelerations(const Phase& p, const Vec& v, Vec& a) noexcept {
+bool FunctionCoordinator::accelerations(const Phase& p, const Vec& v, Vec& a) noexcept {
   const int n = static_cast<int>(manipulators());
-  for (int r = 0; r < n; ++r) v_row_(r) = v(p.rows[static_cast<std::size_t>(r)]);
-  a.noalias() = p.space.T_inv * v_row_;
+  if (!p.nonlinear) {
+    for (int r = 0; r < n; ++r) v_row_(r) = v(p.rows[static_cast<std::size_t>(r)]);
+    a.noalias() = p.space.T_inv * v_row_;
+    return true;
+  }
+  // ε̈ = J q̈ + J̇ q̇ = v  ⇒  q̈ = J⁻¹ (v − J̇ q̇).
+  for (int r = 0; r < n; ++r) {
+    const int j = p.rows[static_cast<std::size_t>(r)];
+    j_phase_.row(r) = jac_.row(j);
+    v_row_(r) = v(j) - jdq_(j);
+  }
+  if (!invert_in_place(j_phase_, j_inv_, augmented_)) return false;
+  a.noalias() = j_inv_ * v_row_;
+  return true;
 }
 
 double FunctionCoordinator::control(int j, double t_s, const Vec& fhat,

@@ -217,4 +217,30 @@ bool PantographTipMap::evaluate(std::span<const double> q, std::span<const doubl
   return true;
 }
 
+bool PantographTipMap::task_force(std::span<const double> q, std::span<const double> tau,
+                                  double& force_N) const noexcept {
+  force_N = 0.0;
+  if (q.size() != 2 || tau.size() != 2 || !std::isfinite(tau[0]) || !std::isfinite(tau[1])) {
+    return false;
+  }
+  const std::optional<Eigen::Matrix2d> j = tip_jacobian(geometry_, {q[0], q[1]});
+  if (!j || !(std::abs(j->determinant()) > 0.0)) return false;
+  // Jᵀ F = τ, by Cramer's rule on the 2 × 2 (no pivoting needed, det ≠ 0).
+  const Eigen::Matrix2d jt = j->transpose();
+  const double det = jt.determinant();
+  const double fx = (tau[0] * jt(1, 1) - jt(0, 1) * tau[1]) / det;
+  const double fy = (jt(0, 0) * tau[1] - jt(1, 0) * tau[0]) / det;
+  force_N = axis_ == TipAxis::x ? fx : fy;
+  return std::isfinite(force_N);
+}
+
+bool PantographTipMap::manipulability(std::span<const double> q, double& w) const noexcept {
+  w = 0.0;
+  if (q.size() != 2) return false;
+  const std::optional<Eigen::Matrix2d> j = tip_jacobian(geometry_, {q[0], q[1]});
+  if (!j) return false;
+  w = control::manipulability(*j);
+  return true;
+}
+
 }  // namespace teleop::control

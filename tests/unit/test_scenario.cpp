@@ -243,13 +243,15 @@ TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
                                                   .C = 40.0,
                                                   .D = 100.0,
                                                   .Ku = 0.5,
-                                                  .limit = 5000.0}});
+                                                  .limit = 5000.0},
+                                   .maps = {}});
   expect_function(s.functions[1],
                   {.name = "force_sum",
                    .kind = FunctionKind::force,
                    .coefficients = {1.0, 1.0},
                    .reference = control::step_signal(-0.5, 1.5, 1.0),
-                   .controller = {.type = ControllerType::force, .Kf = 5.0, .limit = 1.0e4}});
+                   .controller = {.type = ControllerType::force, .Kf = 5.0, .limit = 1.0e4},
+                   .maps = {}});
 
   ASSERT_TRUE(s.op.has_value());
   EXPECT_EQ(s.op->manipulator, 0u);

@@ -28,6 +28,10 @@ struct CoordinatorOutput {
   bool reengaging = false;     // position references are still ramping back
   std::uint8_t phase = 0;      // the phase in force (index into the phases)
   bool switched = false;       // the phase began at this tick
+  // A kinematic map of a function in force is undefined at q, below its
+  // min_manipulability, or J(q) is singular: a = 0, and the nodes are to
+  // HOLD (step returns false).
+  bool singular = false;
 };
 
 // An operator's request while running (teleop_ctl), already validated
@@ -58,7 +62,8 @@ class FunctionCoordinator {
                       std::vector<PhaseConfig> phases = {});
 
   // One tick at time t_s with the nodes' estimates (each of length n).
-  // Non-finite inputs give a zero-acceleration output and return false.
+  // Non-finite inputs give a zero-acceleration output and return false; so
+  // does a singular configuration (out.singular).
   bool step(double t_s, const Vec& x, const Vec& v, const Vec& fhat,
             CoordinatorOutput& out) noexcept;
 
@@ -130,6 +135,7 @@ class FunctionCoordinator {
     std::array<int, kMaxManipulators> rows{};  // function index of each row of T
     std::array<bool, kMaxManipulators> has{};  // which functions are in force
     int ramp_ticks = 0;
+    bool nonlinear = false;  // a function with maps: J(q) every tick
   };
   bool triggered(const PhaseTrigger& trigger, double t_s, const Vec& x, const Vec& fhat,
                  const Vec& eps) const noexcept;
@@ -144,12 +150,16 @@ class FunctionCoordinator {
   // Puts `value` in the row and rebuilds T⁻¹ of every phase holding it;
   // false when one of them is singular.
   bool rebuild_phases(std::size_t function, std::size_t column, double value) noexcept;
-  // Each function's value and rate (written to out).
-  void values(const Vec& x, const Vec& v, const Vec& fhat, CoordinatorOutput& out) const noexcept;
+  // Each function's value and rate (written to out); for a function with
+  // maps also its row J_j(q) and J̇_j q̇. False where a map is undefined or
+  // below its manipulability bound.
+  bool values(const Vec& x, const Vec& v, const Vec& fhat, CoordinatorOutput& out) noexcept;
+  bool map_row(int j, const Vec& x, const Vec& v, const Vec& fhat, CoordinatorOutput& out) noexcept;
   // v_j of function j (saturated), from its controller.
   double control(int j, double t_s, const Vec& fhat, CoordinatorOutput& out) noexcept;
-  // a = T⁻¹ v of a phase from the functions' v.
-  void accelerations(const Phase& p, const Vec& v, Vec& a) noexcept;
+  // a = T⁻¹ v of a phase from the functions' v; with maps a = J⁻¹ (v − J̇ q̇),
+  // false when J is singular.
+  bool accelerations(const Phase& p, const Vec& v, Vec& a) noexcept;
 
   std::vector<FunctionConfig> functions_;
   Mat rows_;  // every function's coefficients, one row each
@@ -166,6 +176,12 @@ class FunctionCoordinator {
   Vec a_old_;                 // scratch: the previous phase's acceleration
   Vec v_row_;                 // scratch: v in a phase's row order
   Mat augmented_;             // scratch: [T | I] for inverting a T in place
+  // Every function's row of J at this tick (= its row of T without maps),
+  // J̇_j q̇, and a nonlinear phase's J and J⁻¹.
+  Mat jac_;
+  Vec jdq_;
+  Mat j_phase_;
+  Mat j_inv_;
   std::array<RowMemory, kMaxManipulators> memory_{};
   double force_limit_N_ = std::numeric_limits<double>::infinity();
   std::array<bool, kMaxManipulators> offset_pending_{};

@@ -7,10 +7,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "teleop/control/kinematics.hpp"
 #include "teleop/control/signal.hpp"
 
 namespace teleop::control {
@@ -67,12 +69,30 @@ struct ControllerConfig {
   double rest = 0.0;                       // ε_0 (m), where the virtual spring is relaxed
 };
 
+// A nonlinear term c·ζ(q) of a function (thesis ch. 5): a kinematic map of
+// some of the manipulators' coordinates (joints[k] is the manipulator whose
+// coordinate is the map's q_k). On a force function the term is c·F, F the
+// force along the map's coordinate that the joints' estimated torques
+// balance (F = J⁻ᵀ τ̂, KinematicMap::task_force).
+struct MapTerm {
+  std::shared_ptr<const KinematicMap> map;
+  std::vector<std::size_t> joints;
+  double coefficient = 1.0;
+  // Singularity guard: below this manipulability (KinematicMap::
+  // manipulability, e.g. |det J| of the pantograph's tip, m²/rad²) the
+  // coordinator HOLDs. 0: only an undefined map holds.
+  double min_manipulability = 0.0;
+};
+
 struct FunctionConfig {
   std::string name;
   FunctionKind kind = FunctionKind::position;
   std::vector<double> coefficients;  // row of T, one entry per manipulator
   Signal reference;                  // ε_ref (m) or F_ref (N)
   ControllerConfig controller;
+  // ε_j = T_j x + Σ c_k ζ_k(q): with maps the row of T is J_j(q), built
+  // every tick, and the accelerations are a = J⁻¹ (v − J̇ q̇).
+  std::vector<MapTerm> maps;
 };
 
 // What starts a phase other than the first: a time, or a signal the

@@ -150,6 +150,23 @@ class KinematicMap {
   virtual bool evaluate(std::span<const double> q, std::span<const double> qdot,
                         MapEval& out) const noexcept = 0;
 
+  // Where the map is one coordinate of a square task space of its joints
+  // (the pantograph's tip x or y): the force along it that joint torques τ
+  // (N·m) balance, F = J⁻ᵀ τ (N), and the manipulability of that task
+  // space. False by default (no such dual), and where J is singular.
+  virtual bool task_force(std::span<const double> q, std::span<const double> tau,
+                          double& force_N) const noexcept {
+    (void)q;
+    (void)tau;
+    force_N = 0.0;
+    return false;
+  }
+  virtual bool manipulability(std::span<const double> q, double& w) const noexcept {
+    (void)q;
+    w = 0.0;
+    return false;
+  }
+
  protected:
   KinematicMap() = default;
   KinematicMap(const KinematicMap&) = default;
@@ -169,6 +186,10 @@ class PantographTipMap final : public KinematicMap {
   std::size_t joints() const noexcept override { return 2; }
   bool evaluate(std::span<const double> q, std::span<const double> qdot,
                 MapEval& out) const noexcept override;
+  // F = J⁻ᵀ τ along the axis, J the tip Jacobian; |det J| (m²/rad²).
+  bool task_force(std::span<const double> q, std::span<const double> tau,
+                  double& force_N) const noexcept override;
+  bool manipulability(std::span<const double> q, double& w) const noexcept override;
 
   const PantographGeometry& geometry() const noexcept { return geometry_; }
   TipAxis axis() const noexcept { return axis_; }
