@@ -19,6 +19,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CycloneDDS 0.10 REQUIRED)
+find_package(mujoco 2.2 REQUIRED)  # Debian libmujoco-dev (its CMake file needs libqhull-dev)
 find_package(Threads REQUIRED)
 
 # Warnings for the project's own targets (generated IDL code is exempt).
