@@ -23,6 +23,8 @@ endforeach()
 
 # test_thesis_table reads docs/thesis.md's keys in the scenario files with yaml-cpp itself.
 target_link_libraries(test_thesis_table PRIVATE yaml-cpp)
+# test_mujoco_plant simulates models/pantograph.xml with MuJoCo.
+target_link_libraries(test_mujoco_plant PRIVATE teleop_mujoco)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)

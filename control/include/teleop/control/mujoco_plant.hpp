@@ -1,0 +1,164 @@
+// A multibody plant simulated by MuJoCo 2.2.2: the thesis's pantograph
+// (§5.3–5.5, models/pantograph.xml) driven by motor torques over a control
+// period, with an external force on its tip.
+//
+// The model contract (checked at construction, each miss a MujocoPlantError):
+// - hinge joints `theta1`, `psi2`, `theta5`, `psi3` whose qpos are the angles
+//   θ1, ψ2, θ5, ψ3 of kinematics.hpp (rad), and at qpos0 the linkage that
+//   pose() makes of the model's own θ1, θ5 for the configured geometry
+//   (joint anchors within 1 nm, passive angles within 1 nrad);
+// - a site `tip` at P4 whose body has its centre of mass on the site (the
+//   external force goes through xfrc_applied, which acts at that point);
+// - an equality `loop` of type connect that closes the chain;
+// - every mapped actuator a joint transmission with gear 1, so that its
+//   control is the joint torque in N·m, positive turning the joint angle
+//   positive (the generalised force of θ1 or θ5: τ = Jᵀ F).
+//
+// Real-time contract: advance(), reset(), set_tip_force() and the readouts
+// are noexcept and allocate nothing (MuJoCo works in the mjData arena made
+// at construction). Everything that can throw runs at setup. MuJoCo's global
+// error and warning handlers are left as they are: its fatal errors (an
+// exhausted arena) still end the process, and a warning still prints; a
+// divergence that makes MuJoCo reset its data is reported by advance().
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "teleop/control/kinematics.hpp"
+
+struct mjModel_;
+struct mjData_;
+
+namespace teleop::control {
+
+// Setup errors of the plant. The message is one line naming the field and the
+// bad value (a MuJoCo parser message is included with its line breaks
+// replaced by "; ").
+class MujocoPlantError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+// Which model actuator drives which manipulator index (the index into
+// advance()'s torques and into the per-manipulator readouts and setters).
+struct MujocoActuatorBinding {
+  std::string actuator;
+  std::size_t manipulator = 0;
+};
+
+struct MujocoPlantConfig {
+  std::string model_path;
+  // One binding per manipulator; the indices are 0 … size − 1, each once,
+  // and no actuator appears twice. Unmapped actuators of the model stay at 0.
+  std::vector<MujocoActuatorBinding> actuators;
+  // The control period over which advance() holds the torques: exactly
+  // substeps × the model's timestep (relative 1e-9).
+  double period_s = 1e-3;
+  int substeps = 10;
+  // The geometry the model must match at qpos0 (kinematics.hpp's defaults
+  // are the thesis's). It also turns start angles into passive angles.
+  PantographGeometry geometry;
+};
+
+enum class MujocoStepStatus {
+  ok,
+  non_finite_torque,  // a non-finite torque was held at 0 N·m for the period
+  diverged,           // MuJoCo found a bad acceleration and reset its data to qpos0
+};
+
+class MujocoPlant {
+ public:
+  // Loads the model (the plant owns its copy: the damping and friction
+  // setters change it), maps the actuators, checks the model contract and
+  // the period, and starts at the model's qpos0 at rest. Throws
+  // MujocoPlantError: a missing file, MuJoCo's parser message, an unknown or
+  // doubly mapped actuator, a bad index, a period that is not substeps ×
+  // timestep, a model that breaks the contract above.
+  explicit MujocoPlant(const MujocoPlantConfig& config);
+  ~MujocoPlant();
+  // A moved-from plant may only be destroyed or assigned to.
+  MujocoPlant(MujocoPlant&&) noexcept;
+  MujocoPlant& operator=(MujocoPlant&&) noexcept;
+  MujocoPlant(const MujocoPlant&) = delete;
+  MujocoPlant& operator=(const MujocoPlant&) = delete;
+
+  // The start configuration, at rest, from the motor angles: the passive
+  // angles from pose(). It becomes the state reset() returns to. Throws
+  // MujocoPlantError when pose() cannot assemble the loop at these angles.
+  void set_start(const PantographAngles& motor_angles);
+
+  // Back to the start at rest, time 0, zero tip force, with MuJoCo's solver
+  // warm start cleared: a run after reset() repeats the first bit for bit.
+  void reset() noexcept;
+
+  // Holds torques_Nm[i] on manipulator i's joint (N·m; config.actuators.size()
+  // entries) and the tip force over one period: `substeps` mj_step calls.
+  MujocoStepStatus advance(const double* torques_Nm) noexcept;
+
+  // External force ON the mechanism at the tip P4, in the plane's world
+  // frame (N), held until changed or reset(). Non-finite components are
+  // taken as 0.
+  void set_tip_force(double fx_N, double fy_N) noexcept;
+
+  // Per manipulator i (the joint its actuator drives), effective from the
+  // next advance(). Throw MujocoPlantError naming the field for an index out
+  // of range or a value that is not finite and ≥ 0.
+  void set_joint_damping(std::size_t i, double damping_Nms_per_rad);  // τ = −b q̇
+  void set_joint_friction_loss(std::size_t i, double friction_Nm);    // MuJoCo's dry friction
+  // Rotor inertia added to the joint (kg·m²). It changes MuJoCo's constants
+  // computed at qpos0 (mj_setConst), so the plant goes back to its start.
+  void set_armature(std::size_t i, double armature_kg_m2);
+
+  std::size_t manipulators() const noexcept { return bindings_.size(); }
+  double joint_angle_rad(std::size_t i) const noexcept;       // qpos of manipulator i's joint
+  double joint_velocity_rad_s(std::size_t i) const noexcept;  // qvel of it
+  PlanarPoint tip() const noexcept;                           // site `tip`, world x, y (m)
+  // |anchor in body1 − anchor in body2| of `loop`, in world coordinates (m).
+  double loop_closure_violation_m() const noexcept;
+  double time_s() const noexcept;
+  double period_s() const noexcept { return period_s_; }
+  int substeps() const noexcept { return substeps_; }
+
+  // The simulation itself, for tests and diagnostics. The model is the
+  // plant's own copy.
+  const mjModel_* model() const noexcept { return model_.get(); }
+  const mjData_* data() const noexcept { return data_.get(); }
+
+ private:
+  struct ModelDeleter {
+    void operator()(mjModel_* m) const noexcept;
+  };
+  struct DataDeleter {
+    void operator()(mjData_* d) const noexcept;
+  };
+  struct Binding {
+    int actuator = -1;
+    int joint = -1;
+    int qpos = -1;
+    int dof = -1;
+  };
+
+  void map_actuators(const MujocoPlantConfig& config);
+  void find_contract_ids();
+  void check_assembly() const;
+  void update_positions() noexcept;
+  const Binding& binding(std::size_t i, const char* field) const;
+
+  std::unique_ptr<mjModel_, ModelDeleter> model_;
+  std::unique_ptr<mjData_, DataDeleter> data_;
+  std::string model_path_;
+  PantographGeometry geometry_;
+  double period_s_ = 0.0;
+  int substeps_ = 0;
+  std::vector<Binding> bindings_;  // by manipulator index
+  int qpos_theta1_ = -1, qpos_psi2_ = -1, qpos_theta5_ = -1, qpos_psi3_ = -1;
+  int tip_site_ = -1, tip_body_ = -1, loop_eq_ = -1;
+  std::vector<double> start_qpos_;  // nq entries, sized at construction
+  double tip_force_N_[2] = {0.0, 0.0};
+};
+
+}  // namespace teleop::control

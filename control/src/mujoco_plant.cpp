@@ -1,0 +1,338 @@
+#include "teleop/control/mujoco_plant.hpp"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include <mujoco/mujoco.h>
+
+namespace teleop::control {
+namespace {
+
+// How closely the model at qpos0 must match pose() of its own motor angles.
+constexpr double kAssemblyTolerance_m = 1e-9;
+constexpr double kAssemblyTolerance_rad = 1e-9;
+// How closely period_s must equal substeps × timestep (relative).
+constexpr double kPeriodTolerance = 1e-9;
+constexpr int kErrorSize = 1024;
+
+std::string number(double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  std::array<char, 64> buf{};
+  const auto res =
+      std::to_chars(buf.data(), buf.data() + buf.size(), x, std::chars_format::general);
+  return std::string(buf.data(), res.ptr);
+}
+
+std::string point_mm(double x_m, double y_m) {
+  return "(" + number(x_m * 1e3) + ", " + number(y_m * 1e3) + ") mm";
+}
+
+// MuJoCo's multi-line messages on one line: lines trimmed, empty ones
+// dropped, the rest joined by "; ".
+std::string one_line(std::string_view text) {
+  std::string out;
+  while (!text.empty()) {
+    const std::size_t end = text.find('\n');
+    std::string_view line = text.substr(0, end);
+    text = end == std::string_view::npos ? std::string_view{} : text.substr(end + 1);
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.remove_suffix(1);
+    while (!line.empty() && line.front() == ' ') line.remove_prefix(1);
+    if (line.empty()) continue;
+    if (!out.empty()) out += "; ";
+    out += line;
+  }
+  return out;
+}
+
+[[noreturn]] void fail(const std::string& message) { throw MujocoPlantError(message); }
+
+std::string actuator_names(const mjModel* m) {
+  std::string names;
+  for (int a = 0; a < m->nu; ++a) {
+    if (!names.empty()) names += ", ";
+    const char* name = mj_id2name(m, mjOBJ_ACTUATOR, a);
+    names += name != nullptr ? name : "(unnamed)";
+  }
+  return names.empty() ? "none" : names;
+}
+
+mjModel* load(const std::string& path) {
+  std::error_code ec;
+  if (path.empty()) fail("model_path: expected the path of an MJCF file, got an empty string");
+  if (!std::filesystem::is_regular_file(path, ec)) fail("model_path: no such file: " + path);
+  std::array<char, kErrorSize> error{};
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, error.data(), static_cast<int>(error.size()));
+  if (m == nullptr) {
+    fail("model_path: MuJoCo cannot load " + path + ": " + one_line(error.data()));
+  }
+  return m;
+}
+
+// The qpos address of a hinge joint named `name`, or a MujocoPlantError.
+int hinge_qpos(const mjModel* m, const std::string& path, const char* name) {
+  const int j = mj_name2id(m, mjOBJ_JOINT, name);
+  if (j < 0) fail(path + ": the model has no joint named " + std::string(name));
+  if (m->jnt_type[j] != mjJNT_HINGE) {
+    fail(path + ": joint " + std::string(name) + " must be a hinge");
+  }
+  return m->jnt_qposadr[j];
+}
+
+}  // namespace
+
+void MujocoPlant::ModelDeleter::operator()(mjModel_* m) const noexcept { mj_deleteModel(m); }
+void MujocoPlant::DataDeleter::operator()(mjData_* d) const noexcept { mj_deleteData(d); }
+
+MujocoPlant::MujocoPlant(const MujocoPlantConfig& config)
+    : model_path_(config.model_path),
+      geometry_(config.geometry),
+      period_s_(config.period_s),
+      substeps_(config.substeps) {
+  try {
+    validate(geometry_);
+  } catch (const std::invalid_argument& e) {
+    fail(std::string("geometry.") + e.what());
+  }
+  model_.reset(load(config.model_path));
+  const double h = model_->opt.timestep;
+  if (substeps_ < 1) fail("substeps: expected an integer ≥ 1, got " + std::to_string(substeps_));
+  if (!(std::isfinite(period_s_) && period_s_ > 0.0) ||
+      std::abs(period_s_ - substeps_ * h) > kPeriodTolerance * period_s_) {
+    fail("period_s: expected substeps × timestep = " + std::to_string(substeps_) + " × " +
+         number(h) + " s = " + number(substeps_ * h) + " s (" + model_path_ + "), got " +
+         number(period_s_));
+  }
+  data_.reset(mj_makeData(model_.get()));
+  if (!data_) fail(model_path_ + ": MuJoCo could not allocate its data");
+  map_actuators(config);
+  find_contract_ids();
+  start_qpos_.assign(model_->qpos0, model_->qpos0 + model_->nq);
+  reset();
+  check_assembly();
+}
+
+MujocoPlant::~MujocoPlant() = default;
+MujocoPlant::MujocoPlant(MujocoPlant&&) noexcept = default;
+MujocoPlant& MujocoPlant::operator=(MujocoPlant&&) noexcept = default;
+
+void MujocoPlant::map_actuators(const MujocoPlantConfig& config) {
+  const mjModel* m = model_.get();
+  const std::size_t n = config.actuators.size();
+  if (n == 0) fail("actuators: expected at least one actuator binding, got none");
+  bindings_.assign(n, Binding{});
+  for (std::size_t k = 0; k < n; ++k) {
+    const MujocoActuatorBinding& b = config.actuators[k];
+    const std::string field = "actuators[" + std::to_string(k) + "]";
+    const int a = mj_name2id(m, mjOBJ_ACTUATOR, b.actuator.c_str());
+    if (a < 0) {
+      fail(field + ".actuator: \"" + b.actuator + "\" is not an actuator of " + model_path_ +
+           " (it has " + actuator_names(m) + ")");
+    }
+    if (b.manipulator >= n) {
+      fail(field + ".manipulator: expected an index < " + std::to_string(n) +
+           " (one per binding), got " + std::to_string(b.manipulator));
+    }
+    for (std::size_t other = 0; other < k; ++other) {
+      const std::string also = " (also actuators[" + std::to_string(other) + "])";
+      if (config.actuators[other].actuator == b.actuator) {
+        fail(field + ".actuator: \"" + b.actuator + "\" is mapped twice" + also);
+      }
+      if (config.actuators[other].manipulator == b.manipulator) {
+        fail(field + ".manipulator: " + std::to_string(b.manipulator) + " is mapped twice" + also);
+      }
+    }
+    if (m->actuator_trntype[a] != mjTRN_JOINT || m->actuator_gear[6 * a] != 1.0) {
+      fail(field + ".actuator: \"" + b.actuator + "\" in " + model_path_ +
+           " must drive a joint with gear 1 (torque in N·m)");
+    }
+    const int j = m->actuator_trnid[2 * a];
+    bindings_[b.manipulator] = Binding{a, j, m->jnt_qposadr[j], m->jnt_dofadr[j]};
+  }
+}
+
+void MujocoPlant::find_contract_ids() {
+  const mjModel* m = model_.get();
+  qpos_theta1_ = hinge_qpos(m, model_path_, "theta1");
+  qpos_psi2_ = hinge_qpos(m, model_path_, "psi2");
+  qpos_theta5_ = hinge_qpos(m, model_path_, "theta5");
+  qpos_psi3_ = hinge_qpos(m, model_path_, "psi3");
+  tip_site_ = mj_name2id(m, mjOBJ_SITE, "tip");
+  if (tip_site_ < 0) fail(model_path_ + ": the model has no site named tip");
+  tip_body_ = m->site_bodyid[tip_site_];
+  const mjtNum* ipos = m->body_ipos + 3 * tip_body_;
+  const mjtNum* spos = m->site_pos + 3 * tip_site_;
+  if (std::hypot(ipos[0] - spos[0], ipos[1] - spos[1], ipos[2] - spos[2]) > kAssemblyTolerance_m) {
+    fail(model_path_ + ": the body of site tip must have its centre of mass on the site");
+  }
+  loop_eq_ = mj_name2id(m, mjOBJ_EQUALITY, "loop");
+  if (loop_eq_ < 0 || m->eq_type[loop_eq_] != mjEQ_CONNECT) {
+    fail(model_path_ + ": the model has no connect equality named loop");
+  }
+}
+
+// At qpos0 the joints sit where pose() puts P1, P5, P2, P3, P4 for the
+// model's own θ1, θ5, and ψ2, ψ3 are pose()'s: the XML and the kinematics
+// describe one mechanism in one set of angles.
+void MujocoPlant::check_assembly() const {
+  const mjModel* m = model_.get();
+  const mjData* d = data_.get();
+  const PantographAngles q{m->qpos0[qpos_theta1_], m->qpos0[qpos_theta5_]};
+  const std::optional<PantographPose> p = pose(geometry_, q);
+  if (!p) fail(model_path_ + ": the loop cannot close at qpos0 for the configured geometry");
+  const double a5 = geometry_.a5_m;
+  const struct {
+    const char* joint;
+    PlanarPoint expected;
+  } anchors[] = {
+      {"theta1", {-a5 / 2, 0.0}}, {"psi2", p->p5}, {"theta5", {a5 / 2, 0.0}}, {"psi3", p->p3}};
+  for (const auto& a : anchors) {
+    const mjtNum* x = d->xanchor + 3 * mj_name2id(m, mjOBJ_JOINT, a.joint);
+    if (std::hypot(x[0] - a.expected.x_m, x[1] - a.expected.y_m, x[2]) > kAssemblyTolerance_m) {
+      fail(model_path_ + ": joint " + a.joint + " is at " + point_mm(x[0], x[1]) +
+           " at qpos0, the geometry puts it at " + point_mm(a.expected.x_m, a.expected.y_m));
+    }
+  }
+  const PlanarPoint t = tip();
+  if (std::hypot(t.x_m - p->p4.x_m, t.y_m - p->p4.y_m) > kAssemblyTolerance_m) {
+    fail(model_path_ + ": site tip is at " + point_mm(t.x_m, t.y_m) +
+         " at qpos0, the geometry puts P4 at " + point_mm(p->p4.x_m, p->p4.y_m));
+  }
+  if (std::abs(m->qpos0[qpos_psi2_] - p->psi2_rad) > kAssemblyTolerance_rad ||
+      std::abs(m->qpos0[qpos_psi3_] - p->psi3_rad) > kAssemblyTolerance_rad) {
+    fail(model_path_ + ": psi2, psi3 at qpos0 are not the passive angles of pose() (" +
+         number(p->psi2_rad) + ", " + number(p->psi3_rad) + " rad)");
+  }
+}
+
+void MujocoPlant::set_start(const PantographAngles& motor_angles) {
+  const std::optional<PantographPose> p = pose(geometry_, motor_angles);
+  if (!p) {
+    fail("start: the loop cannot close at theta1 = " + number(motor_angles.theta1_rad) +
+         " rad, theta5 = " + number(motor_angles.theta5_rad) +
+         " rad (pose() finds no assembly for the geometry)");
+  }
+  start_qpos_[qpos_theta1_] = motor_angles.theta1_rad;
+  start_qpos_[qpos_psi2_] = p->psi2_rad;
+  start_qpos_[qpos_theta5_] = motor_angles.theta5_rad;
+  start_qpos_[qpos_psi3_] = p->psi3_rad;
+  reset();
+}
+
+void MujocoPlant::reset() noexcept {
+  mjData* d = data_.get();
+  mj_resetData(model_.get(), d);
+  for (std::size_t k = 0; k < start_qpos_.size(); ++k) d->qpos[k] = start_qpos_[k];
+  tip_force_N_[0] = tip_force_N_[1] = 0.0;
+  mj_forward(model_.get(), d);
+  update_positions();
+}
+
+MujocoStepStatus MujocoPlant::advance(const double* torques_Nm) noexcept {
+  const mjModel* m = model_.get();
+  mjData* d = data_.get();
+  MujocoStepStatus status = MujocoStepStatus::ok;
+  for (std::size_t i = 0; i < bindings_.size(); ++i) {
+    double tau = torques_Nm[i];
+    if (!std::isfinite(tau)) {
+      tau = 0.0;
+      status = MujocoStepStatus::non_finite_torque;
+    }
+    d->ctrl[bindings_[i].actuator] = tau;
+  }
+  mjtNum* f = d->xfrc_applied + 6 * tip_body_;
+  f[0] = tip_force_N_[0];
+  f[1] = tip_force_N_[1];
+  const auto resets = [d] {
+    return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number +
+           d->warning[mjWARN_BADQACC].number;
+  };
+  const int resets_before = resets();
+  for (int s = 0; s < substeps_; ++s) mj_step(m, d);
+  if (resets() != resets_before) status = MujocoStepStatus::diverged;
+  update_positions();
+  return status;
+}
+
+// After mj_step, MuJoCo's positions belong to the last RK4 stage, not to
+// the integrated qpos; recomputing the kinematics makes tip() and the loop
+// closure describe the state that joint_angle_rad() reads. The next mj_step
+// recomputes everything from qpos and qvel, so this changes no trajectory.
+void MujocoPlant::update_positions() noexcept { mj_kinematics(model_.get(), data_.get()); }
+
+void MujocoPlant::set_tip_force(double fx_N, double fy_N) noexcept {
+  tip_force_N_[0] = std::isfinite(fx_N) ? fx_N : 0.0;
+  tip_force_N_[1] = std::isfinite(fy_N) ? fy_N : 0.0;
+}
+
+const MujocoPlant::Binding& MujocoPlant::binding(std::size_t i, const char* field) const {
+  if (i >= bindings_.size()) {
+    fail(std::string(field) + ": expected a manipulator index < " +
+         std::to_string(bindings_.size()) + ", got " + std::to_string(i));
+  }
+  return bindings_[i];
+}
+
+namespace {
+void require_non_negative(double value, const std::string& field) {
+  if (!(std::isfinite(value) && value >= 0.0)) {
+    fail(field + ": expected a finite number ≥ 0, got " + number(value));
+  }
+}
+}  // namespace
+
+void MujocoPlant::set_joint_damping(std::size_t i, double damping_Nms_per_rad) {
+  const Binding& b = binding(i, "joint_damping");
+  require_non_negative(damping_Nms_per_rad, "joint_damping[" + std::to_string(i) + "]");
+  model_->dof_damping[b.dof] = damping_Nms_per_rad;
+}
+
+void MujocoPlant::set_joint_friction_loss(std::size_t i, double friction_Nm) {
+  const Binding& b = binding(i, "joint_friction_loss");
+  require_non_negative(friction_Nm, "joint_friction_loss[" + std::to_string(i) + "]");
+  model_->dof_frictionloss[b.dof] = friction_Nm;
+}
+
+void MujocoPlant::set_armature(std::size_t i, double armature_kg_m2) {
+  const Binding& b = binding(i, "armature");
+  require_non_negative(armature_kg_m2, "armature[" + std::to_string(i) + "]");
+  model_->dof_armature[b.dof] = armature_kg_m2;
+  mj_setConst(model_.get(), data_.get());
+  reset();
+}
+
+double MujocoPlant::joint_angle_rad(std::size_t i) const noexcept {
+  return i < bindings_.size() ? data_->qpos[bindings_[i].qpos] : 0.0;
+}
+
+double MujocoPlant::joint_velocity_rad_s(std::size_t i) const noexcept {
+  return i < bindings_.size() ? data_->qvel[bindings_[i].dof] : 0.0;
+}
+
+PlanarPoint MujocoPlant::tip() const noexcept {
+  const mjtNum* x = data_->site_xpos + 3 * tip_site_;
+  return {x[0], x[1]};
+}
+
+// eq_data holds the anchor in body1's frame (0–2) and in body2's frame
+// (3–5), the latter fixed by MuJoCo from the pose at qpos0.
+double MujocoPlant::loop_closure_violation_m() const noexcept {
+  const mjModel* m = model_.get();
+  const mjData* d = data_.get();
+  const int body[2] = {m->eq_obj1id[loop_eq_], m->eq_obj2id[loop_eq_]};
+  mjtNum world[2][3];
+  for (int k = 0; k < 2; ++k) {
+    mju_rotVecMat(world[k], m->eq_data + mjNEQDATA * loop_eq_ + 3 * k, d->xmat + 9 * body[k]);
+    mju_addTo3(world[k], d->xpos + 3 * body[k]);
+  }
+  return std::hypot(world[0][0] - world[1][0], world[0][1] - world[1][1],
+                    world[0][2] - world[1][2]);
+}
+
+double MujocoPlant::time_s() const noexcept { return data_->time; }
+
+}  // namespace teleop::control
