@@ -1,6 +1,7 @@
 add_library(teleop_control STATIC
   src/signal.cpp
   src/params.cpp
+  src/text.cpp
   src/function_space.cpp
   src/node_controller.cpp
   src/node_safety.cpp

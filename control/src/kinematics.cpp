@@ -8,6 +8,8 @@
 #include <string>
 
 #include <Eigen/LU>
+
+#include "teleop/control/text.hpp"
 #include <unsupported/Eigen/AutoDiff>
 
 namespace teleop::control {
@@ -15,14 +17,6 @@ namespace {
 
 // Below this fraction of a2 + a3 the elbows count as coincident.
 constexpr double kCoincidentElbows = 1e-9;
-
-std::string format_number(double x) {
-  if (std::isnan(x)) return "nan";
-  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
-  std::array<char, 64> buf{};
-  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), x);
-  return std::string(buf.data(), res.ptr);
-}
 
 void require_length(double value, const char* name) {
   if (!(std::isfinite(value) && value > 0.0)) {

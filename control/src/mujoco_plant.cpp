@@ -9,6 +9,8 @@
 
 #include <mujoco/mujoco.h>
 
+#include "teleop/control/text.hpp"
+
 namespace teleop::control {
 namespace {
 
@@ -19,17 +21,10 @@ constexpr double kAssemblyTolerance_rad = 1e-9;
 constexpr double kPeriodTolerance = 1e-9;
 constexpr int kErrorSize = 1024;
 
-std::string number(double x) {
-  if (std::isnan(x)) return "nan";
-  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
-  std::array<char, 64> buf{};
-  const auto res =
-      std::to_chars(buf.data(), buf.data() + buf.size(), x, std::chars_format::general);
-  return std::string(buf.data(), res.ptr);
-}
+using control::format_number;
 
 std::string point_mm(double x_m, double y_m) {
-  return "(" + number(x_m * 1e3) + ", " + number(y_m * 1e3) + ") mm";
+  return "(" + format_number(x_m * 1e3) + ", " + format_number(y_m * 1e3) + ") mm";
 }
 
 // MuJoCo's multi-line messages on one line: lines trimmed, empty ones
@@ -104,8 +99,8 @@ MujocoPlant::MujocoPlant(const MujocoPlantConfig& config)
   if (!(std::isfinite(period_s_) && period_s_ > 0.0) ||
       std::abs(period_s_ - substeps_ * h) > kPeriodTolerance * period_s_) {
     fail("period_s: expected substeps × timestep = " + std::to_string(substeps_) + " × " +
-         number(h) + " s = " + number(substeps_ * h) + " s (" + model_path_ + "), got " +
-         number(period_s_));
+         format_number(h) + " s = " + format_number(substeps_ * h) + " s (" + model_path_ +
+         "), got " + format_number(period_s_));
   }
   data_.reset(mj_makeData(model_.get()));
   if (!data_) fail(model_path_ + ": MuJoCo could not allocate its data");
@@ -205,15 +200,15 @@ void MujocoPlant::check_assembly() const {
   if (std::abs(m->qpos0[qpos_psi2_] - p->psi2_rad) > kAssemblyTolerance_rad ||
       std::abs(m->qpos0[qpos_psi3_] - p->psi3_rad) > kAssemblyTolerance_rad) {
     fail(model_path_ + ": psi2, psi3 at qpos0 are not the passive angles of pose() (" +
-         number(p->psi2_rad) + ", " + number(p->psi3_rad) + " rad)");
+         format_number(p->psi2_rad) + ", " + format_number(p->psi3_rad) + " rad)");
   }
 }
 
 void MujocoPlant::set_start(const PantographAngles& motor_angles) {
   const std::optional<PantographPose> p = pose(geometry_, motor_angles);
   if (!p) {
-    fail("start: the loop cannot close at theta1 = " + number(motor_angles.theta1_rad) +
-         " rad, theta5 = " + number(motor_angles.theta5_rad) +
+    fail("start: the loop cannot close at theta1 = " + format_number(motor_angles.theta1_rad) +
+         " rad, theta5 = " + format_number(motor_angles.theta5_rad) +
          " rad (pose() finds no assembly for the geometry)");
   }
   start_qpos_[qpos_theta1_] = motor_angles.theta1_rad;
@@ -280,7 +275,7 @@ const MujocoPlant::Binding& MujocoPlant::binding(std::size_t i, const char* fiel
 namespace {
 void require_non_negative(double value, const std::string& field) {
   if (!(std::isfinite(value) && value >= 0.0)) {
-    fail(field + ": expected a finite number ≥ 0, got " + number(value));
+    fail(field + ": expected a finite number ≥ 0, got " + format_number(value));
   }
 }
 }  // namespace

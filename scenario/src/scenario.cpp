@@ -29,6 +29,7 @@
 #include <utility>
 #include <variant>
 
+#include "teleop/control/text.hpp"
 #include "teleop/scenario/schema.hpp"
 
 namespace teleop::scenario {
@@ -54,14 +55,7 @@ constexpr double kTickTolerance = 1e-6;
 
 // ---------------------------------------------------------------- text helpers
 
-// Shortest text that reads back as the same double.
-std::string format_number(double x) {
-  if (std::isnan(x)) return "nan";
-  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
-  std::array<char, 64> buf{};
-  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), x);
-  return std::string(buf.data(), res.ptr);
-}
+using control::format_number;  // shortest text that reads back as the same double
 
 // Ten significant digits: for derived values, where the last bits are noise.
 std::string format_approx(double x) {

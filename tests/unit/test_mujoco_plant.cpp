@@ -21,46 +21,11 @@
 #include <mujoco/mujoco.h>
 
 #include "alloc_counter.hpp"
+#include "c_alloc_counter.hpp"
 #include "temp_dir.hpp"
 
 // MuJoCo allocates with posix_memalign (and its parser with operator new,
-// which alloc_counter.hpp counts), so the C allocator is interposed too, as
-// test_transport.cpp does: calls on the counting thread are counted.
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
-}
-namespace {
-thread_local bool t_counting = false;
-thread_local long t_c_allocations = 0;
-}  // namespace
-extern "C" void* malloc(std::size_t n) noexcept {
-  if (t_counting) ++t_c_allocations;
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t n, std::size_t m) noexcept {
-  if (t_counting) ++t_c_allocations;
-  return __libc_calloc(n, m);
-}
-extern "C" void* realloc(void* p, std::size_t n) noexcept {
-  if (t_counting) ++t_c_allocations;
-  return __libc_realloc(p, n);
-}
-extern "C" int posix_memalign(void** p, std::size_t alignment, std::size_t n) noexcept {
-  if (t_counting) ++t_c_allocations;
-  void* q = __libc_memalign(alignment, n);
-  if (q == nullptr) return ENOMEM;
-  *p = q;
-  return 0;
-}
-extern "C" void* aligned_alloc(std::size_t alignment, std::size_t n) noexcept {
-  if (t_counting) ++t_c_allocations;
-  return __libc_memalign(alignment, n);
-}
-extern "C" void free(void* p) noexcept { __libc_free(p); }
+// which alloc_counter.hpp counts): c_alloc_counter.hpp counts the C side.
 
 using namespace teleop::control;
 
@@ -74,11 +39,10 @@ constexpr double kCentreY_m = -69.172e-3;
 // C-allocator and operator new calls made while `fn` runs on this thread.
 template <typename Fn>
 long all_allocations_during(Fn&& fn) {
-  t_c_allocations = 0;
-  t_counting = true;
-  const long news = teleop::test::allocations_during(fn);
-  t_counting = false;
-  return news + t_c_allocations;
+  long news = 0;
+  const long c =
+      teleop::test::c_allocations_during([&] { news = teleop::test::allocations_during(fn); });
+  return news + c;
 }
 
 std::string model_path() { return std::string(TELEOP_SOURCE_DIR) + "/models/pantograph.xml"; }
@@ -440,7 +404,7 @@ TEST(MujocoPlantSetup, ActuatorMappingErrorsNameTheBinding) {
 TEST(MujocoPlantSetup, ThePeriodMustBeWholeSubsteps) {
   expect_one_line_containing(
       thrown_by(config(1e-3, 5)),
-      {"period_s: expected substeps × timestep = 5 × 0.0001 s = 0.0005 s (", "), got 0.001"});
+      {"period_s: expected substeps × timestep = 5 × 1e-04 s = 5e-04 s (", "), got 0.001"});
   expect_one_line_containing(thrown_by(config(1e-3, 0)),
                              {"substeps: expected an integer ≥ 1, got 0"});
 }

@@ -45,37 +45,13 @@
 #include <string>
 #include <vector>
 
+#include "c_alloc_counter.hpp"
 #include "loopback.hpp"
 #include "teleop/transport/transport.hpp"
 
 // ---------------------------------------------------------------------------
-// Allocation counting for the take test. Cyclone allocates with malloc, not
-// operator new, so interpose the C allocator (glibc exports __libc_*) and
-// count calls made on the counting thread only (Cyclone's own threads keep
-// allocating as they please).
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void __libc_free(void*);
-}
-namespace {
-thread_local bool t_counting = false;
-thread_local long t_allocations = 0;
-}  // namespace
-extern "C" void* malloc(std::size_t n) noexcept {
-  if (t_counting) ++t_allocations;
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t n, std::size_t m) noexcept {
-  if (t_counting) ++t_allocations;
-  return __libc_calloc(n, m);
-}
-extern "C" void* realloc(void* p, std::size_t n) noexcept {
-  if (t_counting) ++t_allocations;
-  return __libc_realloc(p, n);
-}
-extern "C" void free(void* p) noexcept { __libc_free(p); }
+// Allocation counting for the take test: Cyclone allocates with malloc, not
+// operator new (c_alloc_counter.hpp; its own threads are not counted).
 
 namespace {
 
@@ -87,14 +63,7 @@ namespace tt = teleop::transport;
 using teleop::test::drain_until;
 using teleop::test::loopback;
 
-template <class Fn>
-long allocations_during(Fn&& fn) {
-  t_allocations = 0;
-  t_counting = true;
-  fn();
-  t_counting = false;
-  return t_allocations;
-}
+using teleop::test::c_allocations_during;
 
 // Over the wire: participant pa on local domain d and pb on d + 1, both with
 // ExternalDomainId d, so what one sends reaches the other through the
@@ -548,7 +517,7 @@ TEST(Take, PreallocatedSampleAllocatesNothing) {
   ASSERT_TRUE(w.wait_for_readers(1, 10s));
 
   // The counter itself must see allocations, or the zero below means nothing.
-  ASSERT_GT(allocations_during([] { free(malloc(16)); }), 0);
+  ASSERT_GT(c_allocations_during([] { free(malloc(16)); }), 0);
 
   FunctionStatus sample{};
   tt::SampleInfo info{};
@@ -565,7 +534,7 @@ TEST(Take, PreallocatedSampleAllocatesNothing) {
     ASSERT_TRUE(w.write(out).ok());
     ASSERT_GT(ws.wait(10s), 0);
     std::int32_t n = 0;
-    const long allocs = allocations_during([&] { n = r.take(sample, info); });
+    const long allocs = c_allocations_during([&] { n = r.take(sample, info); });
     ASSERT_EQ(n, 1);
     EXPECT_TRUE(info.valid_data);
     EXPECT_EQ(sample.tick, k);
@@ -573,7 +542,7 @@ TEST(Take, PreallocatedSampleAllocatesNothing) {
   }
   // Nothing left: take reports 0, still without allocating.
   std::int32_t n = -1;
-  EXPECT_EQ(allocations_during([&] { n = r.take(sample, info); }), 0);
+  EXPECT_EQ(c_allocations_during([&] { n = r.take(sample, info); }), 0);
   EXPECT_EQ(n, 0);
 }
 

@@ -1,0 +1,17 @@
+#include "teleop/control/text.hpp"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+
+namespace teleop::control {
+
+std::string format_number(double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  std::array<char, 64> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), x);
+  return std::string(buf.data(), res.ptr);
+}
+
+}  // namespace teleop::control
