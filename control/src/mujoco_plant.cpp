@@ -78,6 +78,10 @@ int hinge_qpos(const mjModel* m, const std::string& path, const char* name) {
   return m->jnt_qposadr[j];
 }
 
+int qpos_of(const mjModel* m, const char* joint) {
+  return m->jnt_qposadr[mj_name2id(m, mjOBJ_JOINT, joint)];
+}
+
 }  // namespace
 
 void MujocoPlant::ModelDeleter::operator()(mjModel_* m) const noexcept { mj_deleteModel(m); }
@@ -273,28 +277,31 @@ const MujocoPlant::Binding& MujocoPlant::binding(std::size_t i, const char* fiel
 }
 
 namespace {
-void require_non_negative(double value, const std::string& field) {
+// The field's name is built only for the message: a valid value allocates
+// nothing (MujocoJointPlant::set_braking changes the damping mid-run).
+void require_non_negative(double value, const char* field, std::size_t i) {
   if (!(std::isfinite(value) && value >= 0.0)) {
-    fail(field + ": expected a finite number ≥ 0, got " + format_number(value));
+    fail(std::string(field) + "[" + std::to_string(i) +
+         "]: expected a finite number ≥ 0, got " + format_number(value));
   }
 }
 }  // namespace
 
 void MujocoPlant::set_joint_damping(std::size_t i, double damping_Nms_per_rad) {
   const Binding& b = binding(i, "joint_damping");
-  require_non_negative(damping_Nms_per_rad, "joint_damping[" + std::to_string(i) + "]");
+  require_non_negative(damping_Nms_per_rad, "joint_damping", i);
   model_->dof_damping[b.dof] = damping_Nms_per_rad;
 }
 
 void MujocoPlant::set_joint_friction_loss(std::size_t i, double friction_Nm) {
   const Binding& b = binding(i, "joint_friction_loss");
-  require_non_negative(friction_Nm, "joint_friction_loss[" + std::to_string(i) + "]");
+  require_non_negative(friction_Nm, "joint_friction_loss", i);
   model_->dof_frictionloss[b.dof] = friction_Nm;
 }
 
 void MujocoPlant::set_armature(std::size_t i, double armature_kg_m2) {
   const Binding& b = binding(i, "armature");
-  require_non_negative(armature_kg_m2, "armature[" + std::to_string(i) + "]");
+  require_non_negative(armature_kg_m2, "armature", i);
   model_->dof_armature[b.dof] = armature_kg_m2;
   mj_setConst(model_.get(), data_.get());
   reset();
@@ -329,5 +336,86 @@ double MujocoPlant::loop_closure_violation_m() const noexcept {
 }
 
 double MujocoPlant::time_s() const noexcept { return data_->time; }
+
+// ---------------------------------------------------------------- MujocoJointPlant
+
+namespace {
+
+MujocoPlantConfig mechanism_config(const MujocoJointPlantConfig& c) {
+  MujocoPlantConfig m{c.model_path, {}, c.period_s, c.substeps, c.geometry};
+  for (std::size_t i = 0; i < c.joints.size(); ++i) m.actuators.push_back({c.joints[i].actuator, i});
+  return m;
+}
+
+void require_joint(bool ok, std::size_t i, const char* key, double value) {
+  if (!ok) {
+    fail("joints[" + std::to_string(i) + "]." + key + ": expected a finite number" +
+         (std::string_view(key) == "initial_angle_rad" ? "" : " ≥ 0") + ", got " +
+         format_number(value));
+  }
+}
+
+}  // namespace
+
+MujocoJointPlant::MujocoJointPlant(const MujocoJointPlantConfig& config)
+    : plant_(mechanism_config(config)), joints_(config.joints), torques_Nm_(config.joints.size()) {
+  const mjModel* m = plant_.model();
+  PantographAngles start{m->qpos0[qpos_of(m, "theta1")], m->qpos0[qpos_of(m, "theta5")]};
+  for (std::size_t i = 0; i < joints_.size(); ++i) {
+    const MujocoJoint& j = joints_[i];
+    const auto fine = [](double v) { return std::isfinite(v) && v >= 0.0; };
+    require_joint(fine(j.torque_constant_Nm_per_A), i, "torque_constant_Nm_per_A",
+                  j.torque_constant_Nm_per_A);
+    require_joint(fine(j.brake_damping_Nms_per_rad), i, "brake_damping_Nms_per_rad",
+                  j.brake_damping_Nms_per_rad);
+    require_joint(fine(j.encoder_resolution_rad), i, "encoder_resolution_rad",
+                  j.encoder_resolution_rad);
+    require_joint(std::isfinite(j.initial_angle_rad), i, "initial_angle_rad", j.initial_angle_rad);
+    plant_.set_joint_damping(i, j.damping_Nms_per_rad);
+    plant_.set_joint_friction_loss(i, j.friction_loss_Nm);
+    plant_.set_armature(i, j.armature_kg_m2);
+    const int a = mj_name2id(m, mjOBJ_ACTUATOR, j.actuator.c_str());
+    const char* joint = mj_id2name(m, mjOBJ_JOINT, m->actuator_trnid[2 * a]);
+    const std::string_view name = joint != nullptr ? joint : "";
+    if (name == "theta1") {
+      start.theta1_rad = j.initial_angle_rad;
+    } else if (name == "theta5") {
+      start.theta5_rad = j.initial_angle_rad;
+    } else {
+      fail("joints[" + std::to_string(i) + "].actuator: \"" + j.actuator +
+           "\" must drive a motor joint (theta1 or theta5), it drives " + std::string(name));
+    }
+  }
+  plant_.set_start(start);
+}
+
+double MujocoJointPlant::measured_position(std::size_t i) const noexcept {
+  const double x = plant_.joint_angle_rad(i);
+  const double res = joints_[i].encoder_resolution_rad;
+  return res <= 0.0 ? x : res * std::round(x / res);
+}
+
+PlantTruthSample MujocoJointPlant::truth(std::size_t i, double) const noexcept {
+  PlantTruthSample s;
+  s.x_m = plant_.joint_angle_rad(i);
+  s.v_m_s = plant_.joint_velocity_rad_s(i);
+  return s;
+}
+
+void MujocoJointPlant::advance(double, const double* currents_A) noexcept {
+  for (std::size_t i = 0; i < joints_.size(); ++i) {
+    const double current = std::isfinite(currents_A[i]) ? currents_A[i] : 0.0;
+    torques_Nm_[i] = joints_[i].torque_constant_Nm_per_A * current;
+  }
+  if (plant_.advance(torques_Nm_.data()) == MujocoStepStatus::diverged) ++diverged_;
+}
+
+// The damping is validated at construction: set_joint_damping cannot throw here.
+void MujocoJointPlant::set_braking(std::size_t i, bool on) noexcept {
+  if (i >= joints_.size() || braking_[i] == on) return;
+  braking_[i] = on;
+  const MujocoJoint& j = joints_[i];
+  plant_.set_joint_damping(i, j.damping_Nms_per_rad + (on ? j.brake_damping_Nms_per_rad : 0.0));
+}
 
 }  // namespace teleop::control

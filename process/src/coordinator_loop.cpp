@@ -122,14 +122,22 @@ void CoordinatorLoop::compute_gathered(std::uint64_t tick) {
     f_(ii) = latest_[i].f;
   }
   coordinator_.step(static_cast<double>(tick) * period_s_, x_, v_, f_, output_);
+  note_singular(output_.singular, tick);
   for (std::size_t i = 0; i < n_; ++i) {
+    // A singular J(q): a = 0 and HOLD, as the in-process run asks its nodes.
     out_.commands[out_.command_count++] =
-        command_sample(i, tick, output_.a(static_cast<int>(i)), false, output_.force_limited,
-                       instance_, latest_[i].sensor_ns);
+        command_sample(i, tick, output_.a(static_cast<int>(i)), output_.singular,
+                       output_.force_limited, instance_, latest_[i].sensor_ns);
   }
   out_.statuses[out_.status_count++] = status_sample(instance_, tick, output_);
   next_tick_ = tick + 1;
   finished_ = next_tick_ >= ticks_;
+}
+
+void CoordinatorLoop::note_singular(bool singular, std::uint64_t tick) noexcept {
+  if (singular) ++singular_ticks_;
+  if (singular && !singular_) events_.push({.kind = EventKind::singular, .tick = tick});
+  singular_ = singular;
 }
 
 void CoordinatorLoop::serve_each(std::int64_t now_ns) {
@@ -140,6 +148,7 @@ void CoordinatorLoop::serve_each(std::int64_t now_ns) {
     out_.commands[out_.command_count++] = command_sample(
         i, r.tick, r.accel_m_s2, r.hold, r.force_limited, instance_, r.sensor_publish_ns);
     ++serves_;
+    note_singular(server_->output(i).singular, r.tick);
     // One recorded status per tick: the first serve of each new tick.
     if (!last_status_tick_ || r.tick > *last_status_tick_) {
       out_.statuses[out_.status_count++] = status_sample(instance_, r.tick, server_->output(i));

@@ -38,7 +38,7 @@ void record_truth_sample(const control::PlantTruthSample& truth, std::size_t glo
   }
 }
 
-void record_truth(const control::PlantSimulator& plant, std::size_t local, std::size_t global,
+void record_truth(const control::Plant& plant, std::size_t local, std::size_t global,
                   double t_s, TickRecord& r) noexcept {
   record_truth_sample(plant.truth(local, t_s), global, r);
 }
@@ -65,7 +65,8 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
                               const std::function<void(const TickRecord&)>& sink) {
   const std::size_t n = s.manipulators.size();
   const std::vector<std::size_t> all = scenario::all_manipulators(s);
-  control::PlantSimulator plant(scenario::plant_config(s, all));
+  const std::unique_ptr<control::Plant> owned = scenario::make_plant(s, all);
+  control::Plant& plant = *owned;
   std::vector<control::NodeController> nodes;
   std::vector<control::NodeSafety> safety;
   nodes.reserve(n);
@@ -107,11 +108,15 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
     }
     schedule_due(coordinator, options.requests, next_request, k);
     coordinator.step(t, x, v, f, out);
+    if (out.singular && !result.singular_from) result.singular_from = k;
+    result.singular_ticks += out.singular ? 1 : 0;
+    r.singular = out.singular;
     for (std::size_t i = 0; i < n; ++i) {
       const int ii = static_cast<int>(i);
-      // In process every command is fresh (age 0) and no HOLD is requested.
+      // In process every command is fresh (age 0); HOLD is requested where
+      // J(q) is singular (a = 0), as the distributed coordinator requests it.
       const scenario::NodeActuation act =
-          scenario::actuate_node(nodes[i], safety[i], t, 0.0, false, out.a(ii),
+          scenario::actuate_node(nodes[i], safety[i], t, 0.0, out.singular, out.a(ii),
                                  out.force_limited ? control::limit_force : 0u, estimates[i]);
       current[i] = act.current_A;
       r.current[i] = act.current_A;

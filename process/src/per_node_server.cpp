@@ -107,7 +107,8 @@ PerNodeServer::Served PerNodeServer::serve(std::size_t i, std::int64_t now_ns) n
   control::CoordinatorOutput& out = out_[i];
   (void)chain.step(static_cast<double>(me.tick) * config_.period_s, x_, v_, f_, out);
   r.accel_m_s2 = out.a(static_cast<int>(i));
-  r.hold = holding_;
+  // A singular J(q) gives a = 0: the nodes HOLD where they are.
+  r.hold = holding_ || out.singular;
   r.force_limited = out.force_limited;
   return r;
 }

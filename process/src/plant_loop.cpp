@@ -23,7 +23,7 @@ PlantLoop::PlantLoop(const scenario::Scenario& s, const std::vector<std::size_t>
       watchdog_(s.safety.watchdog),
       drive_timeout_ticks_(
           static_cast<std::uint64_t>(std::ceil(s.safety.safe_after_s / s.period_s - 1e-9))),
-      plant_(scenario::plant_config(s, local)),
+      plant_(scenario::make_plant(s, local)),
       gate_(s.manipulators.size(), mask_of(local)) {
   // Scenario index → local index (or −1 when another plant_sim simulates it).
   local_of_.fill(-1);
@@ -41,7 +41,7 @@ void PlantLoop::begin_tick(std::uint64_t tick, std::int64_t deadline_ns) noexcep
 
 msg::SensorSample PlantLoop::sensor_sample(std::size_t l, std::int64_t now_ns) noexcept {
   published_ns_[l] = now_ns;
-  return process::sensor_sample(local_[l], k_, plant_.measured_position(l), currents_[l], now_ns);
+  return process::sensor_sample(local_[l], k_, plant_->measured_position(l), currents_[l], now_ns);
 }
 
 void PlantLoop::close_if_due(std::int64_t now_ns) noexcept {
@@ -110,13 +110,13 @@ void PlantLoop::finish() noexcept {
       latency_ns_.add(static_cast<std::uint64_t>(std::max<std::int64_t>(ns, 0)));
       latency_us = static_cast<double>(ns) * 1e-3;
     }
-    truths_[l] = truth_sample(local_[l], k_, plant_.truth(l, t), currents_[l],
+    truths_[l] = truth_sample(local_[l], k_, plant_->truth(l, t), currents_[l],
                               a.have ? &a.cmd : nullptr, latency_us, safe_latched_[l] || starved);
     // SAFE brakes: zero current and the windings shorted (the drive's own
     // watchdog does the same).
-    plant_.set_braking(l, safe_latched_[l] || starved);
+    plant_->set_braking(l, safe_latched_[l] || starved);
   }
-  plant_.advance(t, currents_.data());
+  plant_->advance(t, currents_.data());
 }
 
 void PlantLoop::record_miss() noexcept {

@@ -93,6 +93,7 @@ void Recorder::take() {
     p.record.phase = fs.phase;
     p.record.eps_x = fs.eps_x;
     p.record.eps_f = fs.eps_f;
+    p.record.singular = fs.singular;
     newest_status_tick_ = std::max(newest_status_tick_, fs.tick);
     any_status_ = true;
   }

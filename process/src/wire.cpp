@@ -109,6 +109,7 @@ msg::FunctionStatus status_sample(std::uint32_t coordinator_id, std::uint64_t ti
   }
   fs.eps_x = o.eps_x;
   fs.eps_f = o.eps_f;
+  fs.singular = o.singular;
   return fs;
 }
 

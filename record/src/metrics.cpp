@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "teleop/scenario/builders.hpp"
+
 namespace teleop::record {
 
 std::string_view error_unit(control::FunctionKind kind) noexcept {
@@ -31,7 +33,7 @@ MetricsAccumulator::MetricsAccumulator(const Scenario& s, const TraceLayout& lay
   if (s.op) operator_on_ = s.op->manipulator;
   if (s.environment) environment_on_ = s.environment->manipulator;
   std::vector<std::size_t> position_rows, force_rows;
-  for (const control::FunctionConfig& f : s.functions) {
+  for (const control::FunctionConfig& f : scenario::function_configs(s)) {
     FunctionState state;
     state.config = f;
     for (std::size_t i = 0; i < f.coefficients.size() && i < state.coefficients.size(); ++i) {
@@ -81,6 +83,24 @@ double row_dot(const std::array<double, kMaxManipulators>& row, const double* va
   return sum;
 }
 
+// A position function's value T_j x + Σ c ζ(q) at the true positions (a map
+// undefined there adds 0).
+double position_value(const control::FunctionConfig& c,
+                      const std::array<double, kMaxManipulators>& row, const double* x,
+                      std::size_t n) noexcept {
+  double sum = row_dot(row, x, n);
+  for (const control::MapTerm& m : c.maps) {
+    std::array<double, control::MapEval::kMaxJoints> q{}, qdot{};
+    const std::size_t joints = std::min(m.joints.size(), q.size());
+    for (std::size_t k = 0; k < joints; ++k) q[k] = x[m.joints[k]];
+    control::MapEval e;
+    if (m.map->evaluate({q.data(), joints}, {qdot.data(), joints}, e)) {
+      sum += m.coefficient * e.value;
+    }
+  }
+  return sum;
+}
+
 }  // namespace
 
 void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r, const Row& force,
@@ -91,8 +111,8 @@ void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r, con
   double at = r.t_s;
   switch (c.kind) {
     case control::FunctionKind::position:
-      error = row_dot(f.coefficients, r.x.data(), n) - control::evaluate(c.reference, r.t_s).value -
-              f.offset;
+      error = position_value(c, f.coefficients, r.x.data(), n) -
+              control::evaluate(c.reference, r.t_s).value - f.offset;
       break;
     case control::FunctionKind::force:
       error =
@@ -132,7 +152,7 @@ void MetricsAccumulator::enter_phase(std::size_t from, std::size_t to,
         in_phase_[from][j]) {
       continue;
     }
-    f.offset = keeps_offset_[to] ? row_dot(f.coefficients, r.x.data(), layout_.n) -
+    f.offset = keeps_offset_[to] ? position_value(f.config, f.coefficients, r.x.data(), layout_.n) -
                                        control::evaluate(f.config.reference, r.t_s).value
                                  : 0.0;
   }
@@ -140,6 +160,7 @@ void MetricsAccumulator::enter_phase(std::size_t from, std::size_t to,
 
 void MetricsAccumulator::add(const TickRecord& r) noexcept {
   ++ticks_;
+  if (r.singular) ++singular_ticks_;
   const std::size_t n = layout_.n;
   bool fin = std::isfinite(r.t_s) && std::isfinite(r.eps_x) && std::isfinite(r.eps_f);
   for (std::size_t i = 0; i < n; ++i) {
@@ -218,6 +239,7 @@ void MetricsAccumulator::add_bilateral(
 Metrics MetricsAccumulator::result() const {
   Metrics m;
   m.ticks = ticks_;
+  m.singular_ticks = singular_ticks_;
   m.finite = finite_;
   if (layout_.bilateral && settled_ > 0) {
     const auto settled = static_cast<double>(settled_);
@@ -279,6 +301,7 @@ nlohmann::json make_summary(const Scenario& s, const std::string& mode, const Me
   j["contact_fraction"] = opt(m.contact_fraction);
   j["rfob_error_rms_N"] = opt(m.rfob_error_rms_N);
   j["finite"] = m.finite;
+  j["singular_ticks"] = m.singular_ticks;
   j["wall_time_s"] = wall_time_s;
   j["position_error_ratio"] = ratio(m.position_error_rms_m, m.master_motion_p2p_m);
   j["force_error_ratio"] = ratio(m.force_error_rms_N, m.peak_contact_force_N);

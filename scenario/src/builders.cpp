@@ -2,9 +2,27 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <stdexcept>
 
 namespace teleop::scenario {
+
+control::PantographGeometry map_geometry(const MapSpec& m) noexcept {
+  return {m.a1_m, m.a2_m, m.a3_m, m.a4_m, m.a5_m};
+}
+
+std::vector<control::FunctionConfig> function_configs(const Scenario& s) {
+  std::vector<control::FunctionConfig> out = s.functions;
+  for (std::size_t j = 0; j < out.size() && j < s.function_maps.size(); ++j) {
+    for (const MapSpec& m : s.function_maps[j]) {
+      out[j].maps.push_back(
+          {std::make_shared<const control::PantographTipMap>(map_geometry(m), m.axis), m.joints,
+           m.coefficient, m.min_manipulability});
+    }
+  }
+  return out;
+}
 
 control::NodeConfig node_config(const Scenario& s, std::size_t i) {
   const ManipulatorSpec& m = s.manipulators.at(i);
@@ -56,9 +74,13 @@ double max_command_accel(const Scenario& s, std::size_t i) {
   }
   for (const control::PhaseConfig& p : phase_configs(s)) sets.push_back(p.functions);
   double worst = 0.0;
+  const std::vector<control::FunctionConfig> functions = function_configs(s);
   for (const auto& set : sets) {
     std::vector<control::FunctionConfig> rows;
-    for (const std::size_t j : set) rows.push_back(s.functions[j]);
+    for (const std::size_t j : set) {
+      if (!functions[j].maps.empty()) return std::numeric_limits<double>::infinity();
+      rows.push_back(functions[j]);
+    }
     const control::FunctionSpace fs = control::build_function_space(rows, s.manipulators.size());
     double sum = 0.0;
     for (std::size_t r = 0; r < rows.size(); ++r) {
@@ -74,7 +96,7 @@ control::FunctionCoordinator make_coordinator(const Scenario& s) {
   const auto pair = bilateral_pair(s);
   const int master = pair ? static_cast<int>(pair->master) : -1;
   const int slave = pair ? static_cast<int>(pair->slave) : -1;
-  control::FunctionCoordinator c(s.functions, s.manipulators.size(), s.period_s, master, slave,
+  control::FunctionCoordinator c(function_configs(s), s.manipulators.size(), s.period_s, master, slave,
                                  phase_configs(s));
   c.set_switch_rate(s.safety.reengage_rate_m_per_s);
   if (s.safety.limits) c.set_force_limit(s.safety.force_limit_N);
@@ -146,6 +168,33 @@ control::PlantConfig plant_config(const Scenario& s, const std::vector<std::size
     c.hands.push_back({on, h.force, h.from_s, h.to_s});
   }
   return c;
+}
+
+control::MujocoJointPlantConfig mujoco_config(const Scenario& s) {
+  control::MujocoJointPlantConfig c;
+  c.model_path = s.plant.model_path;
+  c.period_s = s.period_s;
+  c.substeps = s.plant_substeps;
+  for (const ManipulatorSpec& m : s.manipulators) {
+    const control::ManipulatorParams& p = m.plant;
+    c.joints.push_back({m.actuator, p.force_constant_N_per_A, p.viscous_friction_Ns_per_m,
+                        p.coulomb_friction_N, p.mass_kg, m.brake_damping_Ns_per_m,
+                        m.initial_position_m, m.encoder_resolution_m});
+  }
+  return c;
+}
+
+std::unique_ptr<control::Plant> make_plant(const Scenario& s,
+                                           const std::vector<std::size_t>& subset) {
+  if (s.plant.engine == PlantEngine::rk4) {
+    return std::make_unique<control::PlantSimulator>(plant_config(s, subset));
+  }
+  if (subset != all_manipulators(s)) {
+    throw std::invalid_argument(
+        "the scenario's mujoco plant is one mechanism of every manipulator: simulate them all in "
+        "one plant_sim (no --manipulators)");
+  }
+  return std::make_unique<control::MujocoJointPlant>(mujoco_config(s));
 }
 
 }  // namespace teleop::scenario

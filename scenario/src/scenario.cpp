@@ -20,6 +20,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <span>
 #include <string_view>
@@ -30,6 +31,7 @@
 #include <variant>
 
 #include "teleop/control/text.hpp"
+#include "teleop/scenario/builders.hpp"
 #include "teleop/scenario/schema.hpp"
 
 namespace teleop::scenario {
@@ -90,7 +92,7 @@ std::string join(std::span<const std::string_view> items) {
   return out;
 }
 
-std::string quoted(std::string_view s) { return "'" + std::string(s) + "'"; }
+std::string quote(std::string_view s) { return "'" + std::string(s) + "'"; }
 
 std::size_t edit_distance(std::string_view a, std::string_view b) {
   auto lower = [](char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; };
@@ -323,7 +325,7 @@ void check_value(const Reporter& r, const std::string& path, int v, Rule rule) {
 void check_value(const Reporter& r, const std::string& path, const std::string& v, Rule rule) {
   if (rule == Rule::nonempty && v.empty()) r.fail_value(path, "a non-empty name", "''");
   if (rule == Rule::identifier && !valid_id(v)) {
-    r.fail_value(path, "an id of letters, digits and '_'", quoted(v));
+    r.fail_value(path, "an id of letters, digits and '_'", quote(v));
   }
 }
 
@@ -414,7 +416,7 @@ void check_manipulators(const Reporter& r, const Scenario& s) {
     for (std::size_t k = 0; k < i; ++k) {
       if (s.manipulators[k].id == m.id) {
         r.fail(child_path(p, "id"),
-               "duplicate id " + quoted(m.id) + " (also manipulators[" + std::to_string(k) + "])");
+               "duplicate id " + quote(m.id) + " (also manipulators[" + std::to_string(k) + "])");
       }
     }
     if (m.role != Role::master && m.role != Role::slave) r.fail(child_path(p, "role"), "bad role");
@@ -480,6 +482,68 @@ void check_hands(const Reporter& r, const Scenario& s) {
   }
 }
 
+// The functions' rows of J at the start positions: T_j plus the map terms'
+// c·∂ζ/∂q (the rows of T without maps). Maps undefined there add nothing
+// (check_maps refuses them first).
+std::vector<control::FunctionConfig> rows_at_start(const Scenario& s,
+                                                   std::vector<control::FunctionConfig> set) {
+  for (control::FunctionConfig& f : set) {
+    const auto j = s.find_function(f.name);
+    if (!j || *j >= s.function_maps.size()) continue;
+    for (const MapSpec& m : s.function_maps[*j]) {
+      if (m.joints.size() != 2) continue;
+      std::array<double, 2> q{}, qdot{};
+      for (std::size_t k = 0; k < 2; ++k) q[k] = s.manipulators.at(m.joints[k]).initial_position_m;
+      control::MapEval e;
+      if (!control::PantographTipMap(map_geometry(m), m.axis).evaluate(q, qdot, e)) continue;
+      for (std::size_t k = 0; k < 2; ++k) {
+        if (m.joints[k] < f.coefficients.size()) {
+          f.coefficients[m.joints[k]] += m.coefficient * e.jacobian[k];
+        }
+      }
+    }
+  }
+  return set;
+}
+
+void check_map(const Reporter& r, const Scenario& s, const control::FunctionConfig& f,
+               const MapSpec& m, const std::string& p) {
+  check_fields(r, p, schema::kMapFields, m);
+  if (f.kind == FunctionKind::impedance) r.fail(p, "an impedance function cannot have maps");
+  if (m.joints.size() != 2) {
+    r.fail(child_path(p, "joints"), "expected 2 manipulator ids (theta1, theta5), got " +
+                                        std::to_string(m.joints.size()));
+  }
+  std::array<double, 2> q{}, qdot{};
+  for (std::size_t k = 0; k < 2; ++k) {
+    if (m.joints[k] >= s.manipulators.size()) {
+      r.fail(index_path(child_path(p, "joints"), k),
+             "no manipulator with index " + std::to_string(m.joints[k]));
+    }
+    q[k] = s.manipulators[m.joints[k]].initial_position_m;
+  }
+  control::MapEval e;
+  if (!control::PantographTipMap(map_geometry(m), m.axis).evaluate(q, qdot, e)) {
+    r.fail(p, "the map is undefined at the start angles (theta1 = " + format_number(q[0]) +
+                  " rad, theta5 = " + format_number(q[1]) +
+                  " rad, the manipulators' initial_position_m): the loop cannot close there");
+  }
+}
+
+void check_maps(const Reporter& r, const Scenario& s) {
+  if (!s.function_maps.empty() && s.function_maps.size() != s.functions.size()) {
+    r.fail("functions", "expected the maps of every function (" +
+                            std::to_string(s.functions.size()) + "), got " +
+                            std::to_string(s.function_maps.size()));
+  }
+  for (std::size_t j = 0; j < s.function_maps.size(); ++j) {
+    const std::string p = child_path(index_path("functions", j), "maps");
+    for (std::size_t k = 0; k < s.function_maps[j].size(); ++k) {
+      check_map(r, s, s.functions[j], s.function_maps[j][k], index_path(p, k));
+    }
+  }
+}
+
 void check_functions(const Reporter& r, const Scenario& s) {
   const std::size_t n = s.manipulators.size();
   for (std::size_t j = 0; j < s.functions.size(); ++j) {
@@ -488,7 +552,7 @@ void check_functions(const Reporter& r, const Scenario& s) {
     check_fields(r, p, schema::kFunctionFields, f);
     for (std::size_t k = 0; k < j; ++k) {
       if (s.functions[k].name == f.name) {
-        r.fail(child_path(p, "name"), "duplicate function name " + quoted(f.name) +
+        r.fail(child_path(p, "name"), "duplicate function name " + quote(f.name) +
                                           " (also functions[" + std::to_string(k) + "])");
       }
     }
@@ -514,8 +578,9 @@ void check_functions(const Reporter& r, const Scenario& s) {
     }
     return;  // each phase's T is checked with the phase
   }
+  check_maps(r, s);
   try {
-    (void)control::build_function_space(s.functions, n);
+    (void)control::build_function_space(rows_at_start(s, s.functions), n);
   } catch (const control::FunctionSpaceError& e) {
     r.fail("functions", e.what());
   }
@@ -529,7 +594,7 @@ std::optional<std::string> check_when_signal(const Scenario& s, const std::strin
   for (const auto& m : s.manipulators) names.push_back("x_" + m.id);
   for (const auto& f : s.functions) names.push_back("eps_" + f.name);
   const std::vector<std::string_view> views(names.begin(), names.end());
-  return "no signal " + quoted(signal) + " (have: " + join(views) + ")";
+  return "no signal " + quote(signal) + " (have: " + join(views) + ")";
 }
 
 void check_phase_set(const Reporter& r, const Scenario& s, const PhaseSpec& ph,
@@ -542,11 +607,11 @@ void check_phase_set(const Reporter& r, const Scenario& s, const PhaseSpec& ph,
       std::vector<std::string_view> names;
       for (const auto& f : s.functions) names.push_back(f.name);
       r.fail(index_path(fp, k),
-             "no function " + quoted(ph.functions[k]) + " (have: " + join(names) + ")");
+             "no function " + quote(ph.functions[k]) + " (have: " + join(names) + ")");
     }
     for (std::size_t e = 0; e < k; ++e) {
       if (ph.functions[e] == ph.functions[k]) {
-        r.fail(index_path(fp, k), "function " + quoted(ph.functions[k]) + " twice");
+        r.fail(index_path(fp, k), "function " + quote(ph.functions[k]) + " twice");
       }
     }
     set.push_back(s.functions[*j]);
@@ -556,7 +621,7 @@ void check_phase_set(const Reporter& r, const Scenario& s, const PhaseSpec& ph,
                    " functions (one per manipulator), got " + std::to_string(set.size()));
   }
   try {
-    (void)control::build_function_space(set, s.manipulators.size());
+    (void)control::build_function_space(rows_at_start(s, set), s.manipulators.size());
   } catch (const control::FunctionSpaceError& e) {
     r.fail(fp, e.what());
   }
@@ -572,7 +637,7 @@ void check_phases(const Reporter& r, const Scenario& s) {
     check_fields(r, p, schema::kPhaseFields, ph);
     for (std::size_t e = 0; e < k; ++e) {
       if (s.phases[e].name == ph.name) {
-        r.fail(child_path(p, "name"), "duplicate phase name " + quoted(ph.name) + " (also phases[" +
+        r.fail(child_path(p, "name"), "duplicate phase name " + quote(ph.name) + " (also phases[" +
                                           std::to_string(e) + "])");
       }
     }
@@ -681,6 +746,83 @@ void check_ticks(const Reporter& r, const Scenario& s) {
   }
 }
 
+// The key path a MujocoPlantError's message begins with (the plant's own
+// field names), in the scenario's spelling, and the message without it.
+std::pair<std::string, std::string> mujoco_key(const std::string& what) {
+  const std::size_t colon = what.find(": ");
+  const std::string field = colon == std::string::npos ? "" : what.substr(0, colon);
+  const std::string rest = colon == std::string::npos ? what : what.substr(colon + 2);
+  for (const std::string_view list : {"actuators[", "joints["}) {
+    if (field.rfind(list, 0) == 0) {
+      const std::size_t close = field.find(']');
+      const std::string index = field.substr(list.size(), close - list.size());
+      return {"manipulators[" + index + "]." +
+                  (field.find(".actuator") != std::string::npos ? "actuator" : "mass_kg"),
+              rest};
+    }
+  }
+  if (field == "period_s" || field == "substeps") return {"period_s", rest};
+  if (field == "start") return {"manipulators[0].initial_position_m", rest};
+  if (field == "model_path") return {"plant.model", rest};
+  return {"plant.model", what};
+}
+
+// A mujoco plant: revolute manipulators, one actuator each, nothing attached
+// that acts along a manipulator's own axis, and a model that loads.
+void check_mujoco(const Reporter& r, const Scenario& s) {
+  if (s.plant.model_path.empty()) {
+    r.fail("plant.model", "missing required key (expected the MJCF file of a mujoco plant)");
+  }
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    const ManipulatorSpec& m = s.manipulators[i];
+    const std::string p = index_path("manipulators", i);
+    if (m.joint != Joint::revolute) {
+      r.fail(child_path(p, "joint"), "expected revolute on a mujoco plant, got prismatic");
+    }
+    if (m.actuator.empty()) {
+      r.fail(child_path(p, "actuator"),
+             "missing required key (expected the model actuator that drives it)");
+    }
+    for (std::size_t k = 0; k < i; ++k) {
+      if (s.manipulators[k].actuator == m.actuator) {
+        r.fail(child_path(p, "actuator"), "actuator " + quote(m.actuator) +
+                                              " drives manipulators[" + std::to_string(k) +
+                                              "] already");
+      }
+    }
+  }
+  const std::pair<const char*, bool> refused[] = {{"operator", s.op.has_value()},
+                                                  {"environment", s.environment.has_value()},
+                                                  {"load", s.load.has_value()},
+                                                  {"hand", !s.hands.empty()}};
+  for (const auto& [key, present] : refused) {
+    if (present) {
+      r.fail(key, "not on a mujoco plant (no force acts on its mechanism yet; task-space "
+                  "impedances come later)");
+    }
+  }
+  try {
+    (void)control::MujocoJointPlant(mujoco_config(s));
+  } catch (const control::MujocoPlantError& e) {
+    const auto [key, message] = mujoco_key(e.what());
+    r.fail(key, message);
+  }
+}
+
+void check_plant(const Reporter& r, const Scenario& s) {
+  if (s.plant.engine == PlantEngine::mujoco) {
+    check_mujoco(r, s);
+    return;
+  }
+  if (s.plant.engine != PlantEngine::rk4) r.fail("plant.engine", "bad plant engine");
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    if (!s.manipulators[i].actuator.empty()) {
+      r.fail(child_path(index_path("manipulators", i), "actuator"),
+             "only a mujoco plant has actuators (plant.engine is rk4)");
+    }
+  }
+}
+
 void check_scenario(const Reporter& r, const Scenario& s) {
   check_fields(r, "", schema::kTopFields, s);
   check_ticks(r, s);
@@ -701,6 +843,7 @@ void check_scenario(const Reporter& r, const Scenario& s) {
   check_load(r, s);
   check_hands(r, s);
   check_safety(r, s);
+  check_plant(r, s);
 }
 
 // ---------------------------------------------------------------- key lists
@@ -774,7 +917,7 @@ std::string describe(const YAML::Node& node) {
     if (parse_double(node.Scalar())) out += " (write numbers without quotes)";
     return out;
   }
-  return quoted(node.Scalar());
+  return quote(node.Scalar());
 }
 
 // A value under a key of a map, with the key's line.
@@ -835,9 +978,10 @@ class Parser {
       s.manipulators.push_back(
           parse_manipulator(manipulators.value[i], index_path("manipulators", i)));
     }
+    if (const auto e = top.get("plant")) s.plant = parse_plant(sub_map(top, "plant", *e));
     const Entry functions = required_list(top, "functions");
     for (std::size_t j = 0; j < functions.value.size(); ++j) {
-      s.functions.push_back(parse_function(functions.value[j], index_path("functions", j)));
+      parse_function(functions.value[j], index_path("functions", j), s);
     }
     if (top.get("phases")) {
       const Entry phases = required_list(top, "phases");
@@ -1010,7 +1154,7 @@ class Parser {
     if (!e) return std::nullopt;
     const std::string path = m.at(key);
     if (!e->value.IsScalar()) fail(path, e->line, "expected a string, got " + describe(e->value));
-    note(path, path, e->line, quoted(e->value.Scalar()));
+    note(path, path, e->line, quote(e->value.Scalar()));
     return e->value.Scalar();
   }
 
@@ -1040,7 +1184,7 @@ class Parser {
     std::vector<std::string_view> names;
     for (const auto& choice : choices) names.push_back(choice.first);
     const auto e = m.get(key);
-    fail(m.at(key), e->line, "expected one of: " + join(names) + ", got " + quoted(text));
+    fail(m.at(key), e->line, "expected one of: " + join(names) + ", got " + quote(text));
   }
 
   // The map under `key` of `parent`, noted as written.
@@ -1062,6 +1206,11 @@ class Parser {
     spec.role = required_enum(m, "role",
                               std::array<std::pair<std::string_view, Role>, 2>{
                                   {{"master", Role::master}, {"slave", Role::slave}}});
+    if (m.has("joint")) {
+      spec.joint = required_enum(m, "joint",
+                                 std::array<std::pair<std::string_view, Joint>, 2>{
+                                     {{"prismatic", Joint::prismatic}, {"revolute", Joint::revolute}}});
+    }
     read_fields(m, schema::kPlantFields, spec.plant);
     spec.nominal = spec.plant;
     if (const auto e = m.get("nominal")) {
@@ -1098,7 +1247,7 @@ class Parser {
       std::vector<std::string_view> ids;
       for (const auto& spec : s.manipulators) ids.push_back(spec.id);
       fail(m.at("on"), m.get("on")->line,
-           "no manipulator with id " + quoted(on) + " (have: " + join(ids) +
+           "no manipulator with id " + quote(on) + " (have: " + join(ids) +
                (s.load ? "; or load)" : ")"));
     }
     const auto e = m.get("force");
@@ -1107,7 +1256,74 @@ class Parser {
     return hand;
   }
 
-  control::FunctionConfig parse_function(const YAML::Node& node, const std::string& path) {
+  // The plant map; the model's path resolved against the file's directory.
+  PlantSpec parse_plant(const MapView& m) {
+    m.allow(keys_of(schema::kPlantEngineFields));
+    PlantSpec p;
+    read_fields(m, schema::kPlantEngineFields, p);
+    if (m.has("engine")) {
+      p.engine = required_enum(m, "engine",
+                               std::array<std::pair<std::string_view, PlantEngine>, 2>{
+                                   {{"rk4", PlantEngine::rk4}, {"mujoco", PlantEngine::mujoco}}});
+    }
+    if (p.engine == PlantEngine::mujoco && !m.has("model")) {
+      missing(m, "model", "the MJCF file of a mujoco plant");
+    }
+    if (!p.model.empty()) {
+      const std::filesystem::path model(p.model);
+      p.model_path = model.is_absolute()
+                         ? model.string()
+                         : (std::filesystem::path(file_).parent_path() / model).string();
+    }
+    return p;
+  }
+
+  // One `maps` entry; its joints are manipulator ids, resolved to indices.
+  MapSpec parse_map(const MapView& m, const Scenario& s) {
+    m.allow(keys_of(schema::kMapFields));
+    MapSpec map;
+    read_fields(m, schema::kMapFields, map);
+    map.type = required_enum(m, "type",
+                             std::array<std::pair<std::string_view, MapType>, 1>{
+                                 {{"pantograph_tip", MapType::pantograph_tip}}});
+    map.axis = required_enum(m, "axis",
+                             std::array<std::pair<std::string_view, control::TipAxis>, 2>{
+                                 {{"x", control::TipAxis::x}, {"y", control::TipAxis::y}}});
+    const Entry joints = required_list(m, "joints");
+    const std::string jpath = m.at("joints");
+    for (std::size_t k = 0; k < joints.value.size(); ++k) {
+      const YAML::Node item = joints.value[k];
+      const std::string ipath = index_path(jpath, k);
+      const int iline = line_of(item) > 0 ? line_of(item) : joints.line;
+      if (!item.IsScalar()) fail(ipath, iline, "expected a manipulator id, got " + describe(item));
+      const auto index = s.find(item.Scalar());
+      if (!index) {
+        std::vector<std::string_view> ids;
+        for (const auto& spec : s.manipulators) ids.push_back(spec.id);
+        fail(ipath, iline,
+             "no manipulator with id " + quote(item.Scalar()) + " (have: " + join(ids) + ")");
+      }
+      map.joints.push_back(*index);
+    }
+    return map;
+  }
+
+  std::vector<MapSpec> parse_maps(const MapView& m, const Scenario& s) {
+    std::vector<MapSpec> maps;
+    if (!m.has("maps")) return maps;
+    const Entry list = required_list(m, "maps");
+    for (std::size_t k = 0; k < list.value.size(); ++k) {
+      const std::string kpath = index_path(m.at("maps"), k);
+      const YAML::Node item = list.value[k];
+      const int kline = line_of(item) > 0 ? line_of(item) : list.line;
+      note(kpath, kpath, kline, {});
+      maps.push_back(parse_map(MapView(*this, item, kpath, kline), s));
+    }
+    return maps;
+  }
+
+  // Appends the function to s.functions and its maps to s.function_maps.
+  void parse_function(const YAML::Node& node, const std::string& path, Scenario& s) {
     const int line = line_of(node);
     const MapView m(*this, node, path, line);
     m.allow(keys_of(schema::kFunctionFields));
@@ -1119,7 +1335,28 @@ class Parser {
                                {{"position", FunctionKind::position},
                                 {"force", FunctionKind::force},
                                 {"impedance", FunctionKind::impedance}}});
+    std::vector<MapSpec> maps = parse_maps(m, s);
     const auto coefficients = m.get("coefficients");
+    if (!coefficients && !maps.empty()) {
+      f.coefficients.assign(s.manipulators.size(), 0.0);
+    } else {
+      parse_coefficients(m, coefficients, f);
+    }
+    if (const auto e = m.get("reference")) {
+      if (f.kind == FunctionKind::impedance) {
+        fail(m.at("reference"), e->line,
+             "an impedance function has no reference (its spring's rest is controller.rest)");
+      }
+      f.reference =
+          parse_signal(sub_map(m, "reference", *e), schema::kSignalShapes, Spelling::plain);
+    }
+    f.controller = parse_controller(m, f.kind);
+    s.functions.push_back(std::move(f));
+    s.function_maps.push_back(std::move(maps));
+  }
+
+  void parse_coefficients(const MapView& m, const std::optional<Entry>& coefficients,
+                          control::FunctionConfig& f) {
     if (!coefficients) missing(m, "coefficients", "a list of numbers");
     const std::string cpath = m.at("coefficients");
     if (!coefficients->value.IsSequence()) {
@@ -1134,16 +1371,6 @@ class Parser {
       f.coefficients.push_back(to_number(item, ipath, iline));
       note(ipath, ipath, iline, item.Scalar());
     }
-    if (const auto e = m.get("reference")) {
-      if (f.kind == FunctionKind::impedance) {
-        fail(m.at("reference"), e->line,
-             "an impedance function has no reference (its spring's rest is controller.rest)");
-      }
-      f.reference =
-          parse_signal(sub_map(m, "reference", *e), schema::kSignalShapes, Spelling::plain);
-    }
-    f.controller = parse_controller(m, f.kind);
-    return f;
   }
 
   PhaseSpec parse_phase(const YAML::Node& node, const std::string& path) {
@@ -1161,7 +1388,7 @@ class Parser {
       const int iline = line_of(item) > 0 ? line_of(item) : list.line;
       if (!item.IsScalar()) fail(ipath, iline, "expected a function name, got " + describe(item));
       ph.functions.push_back(item.Scalar());
-      note(ipath, ipath, iline, quoted(item.Scalar()));
+      note(ipath, ipath, iline, quote(item.Scalar()));
     }
     if (const auto e = m.get("when")) {
       const MapView w = sub_map(m, "when", *e);
@@ -1208,7 +1435,7 @@ class Parser {
       if (shape.type_name == *type) return shape;
     }
     fail(m.at("type"), m.get("type")->line,
-         "expected one of: " + join(type_names) + ", got " + quoted(*type));
+         "expected one of: " + join(type_names) + ", got " + quote(*type));
   }
 
   // A signal map, shaped by one of `shapes`; references may leave out the
@@ -1268,7 +1495,7 @@ class Parser {
     std::vector<std::string_view> ids;
     for (const auto& spec : s.manipulators) ids.push_back(spec.id);
     fail(m.at("manipulator"), m.get("manipulator")->line,
-         "no manipulator with id " + quoted(id) + " (have: " + join(ids) + ")");
+         "no manipulator with id " + quote(id) + " (have: " + join(ids) + ")");
   }
 
   std::string file_;
@@ -1300,7 +1527,7 @@ void MapView::allow(std::span<const std::string_view> allowed, std::string_view 
     if (!context.empty()) message += " " + std::string(context);
     message += " (expected one of: " + join(allowed) + ")";
     if (const auto guess = closest(name, allowed))
-      message += "; did you mean " + quoted(*guess) + "?";
+      message += "; did you mean " + quote(*guess) + "?";
     parser_.fail(child_path(path_, name), entry.line, message);
   }
 }

@@ -221,7 +221,9 @@ TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
                                          .observer = {800.0, 600.0, 400.0},
                                          .workspace_min_m = {},
                                          .workspace_max_m = {},
-                                         .mount = {}});
+                                         .mount = {},
+                                         .joint = {},
+                                         .actuator = {}});
   expect_manipulator(s.manipulators[1], {.id = "slave",
                                          .role = Role::slave,
                                          .plant = {0.3, 1.5, 0.6, 0.0},
@@ -232,7 +234,9 @@ TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
                                          .observer = {1000.0, 700.0, 300.0},
                                          .workspace_min_m = {},
                                          .workspace_max_m = {},
-                                         .mount = {}});
+                                         .mount = {},
+                                         .joint = {},
+                                         .actuator = {}});
 
   ASSERT_EQ(s.functions.size(), 2u);
   expect_function(s.functions[0], {.name = "position_difference",

@@ -135,6 +135,13 @@ int simulate(const SimOptions& o, const scenario::Scenario& s, std::uint64_t tic
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   bar.finish();
+  if (result.singular_from) {
+    std::fprintf(stderr,
+                 "teleop_sim: tick %llu: the function Jacobian J(q) is singular (or a map "
+                 "undefined): HOLD (%llu ticks in all)\n",
+                 static_cast<unsigned long long>(*result.singular_from),
+                 static_cast<unsigned long long>(result.singular_ticks));
+  }
   trace.close();
   if (!trace.ok()) {
     std::fprintf(stderr, "teleop_sim: writing %s failed: %s\n", (dir / "trace.csv").c_str(),

@@ -22,13 +22,16 @@
 // divergence that makes MuJoCo reset its data is reported by advance().
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "teleop/control/kinematics.hpp"
+#include "teleop/control/plant.hpp"
 
 struct mjModel_;
 struct mjData_;
@@ -159,6 +162,56 @@ class MujocoPlant {
   int tip_site_ = -1, tip_body_ = -1, loop_eq_ = -1;
   std::vector<double> start_qpos_;  // nq entries, sized at construction
   double tip_force_N_[2] = {0.0, 0.0};
+};
+
+// One manipulator of a MujocoJointPlant: the joint its actuator drives, with
+// the drive's scenario parameters read for a revolute joint.
+struct MujocoJoint {
+  std::string actuator;                // the MJCF actuator (gear 1, a motor joint)
+  double torque_constant_Nm_per_A = 0.0;  // τ = K_t I
+  double damping_Nms_per_rad = 0.0;    // the joint's damping, τ = −b q̇
+  double friction_loss_Nm = 0.0;       // MuJoCo's dry friction on the joint
+  double armature_kg_m2 = 0.0;         // the rotor inertia added to the joint
+  double brake_damping_Nms_per_rad = 0.0;  // added to the damping while braking
+  double initial_angle_rad = 0.0;      // the motor angle at t = 0
+  double encoder_resolution_rad = 0.0;  // 0: ideal encoder
+};
+
+struct MujocoJointPlantConfig {
+  std::string model_path;
+  std::vector<MujocoJoint> joints;  // manipulator i is joints[i]
+  double period_s = 1e-3;
+  int substeps = 10;
+  PantographGeometry geometry;
+};
+
+// control::Plant over a MujocoPlant: manipulator i is the motor joint of
+// joints[i].actuator, x its angle (rad), v its rate (rad/s), the current
+// turned into torque by K_t. No external force acts on the mechanism
+// (f_ext = 0 in the truth). The motor angles the model's own actuators do
+// not set stay at the model's qpos0.
+class MujocoJointPlant final : public Plant {
+ public:
+  // Throws MujocoPlantError as MujocoPlant does (a field `joints[i].…` for a
+  // bad parameter, `start` where the loop cannot close at the start angles).
+  explicit MujocoJointPlant(const MujocoJointPlantConfig& config);
+
+  std::size_t size() const noexcept override { return joints_.size(); }
+  double measured_position(std::size_t i) const noexcept override;
+  PlantTruthSample truth(std::size_t i, double t_s) const noexcept override;
+  void advance(double t_s, const double* currents_A) noexcept override;
+  void set_braking(std::size_t i, bool on) noexcept override;
+
+  // Periods MuJoCo reported a divergence in (it reset its data to qpos0).
+  std::uint64_t diverged_periods() const noexcept { return diverged_; }
+  const MujocoPlant& mechanism() const noexcept { return plant_; }
+
+ private:
+  MujocoPlant plant_;
+  std::vector<MujocoJoint> joints_;
+  std::vector<double> torques_Nm_;  // sized at construction
+  std::array<bool, kMaxManipulators> braking_{};
+  std::uint64_t diverged_ = 0;
 };
 
 }  // namespace teleop::control

@@ -138,28 +138,50 @@ struct PlantTruthSample {
   double f_hand_load_N = 0.0;  // the hands' forces on the load
 };
 
-class PlantSimulator {
+// What the loops (in-process run, plant_sim) need of a simulated plant:
+// manipulators 0 … size() − 1, each with one drive current and one encoder.
+// Real-time contract: every method is noexcept and allocates nothing.
+class Plant {
+ public:
+  virtual ~Plant() = default;
+  virtual std::size_t size() const noexcept = 0;
+  // The encoder reading of manipulator i (m, or rad for a revolute joint).
+  virtual double measured_position(std::size_t i) const noexcept = 0;
+  // What happened at manipulator i at time t (before integrating from t).
+  virtual PlantTruthSample truth(std::size_t i, double t_s) const noexcept = 0;
+  // Integrates over [t_s, t_s + Ts] with currents_A[i] held (size() entries;
+  // a non-finite current is taken as 0).
+  virtual void advance(double t_s, const double* currents_A) noexcept = 0;
+  // The drive of manipulator i brakes (SAFE: zero current, windings
+  // shorted) from the next advance on, until switched off.
+  virtual void set_braking(std::size_t i, bool on) noexcept = 0;
+
+ protected:
+  Plant() = default;
+  Plant(const Plant&) = default;
+  Plant& operator=(const Plant&) = default;
+};
+
+class PlantSimulator final : public Plant {
  public:
   // Throws std::invalid_argument naming the bad field.
   explicit PlantSimulator(PlantConfig config);
 
-  std::size_t size() const noexcept { return config_.manipulators.size(); }
+  std::size_t size() const noexcept override { return config_.manipulators.size(); }
 
   // The encoder reading of manipulator i: x rounded to the nearest multiple
   // of encoder_resolution_m (or x itself for an ideal encoder).
-  double measured_position(std::size_t i) const noexcept;
+  double measured_position(std::size_t i) const noexcept override;
 
-  PlantTruthSample truth(std::size_t i, double t_s) const noexcept;
+  PlantTruthSample truth(std::size_t i, double t_s) const noexcept override;
 
   // Integrates every manipulator over [t_s, t_s + Ts] with currents_A[i] held
   // (RK4, `substeps` steps, stage times t_s + j·h/2). Non-finite currents are
   // treated as 0.
-  void advance(double t_s, const double* currents_A) noexcept;
+  void advance(double t_s, const double* currents_A) noexcept override;
 
   void reset() noexcept;
-  // The drive of manipulator i brakes (SAFE: zero current, windings
-  // shorted) from the next advance on, until switched off.
-  void set_braking(std::size_t i, bool on) noexcept;
+  void set_braking(std::size_t i, bool on) noexcept override;
   const PlantConfig& config() const noexcept { return config_; }
   double position(std::size_t i) const noexcept { return x_[i]; }
   double velocity(std::size_t i) const noexcept { return v_[i]; }

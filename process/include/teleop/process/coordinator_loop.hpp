@@ -51,6 +51,8 @@ class CoordinatorLoop {
   // Lockstep: the lowest tick not yet computed; realtime: the oldest next tick of any node.
   std::uint64_t next_tick() const noexcept { return next_tick_; }
   std::uint64_t serves() const noexcept { return serves_; }
+  // Steps (serves, realtime) whose J(q) was singular.
+  std::uint64_t singular_ticks() const noexcept { return singular_ticks_; }
   // Realtime: the per-node service (ages, HOLD episodes); throws in lockstep.
   const PerNodeServer& server() const { return server_.value(); }
   const RejectCounts& rejected() const noexcept { return gate_.counts(); }
@@ -58,6 +60,8 @@ class CoordinatorLoop {
 
  private:
   void compute_gathered(std::uint64_t tick);
+  // Counts a singular step and logs the first of an episode.
+  void note_singular(bool singular, std::uint64_t tick) noexcept;
   void serve_each(std::int64_t now_ns);
 
   struct Latest {
@@ -92,6 +96,8 @@ class CoordinatorLoop {
   bool finished_ = false;
   bool computed_any_ = false;
   bool logged_join_ = false;
+  bool singular_ = false;  // the last step's J(q) was singular
+  std::uint64_t singular_ticks_ = 0;
 };
 
 }  // namespace teleop::process

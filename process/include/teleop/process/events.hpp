@@ -24,8 +24,9 @@ enum class EventKind : std::uint8_t {
   write_failed,       // any: a write of stream `who` (StreamId) failed with DDS code `code`
   request,  // coordinator: operator request `who` (low bits of its id) accepted (flag) for `tick`
   braking,  // node: a slave's silent HOLD reached its brake stage; value = command age (s)
+  singular,  // coordinator: J(q) singular or a map undefined from `tick` on: HOLD (once per episode)
 };
-inline constexpr std::size_t kEventKinds = 9;
+inline constexpr std::size_t kEventKinds = 10;
 
 // The streams a write_failed event names.
 enum class StreamId : std::uint32_t { sensor, state, command, actuation };

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -24,7 +25,7 @@ void record_truth_sample(const control::PlantTruthSample& truth, std::size_t glo
                          record::TickRecord& record) noexcept;
 
 // The same from `plant` (local index `local`) at time t.
-void record_truth(const control::PlantSimulator& plant, std::size_t local, std::size_t global,
+void record_truth(const control::Plant& plant, std::size_t local, std::size_t global,
                   double t_s, record::TickRecord& record) noexcept;
 
 struct InProcessOptions {
@@ -39,6 +40,9 @@ struct InProcessOptions {
 struct InProcessResult {
   std::uint64_t ticks = 0;
   bool interrupted = false;
+  // Ticks the coordinator found J(q) singular (HOLD), and the first of them.
+  std::uint64_t singular_ticks = 0;
+  std::optional<std::uint64_t> singular_from;
 };
 
 // Runs plant, nodes and coordinator in one thread with the tick order of the

@@ -14,6 +14,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "teleop/control/plant.hpp"
@@ -103,7 +104,7 @@ class PlantLoop {
   bool lockstep_;
   bool watchdog_;
   std::uint64_t drive_timeout_ticks_;
-  control::PlantSimulator plant_;
+  std::unique_ptr<control::Plant> plant_;
   std::array<int, control::kMaxManipulators> local_of_{};
   SampleGate gate_;
   EventLog events_;

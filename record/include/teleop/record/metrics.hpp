@@ -45,6 +45,7 @@ struct PhaseSpan {
 struct Metrics {
   std::uint64_t ticks = 0;
   bool finite = true;
+  std::uint64_t singular_ticks = 0;  // ticks the coordinator held for a singular J(q)
   // Bilateral figures over t ≥ settle_s (nullopt when not bilateral / no contact).
   // The force figures are over the contact ticks: TickRecord::contact, the
   // environment pushing (f_env ≠ 0), not penetration alone.
@@ -119,6 +120,7 @@ class MetricsAccumulator {
   bool judge_force_ = true;
   bool judge_position_ = true;
   std::uint64_t ticks_ = 0;
+  std::uint64_t singular_ticks_ = 0;
   bool finite_ = true;
   std::uint64_t settled_ = 0;
   std::uint64_t position_ticks_ = 0;  // settled ticks with the position relation in force

@@ -84,6 +84,9 @@ struct TickRecord {
   double eps_x = 0.0;        // x_m − x_s as the coordinator saw it (bilateral)
   double eps_f = 0.0;        // fhat_m + fhat_s as the coordinator saw it (bilateral)
   std::uint8_t phase = 0;    // the phase in force (index into the scenario's phases)
+  // The coordinator found J(q) singular (or a map undefined): a = 0 and the
+  // nodes HOLD. Counted in summary.json's singular_ticks; no trace column.
+  bool singular = false;
 };
 
 struct TraceLayout {

@@ -7,9 +7,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "teleop/control/coordinator.hpp"
+#include "teleop/control/mujoco_plant.hpp"
 #include "teleop/control/node_controller.hpp"
 #include "teleop/control/node_safety.hpp"
 #include "teleop/control/plant.hpp"
@@ -17,9 +19,15 @@
 
 namespace teleop::scenario {
 
+// The scenario's functions with their map terms built (FunctionConfig::maps
+// from Scenario::function_maps): what the coordinator and the metrics use.
+std::vector<control::FunctionConfig> function_configs(const Scenario& scenario);
+control::PantographGeometry map_geometry(const MapSpec& map) noexcept;
+
 control::NodeConfig node_config(const Scenario& scenario, std::size_t manipulator);
 control::NodeSafetyConfig node_safety_config(const Scenario& scenario, std::size_t manipulator);
-// The largest |a| the coordinator can send manipulator i: Σ_j |T⁻¹_ij| limit_j.
+// The largest |a| the coordinator can send manipulator i: Σ_j |T⁻¹_ij| limit_j
+// (+inf where a function set has maps: a = J(q)⁻¹ (v − J̇ q̇) has no bound).
 double max_command_accel(const Scenario& scenario, std::size_t manipulator);
 // The scenario's phases for the coordinator (names resolved to indices).
 std::vector<control::PhaseConfig> phase_configs(const Scenario& scenario);
@@ -44,5 +52,16 @@ NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& s
 control::PlantConfig plant_config(const Scenario& scenario,
                                   const std::vector<std::size_t>& manipulators);
 std::vector<std::size_t> all_manipulators(const Scenario& scenario);
+// The MuJoCo plant a scenario with plant.engine mujoco describes: manipulator
+// i on the joint of its actuator, K_t as N·m/A, viscous friction as the
+// joint's damping, Coulomb friction as its friction loss, the mass as its
+// armature (kg·m²), brake damping as damping added while braking, the
+// initial position as the motor angle (rad).
+control::MujocoJointPlantConfig mujoco_config(const Scenario& scenario);
+// The plant of a subset: the RK4 plant_config, or the MuJoCo plant, which
+// simulates every manipulator of its mechanism in one plant (a proper subset
+// throws std::invalid_argument). Throws what the plants' constructors throw.
+std::unique_ptr<control::Plant> make_plant(const Scenario& scenario,
+                                           const std::vector<std::size_t>& manipulators);
 
 }  // namespace teleop::scenario

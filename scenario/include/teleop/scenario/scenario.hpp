@@ -19,6 +19,39 @@ namespace teleop::scenario {
 
 enum class Role { master, slave };
 
+// A manipulator's coordinate: a slide (x in m, forces in N, masses in kg) or
+// a revolute joint (x in rad, torques in N·m, inertias in kg·m²: the keys
+// keep their SI names and are read in the joint's units, docs/control.md).
+enum class Joint { prismatic, revolute };
+
+// What simulates the manipulators: the built-in RK4 plant of independent
+// 1-DOF axes, or a MuJoCo multibody model whose actuated joints they are.
+enum class PlantEngine { rk4, mujoco };
+
+struct PlantSpec {
+  PlantEngine engine = PlantEngine::rk4;
+  std::string model;       // as written (mujoco)
+  std::string model_path;  // resolved against the scenario file's directory
+};
+
+// A nonlinear term c·ζ(q) of a function (control::MapTerm) as the file
+// gives it: the pantograph's tip coordinate over two manipulators' angles.
+enum class MapType { pantograph_tip };
+
+struct MapSpec {
+  MapType type = MapType::pantograph_tip;
+  control::TipAxis axis = control::TipAxis::x;
+  std::vector<std::size_t> joints;  // manipulator indices: (θ1, θ5)
+  double coefficient = 1.0;
+  // Link lengths (m), kinematics.hpp's PantographGeometry.
+  double a1_m = 0.040;
+  double a2_m = 0.048;
+  double a3_m = 0.048;
+  double a4_m = 0.040;
+  double a5_m = 0.030;
+  double min_manipulability = 0.0;  // m²/rad²; below it the coordinator HOLDs
+};
+
 // Where a manipulator's own coordinate lies on the common world axis of a
 // load (thesis §3.2.3): w = origin_m + direction · x. Two arms facing each
 // other have opposite directions (mirrored mounts).
@@ -41,6 +74,8 @@ struct ManipulatorSpec {
   std::optional<double> workspace_min_m;
   std::optional<double> workspace_max_m;
   MountSpec mount;
+  Joint joint = Joint::prismatic;
+  std::string actuator;  // the MJCF actuator that drives it (mujoco plant)
 };
 
 // A body on the world axis that the manipulators touch through one-sided
@@ -125,6 +160,10 @@ struct Scenario {
   double settle_s = 0.0;
   std::vector<ManipulatorSpec> manipulators;  // order = columns of T
   std::vector<control::FunctionConfig> functions;
+  // function_maps[j]: function j's map terms (builders.hpp's function_configs
+  // makes them FunctionConfig::maps). Empty, or one entry per function.
+  std::vector<std::vector<MapSpec>> function_maps;
+  PlantSpec plant;
   std::vector<PhaseSpec> phases;  // empty: the functions are T, as many as manipulators
   std::optional<OperatorSpec> op;
   std::optional<EnvironmentSpec> environment;

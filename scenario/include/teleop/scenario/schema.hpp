@@ -89,6 +89,17 @@ inline constexpr Field<Scenario> kTopFields[] = {
     {"hand", Nested{"list of maps"}, Need::optional, Rule::any, "",
      "external forces by hand on a manipulator or the load *(added)*"},
     {"safety", Nested{"map"}, Need::optional, Rule::any, "", "the fail-safe layer *(added)*"},
+    {"plant", Nested{"map"}, Need::optional, Rule::any, "",
+     "what simulates the manipulators; default the built-in RK4 plant *(added)*"},
+};
+
+// ---------------------------------------------------------------- plant
+
+inline constexpr Field<PlantSpec> kPlantEngineFields[] = {
+    {"engine", Nested{"`rk4` or `mujoco`"}, Need::optional, Rule::any, "",
+     "rk4 (default): independent 1-DOF axes; mujoco: the manipulators are joints of `model`"},
+    {"model", &PlantSpec::model, Need::optional, Rule::nonempty, "",
+     "mujoco: the MJCF file, relative to the scenario file's directory; required for mujoco"},
 };
 
 // ---------------------------------------------------------------- manipulators[i]
@@ -132,6 +143,12 @@ inline constexpr Field<ManipulatorSpec> kManipulatorFields[] = {
     {"mount", Nested{"map"}, Need::optional, Rule::any, "",
      "where its coordinate lies on the load's world axis; default origin 0, direction +1 "
      "*(added)*"},
+    {"joint", Nested{"`prismatic` or `revolute`"}, Need::optional, Rule::any, "",
+     "prismatic (default): x in m; revolute: x in rad, the plant's and nominal keys read as "
+     "kg·m², N·m/A, N·m·s/rad, N·m; required revolute on a mujoco plant *(added)*"},
+    {"actuator", &ManipulatorSpec::actuator, Need::optional, Rule::any, "",
+     "mujoco: the model's actuator that drives it, one per manipulator; required for mujoco "
+     "*(added)*"},
 };
 
 inline constexpr Field<MountSpec> kMountFields[] = {
@@ -157,11 +174,30 @@ inline constexpr Field<control::FunctionConfig> kFunctionFields[] = {
      "unique; names the trace column `eps_<name>`"},
     {"kind", Nested{"`position`, `force` or `impedance`"}, Need::required, Rule::any, "",
      "what the function's value is"},
-    {"coefficients", Nested{"list of numbers"}, Need::required, Rule::any, "",
-     "the row of T, one finite number per manipulator"},
+    {"coefficients", Nested{"list of numbers"}, Need::optional, Rule::any, "",
+     "the row of T, one finite number per manipulator; required without `maps`, with them "
+     "default all 0"},
     {"reference", Nested{"signal"}, Need::optional, Rule::any, "",
      "the function's reference; default constant 0; none for an impedance function"},
     {"controller", Nested{"map"}, Need::required, Rule::any, "", "the function's controller"},
+    {"maps", Nested{"list of maps"}, Need::optional, Rule::any, "",
+     "nonlinear terms c·ζ(q) added to T_j x (position and force functions) *(added)*"},
+};
+
+inline constexpr Field<MapSpec> kMapFields[] = {
+    {"type", Nested{"`pantograph_tip`"}, Need::required, Rule::any, "",
+     "ζ = the pantograph's tip coordinate (kinematics.hpp)"},
+    {"axis", Nested{"`x` or `y`"}, Need::required, Rule::any, "", "which tip coordinate (m)"},
+    {"joints", Nested{"list of 2 manipulator ids"}, Need::required, Rule::any, "",
+     "the manipulators whose angles are θ1, θ5 (revolute)"},
+    {"coefficient", &MapSpec::coefficient, Need::optional, Rule::finite, "", "c"},
+    {"a1_m", &MapSpec::a1_m, Need::optional, Rule::positive, "m", "link a1, motor 1 to elbow P5"},
+    {"a2_m", &MapSpec::a2_m, Need::optional, Rule::positive, "m", "link a2, elbow P5 to tip P4"},
+    {"a3_m", &MapSpec::a3_m, Need::optional, Rule::positive, "m", "link a3, elbow P3 to tip P4"},
+    {"a4_m", &MapSpec::a4_m, Need::optional, Rule::positive, "m", "link a4, motor 2 to elbow P3"},
+    {"a5_m", &MapSpec::a5_m, Need::optional, Rule::positive, "m", "link a5, the base"},
+    {"min_manipulability", &MapSpec::min_manipulability, Need::optional, Rule::nonnegative,
+     "m²/rad²", "below this |det J| the coordinator HOLDs (0: only where J is singular)"},
 };
 
 // ---------------------------------------------------------------- phases[k]
