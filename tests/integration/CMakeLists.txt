@@ -30,6 +30,8 @@ teleop_integration(lockstep_thesis_grasp_inertia 174 thesis_grasp_inertia 1.2)
 teleop_integration(lockstep_thesis_switching 175 thesis_switching 22.1)
 # A clutch stroke and its release (indexing: keep_offset).
 teleop_integration(lockstep_clutch 176 clutch 5)
+# The pantograph on the MuJoCo plant: one plant_sim simulates both motor joints.
+teleop_integration(lockstep_pantograph_xy_tracking 178 pantograph_xy_tracking 1)
 # teleop_ctl during a lockstep run, replayed by teleop_sim --events.
 teleop_integration(operator_requests 177)
 teleop_integration(startup_order 156)

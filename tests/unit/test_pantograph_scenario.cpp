@@ -1,0 +1,205 @@
+// The first multi-DOF scenario end to end: scenarios/pantograph_xy_tracking.yaml
+// on the MuJoCo plant. Its keys (plant, joint, actuator, maps) and their
+// errors, the MujocoJointPlant the builders make of it, the tracking bar of
+// the in-process run, and the singular-configuration HOLD.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "scenario_error.hpp"
+#include "shipped_scenarios.hpp"
+#include "teleop/control/mujoco_plant.hpp"
+#include "teleop/process/inprocess.hpp"
+#include "teleop/record/metrics.hpp"
+#include "teleop/scenario/builders.hpp"
+#include "teleop/scenario/scenario.hpp"
+
+namespace control = teleop::control;
+namespace scenario = teleop::scenario;
+namespace record = teleop::record;
+namespace process = teleop::process;
+using teleop::test::replaced;
+using teleop::test::scenario_error;
+using teleop::test::shipped_text;
+
+namespace {
+
+const std::string kName = "pantograph_xy_tracking";
+// Parsed as if it were the shipped file, so `../models/pantograph.xml` resolves.
+const std::string kSource = std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + kName + ".yaml";
+
+std::string error_of(const std::string& from, const std::string& to) {
+  return scenario_error(replaced(shipped_text(kName), from, to), kSource);
+}
+
+// The text after "<file>:<line>: " of an error.
+std::string after_line(const std::string& what) {
+  const auto at = what.find(": ", kSource.size() + 1);
+  return at == std::string::npos ? what : what.substr(at + 2);
+}
+
+struct RunResult {
+  record::Metrics metrics;
+  process::InProcessResult result;
+  std::vector<std::uint8_t> modes;  // motor1's mode per tick
+};
+
+RunResult run(const scenario::Scenario& s, std::uint64_t ticks = 0) {
+  RunResult out;
+  record::MetricsAccumulator metrics(s, record::make_trace_layout(s));
+  process::InProcessOptions options;
+  options.ticks = ticks;
+  out.result = process::run_inprocess(s, options, [&](const record::TickRecord& r) {
+    metrics.add(r);
+    out.modes.push_back(r.mode[0]);
+  });
+  out.metrics = metrics.result();
+  return out;
+}
+
+TEST(PantographScenario, LoadsTheKeys) {
+  const scenario::Scenario s = teleop::test::load_shipped(kName);
+  EXPECT_EQ(s.plant.engine, scenario::PlantEngine::mujoco);
+  EXPECT_EQ(s.plant.model_path, std::string(TELEOP_SOURCE_DIR) + "/scenarios/../models/pantograph.xml");
+  ASSERT_EQ(s.manipulators.size(), 2u);
+  EXPECT_EQ(s.manipulators[0].joint, scenario::Joint::revolute);
+  EXPECT_EQ(s.manipulators[1].actuator, "motor2");
+  ASSERT_EQ(s.function_maps.size(), 2u);
+  ASSERT_EQ(s.function_maps[1].size(), 1u);
+  const scenario::MapSpec& y = s.function_maps[1][0];
+  EXPECT_EQ(y.axis, control::TipAxis::y);
+  EXPECT_EQ(y.joints, (std::vector<std::size_t>{0, 1}));
+  EXPECT_DOUBLE_EQ(y.a2_m, 0.048);
+  EXPECT_EQ(s.functions[0].coefficients, (std::vector<double>{0.0, 0.0}));
+  const auto functions = scenario::function_configs(s);
+  ASSERT_EQ(functions[0].maps.size(), 1u);
+  EXPECT_EQ(functions[0].maps[0].joints, (std::vector<std::size_t>{0, 1}));
+}
+
+TEST(PantographScenario, BadPlantKeysNameTheKey) {
+  EXPECT_EQ(after_line(error_of("engine: mujoco", "engine: bullet")),
+            "plant.engine: expected one of: rk4, mujoco, got 'bullet'");
+  EXPECT_EQ(after_line(error_of("model: ../models/pantograph.xml", "model: ../models/none.xml")),
+            "plant.model: no such file: " + std::string(TELEOP_SOURCE_DIR) +
+                "/scenarios/../models/none.xml");
+  EXPECT_EQ(after_line(error_of("  model: ../models/pantograph.xml\n", "")),
+            "plant.model: missing required key (expected the MJCF file of a mujoco plant)");
+  // MuJoCo's own parser message is part of the error.
+  const std::string not_mjcf = error_of("model: ../models/pantograph.xml", "model: " + kName + ".yaml");
+  EXPECT_NE(not_mjcf.find("plant.model: MuJoCo cannot load"), std::string::npos) << not_mjcf;
+}
+
+TEST(PantographScenario, BadManipulatorKeysNameTheKey) {
+  const std::string unknown = error_of("actuator: motor2", "actuator: motor3");
+  EXPECT_NE(unknown.find("manipulators[1].actuator: \"motor3\" is not an actuator of"),
+            std::string::npos)
+      << unknown;
+  EXPECT_EQ(after_line(error_of("actuator: motor2", "actuator: motor1")),
+            "manipulators[1].actuator: actuator 'motor1' drives manipulators[0] already");
+  EXPECT_EQ(after_line(error_of("    actuator: motor2\n", "")),
+            "manipulators[1].actuator: missing required key (expected the model actuator that "
+            "drives it)");
+  EXPECT_EQ(after_line(error_of("joint: revolute", "joint: prismatic")),
+            "manipulators[0].joint: expected revolute on a mujoco plant, got prismatic");
+  EXPECT_EQ(after_line(error_of("joint: revolute", "joint: ball")),
+            "manipulators[0].joint: expected one of: prismatic, revolute, got 'ball'");
+  const std::string op = error_of(
+      "functions:", "operator: {manipulator: motor1, stiffness_N_per_m: 1, damping_Ns_per_m: 0, "
+                    "intent: {type: constant, value_m: 0}}\nfunctions:");
+  EXPECT_NE(op.find("operator: not on a mujoco plant"), std::string::npos) << op;
+}
+
+TEST(PantographScenario, BadMapsNameTheKey) {
+  EXPECT_EQ(after_line(error_of("type: pantograph_tip, axis: x", "type: delta_tip, axis: x")),
+            "functions[0].maps[0].type: expected one of: pantograph_tip, got 'delta_tip'");
+  EXPECT_EQ(after_line(error_of("axis: x, joints", "axis: x, a2_m: -1, joints")),
+            "functions[0].maps[0].a2_m: expected a number > 0, got -1");
+  EXPECT_EQ(after_line(error_of("joints: [motor1, motor2]}]", "joints: [motor1, motor9]}]")),
+            "functions[0].maps[0].joints[1]: no manipulator with id 'motor9' (have: motor1, "
+            "motor2)");
+  EXPECT_EQ(after_line(error_of("joints: [motor1, motor2]}]", "joints: [motor1]}]")),
+            "functions[0].maps[0].joints: expected 2 manipulator ids (theta1, theta5), got 1");
+  // Both motors at 0 rad: the links point outward and the loop cannot close.
+  const std::string open = scenario_error(
+      replaced(replaced(shipped_text(kName), "initial_position_m: 1.0774964670",
+                        "initial_position_m: 0.0"),
+               "initial_position_m: 1.0774964670", "initial_position_m: 0.0"),
+      kSource);
+  EXPECT_NE(open.find("functions[0].maps[0]: the map is undefined at the start angles"),
+            std::string::npos)
+      << open;
+}
+
+TEST(PantographScenario, TheMujocoPlantSimulatesAllManipulatorsInOnePlant) {
+  const scenario::Scenario s = teleop::test::load_shipped(kName);
+  EXPECT_THROW((void)scenario::make_plant(s, {0}), std::invalid_argument);
+  const std::unique_ptr<control::Plant> plant = scenario::make_plant(s, {0, 1});
+  ASSERT_NE(dynamic_cast<control::MujocoJointPlant*>(plant.get()), nullptr);
+  EXPECT_EQ(plant->size(), 2u);
+  EXPECT_DOUBLE_EQ(plant->measured_position(1), 1.0774964670);
+}
+
+// The plant's current → torque is K_t I held over the period: the same
+// trajectory, bit for bit, as the MuJoCo plant driven by K_t I directly.
+TEST(PantographScenario, JointPlantAppliesTorqueConstantTimesCurrent) {
+  const scenario::Scenario s = teleop::test::load_shipped(kName);
+  const control::MujocoJointPlantConfig c = scenario::mujoco_config(s);
+  control::MujocoJointPlant joints(c);
+  control::MujocoPlant direct({c.model_path, {{"motor1", 0}, {"motor2", 1}}, c.period_s,
+                               c.substeps, {}});
+  for (std::size_t i = 0; i < 2; ++i) {
+    direct.set_joint_damping(i, c.joints[i].damping_Nms_per_rad);
+    direct.set_joint_friction_loss(i, c.joints[i].friction_loss_Nm);
+    direct.set_armature(i, c.joints[i].armature_kg_m2);
+  }
+  direct.set_start({c.joints[0].initial_angle_rad, c.joints[1].initial_angle_rad});
+  const double currents[2] = {0.01, -0.005};
+  const double torques[2] = {c.joints[0].torque_constant_Nm_per_A * currents[0],
+                             c.joints[1].torque_constant_Nm_per_A * currents[1]};
+  for (int k = 0; k < 50; ++k) {
+    joints.advance(k * c.period_s, currents);
+    (void)direct.advance(torques);
+  }
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(joints.truth(i, 0.0).x_m, direct.joint_angle_rad(i));
+    EXPECT_EQ(joints.truth(i, 0.0).v_m_s, direct.joint_velocity_rad_s(i));
+    EXPECT_EQ(joints.truth(i, 0.0).f_ext_N, 0.0);
+  }
+  EXPECT_NE(direct.joint_angle_rad(0), c.joints[0].initial_angle_rad);
+}
+
+// The bar: each tip coordinate's error rms ≤ 10 µm after settle_s, and no
+// singular tick.
+TEST(PantographScenario, TipTracksTheCircleWithinTenMicrometres) {
+  const scenario::Scenario s = teleop::test::load_shipped(kName);
+  const RunResult r = run(s);
+  ASSERT_EQ(r.metrics.functions.size(), 2u);
+  for (const record::FunctionMetrics& f : r.metrics.functions) {
+    ASSERT_TRUE(f.error_rms && f.error_max) << f.name;
+    std::printf("%s: error rms %.3f um, max %.3f um\n", f.name.c_str(), *f.error_rms * 1e6,
+                *f.error_max * 1e6);
+    EXPECT_LE(*f.error_rms, 10e-6) << f.name;
+  }
+  EXPECT_EQ(r.metrics.singular_ticks, 0u);
+  EXPECT_EQ(r.result.singular_ticks, 0u);
+  EXPECT_TRUE(r.metrics.finite);
+}
+
+// A manipulability floor above the mechanism's (1.467e-3 m²/rad² at the
+// centre) makes every tick singular: a = 0 and the nodes HOLD.
+TEST(PantographScenario, SingularConfigurationHoldsTheNodes) {
+  scenario::Scenario s = teleop::test::load_shipped(kName);
+  s.function_maps[0][0].min_manipulability = 1.0;
+  const RunResult r = run(s, 100);
+  EXPECT_EQ(r.metrics.singular_ticks, 100u);
+  EXPECT_EQ(r.result.singular_ticks, 100u);
+  ASSERT_TRUE(r.result.singular_from);
+  EXPECT_EQ(*r.result.singular_from, 0u);
+  EXPECT_EQ(r.modes.back(), static_cast<std::uint8_t>(control::NodeMode::hold));
+}
+
+}  // namespace
