@@ -281,8 +281,8 @@ namespace {
 // nothing (MujocoJointPlant::set_braking changes the damping mid-run).
 void require_non_negative(double value, const char* field, std::size_t i) {
   if (!(std::isfinite(value) && value >= 0.0)) {
-    fail(std::string(field) + "[" + std::to_string(i) +
-         "]: expected a finite number ≥ 0, got " + format_number(value));
+    fail(std::string(field) + "[" + std::to_string(i) + "]: expected a finite number ≥ 0, got " +
+         format_number(value));
   }
 }
 }  // namespace
@@ -343,7 +343,8 @@ namespace {
 
 MujocoPlantConfig mechanism_config(const MujocoJointPlantConfig& c) {
   MujocoPlantConfig m{c.model_path, {}, c.period_s, c.substeps, c.geometry};
-  for (std::size_t i = 0; i < c.joints.size(); ++i) m.actuators.push_back({c.joints[i].actuator, i});
+  for (std::size_t i = 0; i < c.joints.size(); ++i)
+    m.actuators.push_back({c.joints[i].actuator, i});
   return m;
 }
 

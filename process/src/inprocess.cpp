@@ -38,8 +38,8 @@ void record_truth_sample(const control::PlantTruthSample& truth, std::size_t glo
   }
 }
 
-void record_truth(const control::Plant& plant, std::size_t local, std::size_t global,
-                  double t_s, TickRecord& r) noexcept {
+void record_truth(const control::Plant& plant, std::size_t local, std::size_t global, double t_s,
+                  TickRecord& r) noexcept {
   record_truth_sample(plant.truth(local, t_s), global, r);
 }
 

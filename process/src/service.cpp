@@ -48,9 +48,10 @@ std::string describe(const Event& e, const scenario::Scenario& s) {
       return fmt::format("{} write for tick {} failed: {}", to_string(static_cast<StreamId>(e.who)),
                          e.tick, transport::retcode_text(e.code));
     case EventKind::singular:
-      return fmt::format("tick {}: the function Jacobian J(q) is singular (or a map undefined): "
-                         "HOLD",
-                         e.tick);
+      return fmt::format(
+          "tick {}: the function Jacobian J(q) is singular (or a map undefined): "
+          "HOLD",
+          e.tick);
     case EventKind::braking:
       return fmt::format("tick {}: no command for {:.1f} ms: braking", e.tick, e.value * 1e3);
     case EventKind::request:

@@ -96,8 +96,8 @@ control::FunctionCoordinator make_coordinator(const Scenario& s) {
   const auto pair = bilateral_pair(s);
   const int master = pair ? static_cast<int>(pair->master) : -1;
   const int slave = pair ? static_cast<int>(pair->slave) : -1;
-  control::FunctionCoordinator c(function_configs(s), s.manipulators.size(), s.period_s, master, slave,
-                                 phase_configs(s));
+  control::FunctionCoordinator c(function_configs(s), s.manipulators.size(), s.period_s, master,
+                                 slave, phase_configs(s));
   c.set_switch_rate(s.safety.reengage_rate_m_per_s);
   if (s.safety.limits) c.set_force_limit(s.safety.force_limit_N);
   return c;

@@ -511,8 +511,8 @@ void check_map(const Reporter& r, const Scenario& s, const control::FunctionConf
   check_fields(r, p, schema::kMapFields, m);
   if (f.kind == FunctionKind::impedance) r.fail(p, "an impedance function cannot have maps");
   if (m.joints.size() != 2) {
-    r.fail(child_path(p, "joints"), "expected 2 manipulator ids (theta1, theta5), got " +
-                                        std::to_string(m.joints.size()));
+    r.fail(child_path(p, "joints"),
+           "expected 2 manipulator ids (theta1, theta5), got " + std::to_string(m.joints.size()));
   }
   std::array<double, 2> q{}, qdot{};
   for (std::size_t k = 0; k < 2; ++k) {
@@ -797,8 +797,9 @@ void check_mujoco(const Reporter& r, const Scenario& s) {
                                                   {"hand", !s.hands.empty()}};
   for (const auto& [key, present] : refused) {
     if (present) {
-      r.fail(key, "not on a mujoco plant (no force acts on its mechanism yet; task-space "
-                  "impedances come later)");
+      r.fail(key,
+             "not on a mujoco plant (no force acts on its mechanism yet; task-space "
+             "impedances come later)");
     }
   }
   try {
@@ -1207,9 +1208,10 @@ class Parser {
                               std::array<std::pair<std::string_view, Role>, 2>{
                                   {{"master", Role::master}, {"slave", Role::slave}}});
     if (m.has("joint")) {
-      spec.joint = required_enum(m, "joint",
-                                 std::array<std::pair<std::string_view, Joint>, 2>{
-                                     {{"prismatic", Joint::prismatic}, {"revolute", Joint::revolute}}});
+      spec.joint =
+          required_enum(m, "joint",
+                        std::array<std::pair<std::string_view, Joint>, 2>{
+                            {{"prismatic", Joint::prismatic}, {"revolute", Joint::revolute}}});
     }
     read_fields(m, schema::kPlantFields, spec.plant);
     spec.nominal = spec.plant;

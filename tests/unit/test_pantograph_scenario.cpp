@@ -64,7 +64,8 @@ RunResult run(const scenario::Scenario& s, std::uint64_t ticks = 0) {
 TEST(PantographScenario, LoadsTheKeys) {
   const scenario::Scenario s = teleop::test::load_shipped(kName);
   EXPECT_EQ(s.plant.engine, scenario::PlantEngine::mujoco);
-  EXPECT_EQ(s.plant.model_path, std::string(TELEOP_SOURCE_DIR) + "/scenarios/../models/pantograph.xml");
+  EXPECT_EQ(s.plant.model_path,
+            std::string(TELEOP_SOURCE_DIR) + "/scenarios/../models/pantograph.xml");
   ASSERT_EQ(s.manipulators.size(), 2u);
   EXPECT_EQ(s.manipulators[0].joint, scenario::Joint::revolute);
   EXPECT_EQ(s.manipulators[1].actuator, "motor2");
@@ -89,7 +90,8 @@ TEST(PantographScenario, BadPlantKeysNameTheKey) {
   EXPECT_EQ(after_line(error_of("  model: ../models/pantograph.xml\n", "")),
             "plant.model: missing required key (expected the MJCF file of a mujoco plant)");
   // MuJoCo's own parser message is part of the error.
-  const std::string not_mjcf = error_of("model: ../models/pantograph.xml", "model: " + kName + ".yaml");
+  const std::string not_mjcf =
+      error_of("model: ../models/pantograph.xml", "model: " + kName + ".yaml");
   EXPECT_NE(not_mjcf.find("plant.model: MuJoCo cannot load"), std::string::npos) << not_mjcf;
 }
 
@@ -107,9 +109,10 @@ TEST(PantographScenario, BadManipulatorKeysNameTheKey) {
             "manipulators[0].joint: expected revolute on a mujoco plant, got prismatic");
   EXPECT_EQ(after_line(error_of("joint: revolute", "joint: ball")),
             "manipulators[0].joint: expected one of: prismatic, revolute, got 'ball'");
-  const std::string op = error_of(
-      "functions:", "operator: {manipulator: motor1, stiffness_N_per_m: 1, damping_Ns_per_m: 0, "
-                    "intent: {type: constant, value_m: 0}}\nfunctions:");
+  const std::string op =
+      error_of("functions:",
+               "operator: {manipulator: motor1, stiffness_N_per_m: 1, damping_Ns_per_m: 0, "
+               "intent: {type: constant, value_m: 0}}\nfunctions:");
   EXPECT_NE(op.find("operator: not on a mujoco plant"), std::string::npos) << op;
 }
 
@@ -124,11 +127,11 @@ TEST(PantographScenario, BadMapsNameTheKey) {
   EXPECT_EQ(after_line(error_of("joints: [motor1, motor2]}]", "joints: [motor1]}]")),
             "functions[0].maps[0].joints: expected 2 manipulator ids (theta1, theta5), got 1");
   // Both motors at 0 rad: the links point outward and the loop cannot close.
-  const std::string open = scenario_error(
-      replaced(replaced(shipped_text(kName), "initial_position_m: 1.0774964670",
-                        "initial_position_m: 0.0"),
-               "initial_position_m: 1.0774964670", "initial_position_m: 0.0"),
-      kSource);
+  const std::string open =
+      scenario_error(replaced(replaced(shipped_text(kName), "initial_position_m: 1.0774964670",
+                                       "initial_position_m: 0.0"),
+                              "initial_position_m: 1.0774964670", "initial_position_m: 0.0"),
+                     kSource);
   EXPECT_NE(open.find("functions[0].maps[0]: the map is undefined at the start angles"),
             std::string::npos)
       << open;
@@ -149,8 +152,8 @@ TEST(PantographScenario, JointPlantAppliesTorqueConstantTimesCurrent) {
   const scenario::Scenario s = teleop::test::load_shipped(kName);
   const control::MujocoJointPlantConfig c = scenario::mujoco_config(s);
   control::MujocoJointPlant joints(c);
-  control::MujocoPlant direct({c.model_path, {{"motor1", 0}, {"motor2", 1}}, c.period_s,
-                               c.substeps, {}});
+  control::MujocoPlant direct(
+      {c.model_path, {{"motor1", 0}, {"motor2", 1}}, c.period_s, c.substeps, {}});
   for (std::size_t i = 0; i < 2; ++i) {
     direct.set_joint_damping(i, c.joints[i].damping_Nms_per_rad);
     direct.set_joint_friction_loss(i, c.joints[i].friction_loss_Nm);

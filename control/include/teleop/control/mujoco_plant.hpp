@@ -167,14 +167,14 @@ class MujocoPlant {
 // One manipulator of a MujocoJointPlant: the joint its actuator drives, with
 // the drive's scenario parameters read for a revolute joint.
 struct MujocoJoint {
-  std::string actuator;                // the MJCF actuator (gear 1, a motor joint)
-  double torque_constant_Nm_per_A = 0.0;  // τ = K_t I
-  double damping_Nms_per_rad = 0.0;    // the joint's damping, τ = −b q̇
-  double friction_loss_Nm = 0.0;       // MuJoCo's dry friction on the joint
-  double armature_kg_m2 = 0.0;         // the rotor inertia added to the joint
+  std::string actuator;                    // the MJCF actuator (gear 1, a motor joint)
+  double torque_constant_Nm_per_A = 0.0;   // τ = K_t I
+  double damping_Nms_per_rad = 0.0;        // the joint's damping, τ = −b q̇
+  double friction_loss_Nm = 0.0;           // MuJoCo's dry friction on the joint
+  double armature_kg_m2 = 0.0;             // the rotor inertia added to the joint
   double brake_damping_Nms_per_rad = 0.0;  // added to the damping while braking
-  double initial_angle_rad = 0.0;      // the motor angle at t = 0
-  double encoder_resolution_rad = 0.0;  // 0: ideal encoder
+  double initial_angle_rad = 0.0;          // the motor angle at t = 0
+  double encoder_resolution_rad = 0.0;     // 0: ideal encoder
 };
 
 struct MujocoJointPlantConfig {

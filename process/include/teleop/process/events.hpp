@@ -22,9 +22,10 @@ enum class EventKind : std::uint8_t {
   reengaged,          // coordinator: every node fresh again
   went_safe,          // plant: manipulator `who`'s node sent SAFE: zero current
   write_failed,       // any: a write of stream `who` (StreamId) failed with DDS code `code`
-  request,  // coordinator: operator request `who` (low bits of its id) accepted (flag) for `tick`
-  braking,  // node: a slave's silent HOLD reached its brake stage; value = command age (s)
-  singular,  // coordinator: J(q) singular or a map undefined from `tick` on: HOLD (once per episode)
+  request,   // coordinator: operator request `who` (low bits of its id) accepted (flag) for `tick`
+  braking,   // node: a slave's silent HOLD reached its brake stage; value = command age (s)
+  singular,  // coordinator: J(q) singular or a map undefined from `tick` on: HOLD (once per
+             // episode)
 };
 inline constexpr std::size_t kEventKinds = 10;
 

@@ -25,8 +25,8 @@ void record_truth_sample(const control::PlantTruthSample& truth, std::size_t glo
                          record::TickRecord& record) noexcept;
 
 // The same from `plant` (local index `local`) at time t.
-void record_truth(const control::Plant& plant, std::size_t local, std::size_t global,
-                  double t_s, record::TickRecord& record) noexcept;
+void record_truth(const control::Plant& plant, std::size_t local, std::size_t global, double t_s,
+                  record::TickRecord& record) noexcept;
 
 struct InProcessOptions {
   std::uint64_t ticks = 0;                  // 0: the scenario's own tick count

@@ -174,9 +174,9 @@ inline constexpr Field<control::FunctionConfig> kFunctionFields[] = {
      "unique; names the trace column `eps_<name>`"},
     {"kind", Nested{"`position`, `force` or `impedance`"}, Need::required, Rule::any, "",
      "what the function's value is"},
-    {"coefficients", Nested{"list of numbers"}, Need::optional, Rule::any, "",
-     "the row of T, one finite number per manipulator; required without `maps`, with them "
-     "default all 0"},
+    {"coefficients", Nested{"list of numbers"}, Need::required, Rule::any, "",
+     "the row of T, one finite number per manipulator; a function with `maps` may leave it "
+     "out (all 0)"},
     {"reference", Nested{"signal"}, Need::optional, Rule::any, "",
      "the function's reference; default constant 0; none for an impedance function"},
     {"controller", Nested{"map"}, Need::required, Rule::any, "", "the function's controller"},
@@ -197,7 +197,8 @@ inline constexpr Field<MapSpec> kMapFields[] = {
     {"a4_m", &MapSpec::a4_m, Need::optional, Rule::positive, "m", "link a4, motor 2 to elbow P3"},
     {"a5_m", &MapSpec::a5_m, Need::optional, Rule::positive, "m", "link a5, the base"},
     {"min_manipulability", &MapSpec::min_manipulability, Need::optional, Rule::nonnegative,
-     "m²/rad²", "below this |det J| the coordinator HOLDs (0: only where J is singular)"},
+     "m²/rad²",
+     "below this manipulability (the absolute determinant of the tip Jacobian) the coordinator HOLDs; 0: only where J is singular"},
 };
 
 // ---------------------------------------------------------------- phases[k]
