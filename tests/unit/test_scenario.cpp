@@ -531,11 +531,11 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
   expect_cases({
       {"top level", kBase + "colour: red\n", "colour", "colour",
        "unknown key (expected one of: name, duration_s, period_s, plant_substeps, settle_s, "
-       "manipulators, functions, phases, operator, environment, load, hand, safety)"},
+       "manipulators, functions, phases, operator, environment, load, hand, safety, plant)"},
       {"manipulator", edit(kBase, "mass_kg: 0.2", "mas_kg: 0.2"), "mas_kg",
        "manipulators[0].mas_kg",
        "unknown key (expected one of: id, role, current_limit_A, initial_position_m, "
-       "encoder_resolution_m, brake_damping_Ns_per_m, nominal, observer, workspace_min_m, workspace_max_m, mount, mass_kg, "
+       "encoder_resolution_m, brake_damping_Ns_per_m, nominal, observer, workspace_min_m, workspace_max_m, mount, joint, actuator, mass_kg, "
        "force_constant_N_per_A, viscous_friction_Ns_per_m, coulomb_friction_N); did you mean "
        "'mass_kg'?"},
       {"nominal",
@@ -548,7 +548,7 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
        "dob_cutoff", "manipulators[1].observer.dob_cutoff", "did you mean 'dob_cutoff_rad_s'?"},
       {"function", edit(kBase, "    kind: force\n", "    kind: force\n    gain: 3\n"), "gain",
        "functions[1].gain",
-       "unknown key (expected one of: name, kind, coefficients, reference, controller)"},
+       "unknown key (expected one of: name, kind, coefficients, reference, controller, maps)"},
       {"controller", edit(kBase, "D: 100.0}", "D: 100.0, Kf: 2}"), "Kf: 2",
        "functions[0].controller.Kf",
        "unknown key for controller type smc (expected one of: type, C, D, limit)"},
