@@ -15,6 +15,8 @@
       average) and the given run parameters to OUT.
   benchtool.py json-get FILE KEY
       prints one top-level value of a JSON file (empty if absent).
+  benchtool.py cyclictest FILE
+      prints the summary of a cyclictest --json result (wake-ups, p99, max).
   benchtool.py assemble WORK_DIR OUT_JSON [--quick]
       builds the results JSON from the step outputs in WORK_DIR (layout in
       run.sh), writes OUT_JSON and prints the table.
@@ -155,6 +157,104 @@ def parse_ddsperf(path):
     }
 
 
+# ---- cyclictest: the machine's realtime floor -------------------------------
+
+def parse_cyclictest(path):
+    """The one thread of a `cyclictest -t 1 -h US --json=FILE` run: its
+    wake-ups and how late each came after its programmed time, as a
+    histogram of 1 us bins (a bin b holds latencies in [b, b+1) us). Wake-ups
+    later than the histogram's range are the cycles it does not hold."""
+    data = load_json(path)
+    try:
+        t = data["thread"]["0"]
+        hist = {int(k): int(v) for k, v in t.get("histogram", {}).items()}
+        cycles = int(t["cycles"])
+    except (TypeError, KeyError, ValueError, AttributeError):
+        return None
+    if cycles <= 0:
+        return None
+    return {"wakeups": cycles, "histogram": hist, "overflows": max(0, cycles - sum(hist.values())),
+            "min_us": num(t.get("min"), 1), "avg_us": num(t.get("avg"), 2),
+            "max_us": num(t.get("max"), 1)}
+
+
+def cyclictest_late(ct, threshold_us):
+    """Wake-ups at least threshold_us late (the overflows are later than any bin)."""
+    return sum(c for b, c in ct["histogram"].items() if b >= threshold_us) + ct["overflows"]
+
+
+def cyclictest_periods(ct, period_us, threshold_us, hist_us):
+    """(periods, late periods) as the plant would count them. cyclictest
+    skips the periods a late wake-up slept through (a stall is one late
+    wake-up), while the plant counts every tick a stall cost. A wake-up L
+    late stands for 1 + floor(L / period) periods, of which the releases
+    at least threshold_us late are 1 + floor((L - threshold) / period).
+    Wake-ups past the histogram count as the max (the latest) and as
+    hist_us (the others): a lower bound."""
+    lat = [(b, c) for b, c in ct["histogram"].items()]
+    if ct["overflows"]:
+        lat.append((max(ct["max_us"] or 0, hist_us or 0), 1))
+        lat.append((hist_us or 0, ct["overflows"] - 1))
+    periods = late = 0
+    for L, c in lat:
+        periods += c * (1 + int(L // period_us))
+        if L >= threshold_us:
+            late += c * (1 + int((L - threshold_us) // period_us))
+    return periods, late
+
+
+def cyclictest_percentile(ct, q):
+    """The bin holding the q-quantile of the latency; None when it lies past
+    the histogram's range."""
+    need, acc = q * ct["wakeups"], 0
+    for b in sorted(ct["histogram"]):
+        acc += ct["histogram"][b]
+        if acc >= need:
+            return float(b)
+    return None
+
+
+def cyclictest_summary(ct):
+    return {"wakeups": ct["wakeups"], "p50_us": cyclictest_percentile(ct, 0.50),
+            "p99_us": cyclictest_percentile(ct, 0.99), "max_us": ct["max_us"],
+            "avg_us": ct["avg_us"], "past_histogram": ct["overflows"]}
+
+
+def realtime_floor(summary, ct, rate_hz, hist_us):
+    """The run's misses against what the machine allowed in the same run.
+
+    A tick needs about the system's median latency (sensor sample out to
+    actuation in, latency_p50_us) after its release, so a release that comes
+    later than period - p50 leaves it no time. The floor is the fraction of
+    cyclictest's wake-ups (one SCHED_FIFO thread at the processes' priority,
+    the same period, beside the run) that late. The ratio misses / floor is
+    left out (None) when no wake-up was that late: late_wakeups says so.
+    A run in which no actuation ever came in time has no latency to set the
+    threshold by: its floor is None, cyclictest's own figures remain."""
+    p50 = num(summary.get("latency_p50_us"))
+    miss = num(summary.get("deadline_miss_fraction"), 6)
+    if ct is None or miss is None:
+        return None
+    out = {"threshold_us": None, "late_wakeups": None, "fraction": None, "miss_to_floor_ratio": None,
+           "periods": None, "late_periods": None, "period_fraction": None,
+           "miss_to_period_floor_ratio": None}
+    out.update({"cyclictest_" + k: v for k, v in cyclictest_summary(ct).items()})
+    if p50 is None or not num(summary.get("latency_max_us")):
+        return out
+    threshold = max(0.0, 1e6 / rate_hz - p50)
+    if hist_us and threshold >= hist_us:
+        return out  # past the histogram: the count would be wrong
+    late = cyclictest_late(ct, threshold)
+    fraction = late / ct["wakeups"]
+    periods, late_periods = cyclictest_periods(ct, 1e6 / rate_hz, threshold, hist_us)
+    out.update({"threshold_us": num(threshold, 1), "late_wakeups": late, "fraction": num(fraction, 6),
+                "miss_to_floor_ratio": num(miss / fraction, 3) if late > 0 else None,
+                "periods": periods, "late_periods": late_periods,
+                "period_fraction": num(late_periods / periods, 6),
+                "miss_to_period_floor_ratio": num(miss * periods / late_periods, 3) if late_periods else None})
+    return out
+
+
 # ---- assembling --------------------------------------------------------------
 
 def load_json(path):
@@ -288,11 +388,22 @@ def read_failures(work, name="failures.txt"):
         return []
 
 
-def efficiency(oneway_us, ticks_per_second):
-    """4 one-way hops against the measured tick time (None without both)."""
+# Messages in series on the critical path of one lockstep tick of
+# default.yaml (two manipulators; docs/performance.md, "Lockstep over DDS"):
+# sensor -> state -> command -> actuation, one message of each stage, the
+# other manipulator's message of the stage travelling beside it on the other
+# vCPU. With every process on one vCPU nothing travels beside anything, and
+# all eight messages of the tick are in series.
+CRITICAL_PATH_MESSAGES = 4
+CRITICAL_PATH_MESSAGES_ONE_CPU = 8
+
+
+def efficiency(oneway_us, ticks_per_second, messages=CRITICAL_PATH_MESSAGES):
+    """The protocol's floor (messages on the critical path x one-way
+    latency) against the measured tick time (None without both)."""
     if not oneway_us or not ticks_per_second:
         return None
-    return num(4.0 * oneway_us * ticks_per_second * 1e-6, 3)
+    return num(messages * oneway_us * ticks_per_second * 1e-6, 3)
 
 
 def assemble(args):
@@ -381,7 +492,10 @@ def assemble(args):
         res["lockstep_ticks_per_second"], median_dir = None, None
     if res["lockstep_ticks_per_second"]:
         res["lockstep_tick_us"] = num(1e6 / res["lockstep_ticks_per_second"], 2)
-    res["lockstep_efficiency"] = efficiency(res["ddsperf_oneway_median_us"], res["lockstep_ticks_per_second"])
+    res["lockstep_critical_path_messages"] = CRITICAL_PATH_MESSAGES
+    d = res["ddsperf_oneway_median_us"]
+    res["lockstep_floor_us"] = num(CRITICAL_PATH_MESSAGES * d, 2) if d else None
+    res["lockstep_efficiency"] = efficiency(d, res["lockstep_ticks_per_second"])
     if median_dir:
         ages = node_ages(median_dir)
         if ages and res.get("lockstep_tick_us"):
@@ -395,19 +509,33 @@ def assemble(args):
     one = load_json(os.path.join(work, "lockstep_one_cpu", "summary.json"))
     res["lockstep_one_cpu_ticks_per_second"] = num(one.get("ticks_per_second"), 1) if one else None
     # Like against like: the halting run against ddsperf halting, the pinned
-    # one against ddsperf pinned to one vCPU, the unpinned one against
-    # ddsperf across vCPUs.
-    for name, dds, tps in (("halting", "ddsperf_halting", "lockstep_halting"),
-                           ("one_cpu", "ddsperf_same_cpu", "lockstep_one_cpu"),
-                           ("cross_cpu", "ddsperf_cross_cpu", "lockstep")):
-        e = efficiency(res.get(dds + "_oneway_median_us"), res.get(tps + "_ticks_per_second"))
+    # one against ddsperf pinned to one vCPU (all eight messages in series
+    # there), the unpinned one against ddsperf across vCPUs.
+    for name, dds, tps, msgs in (
+            ("halting", "ddsperf_halting", "lockstep_halting", CRITICAL_PATH_MESSAGES),
+            ("one_cpu", "ddsperf_same_cpu", "lockstep_one_cpu", CRITICAL_PATH_MESSAGES_ONE_CPU),
+            ("cross_cpu", "ddsperf_cross_cpu", "lockstep", CRITICAL_PATH_MESSAGES)):
+        e = efficiency(res.get(dds + "_oneway_median_us"), res.get(tps + "_ticks_per_second"), msgs)
         if e is not None:
             res["lockstep_%s_efficiency" % name] = e
     prof = perf_profile(os.path.join(work, "profile"))
     if prof:
         res["lockstep_profile"] = prof
 
-    # 3. realtime
+    # 3. realtime, each run with the floor cyclictest measured beside it
+    cyclictest = res["run"].get("cyclictest")
+    have_cyclictest = bool(cyclictest) and cyclictest != "not found"
+    res["realtime_floor"] = (
+        "cyclictest beside each run, SCHED_FIFO %s, same period" % res["run"].get("rt_priority")
+        if have_cyclictest else "skipped: cyclictest not found (Debian package rt-tests)")
+    hist_us = res["run"].get("floor_hist_us")
+
+    def floor_of(name, summary, rate):
+        if not have_cyclictest:
+            return None
+        ct = parse_cyclictest(os.path.join(work, name + ".cyclictest.json"))
+        return realtime_floor(summary, ct, float(rate), hist_us)
+
     rt = {}
     for rate in RATES:
         s = load_json(os.path.join(work, "rt_%s" % rate, "summary.json"))
@@ -423,16 +551,24 @@ def assemble(args):
         ages = node_ages(os.path.join(work, "rt_%s" % rate))
         if ages:
             rt[rate].update(ages)
+        rt[rate]["floor"] = floor_of("rt_%s" % rate, s, rate)
     res["realtime"] = rt
     for name in ("rt_1000_polling", "rt_1000_one_cpu"):
         s = load_json(os.path.join(work, name, "summary.json"))
         if s and "deadline_miss_fraction" in s:
-            res["realtime_1000_" + name[len("rt_1000_"):]] = {
-                k: num(s.get(k), 6 if k == "deadline_miss_fraction" else 2)
-                for k in ("deadline_miss_fraction", "latency_p50_us", "latency_p99_us", "latency_max_us")}
+            r = {k: num(s.get(k), 6 if k == "deadline_miss_fraction" else 2)
+                 for k in ("deadline_miss_fraction", "latency_p50_us", "latency_p99_us", "latency_max_us")}
+            r["floor"] = floor_of(name, s, 1000)
+            res["realtime_1000_" + name[len("rt_1000_"):]] = r
     ok_rates = [int(r) for r in RATES if rt.get(r) and rt[r]["deadline_miss_fraction"] is not None
                 and rt[r]["deadline_miss_fraction"] <= 0.01]
     res["max_rate_hz_at_1pct_miss"] = max(ok_rates) if ok_rates else None
+    # The same question put to the machine: the highest rate at which no more
+    # than 1 % of cyclictest's wake-ups came too late for the system's tick.
+    measured = [r for r in RATES if rt.get(r) and rt[r].get("floor")
+                and rt[r]["floor"]["fraction"] is not None]
+    floor_rates = [int(r) for r in measured if rt[r]["floor"]["fraction"] <= 0.01]
+    res["max_rate_hz_floor_at_1pct"] = (max(floor_rates) if floor_rates else 0) if measured else None
 
     # 4. scaling
     sc = {}
@@ -494,6 +630,11 @@ def fmt(v, unit="", digits=1):
     return ("{:.%df}" % digits).format(v) + unit
 
 
+def count(n):
+    """A count with thousands apart, as fmt prints large figures."""
+    return fmt(float(n), "", 0)
+
+
 def table_rows(res, quick):
     rows = []
 
@@ -537,7 +678,10 @@ def table_rows(res, quick):
     add("lockstep ticks/s (default.yaml, polling)", v,
         fmt(v) + ("  (%s us/tick)" % fmt(res.get("lockstep_tick_us"), "", 1) if v else ""))
     v = res["lockstep_efficiency"]
-    add("lockstep efficiency 4*p50/tick", v, fmt(v, "", 2), ">= 0.6", v is not None and v >= 0.6)
+    floor_us = res.get("lockstep_floor_us")
+    add("lockstep efficiency: floor %d x p50 / tick" % res["lockstep_critical_path_messages"], v,
+        fmt(v, "", 2) + ("  (floor %s us)" % fmt(floor_us) if floor_us else ""),
+        ">= 0.8", v is not None and v >= 0.8)
     b = res.get("lockstep_breakdown")
     if b:
         add("lockstep plant->node / ->command / rest", b,
@@ -557,25 +701,60 @@ def table_rows(res, quick):
         t = p["per_tick_total"]
         add("lockstep per tick: cpu/ctxsw/syscalls", t,
             "%s us / %s / %s" % (fmt(t["cpu_us"]), fmt(t["context_switches"]), fmt(t["syscalls"])))
+    have_floor = not res.get("realtime_floor", "").startswith("skipped")
+    if not have_floor:
+        add("realtime floor (cyclictest)", None, res["realtime_floor"])
+
+    def floor_rows(label, r, judged):
+        """The floor beside one realtime run; judged: the ratio has a target."""
+        if not have_floor:
+            return
+        f = r.get("floor")
+        if not f:
+            add("%s floor" % label, None, "n/a (no cyclictest result, see notes)")
+            return
+        if f["fraction"] is None:
+            add("%s floor" % label, None, "n/a (no tick's latency measured to set the threshold)")
+        else:
+            add("%s floor" % label, f,
+                "%s  (%s of %s wake-ups >= %s us late)" % (
+                    fmt(100 * f["fraction"], " %", 3), count(f["late_wakeups"]),
+                    count(f["cyclictest_wakeups"]), fmt(f["threshold_us"], "", 0)))
+            ratio, miss = f["miss_to_floor_ratio"], r["deadline_miss_fraction"]
+            text = fmt(ratio, "", 2) if ratio is not None else "n/a (no wake-up that late)"
+            # Judged as misses <= 2 x floor: against a floor of 0 only no miss
+            # at all passes, and nothing is divided by zero.
+            add("%s misses / floor" % label, miss, text, *(
+                ("<= 2", miss <= 2 * f["fraction"]) if judged else ()))
+            pr = f["miss_to_period_floor_ratio"]
+            add("%s floor counted in periods" % label, f, "%s  (%s of %s periods); misses / it %s" % (
+                fmt(100 * f["period_fraction"], " %", 3), count(f["late_periods"]),
+                count(f["periods"]), fmt(pr, "", 2) if pr is not None else "n/a"))
+        p99 = f["cyclictest_p99_us"]
+        add("%s cyclictest p99/max" % label, f, "%s / %s us" % (
+            fmt(p99, "", 0) if p99 is not None else "> %s" % fmt(res["run"].get("floor_hist_us"), "", 0),
+            fmt(f["cyclictest_max_us"], "", 0)))
+
     for rate in RATES:
         r = res["realtime"].get(rate)
-        label = "%g kHz" % (int(rate) / 1000)
+        label = "realtime %g kHz" % (int(rate) / 1000)
         if not r:
-            add("realtime %s" % label, None, "n/a")
+            add(label, None, "n/a")
             continue
         miss = r["deadline_miss_fraction"]
         if rate == "1000":
-            add("realtime %s deadline misses" % label, miss, fmt(100 * miss, " %", 3),
+            add("%s deadline misses" % label, miss, fmt(100 * miss, " %", 3),
                 "<= 0.1 %", miss <= 0.001)
             p99 = r["latency_p99_us"]
-            add("realtime %s latency p50/p99/max" % label, p99,
+            add("%s latency p50/p99/max" % label, p99,
                 "%s / %s / %s" % (fmt(r["latency_p50_us"]), fmt(p99), fmt(r["latency_max_us"], " us")),
                 "p99 <= 250 us", p99 is not None and p99 <= 250)
         else:
-            add("realtime %s deadline misses" % label, miss, fmt(100 * miss, " %", 3))
-            add("realtime %s latency p50/p99/max" % label, r["latency_p99_us"],
+            add("%s deadline misses" % label, miss, fmt(100 * miss, " %", 3))
+            add("%s latency p50/p99/max" % label, r["latency_p99_us"],
                 "%s / %s / %s" % (fmt(r["latency_p50_us"]), fmt(r["latency_p99_us"]),
                                   fmt(r["latency_max_us"], " us")))
+        floor_rows(label, r, judged=rate == "1000")
     for key, label in (("polling", "idle vCPUs polling"), ("one_cpu", "on one vCPU")):
         r = res.get("realtime_1000_" + key)
         if not r:
@@ -585,8 +764,17 @@ def table_rows(res, quick):
         add("realtime 1 kHz, %s: p50/p99/max" % label, r["latency_p99_us"],
             "%s / %s / %s" % (fmt(r["latency_p50_us"]), fmt(r["latency_p99_us"]),
                               fmt(r["latency_max_us"], " us")))
+        floor_rows("realtime 1 kHz, %s:" % label, r, judged=False)
     v = res["max_rate_hz_at_1pct_miss"]
-    add("max rate with <= 1 % misses", v, fmt(v, " Hz", 0) if v else "none")
+    fr = res.get("max_rate_hz_floor_at_1pct")
+    if fr is None:
+        add("max rate with <= 1 % misses", v, fmt(v, " Hz", 0) if v else "none")
+    else:
+        # The system should hold every rate at which the machine itself
+        # leaves its tick enough time 99 % of the time.
+        add("max rate with <= 1 % misses", v or 0, fmt(v, " Hz", 0) if v else "none",
+            ">= floor's (%s)" % (fmt(fr, " Hz", 0) if fr else "none"), (v or 0) >= fr)
+        add("max rate with floor <= 1 %", fr, fmt(fr, " Hz", 0) if fr else "none")
     for n in SCALING:
         s = res["scaling"][n]
         add("scaling n=%s: coordinator step / lockstep" % n, s["coordinator_step_ns"],
@@ -695,6 +883,9 @@ def main():
         hold_idle_latency(args)
     elif cmd == "json-get":
         json_get(args)
+    elif cmd == "cyclictest":
+        ct = parse_cyclictest(args[0])
+        print(json.dumps(cyclictest_summary(ct) if ct else None))
     elif cmd == "assemble":
         assemble(args)
     elif cmd == "table":

@@ -10,7 +10,9 @@
 #      default.yaml, ddsperf again; then (full run) lockstep with every
 #      process on CPU 0, ddsperf in waitset mode and pinned to one and to two
 #      vCPUs, and a lockstep run under `perf stat --per-thread`;
-#   3. realtime runs at 1, 2, 5 and 10 kHz;
+#   3. realtime runs at 1, 2, 5 and 10 kHz (full run: at 1 kHz also with idle
+#      CPUs polling and on one CPU), each with cyclictest alongside for the
+#      machine's floor (below);
 #   4. lockstep runs of generated n = 2, 3, 4, 8 scenarios;
 #   5. a realtime run at 1 kHz for the peak RSS of every process.
 # Writes bench/results/latest.json (a full run, about 5 min) or
@@ -19,6 +21,13 @@
 # enforced: the exit status is 1 only when a measurement could not be taken
 # or a benchmarked step allocated (the step outputs are kept and named), 2 on
 # bad arguments. DDS domains N..N+12 are used (--domain-base, default 200).
+#
+# The floor: during each realtime run cyclictest (Debian rt-tests) wakes one
+# SCHED_FIFO thread at the processes' priority every period, for as many
+# periods as the run has ticks. The share of its wake-ups so late that the
+# system's median tick would not fit in the rest of the period is what this
+# machine allows at best; the run's misses are judged against it. Without
+# cyclictest the floor is skipped (said so, not a failure).
 #
 # Environment: TELEOP_BENCH_EXE overrides BUILD_DIR/bench/teleop_bench.
 set -uo pipefail
@@ -64,6 +73,14 @@ for exe in "$BENCH_EXE" "$SIM" "$LAUNCH"; do
 done
 command -v ddsperf >/dev/null || { echo "bench: ddsperf not found (package cyclonedds-tools)" >&2; exit 1; }
 command -v python3 >/dev/null || { echo "bench: python3 not found" >&2; exit 1; }
+CYCLICTEST="$(command -v cyclictest || true)"
+# Every realtime run is given this SCHED_FIFO priority (teleop_launch's
+# default), so that cyclictest measures a thread of the same priority.
+RT_PRIORITY=40
+# cyclictest's histogram: 1 us bins up to 100 ms, past the host's longest
+# stalls seen here (60 ms), so that the late fractions and the p99 are exact
+# and a stall's length is known; later wake-ups only count as overflows.
+FLOOR_HIST_US=100000
 
 if [ "$QUICK" = 1 ]; then
   GB_ARGS=(--benchmark_min_time=0.05)
@@ -82,10 +99,12 @@ fi
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/teleop-bench.XXXXXX")"
 PONG_PID=""
 HOLD_PID=""
+FLOOR_PID=""
 FAILED=0
 cleanup() {
   if [ -n "$PONG_PID" ]; then kill "$PONG_PID" 2>/dev/null; wait "$PONG_PID" 2>/dev/null; fi
   if [ -n "$HOLD_PID" ]; then kill "$HOLD_PID" 2>/dev/null; wait "$HOLD_PID" 2>/dev/null; fi
+  if [ -n "$FLOOR_PID" ]; then kill "$FLOOR_PID" 2>/dev/null; wait "$FLOOR_PID" 2>/dev/null; fi
   if [ "$KEEP" = 1 ] || [ "$FAILED" != 0 ]; then
     echo "bench: step outputs kept in $WORK" >&2
   else
@@ -144,6 +163,68 @@ launch() {
   record "$name" "$rc" "$WORK/$name.log"
 }
 
+# note TEXT: a remark for the results (notes), not a failure.
+note() {
+  echo "$1" >>"$WORK/notes.txt"
+  log "  note: $1"
+}
+
+# start_floor NAME RATE SECONDS [CPUS]: cyclictest for the realtime run NAME,
+# into $WORK/NAME.cyclictest.{json,log} (the JSON holds the histogram's
+# non-empty bins, the full histogram goes nowhere). It waits for plant_sim's
+# "starting N ticks" log line, so that it covers the ticks and not the
+# start-up, then wakes RATE times a second for SECONDS, on an absolute timer
+# like the plant's release clock, pinned to the run's CPUs if given.
+# --default-system: cyclictest would otherwise hold /dev/cpu_dma_latency at
+# 0 (idle CPUs polling), changing the idle states of the run it sits beside.
+start_floor() {
+  local name="$1" rate="$2" secs="$3" cpus="${4:-}" pin=()
+  FLOOR_PID=""
+  [ -n "$CYCLICTEST" ] || return 0
+  [ -n "$cpus" ] && pin=(-a "$cpus")
+  local started="$WORK/$name/logs/plant_sim.log"
+  (
+    # At rates the system cannot hold, its SCHED_FIFO threads leave normal
+    # processes almost no CPU (at 5 kHz cyclictest once began 2.5 s late):
+    # this watcher, and cyclictest's start-up after it, run at the
+    # processes' priority.
+    chrt -f -p "$RT_PRIORITY" "$BASHPID" >/dev/null 2>&1
+    until grep -q "starting [0-9]* ticks" "$started" 2>/dev/null; do sleep 0.05; done
+    exec "$CYCLICTEST" --default-system -m -q -t 1 --policy=fifo -p "$RT_PRIORITY" "${pin[@]}" \
+      -i "$((1000000 / rate))" -l "$((rate * secs))" -h "$FLOOR_HIST_US" \
+      --histfile=/dev/null --json="$WORK/$name.cyclictest.json"
+  ) >"$WORK/$name.cyclictest.log" 2>&1 &
+  FLOOR_PID=$!
+}
+
+# stop_floor NAME: after the run. cyclictest started with the plant's first
+# tick and counts as many periods, so it ends about when the run's ticks do;
+# one still running 2 s later (a run that stopped early, or one that never
+# started) is stopped: on SIGTERM it still writes its results.
+stop_floor() {
+  local name="$1"
+  [ -n "$FLOOR_PID" ] || return 0
+  for _ in $(seq 20); do kill -0 "$FLOOR_PID" 2>/dev/null || break; sleep 0.1; done
+  kill -TERM "$FLOOR_PID" 2>/dev/null
+  wait "$FLOOR_PID" 2>/dev/null
+  FLOOR_PID=""
+  if [ ! -s "$WORK/$name.cyclictest.json" ]; then
+    note "$name: no floor (cyclictest: $(tail -n 2 "$WORK/$name.cyclictest.log" 2>/dev/null | tr '\n' ' ' | cut -c1-200))"
+  fi
+}
+
+# realtime NAME SCENARIO DOMAIN SECONDS RATE CPUS|- [teleop_launch args]: a
+# realtime run at the bench's priority, with cyclictest alongside.
+realtime() {
+  local name="$1" scenario="$2" domain="$3" secs="$4" rate="$5" cpus="$6" pin=()
+  shift 6
+  [ "$cpus" = - ] && cpus=""
+  [ -n "$cpus" ] && pin=(--cpus "$cpus")
+  start_floor "$name" "$rate" "$secs" "$cpus"
+  launch "$name" "$scenario" "$domain" "$secs" --mode realtime --rt-priority "$RT_PRIORITY" "${pin[@]}" "$@"
+  stop_floor "$name"
+}
+
 # profile_lockstep DOMAIN: a lockstep run of default.yaml with `perf stat
 # --per-thread` over a window of ticks (CPU time, context switches, syscalls,
 # wake-ups per thread), into $WORK/profile. Skipped without perf.
@@ -187,7 +268,8 @@ profile_lockstep() {
 python3 "$TOOL" meta "$WORK/meta.json" "build_dir=\"$BUILD\"" \
   "commit=\"$(git -C "$ROOT" rev-parse HEAD 2>/dev/null || echo unknown)\"" \
   "ddsperf_s=$DDSPERF_S" "lockstep_s=$LOCKSTEP_S" "realtime_s=$RT_S" "scaling_s=$SCALE_S" \
-  "memory_s=$MEMORY_S" "domain_base=$DOMAIN_BASE" || exit 1
+  "memory_s=$MEMORY_S" "domain_base=$DOMAIN_BASE" "rt_priority=$RT_PRIORITY" \
+  "cyclictest=\"${CYCLICTEST:-not found}\"" "floor_hist_us=$FLOOR_HIST_US" || exit 1
 mkdir -p "$WORK/scenarios"
 
 # 1. in-process -------------------------------------------------------------
@@ -255,6 +337,9 @@ fi
 if [ -n "$HOLD_PID" ]; then kill "$HOLD_PID" 2>/dev/null; wait "$HOLD_PID" 2>/dev/null; HOLD_PID=""; fi
 
 # 3. realtime at 1, 2, 5, 10 kHz -----------------------------------------------
+if [ -z "$CYCLICTEST" ]; then
+  log "cyclictest not found (Debian package rt-tests): realtime runs without the machine's floor"
+fi
 d=$((DOMAIN_BASE + 4))
 for rate in 1000 2000 5000 10000; do
   sub=()
@@ -262,14 +347,14 @@ for rate in 1000 2000 5000 10000; do
   sc="$WORK/scenarios/default_${rate}hz.yaml"
   python3 "$TOOL" rate-scenario "$DEFAULT" "$sc" "$rate" "$RT_S" "${sub[@]}" || { record "rt_$rate" 2 "$sc"; continue; }
   log "realtime ${rate} Hz, ${RT_S} s"
-  launch "rt_$rate" "$sc" "$d" "$RT_S" --mode realtime
+  realtime "rt_$rate" "$sc" "$d" "$RT_S" "$rate" -
   d=$((d + 1))
 done
 if [ "$QUICK" = 0 ]; then
   log "realtime 1000 Hz with idle CPUs polling (--idle-latency-us 0), ${RT_S} s"
-  launch rt_1000_polling "$WORK/scenarios/default_1000hz.yaml" "$d" "$RT_S" --mode realtime --idle-latency-us 0
+  realtime rt_1000_polling "$WORK/scenarios/default_1000hz.yaml" "$d" "$RT_S" 1000 - --idle-latency-us 0
   log "realtime 1000 Hz with every process on CPU 0, ${RT_S} s"
-  launch rt_1000_one_cpu "$WORK/scenarios/default_1000hz.yaml" "$d" "$RT_S" --mode realtime --cpus 0
+  realtime rt_1000_one_cpu "$WORK/scenarios/default_1000hz.yaml" "$d" "$RT_S" 1000 0
 fi
 
 # 4. scaling in n (lockstep) -------------------------------------------------

@@ -12,6 +12,7 @@ PACKAGES=(
   gnuplot-nox
   openssl libssl-dev
   iproute2 procps python3
+  rt-tests  # cyclictest: the bench's realtime floor of the machine (docs/performance.md)
 )
 
 missing=()
