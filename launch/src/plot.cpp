@@ -185,6 +185,7 @@ struct Header {
 
 struct Plan {
   bool bilateral = false;
+  bool revolute = false;  // every manipulator a revolute joint (summary.json `joints`)
   std::size_t t_column = 0;
   std::optional<std::size_t> x_h, x_e, f_op, f_env, contact;  // presence detection
   std::vector<Panel> panels;
@@ -218,6 +219,16 @@ void for_each_prefixed(const Header& h, std::string_view prefix, F&& f) {
 }
 
 Panel position_panel(const Header& h, const Plan& plan) {
+  if (plan.revolute) {
+    // Joint angles in rad (no operator, obstacle or load on a mechanism's joints).
+    Panel angle{"joint angle [rad]", "", {}};
+    std::size_t n = 0;
+    for_each_prefixed(h, "x_", [&](std::size_t c, std::string_view id) {
+      if (id == "h" || id == "e" || id == "load") return;
+      add(angle, c, {"θ_{" + enh_escape(id) + "}", 0, 1.0, Axis::y1, "position", ++n});
+    });
+    return angle;
+  }
   Panel pos{"position [mm]", "", {}};
   if (plan.bilateral) {
     add(pos, h.find("x_m"), {"x_m  master", 0, 1e3, Axis::y1, "master"});
@@ -239,7 +250,7 @@ Panel position_panel(const Header& h, const Plan& plan) {
 
 Panel force_panel(const Header& h, const Plan& plan) {
   // f_op and −f_env overlap when the system is transparent.
-  Panel force{"force [N]", "", {}};
+  Panel force{plan.revolute ? "torque [N·m]" : "force [N]", "", {}};
   add(force, plan.f_op, {"f_{op}  operator", 0, 1.0, Axis::y1, "operator", 0, Needs::op});
   add(force, plan.f_env,
       {"−f_{env}  environment", 0, -1.0, Axis::y1, "environment", 0, Needs::environment});
@@ -283,7 +294,8 @@ Panel error_panel(const Header& h, const Plan& plan, const nlohmann::json* summa
     add(err, h.find("eps_f"), {"ε_F^+ = f̂_m + f̂_s  [N, right]", 0, 1.0, Axis::y2, "eps_f"});
     return err;
   }
-  return function_panel(h, plan, summary, "position error [mm]", "force error [N]");
+  // Without the pair the functions' own values (each beside its reference).
+  return function_panel(h, plan, summary, "function value [mm]", "function value [N]");
 }
 
 // A bilateral run whose functions are not only the default pair (phases,
@@ -300,6 +312,18 @@ bool wants_function_panel(const Header& h, const nlohmann::json* summary) {
   return false;
 }
 
+// summary.json says every manipulator is a revolute joint.
+bool all_revolute(const nlohmann::json* summary) {
+  if (summary == nullptr || !summary->contains("joints") || !(*summary)["joints"].is_object() ||
+      (*summary)["joints"].empty()) {
+    return false;
+  }
+  for (const auto& [id, joint] : (*summary)["joints"].items()) {
+    if (!joint.is_string() || joint.get<std::string>() != "revolute") return false;
+  }
+  return true;
+}
+
 Plan make_plan(const Header& h, const nlohmann::json* summary) {
   Plan plan;
   plan.t_column = *h.find("t");
@@ -309,6 +333,7 @@ Plan make_plan(const Header& h, const nlohmann::json* summary) {
   plan.f_env = h.find("f_env");
   plan.contact = h.find("contact");
   plan.bilateral = h.find("x_m") && h.find("x_s");
+  plan.revolute = all_revolute(summary);
   plan.panels.push_back(position_panel(h, plan));
   plan.panels.push_back(force_panel(h, plan));
   plan.panels.push_back(error_panel(h, plan, summary));
@@ -718,7 +743,11 @@ std::string make_data(const Plan& plan, const Samples& s, const Header& h, const
     for (const auto& ser : panel.series) {
       slots.push_back(s.slot(ser.column));
       scales.push_back(ser.scale);
-      const char* unit = ser.band() ? "" : std::abs(ser.scale) == 1e3 ? " [mm]" : " [N]";
+      const char* unit = ser.band()                   ? ""
+                         : std::abs(ser.scale) == 1e3 ? " [mm]"
+                         : ser.kind == "position"     ? " [rad]"
+                         : ser.kind == "rfob"         ? (plan.revolute ? " [N·m]" : " [N]")
+                                                      : " [N]";
       o << ", " << (ser.scale < 0 ? "-" : "") << h.names[ser.column] << unit;
     }
   }

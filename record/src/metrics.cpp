@@ -308,6 +308,13 @@ nlohmann::json make_summary(const Scenario& s, const std::string& mode, const Me
   j["rfob_error_ratio"] = ratio(m.rfob_error_rms_N, m.peak_contact_force_N);
   j["ticks_per_second"] = wall_time_s > 0.0 ? static_cast<double>(m.ticks) / wall_time_s : 0.0;
   j["scenario_hash"] = s.content_hash;
+  // Each manipulator's joint: its trace columns are in m and N (prismatic)
+  // or rad and N·m (revolute).
+  nlohmann::json joints = nlohmann::json::object();
+  for (const scenario::ManipulatorSpec& man : s.manipulators) {
+    joints[man.id] = man.joint == scenario::Joint::revolute ? "revolute" : "prismatic";
+  }
+  j["joints"] = std::move(joints);
   nlohmann::json functions = nlohmann::json::object();
   for (const FunctionMetrics& f : m.functions) {
     functions[f.name] = {{"kind", control::kind_name(f.kind)},

@@ -1647,8 +1647,12 @@ void validate(const Scenario& scenario) {
 }
 
 std::optional<BilateralPair> bilateral_pair(const Scenario& s) noexcept {
-  if (s.manipulators.size() != 2 || s.manipulators[0].role == s.manipulators[1].role)
+  // Two translating arms: x_m − x_s is a tracking error in m only between
+  // prismatic joints (two motors of one mechanism are no master and slave).
+  if (s.manipulators.size() != 2 || s.manipulators[0].role == s.manipulators[1].role ||
+      s.manipulators[0].joint != Joint::prismatic || s.manipulators[1].joint != Joint::prismatic) {
     return std::nullopt;
+  }
   const std::size_t master = s.manipulators[0].role == Role::master ? 0 : 1;
   return BilateralPair{master, 1 - master};
 }

@@ -304,6 +304,28 @@ TEST_F(PlotTest, GeneralLayoutForThreeManipulators) {
             std::vector<std::string>{});
 }
 
+TEST_F(PlotTest, RevoluteJointsArePlottedAsAnglesAndTorques) {
+  // summary.json `joints`: every manipulator revolute (a mechanism's motors).
+  REQUIRE_GNUPLOT();
+  {
+    std::ofstream out(dir_ / "trace.csv");
+    out << "t,x_motor1,v_motor1,x_motor2,v_motor2,fhat_motor1,fhat_motor2,eps_tip_x,eps_tip_y\n";
+    for (int k = 0; k < 200; ++k) {
+      const double t = 0.01 * k;
+      out << t << ',' << 1.07 + 0.1 * std::sin(t) << ",0," << 1.07 - 0.1 * std::sin(t) << ",0,"
+          << 1e-3 << ',' << -1e-3 << ',' << 5e-3 * std::cos(t) << ',' << -0.069 << "\n";
+    }
+  }
+  std::ofstream(dir_ / "summary.json")
+      << R"({"functions": {"tip_x": {"kind": "position"}, "tip_y": {"kind": "position"}},
+             "joints": {"motor1": "revolute", "motor2": "revolute"}})";
+  const std::string script = render_keeping_script(dir_);
+  EXPECT_EQ(missing(script, {"joint angle [rad]", "θ_{motor1}", "torque [N·m]",
+                             "function value [mm]", "ε_{tip\\_x}  [mm, left]"}),
+            std::vector<std::string>{});
+  EXPECT_EQ(script.find("position [mm]"), std::string::npos);
+}
+
 TEST_F(PlotTest, LongTraceIsDecimatedToAtMostMaxPointsPerSeries) {
   REQUIRE_GNUPLOT();
   write_bilateral_trace(50'000, 0.001);

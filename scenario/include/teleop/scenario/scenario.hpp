@@ -211,8 +211,8 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& source_
 // Throws ScenarioError with file "<scenario>".
 void validate(const Scenario& scenario);
 
-// A bilateral pair: exactly two manipulators, one master and one slave
-// (their indices). The trace names their columns _m/_s and the coordinator
+// A bilateral pair: exactly two prismatic manipulators, one master and one
+// slave (their indices). The trace names their columns _m/_s and the coordinator
 // reports ε_x and ε_F for them; any other set has no pair.
 struct BilateralPair {
   std::size_t master = 0;
