@@ -15,6 +15,65 @@ void require(bool ok, const FunctionConfig& f, const char* what) {
 
 bool all_finite(const Vec& v) noexcept { return v.allFinite(); }
 
+// A function's maps and controller gains (throws std::invalid_argument naming it).
+void check_function(const FunctionConfig& f, std::size_t n_manipulators) {
+  for (const MapTerm& m : f.maps) {
+    require(m.map != nullptr && m.joints.size() == m.map->joints(), f,
+            "a map needs one joint per coordinate");
+    for (std::size_t q : m.joints) require(q < n_manipulators, f, "a map's joint is out of range");
+    require(std::isfinite(m.coefficient) && std::isfinite(m.min_manipulability) &&
+                m.min_manipulability >= 0.0,
+            f, "a map's coefficient and min_manipulability must be finite (and >= 0)");
+  }
+  require(f.maps.empty() || f.kind != FunctionKind::impedance, f,
+          "an impedance function cannot have maps");
+  const ControllerConfig& c = f.controller;
+  require(std::isfinite(c.limit) && c.limit > 0.0, f, "controller limit must be > 0");
+  if (f.kind == FunctionKind::impedance) {
+    require(c.type == ControllerType::impedance, f,
+            "an impedance function needs an impedance controller");
+    require(std::isfinite(c.virtual_mass_kg) && c.virtual_mass_kg > 0.0, f,
+            "virtual_mass_kg must be > 0");
+    require(std::isfinite(c.virtual_damping_Ns_per_m) && c.virtual_damping_Ns_per_m >= 0.0, f,
+            "virtual_damping_Ns_per_m must be >= 0");
+    require(std::isfinite(c.virtual_stiffness_N_per_m) && c.virtual_stiffness_N_per_m >= 0.0, f,
+            "virtual_stiffness_N_per_m must be >= 0");
+    require(std::isfinite(c.rest), f, "rest must be finite");
+    return;
+  }
+  if (f.kind == FunctionKind::force) {
+    require(c.type == ControllerType::force || c.type == ControllerType::force_pd, f,
+            "a force function needs a force or force_pd controller");
+    require(std::isfinite(c.Kf) && c.Kf > 0.0, f, "Kf must be > 0");
+    if (c.type == ControllerType::force_pd) {
+      require(std::isfinite(c.Kd) && c.Kd >= 0.0, f, "force_pd needs Kd >= 0");
+      require(std::isfinite(c.derivative_cutoff_rad_s) && c.derivative_cutoff_rad_s > 0.0, f,
+              "force_pd needs derivative_cutoff_rad_s > 0");
+    }
+    return;
+  }
+  switch (c.type) {
+    case ControllerType::smc:
+      require(std::isfinite(c.C) && c.C > 0.0 && std::isfinite(c.D) && c.D > 0.0, f,
+              "smc needs C > 0 and D > 0");
+      break;
+    case ControllerType::smc_discrete:
+      require(std::isfinite(c.C) && c.C > 0.0 && std::isfinite(c.D) && c.D > 0.0, f,
+              "smc_discrete needs C > 0 and D > 0");
+      require(std::isfinite(c.Ku) && c.Ku > 0.0 && c.Ku <= 1.0, f,
+              "smc_discrete needs 0 < Ku <= 1");
+      break;
+    case ControllerType::pd:
+      require(std::isfinite(c.Kp) && c.Kp >= 0.0 && std::isfinite(c.Kd) && c.Kd >= 0.0, f,
+              "pd needs Kp >= 0 and Kd >= 0");
+      break;
+    case ControllerType::force:
+    case ControllerType::force_pd:
+    case ControllerType::impedance:
+      require(false, f, "a position function needs an smc, pd or smc_discrete controller");
+  }
+}
+
 }  // namespace
 
 FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
@@ -41,64 +100,7 @@ FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
   if (master_ >= n || slave_ >= n) {
     throw std::invalid_argument("coordinator: bilateral index out of range");
   }
-  for (const auto& f : functions_) {
-    for (const MapTerm& m : f.maps) {
-      require(m.map != nullptr && m.joints.size() == m.map->joints(), f,
-              "a map needs one joint per coordinate");
-      for (std::size_t q : m.joints)
-        require(q < n_manipulators, f, "a map's joint is out of range");
-      require(std::isfinite(m.coefficient) && std::isfinite(m.min_manipulability) &&
-                  m.min_manipulability >= 0.0,
-              f, "a map's coefficient and min_manipulability must be finite (and >= 0)");
-    }
-    require(f.maps.empty() || f.kind != FunctionKind::impedance, f,
-            "an impedance function cannot have maps");
-    const ControllerConfig& c = f.controller;
-    require(std::isfinite(c.limit) && c.limit > 0.0, f, "controller limit must be > 0");
-    if (f.kind == FunctionKind::impedance) {
-      require(c.type == ControllerType::impedance, f,
-              "an impedance function needs an impedance controller");
-      require(std::isfinite(c.virtual_mass_kg) && c.virtual_mass_kg > 0.0, f,
-              "virtual_mass_kg must be > 0");
-      require(std::isfinite(c.virtual_damping_Ns_per_m) && c.virtual_damping_Ns_per_m >= 0.0, f,
-              "virtual_damping_Ns_per_m must be >= 0");
-      require(std::isfinite(c.virtual_stiffness_N_per_m) && c.virtual_stiffness_N_per_m >= 0.0, f,
-              "virtual_stiffness_N_per_m must be >= 0");
-      require(std::isfinite(c.rest), f, "rest must be finite");
-      continue;
-    }
-    if (f.kind == FunctionKind::force) {
-      require(c.type == ControllerType::force || c.type == ControllerType::force_pd, f,
-              "a force function needs a force or force_pd controller");
-      require(std::isfinite(c.Kf) && c.Kf > 0.0, f, "Kf must be > 0");
-      if (c.type == ControllerType::force_pd) {
-        require(std::isfinite(c.Kd) && c.Kd >= 0.0, f, "force_pd needs Kd >= 0");
-        require(std::isfinite(c.derivative_cutoff_rad_s) && c.derivative_cutoff_rad_s > 0.0, f,
-                "force_pd needs derivative_cutoff_rad_s > 0");
-      }
-      continue;
-    }
-    switch (c.type) {
-      case ControllerType::smc:
-        require(std::isfinite(c.C) && c.C > 0.0 && std::isfinite(c.D) && c.D > 0.0, f,
-                "smc needs C > 0 and D > 0");
-        break;
-      case ControllerType::smc_discrete:
-        require(std::isfinite(c.C) && c.C > 0.0 && std::isfinite(c.D) && c.D > 0.0, f,
-                "smc_discrete needs C > 0 and D > 0");
-        require(std::isfinite(c.Ku) && c.Ku > 0.0 && c.Ku <= 1.0, f,
-                "smc_discrete needs 0 < Ku <= 1");
-        break;
-      case ControllerType::pd:
-        require(std::isfinite(c.Kp) && c.Kp >= 0.0 && std::isfinite(c.Kd) && c.Kd >= 0.0, f,
-                "pd needs Kp >= 0 and Kd >= 0");
-        break;
-      case ControllerType::force:
-      case ControllerType::force_pd:
-      case ControllerType::impedance:
-        require(false, f, "a position function needs an smc, pd or smc_discrete controller");
-    }
-  }
+  for (const auto& f : functions_) check_function(f, n_manipulators);
   build_phases(n_manipulators);
   reset();
 }

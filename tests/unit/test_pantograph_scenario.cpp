@@ -4,6 +4,8 @@
 // the in-process run, and the singular-configuration HOLD.
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -100,15 +102,21 @@ TEST(PantographScenario, BadManipulatorKeysNameTheKey) {
   EXPECT_NE(unknown.find("manipulators[1].actuator: \"motor3\" is not an actuator of"),
             std::string::npos)
       << unknown;
-  EXPECT_EQ(after_line(error_of("actuator: motor2", "actuator: motor1")),
-            "manipulators[1].actuator: actuator 'motor1' drives manipulators[0] already");
-  EXPECT_EQ(after_line(error_of("    actuator: motor2\n", "")),
-            "manipulators[1].actuator: missing required key (expected the model actuator that "
-            "drives it)");
-  EXPECT_EQ(after_line(error_of("joint: revolute", "joint: prismatic")),
-            "manipulators[0].joint: expected revolute on a mujoco plant, got prismatic");
-  EXPECT_EQ(after_line(error_of("joint: revolute", "joint: ball")),
-            "manipulators[0].joint: expected one of: prismatic, revolute, got 'ball'");
+  // {text in the file, replaced by, the message after file:line}
+  const std::array<std::array<const char*, 3>, 4> cases = {{
+      {"actuator: motor2", "actuator: motor1",
+       "manipulators[1].actuator: actuator 'motor1' drives manipulators[0] already"},
+      {"    actuator: motor2\n", "",
+       "manipulators[1].actuator: missing required key (expected the model actuator that "
+       "drives it)"},
+      {"joint: revolute", "joint: prismatic",
+       "manipulators[0].joint: expected revolute on a mujoco plant, got prismatic"},
+      {"joint: revolute", "joint: ball",
+       "manipulators[0].joint: expected one of: prismatic, revolute, got 'ball'"},
+  }};
+  for (const auto& [from, to, message] : cases) {
+    EXPECT_EQ(after_line(error_of(from, to)), message) << to;
+  }
   const std::string op =
       error_of("functions:",
                "operator: {manipulator: motor1, stiffness_N_per_m: 1, damping_Ns_per_m: 0, "
@@ -117,15 +125,21 @@ TEST(PantographScenario, BadManipulatorKeysNameTheKey) {
 }
 
 TEST(PantographScenario, BadMapsNameTheKey) {
-  EXPECT_EQ(after_line(error_of("type: pantograph_tip, axis: x", "type: delta_tip, axis: x")),
-            "functions[0].maps[0].type: expected one of: pantograph_tip, got 'delta_tip'");
-  EXPECT_EQ(after_line(error_of("axis: x, joints", "axis: x, a2_m: -1, joints")),
-            "functions[0].maps[0].a2_m: expected a number > 0, got -1");
-  EXPECT_EQ(after_line(error_of("joints: [motor1, motor2]}]", "joints: [motor1, motor9]}]")),
-            "functions[0].maps[0].joints[1]: no manipulator with id 'motor9' (have: motor1, "
-            "motor2)");
-  EXPECT_EQ(after_line(error_of("joints: [motor1, motor2]}]", "joints: [motor1]}]")),
-            "functions[0].maps[0].joints: expected 2 manipulator ids (theta1, theta5), got 1");
+  // {text in the file, replaced by, the message after file:line}
+  const std::array<std::array<const char*, 3>, 4> cases = {{
+      {"type: pantograph_tip, axis: x", "type: delta_tip, axis: x",
+       "functions[0].maps[0].type: expected one of: pantograph_tip, got 'delta_tip'"},
+      {"axis: x, joints", "axis: x, a2_m: -1, joints",
+       "functions[0].maps[0].a2_m: expected a number > 0, got -1"},
+      {"joints: [motor1, motor2]}]", "joints: [motor1, motor9]}]",
+       "functions[0].maps[0].joints[1]: no manipulator with id 'motor9' (have: motor1, "
+       "motor2)"},
+      {"joints: [motor1, motor2]}]", "joints: [motor1]}]",
+       "functions[0].maps[0].joints: expected 2 manipulator ids (theta1, theta5), got 1"},
+  }};
+  for (const auto& [from, to, message] : cases) {
+    EXPECT_EQ(after_line(error_of(from, to)), message) << to;
+  }
   // Both motors at 0 rad: the links point outward and the loop cannot close.
   const std::string open =
       scenario_error(replaced(replaced(shipped_text(kName), "initial_position_m: 1.0774964670",
