@@ -160,6 +160,8 @@ void MujocoPlant::find_contract_ids() {
   qpos_psi2_ = hinge_qpos(m, model_path_, "psi2");
   qpos_theta5_ = hinge_qpos(m, model_path_, "theta5");
   qpos_psi3_ = hinge_qpos(m, model_path_, "psi3");
+  dof_theta1_ = m->jnt_dofadr[mj_name2id(m, mjOBJ_JOINT, "theta1")];
+  dof_theta5_ = m->jnt_dofadr[mj_name2id(m, mjOBJ_JOINT, "theta5")];
   tip_site_ = mj_name2id(m, mjOBJ_SITE, "tip");
   if (tip_site_ < 0) fail(model_path_ + ": the model has no site named tip");
   tip_body_ = m->site_bodyid[tip_site_];
@@ -231,7 +233,34 @@ void MujocoPlant::reset() noexcept {
   update_positions();
 }
 
-MujocoStepStatus MujocoPlant::advance(const double* torques_Nm) noexcept {
+PantographAngles MujocoPlant::motor_angles() const noexcept {
+  return {data_->qpos[qpos_theta1_], data_->qpos[qpos_theta5_]};
+}
+
+std::optional<TipState> MujocoPlant::tip_state() const noexcept {
+  const mjData* d = data_.get();
+  return pantograph_tip_state(geometry_, motor_angles(),
+                              {d->qvel[dof_theta1_], d->qvel[dof_theta5_]});
+}
+
+// The constant tip force plus the loads at t_s on the state now (a tip
+// whose Jacobian is undefined feels the constant force only).
+void MujocoPlant::apply_tip_force(double t_s) noexcept {
+  double fx = tip_force_N_[0];
+  double fy = tip_force_N_[1];
+  if (!loads_.empty()) {
+    if (const std::optional<TipState> s = tip_state()) {
+      const PlanarForce f = tip_forces(loads_, t_s, *s).total();
+      fx += f.x_N;
+      fy += f.y_N;
+    }
+  }
+  mjtNum* f = data_->xfrc_applied + 6 * tip_body_;
+  f[0] = fx;
+  f[1] = fy;
+}
+
+MujocoStepStatus MujocoPlant::advance(const double* torques_Nm, double t_s) noexcept {
   const mjModel* m = model_.get();
   mjData* d = data_.get();
   MujocoStepStatus status = MujocoStepStatus::ok;
@@ -243,15 +272,16 @@ MujocoStepStatus MujocoPlant::advance(const double* torques_Nm) noexcept {
     }
     d->ctrl[bindings_[i].actuator] = tau;
   }
-  mjtNum* f = d->xfrc_applied + 6 * tip_body_;
-  f[0] = tip_force_N_[0];
-  f[1] = tip_force_N_[1];
   const auto resets = [d] {
     return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number +
            d->warning[mjWARN_BADQACC].number;
   };
   const int resets_before = resets();
-  for (int s = 0; s < substeps_; ++s) mj_step(m, d);
+  const double h = period_s_ / static_cast<double>(substeps_);
+  for (int s = 0; s < substeps_; ++s) {
+    apply_tip_force(t_s + static_cast<double>(s) * h);
+    mj_step(m, d);
+  }
   if (resets() != resets_before) status = MujocoStepStatus::diverged;
   update_positions();
   return status;
@@ -341,13 +371,6 @@ double MujocoPlant::time_s() const noexcept { return data_->time; }
 
 namespace {
 
-MujocoPlantConfig mechanism_config(const MujocoJointPlantConfig& c) {
-  MujocoPlantConfig m{c.model_path, {}, c.period_s, c.substeps, c.geometry};
-  for (std::size_t i = 0; i < c.joints.size(); ++i)
-    m.actuators.push_back({c.joints[i].actuator, i});
-  return m;
-}
-
 void require_joint(bool ok, std::size_t i, const char* key, double value) {
   if (!ok) {
     fail("joints[" + std::to_string(i) + "]." + key + ": expected a finite number" +
@@ -356,59 +379,137 @@ void require_joint(bool ok, std::size_t i, const char* key, double value) {
   }
 }
 
+void check_joint(const MujocoJoint& j, std::size_t i, std::size_t mechanisms) {
+  const auto fine = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  require_joint(fine(j.torque_constant_Nm_per_A), i, "torque_constant_Nm_per_A",
+                j.torque_constant_Nm_per_A);
+  require_joint(fine(j.brake_damping_Nms_per_rad), i, "brake_damping_Nms_per_rad",
+                j.brake_damping_Nms_per_rad);
+  require_joint(fine(j.encoder_resolution_rad), i, "encoder_resolution_rad",
+                j.encoder_resolution_rad);
+  require_joint(std::isfinite(j.initial_angle_rad), i, "initial_angle_rad", j.initial_angle_rad);
+  if (j.mechanism >= mechanisms) {
+    fail("joints[" + std::to_string(i) + "].mechanism: expected an index < " +
+         std::to_string(mechanisms) + ", got " + std::to_string(j.mechanism));
+  }
+}
+
+// A MujocoPlant message in the joint plant's fields: `actuators[l]` is the
+// mechanism's l-th joint, `model_path` and the rest the mechanism's own.
+[[noreturn]] void rethrow_for(const MujocoPlantError& e, std::size_t k,
+                              const std::vector<std::size_t>& globals) {
+  const std::string what = e.what();
+  constexpr std::string_view kList = "actuators[";
+  if (what.rfind(kList, 0) == 0) {
+    const std::size_t close = what.find(']');
+    const std::size_t local = std::stoul(what.substr(kList.size(), close - kList.size()));
+    if (local < globals.size()) {
+      fail("joints[" + std::to_string(globals[local]) + "]" + what.substr(close + 1));
+    }
+  }
+  fail("mechanisms[" + std::to_string(k) + "]." + what);
+}
+
+// Motor 1 or 2 of the pantograph, from the joint the actuator drives.
+bool motor_is_theta5(const mjModel* m, const MujocoJoint& j, std::size_t i) {
+  const int a = mj_name2id(m, mjOBJ_ACTUATOR, j.actuator.c_str());
+  const char* joint = mj_id2name(m, mjOBJ_JOINT, m->actuator_trnid[2 * a]);
+  const std::string_view name = joint != nullptr ? joint : "";
+  if (name != "theta1" && name != "theta5") {
+    fail("joints[" + std::to_string(i) + "].actuator: \"" + j.actuator +
+         "\" must drive a motor joint (theta1 or theta5), it drives " + std::string(name));
+  }
+  return name == "theta5";
+}
+
 }  // namespace
 
 MujocoJointPlant::MujocoJointPlant(const MujocoJointPlantConfig& config)
-    : plant_(mechanism_config(config)), joints_(config.joints), torques_Nm_(config.joints.size()) {
-  const mjModel* m = plant_.model();
-  PantographAngles start{m->qpos0[qpos_of(m, "theta1")], m->qpos0[qpos_of(m, "theta5")]};
+    : joints_(config.joints), lanes_(config.joints.size()) {
+  const std::size_t n_mech = config.mechanisms.size();
+  if (n_mech == 0) fail("mechanisms: expected at least one mechanism, got none");
+  for (std::size_t i = 0; i < joints_.size(); ++i) check_joint(joints_[i], i, n_mech);
+  plants_.reserve(n_mech);
+  for (std::size_t k = 0; k < n_mech; ++k) add_mechanism(config, k);
+}
+
+void MujocoJointPlant::add_mechanism(const MujocoJointPlantConfig& config, std::size_t k) {
+  const MujocoMechanism& mech = config.mechanisms[k];
+  MujocoPlantConfig c{mech.model_path, {}, config.period_s, config.substeps, mech.geometry};
+  std::vector<std::size_t> globals;
   for (std::size_t i = 0; i < joints_.size(); ++i) {
-    const MujocoJoint& j = joints_[i];
-    const auto fine = [](double v) { return std::isfinite(v) && v >= 0.0; };
-    require_joint(fine(j.torque_constant_Nm_per_A), i, "torque_constant_Nm_per_A",
-                  j.torque_constant_Nm_per_A);
-    require_joint(fine(j.brake_damping_Nms_per_rad), i, "brake_damping_Nms_per_rad",
-                  j.brake_damping_Nms_per_rad);
-    require_joint(fine(j.encoder_resolution_rad), i, "encoder_resolution_rad",
-                  j.encoder_resolution_rad);
-    require_joint(std::isfinite(j.initial_angle_rad), i, "initial_angle_rad", j.initial_angle_rad);
-    plant_.set_joint_damping(i, j.damping_Nms_per_rad);
-    plant_.set_joint_friction_loss(i, j.friction_loss_Nm);
-    plant_.set_armature(i, j.armature_kg_m2);
-    const int a = mj_name2id(m, mjOBJ_ACTUATOR, j.actuator.c_str());
-    const char* joint = mj_id2name(m, mjOBJ_JOINT, m->actuator_trnid[2 * a]);
-    const std::string_view name = joint != nullptr ? joint : "";
-    if (name == "theta1") {
-      start.theta1_rad = j.initial_angle_rad;
-    } else if (name == "theta5") {
-      start.theta5_rad = j.initial_angle_rad;
-    } else {
-      fail("joints[" + std::to_string(i) + "].actuator: \"" + j.actuator +
-           "\" must drive a motor joint (theta1 or theta5), it drives " + std::string(name));
-    }
+    if (joints_[i].mechanism != k) continue;
+    lanes_[i] = {k, globals.size(), false};
+    c.actuators.push_back({joints_[i].actuator, globals.size()});
+    globals.push_back(i);
   }
-  plant_.set_start(start);
+  if (globals.empty()) {
+    fail("mechanisms[" + std::to_string(k) + "]: no joint drives mechanism \"" + mech.name + "\"");
+  }
+  try {
+    plants_.emplace_back(c);
+  } catch (const MujocoPlantError& e) {
+    rethrow_for(e, k, globals);
+  }
+  MujocoPlant& plant = plants_.back();
+  const mjModel* m = plant.model();
+  PantographAngles start{m->qpos0[qpos_of(m, "theta1")], m->qpos0[qpos_of(m, "theta5")]};
+  for (std::size_t l = 0; l < globals.size(); ++l) {
+    const std::size_t i = globals[l];
+    const MujocoJoint& j = joints_[i];
+    plant.set_joint_damping(l, j.damping_Nms_per_rad);
+    plant.set_joint_friction_loss(l, j.friction_loss_Nm);
+    plant.set_armature(l, j.armature_kg_m2);
+    lanes_[i].theta5 = motor_is_theta5(m, j, i);
+    (lanes_[i].theta5 ? start.theta5_rad : start.theta1_rad) = j.initial_angle_rad;
+  }
+  try {
+    plant.set_start(start);
+  } catch (const MujocoPlantError& e) {
+    fail("joints[" + std::to_string(globals.front()) + "].initial_angle_rad: " +
+         std::string(e.what()).substr(std::string_view("start: ").size()));
+  }
+  plant.set_tip_loads(mech.loads);
+  torques_Nm_.emplace_back(globals.size(), 0.0);
 }
 
 double MujocoJointPlant::measured_position(std::size_t i) const noexcept {
-  const double x = plant_.joint_angle_rad(i);
+  const Lane& l = lanes_[i];
+  const double x = plants_[l.mechanism].joint_angle_rad(l.local);
   const double res = joints_[i].encoder_resolution_rad;
   return res <= 0.0 ? x : res * std::round(x / res);
 }
 
-PlantTruthSample MujocoJointPlant::truth(std::size_t i, double) const noexcept {
+TipForces MujocoJointPlant::tip_forces_at(std::size_t k, double t_s) const noexcept {
+  const MujocoPlant& plant = plants_[k];
+  if (plant.tip_loads().empty()) return {};
+  const std::optional<TipState> s = plant.tip_state();
+  return s ? tip_forces(plant.tip_loads(), t_s, *s) : TipForces{};
+}
+
+PlantTruthSample MujocoJointPlant::truth(std::size_t i, double t_s) const noexcept {
+  const Lane& l = lanes_[i];
+  const MujocoPlant& plant = plants_[l.mechanism];
   PlantTruthSample s;
-  s.x_m = plant_.joint_angle_rad(i);
-  s.v_m_s = plant_.joint_velocity_rad_s(i);
+  s.x_m = plant.joint_angle_rad(l.local);
+  s.v_m_s = plant.joint_velocity_rad_s(l.local);
+  if (!plant.tip_loads().empty()) {
+    const std::array<double, 2> tau = pantograph_joint_torques(
+        plant.geometry(), plant.motor_angles(), tip_forces_at(l.mechanism, t_s).total());
+    s.f_ext_N = tau[l.theta5 ? 1 : 0];
+  }
   return s;
 }
 
-void MujocoJointPlant::advance(double, const double* currents_A) noexcept {
+void MujocoJointPlant::advance(double t_s, const double* currents_A) noexcept {
   for (std::size_t i = 0; i < joints_.size(); ++i) {
     const double current = std::isfinite(currents_A[i]) ? currents_A[i] : 0.0;
-    torques_Nm_[i] = joints_[i].torque_constant_Nm_per_A * current;
+    torques_Nm_[lanes_[i].mechanism][lanes_[i].local] =
+        joints_[i].torque_constant_Nm_per_A * current;
   }
-  if (plant_.advance(torques_Nm_.data()) == MujocoStepStatus::diverged) ++diverged_;
+  for (std::size_t k = 0; k < plants_.size(); ++k) {
+    if (plants_[k].advance(torques_Nm_[k].data(), t_s) == MujocoStepStatus::diverged) ++diverged_;
+  }
 }
 
 // The damping is validated at construction: set_joint_damping cannot throw here.
@@ -416,7 +517,8 @@ void MujocoJointPlant::set_braking(std::size_t i, bool on) noexcept {
   if (i >= joints_.size() || braking_[i] == on) return;
   braking_[i] = on;
   const MujocoJoint& j = joints_[i];
-  plant_.set_joint_damping(i, j.damping_Nms_per_rad + (on ? j.brake_damping_Nms_per_rad : 0.0));
+  plants_[lanes_[i].mechanism].set_joint_damping(
+      lanes_[i].local, j.damping_Nms_per_rad + (on ? j.brake_damping_Nms_per_rad : 0.0));
 }
 
 }  // namespace teleop::control

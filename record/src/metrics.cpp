@@ -64,6 +64,14 @@ MetricsAccumulator::MetricsAccumulator(const Scenario& s, const TraceLayout& lay
   // should agree: without one position row to judge them by, there is no
   // position relation (the per-function errors say how each row did).
   judge_position_ = !s.load || position_row_.has_value();
+  std::vector<std::size_t> held, walled;
+  for (std::size_t k = 0; k < layout_.mechanisms.size(); ++k) {
+    if (layout_.mechanisms[k].model.loads.op) held.push_back(k);
+    if (layout_.mechanisms[k].model.loads.wall) walled.push_back(k);
+  }
+  if (held.size() == 1 && walled.size() == 1 && held[0] != walled[0]) {
+    task_pair_ = TaskPair{held[0], walled[0]};
+  }
 }
 
 MetricsAccumulator::Row MetricsAccumulator::external_forces(const TickRecord& r) const noexcept {
@@ -101,6 +109,37 @@ double position_value(const control::FunctionConfig& c,
   return sum;
 }
 
+// A force function's value T_j F + Σ c F_map, F_map the force along the
+// map's coordinate that its joints' torques balance (0 where undefined).
+double force_value(const control::FunctionConfig& c,
+                   const std::array<double, kMaxManipulators>& row, const double* force,
+                   const double* x, std::size_t n) noexcept {
+  double sum = row_dot(row, force, n);
+  for (const control::MapTerm& m : c.maps) {
+    std::array<double, control::MapEval::kMaxJoints> q{}, tau{};
+    const std::size_t joints = std::min(m.joints.size(), q.size());
+    for (std::size_t k = 0; k < joints; ++k) {
+      q[k] = x[m.joints[k]];
+      tau[k] = force[m.joints[k]];
+    }
+    double f = 0.0;
+    if (m.map->task_force({q.data(), joints}, {tau.data(), joints}, f)) sum += m.coefficient * f;
+  }
+  return sum;
+}
+
+// The force along the tip's x and y that joint torques τ balance, F = J⁻ᵀ τ
+// (nullopt where J is singular).
+std::optional<control::PlanarForce> tip_force(const scenario::MechanismModel& m,
+                                              const TickRecord& r,
+                                              const std::array<double, kMaxManipulators>& tau) {
+  const std::optional<Eigen::Matrix2d> j =
+      control::tip_jacobian(m.geometry, {r.x[m.theta1], r.x[m.theta5]});
+  if (!j || !(std::abs(j->determinant()) > 0.0)) return std::nullopt;
+  const Eigen::Vector2d f = j->transpose().inverse() * Eigen::Vector2d(tau[m.theta1], tau[m.theta5]);
+  return control::PlanarForce{f.x(), f.y()};
+}
+
 }  // namespace
 
 void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r, const Row& force,
@@ -115,8 +154,8 @@ void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r, con
               control::evaluate(c.reference, r.t_s).value - f.offset;
       break;
     case control::FunctionKind::force:
-      error =
-          row_dot(f.coefficients, force.data(), n) - control::evaluate(c.reference, r.t_s).value;
+      error = force_value(c, f.coefficients, force.data(), r.x.data(), n) -
+              control::evaluate(c.reference, r.t_s).value;
       break;
     case control::FunctionKind::impedance: {
       // The residual at the middle one of three consecutive ticks.
@@ -181,7 +220,14 @@ void MetricsAccumulator::add(const TickRecord& r) noexcept {
   }
   last_t_ = r.t_s;
   const std::size_t phase = r.phase < in_phase_.size() ? r.phase : 0;
-  const Row force = external_forces(r);
+  Row force = external_forces(r);
+  std::array<MechanismTick, kMaxManipulators> mech{};
+  for (std::size_t k = 0; k < layout_.mechanisms.size() && k < mech.size(); ++k) {
+    const scenario::MechanismModel& m = layout_.mechanisms[k].model;
+    mech[k] = mechanism_tick(m, r);
+    force[m.theta1] += mech[k].tau[0];
+    force[m.theta5] += mech[k].tau[1];
+  }
   for (std::size_t j = 0; j < functions_.size(); ++j) {
     // A function is judged while it is in force (an impedance row keeps
     // its last ticks either way, for its central difference).
@@ -191,6 +237,37 @@ void MetricsAccumulator::add(const TickRecord& r) noexcept {
   }
   if (r.has_environment) peak_force_ = std::max(peak_force_, std::abs(r.f_env));
   if (layout_.bilateral && r.t_s >= settle_s_) add_bilateral(r, force, in_phase_[phase]);
+  if (task_pair_ && r.t_s >= settle_s_) {
+    add_task_pair(r, mech[task_pair_->master], mech[task_pair_->slave]);
+  }
+}
+
+void MetricsAccumulator::add_task_pair(const TickRecord& r, const MechanismTick& master,
+                                       const MechanismTick& slave) noexcept {
+  if (!master.valid || !slave.valid) return;
+  const double p[2] = {master.tip.p.x_m, master.tip.p.y_m};
+  for (int a = 0; a < 2; ++a) {
+    tip_min_[a] = settled_ == 0 ? p[a] : std::min(tip_min_[a], p[a]);
+    tip_max_[a] = settled_ == 0 ? p[a] : std::max(tip_max_[a], p[a]);
+  }
+  ++settled_;
+  ++position_ticks_;
+  const double e = std::hypot(p[0] - slave.tip.p.x_m, p[1] - slave.tip.p.y_m);
+  pos_sq_ += e * e;
+  pos_max_ = std::max(pos_max_, e);
+  const control::PlanarForce& env = slave.forces.f_env;
+  peak_force_ = std::max(peak_force_, std::hypot(env.x_N, env.y_N));
+  if (!slave.forces.contact) return;
+  ++contact_;
+  ++force_ticks_;
+  const control::PlanarForce& op = master.forces.f_op;
+  const double fe = std::hypot(op.x_N + env.x_N, op.y_N + env.y_N);
+  force_sq_ += fe * fe;
+  const scenario::MechanismModel& s = layout_.mechanisms[task_pair_->slave].model;
+  if (const auto fhat = tip_force(s, r, r.fhat)) {
+    const double re = std::hypot(fhat->x_N - env.x_N, fhat->y_N - env.y_N);
+    rfob_sq_ += re * re;
+  }
 }
 
 void MetricsAccumulator::add_bilateral(
@@ -241,13 +318,15 @@ Metrics MetricsAccumulator::result() const {
   m.ticks = ticks_;
   m.singular_ticks = singular_ticks_;
   m.finite = finite_;
-  if (layout_.bilateral && settled_ > 0) {
+  if ((layout_.bilateral || task_pair_) && settled_ > 0) {
     const auto settled = static_cast<double>(settled_);
     if (judge_position_ && position_ticks_ > 0) {
       m.position_error_rms_m = std::sqrt(pos_sq_ / static_cast<double>(position_ticks_));
       m.position_error_max_m = pos_max_;
     }
-    m.master_motion_p2p_m = xm_max_ - xm_min_;
+    m.master_motion_p2p_m = task_pair_ ? std::hypot(tip_max_[0] - tip_min_[0],
+                                                    tip_max_[1] - tip_min_[1])
+                                       : xm_max_ - xm_min_;
     m.contact_fraction = static_cast<double>(contact_) / settled;
     m.peak_contact_force_N = peak_force_;
     if (contact_ > 0) {
@@ -276,6 +355,24 @@ namespace {
 
 nlohmann::json opt(const std::optional<double>& v) {
   return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
+
+// Each mechanism's workspace rectangle and wall face (the plot draws them).
+nlohmann::json mechanisms_json(const Scenario& s) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const scenario::MechanismSpec& m : scenario::mechanisms_of(s)) {
+    nlohmann::json entry = {{"workspace_m", nullptr}, {"wall", nullptr}};
+    if (m.workspace) {
+      const scenario::WorkspaceSpec& w = *m.workspace;
+      entry["workspace_m"] = {w.x_min_m, w.x_max_m, w.y_min_m, w.y_max_m};
+    }
+    if (const auto wall = scenario::tip_loads(m).wall) {
+      entry["wall"] = {{"point_m", {wall->point.x_m, wall->point.y_m}},
+                       {"normal", {wall->normal_x, wall->normal_y}}};
+    }
+    out[m.name] = std::move(entry);
+  }
+  return out;
 }
 
 nlohmann::json ratio(const std::optional<double>& num, const std::optional<double>& den) {
@@ -315,6 +412,7 @@ nlohmann::json make_summary(const Scenario& s, const std::string& mode, const Me
     joints[man.id] = man.joint == scenario::Joint::revolute ? "revolute" : "prismatic";
   }
   j["joints"] = std::move(joints);
+  if (s.plant.engine == scenario::PlantEngine::mujoco) j["mechanisms"] = mechanisms_json(s);
   nlohmann::json functions = nlohmann::json::object();
   for (const FunctionMetrics& f : m.functions) {
     functions[f.name] = {{"kind", control::kind_name(f.kind)},

@@ -3,13 +3,68 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 namespace teleop::record {
+
+MechanismTick mechanism_tick(const scenario::MechanismModel& m, const TickRecord& r) noexcept {
+  MechanismTick out;
+  const control::PantographAngles q{r.x[m.theta1], r.x[m.theta5]};
+  const std::optional<control::TipState> tip =
+      control::pantograph_tip_state(m.geometry, q, {r.v[m.theta1], r.v[m.theta5]});
+  if (!tip) return out;
+  out.valid = true;
+  out.tip = *tip;
+  out.forces = control::tip_forces(m.loads, r.t_s, *tip);
+  out.tau = control::pantograph_joint_torques(m.geometry, q, out.forces.total());
+  return out;
+}
+
+namespace {
+
+// The position function whose value is exactly mechanism m's tip
+// coordinate on `axis` (one map term of coefficient 1 on its motors, a zero
+// row): its reference is the tip's path.
+std::optional<control::Signal> tip_reference(const Scenario& s,
+                                             const scenario::MechanismModel& m,
+                                             control::TipAxis axis) {
+  for (std::size_t j = 0; j < s.functions.size() && j < s.function_maps.size(); ++j) {
+    const control::FunctionConfig& f = s.functions[j];
+    const std::vector<scenario::MapSpec>& maps = s.function_maps[j];
+    const bool zero_row =
+        std::all_of(f.coefficients.begin(), f.coefficients.end(), [](double c) { return c == 0.0; });
+    if (f.kind == control::FunctionKind::position && zero_row && maps.size() == 1 &&
+        maps[0].axis == axis && maps[0].coefficient == 1.0 &&
+        maps[0].joints == std::vector<std::size_t>{m.theta1, m.theta5}) {
+      return f.reference;
+    }
+  }
+  return std::nullopt;
+}
+
+void add_mechanism_columns(const Scenario& s, TraceLayout& l) {
+  for (scenario::MechanismModel& m : scenario::mechanism_models(s)) {
+    MechanismColumns c{std::move(m), {}, {}};
+    c.ref_x = tip_reference(s, c.model, control::TipAxis::x);
+    c.ref_y = tip_reference(s, c.model, control::TipAxis::y);
+    if (!c.ref_x || !c.ref_y) c.ref_x = c.ref_y = std::nullopt;
+    const std::string& name = c.model.name;
+    std::vector<std::string> names = {"tip_x_", "tip_y_"};
+    if (c.ref_x) names.insert(names.end(), {"ref_x_", "ref_y_"});
+    if (c.model.loads.op) names.insert(names.end(), {"hand_x_", "hand_y_", "fop_x_", "fop_y_"});
+    if (c.model.loads.wall) names.insert(names.end(), {"fenv_x_", "fenv_y_"});
+    for (const std::string& prefix : names) l.columns.push_back(prefix + name);
+    l.mechanisms.push_back(std::move(c));
+  }
+}
+
+}  // namespace
 
 TraceLayout make_trace_layout(const Scenario& s) {
   TraceLayout l;
@@ -71,6 +126,7 @@ TraceLayout make_trace_layout(const Scenario& s) {
     for (std::size_t i : order) c.push_back("f_hand_" + l.suffix[i]);
     if (l.load) c.push_back("f_hand_load");
   }
+  add_mechanism_columns(s, l);
   for (const auto& ph : s.phases) l.phase_names.push_back(ph.name);
   if (!l.phase_names.empty()) c.push_back("phase");
   return l;
@@ -206,10 +262,47 @@ bool TraceWriter::write(const TickRecord& r) noexcept {
   return pending_ < kBlockBytes || flush();
 }
 
+namespace {
+
+// The mechanisms' columns (make_trace_layout's add_mechanism_columns).
+void put_mechanisms(char*& p, char* end, const TraceLayout& l, const MechanismTick* ticks,
+                    const TickRecord& r) noexcept {
+  for (std::size_t k = 0; k < l.mechanisms.size(); ++k) {
+    const MechanismColumns& c = l.mechanisms[k];
+    const MechanismTick& m = ticks[k];
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    put(p, end, m.valid ? m.tip.p.x_m : nan);
+    put(p, end, m.valid ? m.tip.p.y_m : nan);
+    if (c.ref_x && c.ref_y) {
+      put(p, end, control::evaluate(*c.ref_x, r.t_s).value);
+      put(p, end, control::evaluate(*c.ref_y, r.t_s).value);
+    }
+    if (c.model.loads.op) {
+      put(p, end, m.forces.hand.x_m);
+      put(p, end, m.forces.hand.y_m);
+      put(p, end, m.forces.f_op.x_N);
+      put(p, end, m.forces.f_op.y_N);
+    }
+    if (c.model.loads.wall) {
+      put(p, end, m.forces.f_env.x_N);
+      put(p, end, m.forces.f_env.y_N);
+    }
+  }
+}
+
+}  // namespace
+
 std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
                                     char* const end) const noexcept {
   char* p = out;
   const TraceLayout& l = layout_;
+  std::array<MechanismTick, kMaxManipulators> mech{};
+  bool contact = r.contact, penetration = r.penetration;
+  for (std::size_t k = 0; k < l.mechanisms.size() && k < mech.size(); ++k) {
+    mech[k] = mechanism_tick(l.mechanisms[k].model, r);
+    contact = contact || mech[k].forces.contact;
+    penetration = penetration || mech[k].forces.penetration;
+  }
   std::array<std::size_t, kMaxManipulators> order{};
   for (std::size_t i = 0; i < l.n; ++i) order[i] = i;
   if (l.bilateral) {
@@ -231,7 +324,7 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
     for (std::size_t j = 0; j < l.function_names.size(); ++j) put(p, end, r.eps[j]);
   };
   const auto put_flags = [&] {
-    for (const bool flag : {r.contact, r.penetration}) {
+    for (const bool flag : {contact, penetration}) {
       if (p < end) *p++ = flag ? '1' : '0';
       if (p < end) *p++ = ',';
     }
@@ -275,6 +368,7 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
     for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.f_hand[order[k]]);
     if (l.load) put(p, end, r.f_hand_load);
   }
+  put_mechanisms(p, end, l, mech.data(), r);
   if (!l.phase_names.empty()) {
     const char* text = r.phase < l.phase_names.size() ? l.phase_names[r.phase].c_str() : "?";
     for (; *text && p < end; ++text) *p++ = *text;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -170,18 +171,59 @@ control::PlantConfig plant_config(const Scenario& s, const std::vector<std::size
   return c;
 }
 
+control::TipLoads tip_loads(const MechanismSpec& m) {
+  control::TipLoads loads;
+  if (m.op) {
+    loads.op = control::TipOperator{m.op->stiffness_N_per_m, m.op->damping_Ns_per_m,
+                                    m.op->intent_x, m.op->intent_y};
+  }
+  if (m.wall) {
+    const TipWallSpec& w = *m.wall;
+    const double norm = std::hypot(w.normal_x, w.normal_y);
+    loads.wall = control::TipWall{w.stiffness_N_per_m, w.damping_Ns_per_m, {w.x_m, w.y_m},
+                                  norm > 0.0 ? w.normal_x / norm : 0.0,
+                                  norm > 0.0 ? w.normal_y / norm : 0.0};
+  }
+  return loads;
+}
+
+std::vector<MechanismSpec> mechanisms_of(const Scenario& s) {
+  if (!s.plant.mechanisms.empty() || s.plant.model_path.empty()) return s.plant.mechanisms;
+  return {{std::filesystem::path(s.plant.model_path).stem().string(), s.plant.model,
+           s.plant.model_path, {}, {}, {}}};
+}
+
 control::MujocoJointPlantConfig mujoco_config(const Scenario& s) {
   control::MujocoJointPlantConfig c;
-  c.model_path = s.plant.model_path;
   c.period_s = s.period_s;
   c.substeps = s.plant_substeps;
+  for (const MechanismSpec& m : mechanisms_of(s)) {
+    c.mechanisms.push_back({m.name, m.model_path, {}, tip_loads(m)});
+  }
   for (const ManipulatorSpec& m : s.manipulators) {
     const control::ManipulatorParams& p = m.plant;
     c.joints.push_back({m.actuator, p.force_constant_N_per_A, p.viscous_friction_Ns_per_m,
                         p.coulomb_friction_N, p.mass_kg, m.brake_damping_Ns_per_m,
-                        m.initial_position_m, m.encoder_resolution_m});
+                        m.initial_position_m, m.encoder_resolution_m, m.mechanism});
   }
   return c;
+}
+
+std::vector<MechanismModel> mechanism_models(const Scenario& s) {
+  if (s.plant.engine != PlantEngine::mujoco) return {};
+  const control::MujocoJointPlant plant(mujoco_config(s));
+  const std::vector<MechanismSpec> specs = mechanisms_of(s);
+  std::vector<MechanismModel> out;
+  for (std::size_t k = 0; k < specs.size(); ++k) {
+    std::optional<std::size_t> motor[2];
+    for (std::size_t i = 0; i < plant.size(); ++i) {
+      if (plant.mechanism_of(i) == k) motor[plant.drives_theta5(i) ? 1 : 0] = i;
+    }
+    if (!motor[0] || !motor[1]) continue;
+    out.push_back({specs[k].name, plant.mechanism(k).geometry(), tip_loads(specs[k]),
+                   specs[k].workspace, specs[k].wall, *motor[0], *motor[1]});
+  }
+  return out;
 }
 
 std::unique_ptr<control::Plant> make_plant(const Scenario& s,

@@ -746,51 +746,138 @@ void check_ticks(const Reporter& r, const Scenario& s) {
   }
 }
 
+// The scenario key a MujocoJointPlant field `joints[i].<field>` is read from.
+std::string_view joint_key(std::string_view field) {
+  constexpr std::pair<std::string_view, std::string_view> kKeys[] = {
+      {"actuator", "actuator"},
+      {"initial_angle_rad", "initial_position_m"},
+      {"torque_constant_Nm_per_A", "force_constant_N_per_A"},
+      {"brake_damping_Nms_per_rad", "brake_damping_Ns_per_m"},
+      {"encoder_resolution_rad", "encoder_resolution_m"},
+      {"mechanism", "mechanism"}};
+  for (const auto& [plant, key] : kKeys) {
+    if (field == plant) return key;
+  }
+  return "mass_kg";
+}
+
 // The key path a MujocoPlantError's message begins with (the plant's own
 // field names), in the scenario's spelling, and the message without it.
-std::pair<std::string, std::string> mujoco_key(const std::string& what) {
+std::pair<std::string, std::string> mujoco_key(const Scenario& s, const std::string& what) {
   const std::size_t colon = what.find(": ");
   const std::string field = colon == std::string::npos ? "" : what.substr(0, colon);
   const std::string rest = colon == std::string::npos ? what : what.substr(colon + 2);
-  for (const std::string_view list : {"actuators[", "joints["}) {
-    if (field.rfind(list, 0) == 0) {
-      const std::size_t close = field.find(']');
-      const std::string index = field.substr(list.size(), close - list.size());
-      return {"manipulators[" + index + "]." +
-                  (field.find(".actuator") != std::string::npos ? "actuator" : "mass_kg"),
-              rest};
-    }
+  const auto index_in = [&](std::string_view list) {
+    return field.substr(list.size(), field.find(']') - list.size());
+  };
+  if (field.rfind("joints[", 0) == 0) {
+    const std::size_t dot = field.find("].");
+    const std::string_view sub = dot == std::string::npos ? "" : std::string_view(field).substr(dot + 2);
+    return {"manipulators[" + index_in("joints[") + "]." + std::string(joint_key(sub)), rest};
+  }
+  if (field.rfind("mechanisms[", 0) == 0) {
+    // `plant.model` alone is the one mechanism.
+    if (!s.plant.model.empty()) return {"plant.model", rest};
+    const std::string base = "plant.mechanisms[" + index_in("mechanisms[") + "]";
+    return {field.find("model_path") != std::string::npos ? base + ".model" : base, rest};
   }
   if (field == "period_s" || field == "substeps") return {"period_s", rest};
-  if (field == "start") return {"manipulators[0].initial_position_m", rest};
-  if (field == "model_path") return {"plant.model", rest};
-  return {"plant.model", what};
+  return {"plant", what};
 }
 
-// A mujoco plant: revolute manipulators, one actuator each, nothing attached
-// that acts along a manipulator's own axis, and a model that loads.
-void check_mujoco(const Reporter& r, const Scenario& s) {
-  if (s.plant.model_path.empty()) {
+void check_wall(const Reporter& r, const std::string& path, const TipWallSpec& w) {
+  check_fields(r, path, schema::kTipWallFields, w);
+  if (!(std::hypot(w.normal_x, w.normal_y) > 0.0)) {
+    r.fail(child_path(path, "normal_x"), "the normal (normal_x, normal_y) must not be (0, 0)");
+  }
+}
+
+void check_workspace(const Reporter& r, const std::string& path, const WorkspaceSpec& w) {
+  check_fields(r, path, schema::kWorkspaceFields, w);
+  if (!(w.x_min_m < w.x_max_m)) {
+    r.fail_value(child_path(path, "x_max_m"), "a number above x_min_m", w.x_max_m);
+  }
+  if (!(w.y_min_m < w.y_max_m)) {
+    r.fail_value(child_path(path, "y_max_m"), "a number above y_min_m", w.y_max_m);
+  }
+}
+
+// Each mechanism: its keys' rules, a unique name, and driven by a manipulator.
+void check_mechanisms(const Reporter& r, const Scenario& s) {
+  const std::vector<MechanismSpec>& list = s.plant.mechanisms;
+  if (list.empty()) {
     r.fail("plant.model", "missing required key (expected the MJCF file of a mujoco plant)");
   }
-  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
-    const ManipulatorSpec& m = s.manipulators[i];
-    const std::string p = index_path("manipulators", i);
-    if (m.joint != Joint::revolute) {
-      r.fail(child_path(p, "joint"), "expected revolute on a mujoco plant, got prismatic");
-    }
-    if (m.actuator.empty()) {
-      r.fail(child_path(p, "actuator"),
-             "missing required key (expected the model actuator that drives it)");
-    }
-    for (std::size_t k = 0; k < i; ++k) {
-      if (s.manipulators[k].actuator == m.actuator) {
-        r.fail(child_path(p, "actuator"), "actuator " + quote(m.actuator) +
-                                              " drives manipulators[" + std::to_string(k) +
-                                              "] already");
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const MechanismSpec& mech = list[k];
+    const std::string p = s.plant.model.empty() ? index_path("plant.mechanisms", k) : "plant";
+    if (s.plant.model.empty()) check_fields(r, p, schema::kMechanismFields, mech);
+    for (std::size_t j = 0; j < k; ++j) {
+      if (list[j].name == mech.name) {
+        r.fail(child_path(p, "name"), "mechanism " + quote(mech.name) + " is named twice");
       }
     }
+    if (mech.op) check_fields(r, child_path(p, "operator"), schema::kTipOperatorFields, *mech.op);
+    if (mech.wall) check_wall(r, child_path(p, "wall"), *mech.wall);
+    if (mech.workspace) check_workspace(r, child_path(p, "workspace"), *mech.workspace);
   }
+}
+
+// A tip starts out of its wall: inside it, the first tick would meet a
+// spring already compressed (an impulse no hand gave).
+void check_wall_start(const Reporter& r, const Scenario& s, const control::MujocoJointPlant& plant) {
+  for (std::size_t k = 0; k < s.plant.mechanisms.size() && k < plant.mechanisms(); ++k) {
+    if (!s.plant.mechanisms[k].wall) continue;
+    if (plant.tip_forces_at(k, 0.0).penetration) {
+      const std::optional<control::TipState> tip = plant.mechanism(k).tip_state();
+      const std::string where =
+          tip ? " (the tip starts at (" + format_number(tip->p.x_m * 1e3) + ", " +
+                    format_number(tip->p.y_m * 1e3) + ") mm)"
+              : "";
+      r.fail(child_path(s.plant.model.empty() ? index_path("plant.mechanisms", k) : "plant",
+                        "wall"),
+             "the tip starts inside the wall" + where);
+    }
+  }
+}
+
+// Every manipulator a revolute joint with an actuator of its own in a
+// mechanism that exists.
+void check_mujoco_joint(const Reporter& r, const Scenario& s, std::size_t i) {
+  const ManipulatorSpec& m = s.manipulators[i];
+  const std::string p = index_path("manipulators", i);
+  if (m.joint != Joint::revolute) {
+    r.fail(child_path(p, "joint"), "expected revolute on a mujoco plant, got prismatic");
+  }
+  if (m.actuator.empty()) {
+    r.fail(child_path(p, "actuator"),
+           "missing required key (expected the model actuator that drives it)");
+  }
+  const std::vector<MechanismSpec>& list = s.plant.mechanisms;
+  if (m.mechanism >= list.size()) {
+    std::vector<std::string_view> names;
+    for (const MechanismSpec& k : list) names.push_back(k.name);
+    r.fail(child_path(p, "mechanism"),
+           m.mechanism_name.empty()
+               ? "missing required key (the plant has " + std::to_string(list.size()) +
+                     " mechanisms: " + join(names) + ")"
+               : "no mechanism named " + quote(m.mechanism_name) + " (have: " + join(names) + ")");
+  }
+  for (std::size_t k = 0; k < i; ++k) {
+    const ManipulatorSpec& other = s.manipulators[k];
+    if (other.actuator == m.actuator && other.mechanism == m.mechanism) {
+      r.fail(child_path(p, "actuator"), "actuator " + quote(m.actuator) +
+                                            " drives manipulators[" + std::to_string(k) +
+                                            "] already");
+    }
+  }
+}
+
+// A mujoco plant: its mechanisms, revolute manipulators, nothing attached
+// along a manipulator's own axis, and models that load.
+void check_mujoco(const Reporter& r, const Scenario& s) {
+  check_mechanisms(r, s);
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) check_mujoco_joint(r, s, i);
   const std::pair<const char*, bool> refused[] = {{"operator", s.op.has_value()},
                                                   {"environment", s.environment.has_value()},
                                                   {"load", s.load.has_value()},
@@ -798,16 +885,18 @@ void check_mujoco(const Reporter& r, const Scenario& s) {
   for (const auto& [key, present] : refused) {
     if (present) {
       r.fail(key,
-             "not on a mujoco plant (no force acts on its mechanism yet; task-space "
-             "impedances come later)");
+             "not on a mujoco plant (its forces act on the tip in task space: a mechanism's "
+             "`operator` and `wall`)");
     }
   }
+  std::optional<control::MujocoJointPlant> plant;
   try {
-    (void)control::MujocoJointPlant(mujoco_config(s));
+    plant.emplace(mujoco_config(s));
   } catch (const control::MujocoPlantError& e) {
-    const auto [key, message] = mujoco_key(e.what());
+    const auto [key, message] = mujoco_key(s, e.what());
     r.fail(key, message);
   }
+  check_wall_start(r, s, *plant);
 }
 
 void check_plant(const Reporter& r, const Scenario& s) {
@@ -980,6 +1069,7 @@ class Parser {
           parse_manipulator(manipulators.value[i], index_path("manipulators", i)));
     }
     if (const auto e = top.get("plant")) s.plant = parse_plant(sub_map(top, "plant", *e));
+    resolve_mechanisms(s);
     const Entry functions = required_list(top, "functions");
     for (std::size_t j = 0; j < functions.value.size(); ++j) {
       parse_function(functions.value[j], index_path("functions", j), s);
@@ -1258,7 +1348,14 @@ class Parser {
     return hand;
   }
 
-  // The plant map; the model's path resolved against the file's directory.
+  // A model path as written, resolved against the scenario file's directory.
+  std::string resolve_path(const std::string& written) const {
+    const std::filesystem::path model(written);
+    return model.is_absolute() ? model.string()
+                               : (std::filesystem::path(file_).parent_path() / model).string();
+  }
+
+  // The plant map. `model` alone is one mechanism named after its stem.
   PlantSpec parse_plant(const MapView& m) {
     m.allow(keys_of(schema::kPlantEngineFields));
     PlantSpec p;
@@ -1268,16 +1365,76 @@ class Parser {
                                std::array<std::pair<std::string_view, PlantEngine>, 2>{
                                    {{"rk4", PlantEngine::rk4}, {"mujoco", PlantEngine::mujoco}}});
     }
-    if (p.engine == PlantEngine::mujoco && !m.has("model")) {
-      missing(m, "model", "the MJCF file of a mujoco plant");
+    if (p.engine == PlantEngine::mujoco && m.has("model") == m.has("mechanisms")) {
+      if (m.has("model")) {
+        fail(m.at("mechanisms"), m.get("mechanisms")->line,
+             "give `model` (one mechanism) or `mechanisms`, not both");
+      }
+      missing(m, "model", "the MJCF file of a mujoco plant, or `mechanisms`");
     }
     if (!p.model.empty()) {
-      const std::filesystem::path model(p.model);
-      p.model_path = model.is_absolute()
-                         ? model.string()
-                         : (std::filesystem::path(file_).parent_path() / model).string();
+      p.model_path = resolve_path(p.model);
+      p.mechanisms.push_back(
+          {std::filesystem::path(p.model).stem().string(), p.model, p.model_path, {}, {}, {}});
+    }
+    if (m.has("mechanisms")) {
+      const Entry list = required_list(m, "mechanisms");
+      for (std::size_t k = 0; k < list.value.size(); ++k) {
+        p.mechanisms.push_back(
+            parse_mechanism(list.value[k], m.at("mechanisms") + "[" + std::to_string(k) + "]"));
+      }
     }
     return p;
+  }
+
+  // Each manipulator's mechanism name as an index into the plant's list
+  // (the list's size where it names none: check_mujoco says so).
+  static void resolve_mechanisms(Scenario& s) {
+    const std::vector<MechanismSpec>& list = s.plant.mechanisms;
+    for (ManipulatorSpec& m : s.manipulators) {
+      if (m.mechanism_name.empty()) {
+        m.mechanism = list.size() == 1 ? 0 : list.size();
+        continue;
+      }
+      m.mechanism = static_cast<std::size_t>(
+          std::find_if(list.begin(), list.end(),
+                       [&](const MechanismSpec& k) { return k.name == m.mechanism_name; }) -
+          list.begin());
+    }
+  }
+
+  MechanismSpec parse_mechanism(const YAML::Node& node, const std::string& path) {
+    const MapView m(*this, node, path, line_of(node));
+    m.allow(keys_of(schema::kMechanismFields));
+    note(path, path, line_of(node), {});
+    MechanismSpec mech;
+    read_fields(m, schema::kMechanismFields, mech);
+    mech.model_path = resolve_path(mech.model);
+    if (const auto e = m.get("operator")) {
+      const MapView op = sub_map(m, "operator", *e);
+      op.allow(keys_of(schema::kTipOperatorFields));
+      TipOperatorSpec spec;
+      read_fields(op, schema::kTipOperatorFields, spec);
+      for (auto [key, signal] : {std::pair{"intent_x", &TipOperatorSpec::intent_x},
+                                 std::pair{"intent_y", &TipOperatorSpec::intent_y}}) {
+        const auto intent = op.get(key);
+        if (!intent) missing(op, key, "a map with a type");
+        spec.*signal = parse_signal(sub_map(op, key, *intent), schema::kSignalShapes,
+                                    Spelling::position_or_plain);
+      }
+      mech.op = spec;
+    }
+    if (const auto e = m.get("wall")) {
+      const MapView wall = sub_map(m, "wall", *e);
+      wall.allow(keys_of(schema::kTipWallFields));
+      read_fields(wall, schema::kTipWallFields, mech.wall.emplace());
+    }
+    if (const auto e = m.get("workspace")) {
+      const MapView ws = sub_map(m, "workspace", *e);
+      ws.allow(keys_of(schema::kWorkspaceFields));
+      read_fields(ws, schema::kWorkspaceFields, mech.workspace.emplace());
+    }
+    return mech;
   }
 
   // One `maps` entry; its joints are manipulator ids, resolved to indices.

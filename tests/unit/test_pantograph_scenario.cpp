@@ -90,7 +90,7 @@ TEST(PantographScenario, BadPlantKeysNameTheKey) {
             "plant.model: no such file: " + std::string(TELEOP_SOURCE_DIR) +
                 "/scenarios/../models/none.xml");
   EXPECT_EQ(after_line(error_of("  model: ../models/pantograph.xml\n", "")),
-            "plant.model: missing required key (expected the MJCF file of a mujoco plant)");
+            "plant.model: missing required key (expected the MJCF file of a mujoco plant, or `mechanisms`)");
   // MuJoCo's own parser message is part of the error.
   const std::string not_mjcf =
       error_of("model: ../models/pantograph.xml", "model: " + kName + ".yaml");
@@ -167,7 +167,7 @@ TEST(PantographScenario, JointPlantAppliesTorqueConstantTimesCurrent) {
   const control::MujocoJointPlantConfig c = scenario::mujoco_config(s);
   control::MujocoJointPlant joints(c);
   control::MujocoPlant direct(
-      {c.model_path, {{"motor1", 0}, {"motor2", 1}}, c.period_s, c.substeps, {}});
+      {c.mechanisms.at(0).model_path, {{"motor1", 0}, {"motor2", 1}}, c.period_s, c.substeps, {}});
   for (std::size_t i = 0; i < 2; ++i) {
     direct.set_joint_damping(i, c.joints[i].damping_Nms_per_rad);
     direct.set_joint_friction_loss(i, c.joints[i].friction_loss_Nm);

@@ -223,7 +223,9 @@ TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
                                          .workspace_max_m = {},
                                          .mount = {},
                                          .joint = {},
-                                         .actuator = {}});
+                                         .actuator = {},
+                                         .mechanism_name = {},
+                                         .mechanism = 0});
   expect_manipulator(s.manipulators[1], {.id = "slave",
                                          .role = Role::slave,
                                          .plant = {0.3, 1.5, 0.6, 0.0},
@@ -236,7 +238,9 @@ TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
                                          .workspace_max_m = {},
                                          .mount = {},
                                          .joint = {},
-                                         .actuator = {}});
+                                         .actuator = {},
+                                         .mechanism_name = {},
+                                         .mechanism = 0});
 
   ASSERT_EQ(s.functions.size(), 2u);
   expect_function(s.functions[0], {.name = "position_difference",
@@ -535,7 +539,7 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
       {"manipulator", edit(kBase, "mass_kg: 0.2", "mas_kg: 0.2"), "mas_kg",
        "manipulators[0].mas_kg",
        "unknown key (expected one of: id, role, current_limit_A, initial_position_m, "
-       "encoder_resolution_m, brake_damping_Ns_per_m, nominal, observer, workspace_min_m, workspace_max_m, mount, joint, actuator, mass_kg, "
+       "encoder_resolution_m, brake_damping_Ns_per_m, nominal, observer, workspace_min_m, workspace_max_m, mount, joint, actuator, mechanism, mass_kg, "
        "force_constant_N_per_A, viscous_friction_Ns_per_m, coulomb_friction_N); did you mean "
        "'mass_kg'?"},
       {"nominal",

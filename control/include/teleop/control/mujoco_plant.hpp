@@ -26,12 +26,14 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "teleop/control/kinematics.hpp"
 #include "teleop/control/plant.hpp"
+#include "teleop/control/task_space.hpp"
 
 struct mjModel_;
 struct mjData_;
@@ -99,8 +101,21 @@ class MujocoPlant {
   void reset() noexcept;
 
   // Holds torques_Nm[i] on manipulator i's joint (N·m; config.actuators.size()
-  // entries) and the tip force over one period: `substeps` mj_step calls.
-  MujocoStepStatus advance(const double* torques_Nm) noexcept;
+  // entries) and the tip force over one period [t_s, t_s + period]:
+  // `substeps` mj_step calls. The tip loads are evaluated before each one,
+  // at t_s + s·period/substeps, from the tip state then.
+  MujocoStepStatus advance(const double* torques_Nm, double t_s = 0.0) noexcept;
+
+  // What acts on the tip in task space (task_space.hpp), added to
+  // set_tip_force's force from the next advance() on. reset() keeps them.
+  void set_tip_loads(const TipLoads& loads) noexcept { loads_ = loads; }
+  const TipLoads& tip_loads() const noexcept { return loads_; }
+  // The tip from the motor angles and rates (pantograph_tip_state; the
+  // site `tip` agrees with it within the loop closure). nullopt where the
+  // Jacobian is undefined.
+  std::optional<TipState> tip_state() const noexcept;
+  PantographAngles motor_angles() const noexcept;  // qpos of theta1, theta5
+  const PantographGeometry& geometry() const noexcept { return geometry_; }
 
   // External force ON the mechanism at the tip P4, in the plane's world
   // frame (N), held until changed or reset(). Non-finite components are
@@ -158,14 +173,28 @@ class MujocoPlant {
   double period_s_ = 0.0;
   int substeps_ = 0;
   std::vector<Binding> bindings_;  // by manipulator index
+  void apply_tip_force(double t_s) noexcept;
+
   int qpos_theta1_ = -1, qpos_psi2_ = -1, qpos_theta5_ = -1, qpos_psi3_ = -1;
+  int dof_theta1_ = -1, dof_theta5_ = -1;
   int tip_site_ = -1, tip_body_ = -1, loop_eq_ = -1;
   std::vector<double> start_qpos_;  // nq entries, sized at construction
   double tip_force_N_[2] = {0.0, 0.0};
+  TipLoads loads_;
 };
 
-// One manipulator of a MujocoJointPlant: the joint its actuator drives, with
-// the drive's scenario parameters read for a revolute joint.
+// One mechanism of a MujocoJointPlant: its own model (a pantograph, the
+// contract of MujocoPlant), geometry and task-space loads on its tip.
+struct MujocoMechanism {
+  std::string name;
+  std::string model_path;
+  PantographGeometry geometry;
+  TipLoads loads;
+};
+
+// One manipulator of a MujocoJointPlant: the joint its actuator drives in
+// one of the mechanisms, with the drive's scenario parameters read for a
+// revolute joint.
 struct MujocoJoint {
   std::string actuator;                    // the MJCF actuator (gear 1, a motor joint)
   double torque_constant_Nm_per_A = 0.0;   // τ = K_t I
@@ -175,25 +204,30 @@ struct MujocoJoint {
   double brake_damping_Nms_per_rad = 0.0;  // added to the damping while braking
   double initial_angle_rad = 0.0;          // the motor angle at t = 0
   double encoder_resolution_rad = 0.0;     // 0: ideal encoder
+  std::size_t mechanism = 0;               // index into MujocoJointPlantConfig::mechanisms
 };
 
 struct MujocoJointPlantConfig {
-  std::string model_path;
-  std::vector<MujocoJoint> joints;  // manipulator i is joints[i]
+  std::vector<MujocoMechanism> mechanisms;  // each driven by at least one joint
+  std::vector<MujocoJoint> joints;          // manipulator i is joints[i]
   double period_s = 1e-3;
   int substeps = 10;
-  PantographGeometry geometry;
 };
 
-// control::Plant over a MujocoPlant: manipulator i is the motor joint of
-// joints[i].actuator, x its angle (rad), v its rate (rad/s), the current
-// turned into torque by K_t. No external force acts on the mechanism
-// (f_ext = 0 in the truth). The motor angles the model's own actuators do
-// not set stay at the model's qpos0.
+// control::Plant over one MujocoPlant per mechanism: manipulator i is the
+// motor joint of joints[i].actuator in its mechanism, x its angle (rad), v
+// its rate (rad/s), the current turned into torque by K_t. The mechanisms
+// do not touch each other: each integrates its own model over the period.
+// A motor angle no joint sets stays at its model's qpos0.
+//
+// The truth of a joint carries, as f_ext, the torque the tip loads put on it
+// at t: (Jᵀ F)_joint with F = tip_forces(loads, t, tip state) of its
+// mechanism, the force the first substep of advance(t) applies.
 class MujocoJointPlant final : public Plant {
  public:
   // Throws MujocoPlantError as MujocoPlant does (a field `joints[i].…` for a
-  // bad parameter, `start` where the loop cannot close at the start angles).
+  // bad parameter, `mechanisms[k].…` for a bad mechanism, `start` where a
+  // loop cannot close at the start angles).
   explicit MujocoJointPlant(const MujocoJointPlantConfig& config);
 
   std::size_t size() const noexcept override { return joints_.size(); }
@@ -202,14 +236,31 @@ class MujocoJointPlant final : public Plant {
   void advance(double t_s, const double* currents_A) noexcept override;
   void set_braking(std::size_t i, bool on) noexcept override;
 
-  // Periods MuJoCo reported a divergence in (it reset its data to qpos0).
+  // Periods MuJoCo reported a divergence in (it reset that model to qpos0).
   std::uint64_t diverged_periods() const noexcept { return diverged_; }
-  const MujocoPlant& mechanism() const noexcept { return plant_; }
+  std::size_t mechanisms() const noexcept { return plants_.size(); }
+  // Manipulator i's mechanism, and whether it drives that pantograph's θ5
+  // (else θ1).
+  std::size_t mechanism_of(std::size_t i) const noexcept { return lanes_[i].mechanism; }
+  bool drives_theta5(std::size_t i) const noexcept { return lanes_[i].theta5; }
+  const MujocoPlant& mechanism(std::size_t k = 0) const noexcept { return plants_[k]; }
+  // The loads on mechanism k's tip at t in its state now (zero forces where
+  // its Jacobian is undefined).
+  TipForces tip_forces_at(std::size_t k, double t_s) const noexcept;
 
  private:
-  MujocoPlant plant_;
+  void add_mechanism(const MujocoJointPlantConfig& config, std::size_t k);
+
+  struct Lane {
+    std::size_t mechanism = 0;
+    std::size_t local = 0;   // the manipulator index inside that MujocoPlant
+    bool theta5 = false;     // drives θ5 (else θ1)
+  };
+
+  std::vector<MujocoPlant> plants_;
   std::vector<MujocoJoint> joints_;
-  std::vector<double> torques_Nm_;  // sized at construction
+  std::vector<Lane> lanes_;                       // by manipulator
+  std::vector<std::vector<double>> torques_Nm_;   // per mechanism, sized at construction
   std::array<bool, kMaxManipulators> braking_{};
   std::uint64_t diverged_ = 0;
 };

@@ -72,6 +72,15 @@ struct Metrics {
 // force row at all (a virtual object in its place) there is no force
 // relation to judge, and force_error_rms_N is null. With a load and no
 // single position row there is no position relation: position_error_* null.
+//
+// Two mechanisms on a mujoco plant, one with an operator (the master) and
+// one with a wall (the slave), are a pair in task space: the same figures
+// are of their tips (docs/control.md, "Two pantographs"): the position error
+// |p_m − p_s| (m), the master's motion the diagonal of its tip path's
+// bounding box, the force error |F_op + F_env| over the ticks the wall
+// pushes, the peak contact force max |F_env|, and the RFOB error
+// |J_s⁻ᵀ τ̂_s − F_env|. A force function's maps add c·F of their joints'
+// true torques (F = J⁻ᵀ τ, the loads' own force).
 class MetricsAccumulator {
  public:
   MetricsAccumulator(const Scenario& scenario, const TraceLayout& layout);
@@ -98,6 +107,17 @@ class MetricsAccumulator {
                     bool judged) const noexcept;
   void add_bilateral(const TickRecord& r, const Row& force,
                      const std::array<bool, kMaxManipulators>& in_force) noexcept;
+  void add_task_pair(const TickRecord& r, const MechanismTick& master,
+                     const MechanismTick& slave) noexcept;
+
+  // The task-space pair: indices into layout_.mechanisms.
+  struct TaskPair {
+    std::size_t master = 0;
+    std::size_t slave = 0;
+  };
+  std::optional<TaskPair> task_pair_;
+  double tip_min_[2] = {0.0, 0.0};  // the master tip's bounding box
+  double tip_max_[2] = {0.0, 0.0};
 
   TraceLayout layout_;
   double settle_s_;

@@ -27,7 +27,13 @@
 // x_load,v_load,f_load_<suffix>... (the load's centre on the world axis and
 // its contact force on each manipulator), one with hands f_hand_<suffix>...
 // (and f_hand_load with a load). A scenario with phases ends each row
-// with `phase`, the name of the phase in force. Absent
+// with `phase`, the name of the phase in force. A mujoco plant adds, per
+// mechanism M whose two motors are manipulators (in the plant's order),
+// tip_x_M,tip_y_M (the tip from the true motor angles, m), ref_x_M,ref_y_M
+// when two position functions track its tip's x and y, hand_x_M,hand_y_M,
+// fop_x_M,fop_y_M with an operator (its target, m, and force on the tip, N)
+// and fenv_x_M,fenv_y_M with a wall (its force on the tip, N), before
+// `phase`; its walls set `contact` and `penetration`. Absent
 // operator/environment values are empty fields. Numbers are written in the
 // shortest form that round-trips the double exactly (std::to_chars), so equal
 // runs give equal bytes.
@@ -36,10 +42,13 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "teleop/control/function_space.hpp"
+#include "teleop/control/task_space.hpp"
+#include "teleop/scenario/builders.hpp"
 #include "teleop/scenario/scenario.hpp"
 
 namespace teleop::record {
@@ -89,6 +98,24 @@ struct TickRecord {
   bool singular = false;
 };
 
+// A mechanism's columns: its model, and the references of the position
+// functions that are its tip's x and y (ref_x_M, ref_y_M), when both are.
+struct MechanismColumns {
+  scenario::MechanismModel model;
+  std::optional<control::Signal> ref_x;
+  std::optional<control::Signal> ref_y;
+};
+
+// A mechanism's tip at one tick, from the record's true joint angles and
+// rates: valid where its Jacobian is defined.
+struct MechanismTick {
+  bool valid = false;
+  control::TipState tip;
+  control::TipForces forces;
+  std::array<double, 2> tau{};  // Jᵀ F of the loads at (θ1, θ5), N·m
+};
+MechanismTick mechanism_tick(const scenario::MechanismModel& model, const TickRecord& r) noexcept;
+
 struct TraceLayout {
   std::size_t n = 0;
   bool bilateral = false;
@@ -99,6 +126,7 @@ struct TraceLayout {
   std::vector<std::string> phase_names;     // per phase; none: no `phase` column
   bool load = false;                        // x_load, v_load, f_load_<suffix>... columns
   bool hands = false;                       // f_hand_<suffix>... (and f_hand_load) columns
+  std::vector<MechanismColumns> mechanisms;  // tip_x_M ... columns
   std::vector<std::string> columns;         // header, in order
 };
 

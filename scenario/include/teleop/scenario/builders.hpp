@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "teleop/control/coordinator.hpp"
@@ -56,8 +57,31 @@ std::vector<std::size_t> all_manipulators(const Scenario& scenario);
 // i on the joint of its actuator, K_t as N·m/A, viscous friction as the
 // joint's damping, Coulomb friction as its friction loss, the mass as its
 // armature (kg·m²), brake damping as damping added while braking, the
-// initial position as the motor angle (rad).
+// initial position as the motor angle (rad); each mechanism's operator and
+// wall as its tip loads (the wall's normal scaled to unit length).
 control::MujocoJointPlantConfig mujoco_config(const Scenario& scenario);
+// The mechanisms of a mujoco plant: plant.mechanisms, or for a scenario built
+// in code with plant.model_path alone, one named after the file's stem.
+std::vector<MechanismSpec> mechanisms_of(const Scenario& scenario);
+control::TipLoads tip_loads(const MechanismSpec& mechanism);
+
+// A mechanism as the recorder sees it: its kinematics and tip loads, and the
+// manipulators that drive its motors, so that the tip and its forces follow
+// from the joints' truth (control/task_space.hpp).
+struct MechanismModel {
+  std::string name;
+  control::PantographGeometry geometry;
+  control::TipLoads loads;
+  std::optional<WorkspaceSpec> workspace;
+  std::optional<TipWallSpec> wall;  // as written (the plot's line)
+  std::size_t theta1 = 0;           // manipulator indices
+  std::size_t theta5 = 0;
+};
+
+// The mechanisms of a mujoco plant whose two motors are both manipulators
+// (which drives which motor read from the models); empty for rk4. Throws
+// what MujocoJointPlant's constructor throws.
+std::vector<MechanismModel> mechanism_models(const Scenario& scenario);
 // The plant of a subset: the RK4 plant_config, or the MuJoCo plant, which
 // simulates every manipulator of its mechanism in one plant (a proper subset
 // throws std::invalid_argument). Throws what the plants' constructors throw.

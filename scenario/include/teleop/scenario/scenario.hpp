@@ -28,10 +28,53 @@ enum class Joint { prismatic, revolute };
 // 1-DOF axes, or a MuJoCo multibody model whose actuated joints they are.
 enum class PlantEngine { rk4, mujoco };
 
+// What acts on a mechanism's tip in task space (control/task_space.hpp).
+// The operator's hand: F_op = C_h (p_h − p) + D_h (ṗ_h − ṗ).
+struct TipOperatorSpec {
+  double stiffness_N_per_m = 0.0;
+  double damping_Ns_per_m = 0.0;
+  control::Signal intent_x;  // x_h(t), m
+  control::Signal intent_y;  // y_h(t), m
+};
+
+// A wall in the plane: its face is the line through (x_m, y_m) normal to
+// (normal_x, normal_y), pointing from the wall into free space (unit length
+// after loading).
+struct TipWallSpec {
+  double stiffness_N_per_m = 0.0;
+  double damping_Ns_per_m = 0.0;
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double normal_x = 0.0;
+  double normal_y = 0.0;
+};
+
+// The tip's working rectangle (the plot draws it; the thesis's dexterous
+// 20 × 20 mm square).
+struct WorkspaceSpec {
+  double x_min_m = 0.0;
+  double x_max_m = 0.0;
+  double y_min_m = 0.0;
+  double y_max_m = 0.0;
+};
+
+// One mechanism of a mujoco plant: a pantograph model (MujocoPlant's
+// contract, the thesis's geometry) whose motor joints are manipulators.
+struct MechanismSpec {
+  std::string name;
+  std::string model;       // as written
+  std::string model_path;  // resolved against the scenario file's directory
+  std::optional<TipOperatorSpec> op;
+  std::optional<TipWallSpec> wall;
+  std::optional<WorkspaceSpec> workspace;
+};
+
 struct PlantSpec {
   PlantEngine engine = PlantEngine::rk4;
-  std::string model;       // as written (mujoco)
+  std::string model;       // as written (mujoco, one mechanism)
   std::string model_path;  // resolved against the scenario file's directory
+  // mujoco: the mechanisms; `model` alone is one named after the file's stem.
+  std::vector<MechanismSpec> mechanisms;
 };
 
 // A nonlinear term c·ζ(q) of a function (control::MapTerm) as the file
@@ -76,6 +119,10 @@ struct ManipulatorSpec {
   MountSpec mount;
   Joint joint = Joint::prismatic;
   std::string actuator;  // the MJCF actuator that drives it (mujoco plant)
+  // The mechanism whose joint it is (mujoco plant): as written, and its
+  // index into PlantSpec::mechanisms (the only one when not written).
+  std::string mechanism_name;
+  std::size_t mechanism = 0;
 };
 
 // A body on the world axis that the manipulators touch through one-sided

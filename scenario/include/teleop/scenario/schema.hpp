@@ -99,7 +99,59 @@ inline constexpr Field<PlantSpec> kPlantEngineFields[] = {
     {"engine", Nested{"`rk4` or `mujoco`"}, Need::optional, Rule::any, "",
      "rk4 (default): independent 1-DOF axes; mujoco: the manipulators are joints of `model`"},
     {"model", &PlantSpec::model, Need::optional, Rule::nonempty, "",
-     "mujoco: the MJCF file, relative to the scenario file's directory; required for mujoco"},
+     "mujoco: the MJCF file of its one mechanism (named after the file's stem), relative to "
+     "the scenario file's directory; this or `mechanisms` for mujoco"},
+    {"mechanisms", Nested{"list of maps"}, Need::optional, Rule::any, "",
+     "mujoco: the mechanisms, each its own model (two pantographs: master and slave); this or "
+     "`model`"},
+};
+
+// ---------------------------------------------------------------- plant.mechanisms[k]
+
+inline constexpr Field<MechanismSpec> kMechanismFields[] = {
+    {"name", &MechanismSpec::name, Need::required, Rule::identifier, "",
+     "unique; names the trace columns `tip_x_<name>`, `tip_y_<name>` and manipulators' "
+     "`mechanism`"},
+    {"model", &MechanismSpec::model, Need::required, Rule::nonempty, "",
+     "the MJCF file (a pantograph: MujocoPlant's contract), relative to the scenario file"},
+    {"operator", Nested{"map"}, Need::optional, Rule::any, "",
+     "the operator's hand on the tip, in task space"},
+    {"wall", Nested{"map"}, Need::optional, Rule::any, "",
+     "a wall in the plane that the tip meets"},
+    {"workspace", Nested{"map"}, Need::optional, Rule::any, "",
+     "the tip's working rectangle (plotted, in summary.json)"},
+};
+
+inline constexpr Field<TipOperatorSpec> kTipOperatorFields[] = {
+    {"stiffness_N_per_m", &TipOperatorSpec::stiffness_N_per_m, Need::required, Rule::nonnegative,
+     "N/m", "hand stiffness C_h, both axes"},
+    {"damping_Ns_per_m", &TipOperatorSpec::damping_Ns_per_m, Need::required, Rule::nonnegative,
+     "N·s/m", "hand damping D_h, both axes"},
+    {"intent_x", Nested{"signal, position"}, Need::required, Rule::any, "",
+     "where the hand wants the tip, x_h(t)"},
+    {"intent_y", Nested{"signal, position"}, Need::required, Rule::any, "", "and y_h(t)"},
+};
+
+inline constexpr Field<TipWallSpec> kTipWallFields[] = {
+    {"stiffness_N_per_m", &TipWallSpec::stiffness_N_per_m, Need::required, Rule::nonnegative,
+     "N/m", "contact stiffness C_e"},
+    {"damping_Ns_per_m", &TipWallSpec::damping_Ns_per_m, Need::optional, Rule::nonnegative,
+     "N·s/m", "contact damping D_e"},
+    {"x_m", &TipWallSpec::x_m, Need::required, Rule::finite, "m", "a point of the face"},
+    {"y_m", &TipWallSpec::y_m, Need::required, Rule::finite, "m", "a point of the face"},
+    {"normal_x", &TipWallSpec::normal_x, Need::required, Rule::finite, "",
+     "the face's normal, from the wall into free space (scaled to unit length)"},
+    {"normal_y", &TipWallSpec::normal_y, Need::required, Rule::finite, "",
+     "not both 0; the start tip on the free side"},
+};
+
+inline constexpr Field<WorkspaceSpec> kWorkspaceFields[] = {
+    {"x_min_m", &WorkspaceSpec::x_min_m, Need::required, Rule::finite, "m", "left edge"},
+    {"x_max_m", &WorkspaceSpec::x_max_m, Need::required, Rule::finite, "m",
+     "right edge, above x_min_m"},
+    {"y_min_m", &WorkspaceSpec::y_min_m, Need::required, Rule::finite, "m", "lower edge"},
+    {"y_max_m", &WorkspaceSpec::y_max_m, Need::required, Rule::finite, "m",
+     "upper edge, above y_min_m"},
 };
 
 // ---------------------------------------------------------------- manipulators[i]
@@ -149,6 +201,8 @@ inline constexpr Field<ManipulatorSpec> kManipulatorFields[] = {
     {"actuator", &ManipulatorSpec::actuator, Need::optional, Rule::any, "",
      "mujoco: the model's actuator that drives it, one per manipulator; required for mujoco "
      "*(added)*"},
+    {"mechanism", &ManipulatorSpec::mechanism_name, Need::optional, Rule::any, "",
+     "mujoco: the name of the mechanism it drives; required with more than one *(added)*"},
 };
 
 inline constexpr Field<MountSpec> kMountFields[] = {
