@@ -36,6 +36,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -183,12 +184,23 @@ struct Header {
   }
 };
 
+// One curve of the x–y panel: a pair of trace columns (m), drawn in mm.
+struct XyPath {
+  std::string key;  // key entry, enhanced text
+  std::size_t x_column, y_column;
+  std::string kind;        // tip, reference, hand (the script's path styles)
+  std::size_t colour = 0;  // the mechanism's palette colour (1, 2, …)
+  std::string mechanism;
+};
+
 struct Plan {
   bool bilateral = false;
   bool revolute = false;  // every manipulator a revolute joint (summary.json `joints`)
   std::size_t t_column = 0;
   std::optional<std::size_t> x_h, x_e, f_op, f_env, contact;  // presence detection
   std::vector<Panel> panels;
+  // The x–y panel (planar mechanisms), empty without a tip_x_M / tip_y_M pair.
+  std::vector<XyPath> paths;
 };
 
 // kind of function error column eps_<name>: true when force-kind.
@@ -324,6 +336,79 @@ bool all_revolute(const nlohmann::json* summary) {
   return true;
 }
 
+// ---------------------------------------------------------------- planar mechanisms
+
+// A mechanism's name as the trace contract spells it: [A-Za-z0-9_]+.
+bool is_mechanism_name(std::string_view name) {
+  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+  });
+}
+
+// Every M named by a column <prefix>M, in column order, each once.
+void collect_names(const Header& h, std::string_view prefix, std::vector<std::string>& names) {
+  for_each_prefixed(h, prefix, [&](std::size_t, std::string_view m) {
+    if (is_mechanism_name(m) && std::find(names.begin(), names.end(), m) == names.end()) {
+      names.emplace_back(m);
+    }
+  });
+}
+
+// The trace's mechanisms: first those with a tip (tip_x_M and tip_y_M, the
+// x–y panel's, in column order), then those with task-space forces only.
+// A mechanism's palette colour is its place here, the same in both panels.
+std::vector<std::string> mechanism_names(const Header& h) {
+  std::vector<std::string> names;
+  collect_names(h, "tip_x_", names);
+  // tip_x_M without tip_y_M is no path (M may still come back with forces).
+  std::erase_if(names, [&](const std::string& m) { return !h.find("tip_y_" + m); });
+  for (const char* prefix : {"fop_x_", "fop_y_", "fenv_x_", "fenv_y_"}) {
+    collect_names(h, prefix, names);
+  }
+  return names;
+}
+
+// The x–y panel's curves: per mechanism with a tip, its tip path and, when
+// both of their columns exist, its reference path and the hand target.
+std::vector<XyPath> xy_paths(const Header& h, const std::vector<std::string>& mechanisms) {
+  std::vector<XyPath> paths;
+  for (std::size_t j = 0; j < mechanisms.size(); ++j) {
+    const std::string& m = mechanisms[j];
+    if (!h.find("tip_x_" + m) || !h.find("tip_y_" + m)) continue;  // forces only
+    for (const auto& [prefix, kind, what] :
+         {std::tuple{"tip", "tip", "  tip"}, std::tuple{"ref", "reference", "  reference"},
+          std::tuple{"hand", "hand", "  hand target"}}) {
+      const auto x = h.find(std::string(prefix) + "_x_" + m);
+      const auto y = h.find(std::string(prefix) + "_y_" + m);
+      if (x && y) paths.push_back({enh_escape(m) + what, *x, *y, kind, j + 1, m});
+    }
+  }
+  return paths;
+}
+
+// Task-space forces on the tips: f_op (operator) and −f_env (wall) per
+// component, so that under transparency the operator's force and the
+// environment's reaction overlap, as f_op and −f_env do for one joint.
+Panel task_force_panel(const Header& h, const Plan& plan,
+                       const std::vector<std::string>& mechanisms) {
+  Panel force{"task-space force [N]", "", {}};
+  for (std::size_t j = 0; j < mechanisms.size(); ++j) {
+    const std::string name = enh_escape(mechanisms[j]);
+    for (const char* a : {"x", "y"}) {
+      add(force, h.find(std::string("fop_") + a + "_" + mechanisms[j]),
+          {"f_{op," + std::string(a) + "}  " + name, 0, 1.0, Axis::y1,
+           std::string("task_operator_") + a, j + 1});
+    }
+    for (const char* a : {"x", "y"}) {
+      add(force, h.find(std::string("fenv_") + a + "_" + mechanisms[j]),
+          {"−f_{env," + std::string(a) + "}  " + name, 0, -1.0, Axis::y1,
+           std::string("task_environment_") + a, j + 1});
+    }
+  }
+  add(force, plan.contact, {"contact", 0, 1.0, Axis::y2, "contact", 0, Needs::contact});
+  return force;
+}
+
 Plan make_plan(const Header& h, const nlohmann::json* summary) {
   Plan plan;
   plan.t_column = *h.find("t");
@@ -336,11 +421,14 @@ Plan make_plan(const Header& h, const nlohmann::json* summary) {
   plan.revolute = all_revolute(summary);
   plan.panels.push_back(position_panel(h, plan));
   plan.panels.push_back(force_panel(h, plan));
+  const std::vector<std::string> mechanisms = mechanism_names(h);
+  plan.panels.push_back(task_force_panel(h, plan, mechanisms));
   plan.panels.push_back(error_panel(h, plan, summary));
   if (plan.bilateral && wants_function_panel(h, summary)) {
     plan.panels.push_back(
         function_panel(h, plan, summary, "function value [mm]", "function value [N]"));
   }
+  plan.paths = xy_paths(h, mechanisms);
   return plan;
 }
 
@@ -657,6 +745,22 @@ ColumnStats stats(const Samples& s, std::optional<std::size_t> column) {
   return st;
 }
 
+// Removes the x–y paths without a point (a row with x and y finite), and
+// all of them when no tip is left: without a tip there is no x–y panel.
+void prune_paths(Plan& plan, const Samples& s) {
+  std::erase_if(plan.paths, [&](const XyPath& path) {
+    const std::size_t x = s.slot(path.x_column), y = s.slot(path.y_column);
+    for (std::size_t r = 0; r < s.rows; ++r) {
+      if (std::isfinite(s.at(r, x)) && std::isfinite(s.at(r, y))) return false;
+    }
+    return true;
+  });
+  if (std::none_of(plan.paths.begin(), plan.paths.end(),
+                   [](const XyPath& p) { return p.kind == "tip"; })) {
+    plan.paths.clear();
+  }
+}
+
 // Removes series whose data or actor is absent, then empty panels; moves a
 // panel's y2 series to y1 when it has nothing on y1 (force-only error panel).
 void prune(Plan& plan, const Samples& s) {
@@ -695,6 +799,7 @@ void prune(Plan& plan, const Samples& s) {
     return std::none_of(p.series.begin(), p.series.end(),
                         [](const Series& x) { return !x.band(); });
   });
+  prune_paths(plan, s);
 }
 
 // "60000 rows, all plotted" / "600000 rows, every 30th plotted (and the last)".
@@ -731,7 +836,8 @@ TimeRange time_range(const Samples& s, std::size_t t_slot) {
 }
 
 // The data file: column 1 = t, then one column per series in panel order,
-// scaled to the panel's unit; rows without a finite t are left out.
+// scaled to the panel's unit, then x and y of every x–y path in mm; rows
+// without a finite t are left out.
 std::string make_data(const Plan& plan, const Samples& s, const Header& h, const fs::path& trace) {
   std::ostringstream o;
   o.imbue(std::locale::classic());
@@ -750,6 +856,11 @@ std::string make_data(const Plan& plan, const Samples& s, const Header& h, const
                                                       : " [N]";
       o << ", " << (ser.scale < 0 ? "-" : "") << h.names[ser.column] << unit;
     }
+  }
+  for (const auto& path : plan.paths) {  // the x–y panel's, after the series
+    slots.insert(slots.end(), {s.slot(path.x_column), s.slot(path.y_column)});
+    scales.insert(scales.end(), {1e3, 1e3});
+    o << ", " << h.names[path.x_column] << " [mm], " << h.names[path.y_column] << " [mm]";
   }
   o << '\n';
   const std::size_t t_slot = s.slot(plan.t_column);
@@ -802,6 +913,268 @@ std::vector<std::string> phase_variables(const nlohmann::json* summary) {
           gp_array("phase_name", items, [](const Span& sp) { return gp_quote(sp.name); })};
 }
 
+// ---------------------------------------------------------------- the x–y panel
+
+// A rectangle of the plane (a workspace, the plotted range), mm.
+struct Box {
+  double xmin, xmax, ymin, ymax;
+};
+
+// The wall's face: the line through (px, py) (mm) perpendicular to the unit
+// normal (nx, ny), which points from the wall into free space.
+struct Wall {
+  double px, py, nx, ny;
+};
+
+// summary.json's `mechanisms` objects, once each: two mechanisms with the
+// same workspace (or the same wall face) share one rectangle and one key.
+struct XyObjects {
+  std::vector<std::pair<Box, std::vector<std::string>>> workspaces;
+  std::vector<std::pair<Wall, std::vector<std::string>>> walls;
+};
+
+// A JSON array of exactly N finite numbers, or nothing.
+template <std::size_t N>
+std::optional<std::array<double, N>> numbers(const nlohmann::json& j) {
+  if (!j.is_array() || j.size() != N) return std::nullopt;
+  std::array<double, N> out{};
+  for (std::size_t i = 0; i < N; ++i) {
+    if (!j[i].is_number() || !std::isfinite(j[i].get<double>())) return std::nullopt;
+    out[i] = j[i].get<double>();
+  }
+  return out;
+}
+
+// A mechanism's workspace_m [xmin, xmax, ymin, ymax] in mm; malformed or
+// empty rectangles are left out.
+std::optional<Box> workspace_of(const nlohmann::json& m) {
+  const auto w = m.contains("workspace_m") ? numbers<4>(m["workspace_m"]) : std::nullopt;
+  if (!w || !((*w)[0] < (*w)[1]) || !((*w)[2] < (*w)[3])) return std::nullopt;
+  return Box{(*w)[0] * 1e3, (*w)[1] * 1e3, (*w)[2] * 1e3, (*w)[3] * 1e3};
+}
+
+// A mechanism's wall (absent or null: none); the normal is normalised, in
+// case a writer rounds it.
+std::optional<Wall> wall_of(const nlohmann::json& m) {
+  if (!m.contains("wall") || !m["wall"].is_object()) return std::nullopt;
+  const nlohmann::json& w = m["wall"];
+  const auto p = w.contains("point_m") ? numbers<2>(w["point_m"]) : std::nullopt;
+  const auto n = w.contains("normal") ? numbers<2>(w["normal"]) : std::nullopt;
+  const double length = n ? std::hypot((*n)[0], (*n)[1]) : 0.0;
+  if (!p || !(length > 0.0)) return std::nullopt;
+  return Wall{(*p)[0] * 1e3, (*p)[1] * 1e3, (*n)[0] / length, (*n)[1] / length};
+}
+
+bool same_box(const Box& a, const Box& b) {
+  constexpr double kTol = 1e-6;  // mm: one writer's rounding, not another rectangle
+  return std::abs(a.xmin - b.xmin) < kTol && std::abs(a.xmax - b.xmax) < kTol &&
+         std::abs(a.ymin - b.ymin) < kTol && std::abs(a.ymax - b.ymax) < kTol;
+}
+
+bool same_face(const Wall& a, const Wall& b) {
+  constexpr double kTol = 1e-6;
+  return std::abs(a.nx - b.nx) < 1e-9 && std::abs(a.ny - b.ny) < 1e-9 &&
+         std::abs(a.nx * (b.px - a.px) + a.ny * (b.py - a.py)) < kTol;
+}
+
+// Adds `what` of mechanism m, or m's name to an equal one already there.
+template <class T, class Same>
+void add_shared(std::vector<std::pair<T, std::vector<std::string>>>& to, const T& what,
+                const std::string& m, Same&& same) {
+  for (auto& [t, names] : to) {
+    if (same(t, what)) {
+      names.push_back(m);
+      return;
+    }
+  }
+  to.push_back({what, {m}});
+}
+
+// The workspaces and walls of the x–y panel's mechanisms.
+XyObjects xy_objects(const std::vector<XyPath>& paths, const nlohmann::json* summary) {
+  XyObjects o;
+  if (summary == nullptr || !summary->contains("mechanisms") ||
+      !(*summary)["mechanisms"].is_object()) {
+    return o;
+  }
+  const nlohmann::json& all = (*summary)["mechanisms"];
+  std::vector<std::string> seen;
+  for (const XyPath& path : paths) {
+    const std::string& m = path.mechanism;
+    if (std::find(seen.begin(), seen.end(), m) != seen.end()) continue;
+    seen.push_back(m);
+    if (!all.contains(m) || !all[m].is_object()) continue;
+    if (const auto box = workspace_of(all[m])) add_shared(o.workspaces, *box, m, same_box);
+    if (const auto wall = wall_of(all[m])) add_shared(o.walls, *wall, m, same_face);
+  }
+  return o;
+}
+
+// The plotted range: every path point and workspace, with a margin of 5 % of
+// the larger span (a single point: ±1 mm) so nothing lies on the border.
+Box xy_range(const Plan& plan, const Samples& s, const XyObjects& objects) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  Box b{kInf, -kInf, kInf, -kInf};
+  const auto extend = [&b](double x, double y) {
+    b = {std::min(b.xmin, x), std::max(b.xmax, x), std::min(b.ymin, y), std::max(b.ymax, y)};
+  };
+  for (const XyPath& path : plan.paths) {
+    const std::size_t xs = s.slot(path.x_column), ys = s.slot(path.y_column);
+    for (std::size_t r = 0; r < s.rows; ++r) {
+      const double x = s.at(r, xs), y = s.at(r, ys);
+      if (std::isfinite(x) && std::isfinite(y)) extend(x * 1e3, y * 1e3);
+    }
+  }
+  for (const auto& [w, names] : objects.workspaces) {
+    extend(w.xmin, w.ymin);
+    extend(w.xmax, w.ymax);
+  }
+  const double span = std::max(b.xmax - b.xmin, b.ymax - b.ymin);
+  const double pad = span > 0.0 ? 0.05 * span : 1.0;
+  return {b.xmin - pad, b.xmax + pad, b.ymin - pad, b.ymax + pad};
+}
+
+// The wall's face clipped to the range: [x1, y1, x2, y2] (mm), or nothing
+// when it misses the range (gnuplot would draw an arrow beyond the border).
+std::optional<std::array<double, 4>> clip_face(const Wall& w, const Box& b) {
+  const double dx = -w.ny, dy = w.nx;  // along the face
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  const auto slab = [&](double p, double d, double min, double max) {
+    if (std::abs(d) < 1e-12) {  // parallel to this pair of edges
+      if (p < min || p > max) hi = -std::numeric_limits<double>::infinity();
+      return;
+    }
+    const double s1 = (min - p) / d, s2 = (max - p) / d;
+    lo = std::max(lo, std::min(s1, s2));
+    hi = std::min(hi, std::max(s1, s2));
+  };
+  slab(w.px, dx, b.xmin, b.xmax);
+  slab(w.py, dy, b.ymin, b.ymax);
+  if (!(hi > lo)) return std::nullopt;
+  return std::array<double, 4>{w.px + lo * dx, w.py + lo * dy, w.px + hi * dx, w.py + hi * dy};
+}
+
+// "array name[n] = [a, b, …]" of gnuplot expressions.
+std::string gp_list(const char* name, const std::vector<std::string>& elements) {
+  std::string out = std::string("array ") + name + "[" + std::to_string(elements.size()) + "] = [";
+  for (std::size_t i = 0; i < elements.size(); ++i) out += (i > 0 ? ", " : "") + elements[i];
+  return out + "]";
+}
+
+std::string gp_numbers(const char* name, const std::vector<double>& v) {
+  std::vector<std::string> elements;
+  for (const double x : v) elements.push_back(num(x));
+  return gp_list(name, elements);
+}
+
+// "name1, name2" as key text.
+std::string names_key(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + enh_escape(n);
+  return out;
+}
+
+using Polygon = std::vector<std::array<double, 2>>;
+
+// The part of `poly` inside the range (Sutherland–Hodgman, one edge of the
+// range at a time). gnuplot's own clipping of a filled polygon that leaves
+// the graph fills the wrong region, so the script gets it clipped.
+Polygon clip_polygon(Polygon poly, const Box& b) {
+  const std::array<std::tuple<std::size_t, double, double>, 4> edges{
+      {{0, b.xmin, 1.0}, {0, b.xmax, -1.0}, {1, b.ymin, 1.0}, {1, b.ymax, -1.0}}};
+  for (const auto& [axis, bound, side] : edges) {
+    const auto inside = [&](const std::array<double, 2>& p) {
+      return side * (p[axis] - bound) >= 0;
+    };
+    const auto cut = [&](const std::array<double, 2>& p, const std::array<double, 2>& q) {
+      const double t = (bound - p[axis]) / (q[axis] - p[axis]);
+      return std::array<double, 2>{p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])};
+    };
+    Polygon out;
+    const auto push = [&out](const std::array<double, 2>& p) {  // a vertex on the edge once
+      if (out.empty() || out.back() != p) out.push_back(p);
+    };
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      const auto& prev = poly[(i + poly.size() - 1) % poly.size()];
+      const auto& cur = poly[i];
+      if (inside(cur) != inside(prev)) push(cut(prev, cur));
+      if (inside(cur)) push(cur);
+    }
+    if (out.size() > 1 && out.front() == out.back()) out.pop_back();
+    poly = std::move(out);
+  }
+  return poly;
+}
+
+// The wall's side of a clipped face: a strip 3 % of the range's larger span
+// deep behind it (against the normal), clipped to the range.
+Polygon hatch_strip(const std::array<double, 4>& face, const Wall& w, const Box& range) {
+  const double depth = 0.03 * std::max(range.xmax - range.xmin, range.ymax - range.ymin);
+  const double hx = -depth * w.nx, hy = -depth * w.ny;
+  return clip_polygon({{face[0], face[1]},
+                       {face[2], face[3]},
+                       {face[2] + hx, face[3] + hy},
+                       {face[0] + hx, face[1] + hy}},
+                      range);
+}
+
+// workspace_rect, workspace_key (none without a workspace: gnuplot has no
+// empty arrays).
+std::vector<std::string> workspace_variables(const XyObjects& objects) {
+  if (objects.workspaces.empty()) return {};
+  std::vector<double> rect;
+  std::vector<std::string> keys;
+  for (const auto& [w, names] : objects.workspaces) {
+    rect.insert(rect.end(), {w.xmin, w.xmax, w.ymin, w.ymax});
+    keys.push_back(gp_quote("workspace  " + names_key(names)));
+  }
+  return {gp_numbers("workspace_rect", rect), gp_list("workspace_key", keys)};
+}
+
+// wall_face, wall_key, wall_hatch, wall_hatch_end of the walls whose face
+// crosses the range (none without one; no hatch without a strip inside).
+std::vector<std::string> wall_variables(const XyObjects& objects, const Box& range) {
+  std::vector<double> face, hatch, hatch_end;
+  std::vector<std::string> keys;
+  for (const auto& [w, names] : objects.walls) {
+    const auto f = clip_face(w, range);
+    if (!f) continue;
+    face.insert(face.end(), f->begin(), f->end());
+    const Polygon strip = hatch_strip(*f, w, range);  // none when it lies beyond the border
+    if (strip.size() >= 3) {
+      for (const auto& [x, y] : strip) hatch.insert(hatch.end(), {x, y});
+    }
+    hatch_end.push_back(static_cast<double>(hatch.size() / 2));
+    keys.push_back(gp_quote("wall  " + names_key(names)));
+  }
+  if (face.empty()) return {};
+  std::vector<std::string> vars{gp_numbers("wall_face", face), gp_list("wall_key", keys)};
+  if (!hatch.empty()) {
+    vars.insert(vars.end(),
+                {gp_numbers("wall_hatch", hatch), gp_numbers("wall_hatch_end", hatch_end)});
+  }
+  return vars;
+}
+
+// The x–y panel's variables (the script's header): none without a path.
+std::vector<std::string> xy_variables(const Plan& plan, const Samples& s,
+                                      const nlohmann::json* summary) {
+  if (plan.paths.empty()) return {};
+  const XyObjects objects = xy_objects(plan.paths, summary);
+  const Box range = xy_range(plan, s, objects);
+  std::vector<const XyPath*> paths;
+  for (const XyPath& p : plan.paths) paths.push_back(&p);
+  std::vector<std::string> vars{
+      gp_numbers("xy_range", {range.xmin, range.xmax, range.ymin, range.ymax}),
+      gp_array("path_kind", paths, [](const XyPath& p) { return gp_quote(p.kind); }),
+      gp_array("path_colour", paths, [](const XyPath& p) { return std::to_string(p.colour); }),
+      gp_array("path_key", paths, [](const XyPath& p) { return gp_quote(p.key); })};
+  for (std::string& v : workspace_variables(objects)) vars.push_back(std::move(v));
+  for (std::string& v : wall_variables(objects, range)) vars.push_back(std::move(v));
+  return vars;
+}
+
 // The script's variables (its header), but for datafile and outfile.
 std::vector<std::string> script_variables(const Plan& plan, const std::string& title,
                                           const std::string& note, TimeRange t) {
@@ -815,20 +1188,23 @@ std::vector<std::string> script_variables(const Plan& plan, const std::string& t
       panel_of.push_back(panels.size());
     }
   }
+  std::vector<std::string> vars{"figure_title = " + gp_quote(title),
+                                "figure_note = " + gp_quote(note), "tmin = " + num(t.min, 12),
+                                "tmax = " + num(t.max, 12)};
+  if (panels.empty()) return vars;  // an x–y panel alone (gnuplot has no empty arrays)
   std::size_t k = 0;
   const auto integer = [](std::size_t v) { return std::to_string(v); };
-  return {"figure_title = " + gp_quote(title),
-          "figure_note = " + gp_quote(note),
-          "tmin = " + num(t.min, 12),
-          "tmax = " + num(t.max, 12),
-          gp_array("panel_ylabel", panels, [](const Panel& p) { return gp_quote(p.ylabel); }),
-          gp_array("panel_y2label", panels, [](const Panel& p) { return gp_quote(p.y2label); }),
-          gp_array("series_panel", series, [&](const Series&) { return integer(panel_of[k++]); }),
-          gp_array("series_kind", series, [](const Series& s) { return gp_quote(s.kind); }),
-          gp_array("series_colour", series, [&](const Series& s) { return integer(s.colour); }),
-          gp_array("series_axis", series,
-                   [](const Series& s) { return std::string(s.axis == Axis::y2 ? "2" : "1"); }),
-          gp_array("series_key", series, [](const Series& s) { return gp_quote(s.key); })};
+  vars.insert(
+      vars.end(),
+      {gp_array("panel_ylabel", panels, [](const Panel& p) { return gp_quote(p.ylabel); }),
+       gp_array("panel_y2label", panels, [](const Panel& p) { return gp_quote(p.y2label); }),
+       gp_array("series_panel", series, [&](const Series&) { return integer(panel_of[k++]); }),
+       gp_array("series_kind", series, [](const Series& s) { return gp_quote(s.kind); }),
+       gp_array("series_colour", series, [&](const Series& s) { return integer(s.colour); }),
+       gp_array("series_axis", series,
+                [](const Series& s) { return std::string(s.axis == Axis::y2 ? "2" : "1"); }),
+       gp_array("series_key", series, [](const Series& s) { return gp_quote(s.key); })});
+  return vars;
 }
 
 // What gnuplot was given, as a script of its own (PlotOptions::keep_script).
@@ -880,6 +1256,7 @@ Samples sample_plan(const Plan& plan, const fs::path& trace, std::size_t max_poi
   for (const auto& panel : plan.panels) {
     for (const auto& ser : panel.series) needed.push_back(ser.column);
   }
+  for (const auto& path : plan.paths) needed.insert(needed.end(), {path.x_column, path.y_column});
   Samples samples = sample_trace(trace, needed, max_points);
   if (samples.total_rows == 0) throw PlotError(trace.string() + " has a header but no data rows");
   if (!stats(samples, plan.t_column).any_finite) {
@@ -1001,7 +1378,7 @@ void write_plot(const fs::path& run_dir, const PlotOptions& options) {
   Plan plan = make_plan(header, summary ? &*summary : nullptr);
   const Samples samples = sample_plan(plan, trace, options.max_points_per_series);
   prune(plan, samples);
-  if (plan.panels.empty()) {
+  if (plan.panels.empty() && plan.paths.empty()) {
     throw PlotError(trace.string() + " has no finite position, force or error data to plot");
   }
   const Outputs out = outputs(run_dir, options);
@@ -1012,6 +1389,8 @@ void write_plot(const fs::path& run_dir, const PlotOptions& options) {
       script_variables(plan, make_title(summary, run_dir), decimation_note(samples),
                        time_range(samples, samples.slot(plan.t_column)));
   for (std::string& v : phase_variables(summary ? &*summary : nullptr))
+    vars.push_back(std::move(v));
+  for (std::string& v : xy_variables(plan, samples, summary ? &*summary : nullptr))
     vars.push_back(std::move(v));
   TempFile tmp_data(out.dir, out.data.filename().string());
   TempFile tmp_png(out.dir, out.png.filename().string());

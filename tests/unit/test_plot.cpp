@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <set>
 #include <sstream>
 #include <string>
@@ -97,6 +98,47 @@ class PlotTest : public ::testing::Test {
     }
   }
 
+  // Two planar mechanisms (thesis ch. 5 pantographs), in m: the master's tip
+  // on a 5 mm circle about (0, −69.172) mm with its reference and the
+  // operator's hand (fop = 100 N/m × (hand − tip)), the slave's tip 4 mm
+  // below it, held on a wall at y = −75 mm (fenv_y > 0, contact) while the
+  // master goes lower. The master's tip x is nan at rows 300 … 309.
+  void write_planar_trace(int rows) const {
+    std::ofstream out(dir_ / "trace.csv");
+    out << "t,x_motor1,x_motor2,fhat_motor1,fhat_motor2,tip_x_master,tip_y_master,"
+           "ref_x_master,ref_y_master,hand_x_master,hand_y_master,fop_x_master,fop_y_master,"
+           "tip_x_slave,tip_y_slave,fenv_x_slave,fenv_y_slave,eps_tip_x,eps_tip_y,contact\n";
+    for (int k = 0; k < rows; ++k) {
+      const double t = 0.001 * k, w = 2.0 * std::numbers::pi;
+      const double rx = 0.005 * std::cos(w * t), ry = -0.069172 + 0.005 * std::sin(w * t);
+      const double mx = rx + 2e-5 * std::sin(9.0 * t), my = ry - 2e-5;
+      const double hx = mx + 4e-4, hy = my - 3e-4;
+      const double free_y = my - 0.004;  // where the slave would be without the wall
+      const bool contact = free_y < -0.075;
+      const double sy = contact ? -0.075 : free_y;
+      const double fenv_y = contact ? 2000.0 * (-0.075 - free_y) : 0.0;
+      const double tip_x = k >= 300 && k < 310 ? std::nan("") : mx;
+      char line[640];
+      std::snprintf(line, sizeof line,
+                    "%.17g,1.07,1.07,0.001,-0.001,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
+                    "%.17g,%.17g,0,%.17g,%.17g,%.17g,%d",
+                    t, tip_x, my, rx, ry, hx, hy, 100.0 * (hx - mx), 100.0 * (hy - my), mx, sy,
+                    fenv_y, mx - rx, my - ry, contact ? 1 : 0);
+      out << line << "\n";
+    }
+  }
+
+  // Both mechanisms in one 20 × 20 mm workspace; the slave's wall at
+  // y = −75 mm, free space above it; the master has none.
+  void write_planar_summary() const {
+    std::ofstream(dir_ / "summary.json") << R"({"scenario": "pantograph_teleop",
+      "joints": {"motor1": "revolute", "motor2": "revolute"},
+      "mechanisms": {
+        "master": {"workspace_m": [-0.01, 0.01, -0.079172, -0.059172], "wall": null},
+        "slave": {"workspace_m": [-0.01, 0.01, -0.079172, -0.059172],
+                  "wall": {"point_m": [0.0, -0.075], "normal": [0.0, 1.0]}}}})";
+  }
+
   std::set<std::string> entries() const {
     std::set<std::string> names;
     for (const auto& e : fs::directory_iterator(dir_)) names.insert(e.path().filename().string());
@@ -131,11 +173,13 @@ PngInfo read_png(const fs::path& p) {
   return info;
 }
 
-void expect_good_png(const fs::path& p) {
+// The canvas is 1400 × 1100; 2100 wide with an x–y panel beside the time
+// panels, 1100 with an x–y panel alone.
+void expect_good_png(const fs::path& p, std::uint32_t width = 1400) {
   ASSERT_TRUE(fs::exists(p)) << p;
   const PngInfo png = read_png(p);
   EXPECT_TRUE(png.valid) << "bad PNG signature in " << p;
-  EXPECT_EQ(png.width, 1400u);
+  EXPECT_EQ(png.width, width);
   EXPECT_EQ(png.height, 1100u);
   // Three panels of anti-aliased curves compress to well over 20 kB; a blank
   // or error image would be a few kB.
@@ -151,13 +195,48 @@ std::string read_text(const fs::path& p) {
 
 // Renders dir's trace keeping what gnuplot was given; returns the kept
 // plot.gp (the figure's variables: keys, kinds, titles).
-std::string render_keeping_script(const fs::path& dir, std::size_t max_points = 20000) {
+std::string render_keeping_script(const fs::path& dir, std::size_t max_points = 20000,
+                                  std::uint32_t width = 1400) {
   PlotOptions opt;
   opt.keep_script = true;
   opt.max_points_per_series = max_points;
   write_plot(dir, opt);
-  expect_good_png(dir / "plot.png");
+  expect_good_png(dir / "plot.png", width);
   return read_text(dir / "plot.gp");
+}
+
+// The line of the kept script that sets `name` ("array name[…] = …" or
+// "name = …"), empty when there is none.
+std::string variable(const std::string& script, const std::string& name) {
+  std::istringstream in(script);
+  for (std::string line; std::getline(in, line);) {
+    if (line.starts_with("array " + name + "[") || line.starts_with(name + " = ")) return line;
+  }
+  return {};
+}
+
+// The numbers of a kept "array name[n] = [a, b, …]".
+std::vector<double> numbers(const std::string& script, const std::string& name) {
+  std::string line = variable(script, name);
+  const auto open = line.find("= [");
+  if (open == std::string::npos) return {};
+  std::replace(line.begin(), line.end(), ',', ' ');
+  std::istringstream in(line.substr(open + 3, line.rfind(']') - open - 3));
+  std::vector<double> out;
+  for (double v = 0; in >> v;) out.push_back(v);
+  return out;
+}
+
+// The names the kept script sets, in order (what gnuplot was given).
+std::vector<std::string> variable_names(const std::string& script) {
+  std::istringstream in(script);
+  std::vector<std::string> names;
+  for (std::string line; std::getline(in, line);) {
+    if (line.starts_with("#") || line.starts_with("if ") || line.starts_with("load ")) continue;
+    if (line.starts_with("array ")) line = line.substr(6);
+    names.push_back(line.substr(0, line.find_first_of("[ ")));
+  }
+  return names;
 }
 
 // The parts of `text` that are missing from it.
@@ -168,6 +247,13 @@ std::vector<std::string> missing(const std::string& text, const std::vector<std:
   }
   return out;
 }
+
+// What gnuplot is given for a trace without the mechanisms' columns, as
+// before there was an x–y panel (outfile aside: the kept script sets it only
+// when the command line does not).
+const std::vector<std::string> kTimePanelVariables{
+    "datafile",      "figure_title", "figure_note", "tmin",          "tmax",        "panel_ylabel",
+    "panel_y2label", "series_panel", "series_kind", "series_colour", "series_axis", "series_key"};
 
 template <class F>
 std::string plot_error_message(F&& f) {
@@ -324,6 +410,211 @@ TEST_F(PlotTest, RevoluteJointsArePlottedAsAnglesAndTorques) {
                              "function value [mm]", "ε_{tip\\_x}  [mm, left]"}),
             std::vector<std::string>{});
   EXPECT_EQ(script.find("position [mm]"), std::string::npos);
+  EXPECT_EQ(variable_names(script), kTimePanelVariables);  // eps_tip_x is no tip
+}
+
+// ---------------------------------------------------------------- planar mechanisms
+
+TEST_F(PlotTest, XyPanelDrawsTipPathsWorkspaceAndWall) {
+  REQUIRE_GNUPLOT();
+  write_planar_trace(1000);
+  write_planar_summary();
+  const std::string script = render_keeping_script(dir_, 20000, /*width=*/2100);
+  EXPECT_EQ(variable(script, "path_kind"),
+            "array path_kind[4] = ['tip', 'reference', 'hand', 'tip']");
+  EXPECT_EQ(variable(script, "path_colour"), "array path_colour[4] = [1, 1, 1, 2]");
+  EXPECT_EQ(variable(script, "path_key"),
+            "array path_key[4] = ['master  tip', 'master  reference', 'master  hand target', "
+            "'slave  tip']");
+  // One rectangle for the shared workspace; the range spans it (and the
+  // paths inside it) plus 5 % of its 20 mm.
+  EXPECT_EQ(variable(script, "workspace_rect"),
+            "array workspace_rect[4] = [-10, 10, -79.172, -59.172]");
+  EXPECT_EQ(variable(script, "workspace_key"),
+            "array workspace_key[1] = ['workspace  master, slave']");
+  EXPECT_EQ(variable(script, "xy_range"), "array xy_range[4] = [-11, 11, -80.172, -58.172]");
+  // The slave's wall across the whole range, hatched on its side (below).
+  EXPECT_EQ(variable(script, "wall_face"), "array wall_face[4] = [11, -75, -11, -75]");
+  EXPECT_EQ(variable(script, "wall_key"), "array wall_key[1] = ['wall  slave']");
+  const std::vector<double> hatch = numbers(script, "wall_hatch");
+  ASSERT_EQ(hatch.size(), 8u);
+  for (std::size_t i = 0; i < hatch.size(); i += 2) {
+    EXPECT_LE(hatch[i + 1], -75.0) << "vertex " << i / 2;
+    EXPECT_GE(hatch[i + 1], -80.172) << "vertex " << i / 2;
+  }
+  // The task-space forces: the operator's on the master, the wall's on the
+  // slave (negated), each in its mechanism's colour, contact shaded.
+  EXPECT_EQ(missing(variable(script, "series_key"),
+                    {"'f_{op,x}  master', 'f_{op,y}  master', '−f_{env,x}  slave', "
+                     "'−f_{env,y}  slave', 'contact'"}),
+            std::vector<std::string>{});
+  EXPECT_NE(variable(script, "panel_ylabel").find("'task-space force [N]'"), std::string::npos);
+  EXPECT_NE(variable(script, "series_kind")
+                .find("'task_operator_x', 'task_operator_y', 'task_environment_x', "
+                      "'task_environment_y', 'contact'"),
+            std::string::npos);
+}
+
+// The data file holds the tips, references and hands in mm after the
+// series (the script's columns nseries + 2k, nseries + 2k + 1), gaps as NaN.
+TEST_F(PlotTest, XyPathsAreInTheDataFileInMm) {
+  REQUIRE_GNUPLOT();
+  write_planar_trace(1000);
+  const std::string script = render_keeping_script(dir_, 20000, /*width=*/2100);
+  const std::size_t nseries = numbers(script, "series_axis").size();
+  const std::string data = read_text(dir_ / "plot.dat");
+  EXPECT_NE(data.find(", tip_x_master [mm], tip_y_master [mm], ref_x_master [mm], "
+                      "ref_y_master [mm], hand_x_master [mm], hand_y_master [mm], "
+                      "tip_x_slave [mm], tip_y_slave [mm]\n"),
+            std::string::npos);
+  std::istringstream lines(data);
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.starts_with("#")) continue;
+    std::istringstream fields(line);
+    rows.emplace_back();
+    for (std::string f; fields >> f;) rows.back().push_back(f);
+  }
+  ASSERT_EQ(rows.size(), 1000u);
+  ASSERT_EQ(rows[0].size(), 1 + nseries + 8);
+  // t = 0: the master's tip at (5, −69.192) mm, the slave's 4 mm below.
+  const auto at = [&](std::size_t row, std::size_t k) { return std::stod(rows[row][k]); };
+  EXPECT_DOUBLE_EQ(at(0, 1 + nseries), 5.0);
+  EXPECT_NEAR(at(0, 2 + nseries), -69.192, 1e-9);
+  EXPECT_NEAR(at(0, 7 + nseries), 5.0, 1e-9);
+  EXPECT_NEAR(at(0, 8 + nseries), -73.192, 1e-9);
+  EXPECT_EQ(rows[305][1 + nseries], "NaN");  // the gap
+  EXPECT_NE(rows[305][2 + nseries], "NaN");
+}
+
+TEST_F(PlotTest, TraceWithoutTipColumnsHasTheTimePanelsOnly) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(300);
+  const std::string script = render_keeping_script(dir_);  // 1400 wide
+  EXPECT_EQ(variable_names(script), kTimePanelVariables);
+  // Exactly today's panels and series.
+  EXPECT_EQ(variable(script, "panel_ylabel"),
+            "array panel_ylabel[3] = ['position [mm]', 'force [N]', 'ε_x^−  [mm]']");
+  EXPECT_EQ(variable(script, "series_kind"),
+            "array series_kind[11] = ['master', 'slave', 'obstacle', 'intent', 'operator', "
+            "'environment', 'rfob_master', 'rfob_slave', 'contact', 'eps_x', 'eps_f']");
+  EXPECT_EQ(variable(script, "series_panel"),
+            "array series_panel[11] = [1, 1, 1, 1, 2, 2, 2, 2, 2, 3, 3]");
+}
+
+// fop_x_master and the other mechanisms' columns are matched by their own
+// prefixes: none is a manipulator (x_<id>), an RFOB (fhat_<id>) or a
+// function (eps_<name>); a name outside [A-Za-z0-9_]+ is ignored.
+TEST_F(PlotTest, MechanismColumnsAreNeitherManipulatorsNorFunctions) {
+  REQUIRE_GNUPLOT();
+  {
+    std::ofstream out(dir_ / "trace.csv");
+    out << "t,x_left,fop_x_master,fop_y_master,fhat_left,fenv_x_master,eps_grasp,tip_x_master,"
+           "hand_x_master,hand_y_master,ref_y_master,tip_q_master,fop_x_bad-name,ref_x_eps\n";
+    for (int k = 0; k < 200; ++k) {
+      const double t = 0.01 * k;
+      out << t << ',' << 0.01 * std::sin(t) << ",0.5,-0.5,0.1,0.2,1e-4," << 0.01 * t
+          << ",0.1,0.2,0.3,0.4,0.5,0.6\n";
+    }
+  }
+  const std::string script = render_keeping_script(dir_);
+  EXPECT_EQ(variable(script, "series_key"),
+            "array series_key[6] = ['x_{left}', 'f̂_{left}  RFOB', 'f_{op,x}  master', "
+            "'f_{op,y}  master', '−f_{env,x}  master', 'ε_{grasp}  [mm, left]']");
+  EXPECT_EQ(variable(script, "panel_ylabel"),
+            "array panel_ylabel[4] = ['position [mm]', 'force [N]', 'task-space force [N]', "
+            "'function value [mm]']");
+  EXPECT_EQ(variable_names(script), kTimePanelVariables);  // no tip pair: no x–y panel
+}
+
+TEST_F(PlotTest, TipXWithoutTipYGivesNoXyPanel) {
+  REQUIRE_GNUPLOT();
+  {
+    std::ofstream out(dir_ / "trace.csv");
+    out << "t,x_a,tip_x_a,ref_x_a,ref_y_a,tip_y_b\n";
+    for (int k = 0; k < 100; ++k) out << 0.01 * k << ",0.01,0.02,0.03,0.04,0.05\n";
+  }
+  const std::string script = render_keeping_script(dir_);  // 1400 wide: no column for it
+  EXPECT_EQ(variable_names(script), kTimePanelVariables);
+  EXPECT_EQ(read_text(dir_ / "plot.dat").find("tip_"), std::string::npos);
+}
+
+// Only tip columns, no summary.json: the x–y panel alone (no time panel to
+// draw), decimated like any series, its gap kept.
+TEST_F(PlotTest, XyPanelAloneIsDecimatedAndKeepsItsGaps) {
+  REQUIRE_GNUPLOT();
+  {
+    std::ofstream out(dir_ / "trace.csv");
+    out << "t,tip_x_pantograph,tip_y_pantograph\n";
+    for (int k = 0; k < 2000; ++k) {
+      const double a = 2.0 * std::numbers::pi * k / 2000.0;
+      out << 0.001 * k << ',' << (k >= 500 && k < 600 ? "nan" : std::to_string(0.005 * std::cos(a)))
+          << ',' << -0.069 + 0.005 * std::sin(a) << "\n";
+    }
+  }
+  const std::string script = render_keeping_script(dir_, 100, /*width=*/1100);
+  EXPECT_EQ(variable(script, "path_key"), "array path_key[1] = ['pantograph  tip']");
+  EXPECT_EQ(variable(script, "panel_ylabel"), "");
+  EXPECT_EQ(variable(script, "workspace_rect"), "");
+  EXPECT_EQ(variable(script, "wall_face"), "");
+  std::istringstream data(read_text(dir_ / "plot.dat"));
+  std::size_t rows = 0, gaps = 0;
+  for (std::string line; std::getline(data, line);) {
+    if (line.starts_with("#")) continue;
+    ++rows;
+    if (line.find("NaN") != std::string::npos) ++gaps;
+  }
+  EXPECT_LE(rows, 101u);  // every 20th row and the last
+  EXPECT_EQ(gaps, 5u);    // rows 500, 520, …, 580
+}
+
+// A slanted wall: its face is cut at the range's border, its hatched side
+// lies inside the range behind the face; a wall that misses the range and a
+// malformed workspace are left out.
+TEST_F(PlotTest, SlantedWallIsClippedToTheRange) {
+  REQUIRE_GNUPLOT();
+  {
+    std::ofstream out(dir_ / "trace.csv");
+    out << "t,x_a,tip_x_arm,tip_y_arm,tip_x_leg,tip_y_leg\n";
+    for (int k = 0; k < 400; ++k) {
+      const double a = 2.0 * std::numbers::pi * k / 400.0;
+      out << 0.01 * k << ",0," << 0.03 * std::cos(a) << ',' << 0.01 * std::sin(a) << ",0,0\n";
+    }
+  }
+  std::ofstream(dir_ / "summary.json") << R"({"mechanisms": {
+      "arm": {"workspace_m": [-0.04, 0.04, -0.02, 0.02],
+              "wall": {"point_m": [0.01, 0.01], "normal": [-0.6, -0.8]}},
+      "leg": {"workspace_m": [0.01, -0.01, 0, 1],
+              "wall": {"point_m": [5.0, 5.0], "normal": [0, 1]}}}})";
+  const std::string script = render_keeping_script(dir_, 20000, /*width=*/2100);
+  EXPECT_EQ(variable(script, "workspace_key"), "array workspace_key[1] = ['workspace  arm']");
+  EXPECT_EQ(variable(script, "wall_key"), "array wall_key[1] = ['wall  arm']");
+  const std::vector<double> r = numbers(script, "xy_range");
+  ASSERT_EQ(r.size(), 4u);
+  EXPECT_EQ(r, (std::vector<double>{-44, 44, -24, 24}));
+  const auto inside = [&](double x, double y) {
+    return x >= r[0] - 1e-6 && x <= r[1] + 1e-6 && y >= r[2] - 1e-6 && y <= r[3] + 1e-6;
+  };
+  const auto on_border = [&](double x, double y) {
+    return std::min({std::abs(x - r[0]), std::abs(x - r[1]), std::abs(y - r[2]),
+                     std::abs(y - r[3])}) < 1e-6;
+  };
+  // n · (q − p) in mm: 0 on the face, < 0 on the wall's side.
+  const auto side = [](double x, double y) { return -0.6 * (x - 10.0) - 0.8 * (y - 10.0); };
+  const std::vector<double> face = numbers(script, "wall_face");
+  ASSERT_EQ(face.size(), 4u);
+  for (std::size_t i = 0; i < 4; i += 2) {
+    EXPECT_TRUE(inside(face[i], face[i + 1]) && on_border(face[i], face[i + 1]))
+        << face[i] << ", " << face[i + 1];
+    EXPECT_NEAR(side(face[i], face[i + 1]), 0.0, 1e-6);
+  }
+  const std::vector<double> hatch = numbers(script, "wall_hatch");
+  ASSERT_GE(hatch.size(), 6u);
+  EXPECT_EQ(numbers(script, "wall_hatch_end"), std::vector<double>{double(hatch.size() / 2)});
+  for (std::size_t i = 0; i < hatch.size(); i += 2) {
+    EXPECT_TRUE(inside(hatch[i], hatch[i + 1])) << hatch[i] << ", " << hatch[i + 1];
+    EXPECT_LE(side(hatch[i], hatch[i + 1]), 1e-6) << hatch[i] << ", " << hatch[i + 1];
+  }
 }
 
 TEST_F(PlotTest, LongTraceIsDecimatedToAtMostMaxPointsPerSeries) {

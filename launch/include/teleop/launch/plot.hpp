@@ -6,11 +6,29 @@
 //   2. forces [N]: f_op, −f_env, the RFOB estimates (thin dashed; bilateral:
 //      fhat_m and −fhat_s, so action and reaction overlap under transparency),
 //      contact ticks (the environment pushing, f_env ≠ 0) shaded;
+//   2b. (planar mechanisms with an operator or a wall) task-space forces [N]:
+//      per mechanism M, fop_x_M, fop_y_M and −fenv_x_M, −fenv_y_M (negated,
+//      so under transparency the operator's force and the wall's reaction
+//      overlap, as f_op and −f_env do), contact ticks shaded;
 //   3. function errors: position-kind errors in mm on the left axis,
 //      force-kind errors in N on the right axis (bilateral: ε_x− = eps_x,
 //      ε_F+ = eps_f);
 //   4. (bilateral runs with phases or a virtual object) the function space:
 //      every eps_<function>, mm on the left, N on the right.
+// A trace with a planar mechanism's tip (both tip_x_M and tip_y_M, m, in
+// the plane's world frame) gets an x–y panel in a column right of the time
+// panels (the canvas widened from 1400 to 2100 px; alone, without time
+// panels, 1100 px): in mm at equal scale (a circle is round), each
+// mechanism's tip path in a colour of its own (the same as its task-space
+// forces), its reference path ref_x_M, ref_y_M dashed, the operator's hand
+// target hand_x_M, hand_y_M thin grey. From summary.json's
+//   "mechanisms": {"M": {"workspace_m": [xmin, xmax, ymin, ymax],
+//                        "wall": {"point_m": [x, y], "normal": [nx, ny]}}}
+// (wall null or absent: none) each workspace rectangle dotted, drawn once
+// when mechanisms share it, and each wall's face (the line through point_m
+// perpendicular to the normal, which points into free space) as a thick
+// line clipped to the plotted range, the wall's side of it hatched. The
+// range covers the paths and the workspaces.
 // A run with phases has them shaded behind every panel and named on the
 // first (their spans from summary.json's `phases`).
 // The title comes from run_dir/summary.json when it exists (scenario, mode,
@@ -24,7 +42,12 @@
 //
 // Column layout is detected from the trace header: with x_m and x_s present
 // it is the bilateral layout; otherwise every x_<id> / fhat_<id> / eps_<name>
-// column is plotted (x_h, x_e are never manipulators). An eps_<name> column is
+// column is plotted (x_h, x_e are never manipulators). The mechanisms'
+// columns (tip_, ref_, hand_, fop_ or fenv_, then x_M or y_M; M matches
+// [A-Za-z0-9_]+) are matched by those whole prefixes, so none is ever taken
+// for a manipulator or a function. A path needs both its columns (tip_x_M
+// without tip_y_M: no path of M), and the x–y panel a tip with a row whose
+// x and y are both finite. An eps_<name> column is
 // a force-kind error if summary.json lists {"functions": [{"name", "kind"}]}
 // saying so, else if <name> contains "force"; otherwise position-kind.
 // Unknown columns are ignored; "nan", "inf", empty or unparseable fields are
