@@ -772,7 +772,8 @@ std::pair<std::string, std::string> mujoco_key(const Scenario& s, const std::str
   };
   if (field.rfind("joints[", 0) == 0) {
     const std::size_t dot = field.find("].");
-    const std::string_view sub = dot == std::string::npos ? "" : std::string_view(field).substr(dot + 2);
+    const std::string_view sub =
+        dot == std::string::npos ? "" : std::string_view(field).substr(dot + 2);
     return {"manipulators[" + index_in("joints[") + "]." + std::string(joint_key(sub)), rest};
   }
   if (field.rfind("mechanisms[", 0) == 0) {
@@ -825,18 +826,20 @@ void check_mechanisms(const Reporter& r, const Scenario& s) {
 
 // A tip starts out of its wall: inside it, the first tick would meet a
 // spring already compressed (an impulse no hand gave).
-void check_wall_start(const Reporter& r, const Scenario& s, const control::MujocoJointPlant& plant) {
+void check_wall_start(const Reporter& r, const Scenario& s,
+                      const control::MujocoJointPlant& plant) {
   for (std::size_t k = 0; k < s.plant.mechanisms.size() && k < plant.mechanisms(); ++k) {
     if (!s.plant.mechanisms[k].wall) continue;
     if (plant.tip_forces_at(k, 0.0).penetration) {
       const std::optional<control::TipState> tip = plant.mechanism(k).tip_state();
-      const std::string where =
-          tip ? " (the tip starts at (" + format_number(tip->p.x_m * 1e3) + ", " +
-                    format_number(tip->p.y_m * 1e3) + ") mm)"
-              : "";
-      r.fail(child_path(s.plant.model.empty() ? index_path("plant.mechanisms", k) : "plant",
-                        "wall"),
-             "the tip starts inside the wall" + where);
+      std::array<char, 96> where{};
+      if (tip) {
+        std::snprintf(where.data(), where.size(), " (the tip starts at (%.3f, %.3f) mm)",
+                      tip->p.x_m * 1e3, tip->p.y_m * 1e3);
+      }
+      r.fail(
+          child_path(s.plant.model.empty() ? index_path("plant.mechanisms", k) : "plant", "wall"),
+          "the tip starts inside the wall" + std::string(where.data()));
     }
   }
 }
@@ -866,9 +869,8 @@ void check_mujoco_joint(const Reporter& r, const Scenario& s, std::size_t i) {
   for (std::size_t k = 0; k < i; ++k) {
     const ManipulatorSpec& other = s.manipulators[k];
     if (other.actuator == m.actuator && other.mechanism == m.mechanism) {
-      r.fail(child_path(p, "actuator"), "actuator " + quote(m.actuator) +
-                                            " drives manipulators[" + std::to_string(k) +
-                                            "] already");
+      r.fail(child_path(p, "actuator"), "actuator " + quote(m.actuator) + " drives manipulators[" +
+                                            std::to_string(k) + "] already");
     }
   }
 }

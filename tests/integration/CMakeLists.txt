@@ -32,6 +32,8 @@ teleop_integration(lockstep_thesis_switching 175 thesis_switching 22.1)
 teleop_integration(lockstep_clutch 176 clutch 5)
 # The pantograph on the MuJoCo plant: one plant_sim simulates both motor joints.
 teleop_integration(lockstep_pantograph_xy_tracking 178 pantograph_xy_tracking 1)
+# Two pantographs, four joint nodes, through the first contact (from 0.55 s).
+teleop_integration(lockstep_pantograph_bilateral 179 pantograph_bilateral 1.2)
 # teleop_ctl during a lockstep run, replayed by teleop_sim --events.
 teleop_integration(operator_requests 177)
 teleop_integration(startup_order 156)
@@ -39,6 +41,7 @@ teleop_integration(two_systems 157)
 teleop_integration(scenario_mismatch 158)
 teleop_integration(bad_samples 159)
 teleop_integration(realtime_default 160)
+teleop_integration(realtime_pantograph_bilateral 180)
 teleop_integration(child_failure 161)
 # Fail-safe behaviour in realtime mode (timing-sensitive: run one at a time).
 teleop_integration(fault_coordinator_kill 163)
@@ -48,7 +51,8 @@ teleop_integration(fault_stall 166)
 teleop_integration(fault_packet_loss 167)
 teleop_integration(fault_standby 168)
 teleop_integration(fault_impersonator 169)
-set_tests_properties(integration.realtime_default integration.fault_coordinator_kill integration.fault_standby
+set_tests_properties(integration.realtime_default integration.realtime_pantograph_bilateral
+  integration.fault_coordinator_kill integration.fault_standby
   integration.fault_impersonator
   integration.fault_coordinator_restart integration.fault_slave_kill integration.fault_stall
   integration.fault_packet_loss PROPERTIES RUN_SERIAL TRUE)

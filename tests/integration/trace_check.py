@@ -17,6 +17,9 @@ every settled contact row, or over those in charge when asked (after SAFE's
 zero current and HOLD's rest the slave's observer sees a step in its
 inputs, and its estimate settles with the control).
 
+task_space_errors: the same for two planar mechanisms' tips (run.sh's
+realtime_pantograph_bilateral).
+
 Used by tests/integration/run.sh (realtime_default, one plant: rows taken by
 tick) and two_host.sh (two plants on their own clocks: the slave site's
 columns interpolated to the master site's release instants).
@@ -38,25 +41,57 @@ def read_rows(trace):
         return list(csv.DictReader(f))
 
 
-def control_in_charge(rows, period_s, reengage_rate_m_per_s=None):
+def control_in_charge(rows, period_s, reengage_rate_m_per_s=None, gap=None):
     """Per row: no node in HOLD or SAFE in it or the RECOVERY_S before.
 
-    reengage_rate_m_per_s (safety.reengage_rate_m_per_s): re-engaging, the
-    position functions start from where the arms are and return to their
-    reference at this rate; given it, the window after a row with a node in
-    HOLD or SAFE is RECOVERY_S plus the time that return takes from the
-    row's position difference x_m - x_s (a SAFE episode can leave the arms
-    centimetres apart)."""
+    Every mode_<suffix> column is a node's mode. reengage_rate_m_per_s
+    (safety.reengage_rate_m_per_s): re-engaging, the position functions
+    start from where the arms are and return to their reference at this
+    rate; given it, the window after a row with a node in HOLD or SAFE is
+    RECOVERY_S plus the time that return takes from the row's position
+    difference gap(row), by default |x_m - x_s| (a SAFE episode can leave
+    the arms centimetres apart)."""
+    modes = [c for c in rows[0] if c.startswith("mode_")] if rows else []
+    gap = gap or (lambda r: abs(float(r["x_m"]) - float(r["x_s"])))
     held_until = -1
     out = []
     for k, r in enumerate(rows):
-        if r["mode_m"] != "active" or r["mode_s"] != "active":
+        if any(r[c] != "active" for c in modes):
             window_s = RECOVERY_S
             if reengage_rate_m_per_s:
-                window_s += abs(float(r["x_m"]) - float(r["x_s"])) / reengage_rate_m_per_s
+                window_s += gap(r) / reengage_rate_m_per_s
             held_until = max(held_until, k + round(window_s / period_s))
         out.append(k > held_until)
     return out
+
+
+def task_space_errors(trace, period_s, settle_s, master, slave, reengage_rate_m_per_s=None):
+    """The task-space pair's figures of summary.json (record/src/metrics.cpp)
+    over the settled rows in charge, from the tip columns of mechanisms
+    `master` (with the operator) and `slave` (with the wall): position
+    |p_m - p_s|, on the rows the wall pushes force |F_op + F_env|; and the
+    fraction of the settled rows left out. One plant: rows taken by tick."""
+    rows = read_rows(trace)
+    f = lambda r, c: float(r[c])
+    gap = lambda r: math.hypot(f(r, "tip_x_" + master) - f(r, "tip_x_" + slave),
+                               f(r, "tip_y_" + master) - f(r, "tip_y_" + slave))
+    in_charge = control_in_charge(rows, period_s, reengage_rate_m_per_s, gap)
+    pos, force = [], []
+    settled = 0
+    for k, r in enumerate(rows):
+        if k * period_s < settle_s:
+            continue
+        settled += 1
+        if not in_charge[k]:
+            continue
+        pos.append(gap(r))
+        fenv = (f(r, "fenv_x_" + slave), f(r, "fenv_y_" + slave))
+        if fenv != (0.0, 0.0):
+            force.append(math.hypot(f(r, "fop_x_" + master) + fenv[0],
+                                    f(r, "fop_y_" + master) + fenv[1]))
+    rms = lambda v: math.sqrt(sum(e * e for e in v) / len(v)) if v else float("nan")
+    left_out = 1.0 - len(pos) / settled if settled else 1.0
+    return {"position_error_rms_m": rms(pos), "force_error_rms_N": rms(force)}, left_out
 
 
 def left_out_fraction(trace, period_s, settle_s, reengage_rate_m_per_s=None):
