@@ -31,14 +31,13 @@ namespace {
 // The position function whose value is exactly mechanism m's tip
 // coordinate on `axis` (one map term of coefficient 1 on its motors, a zero
 // row): its reference is the tip's path.
-std::optional<control::Signal> tip_reference(const Scenario& s,
-                                             const scenario::MechanismModel& m,
+std::optional<control::Signal> tip_reference(const Scenario& s, const scenario::MechanismModel& m,
                                              control::TipAxis axis) {
   for (std::size_t j = 0; j < s.functions.size() && j < s.function_maps.size(); ++j) {
     const control::FunctionConfig& f = s.functions[j];
     const std::vector<scenario::MapSpec>& maps = s.function_maps[j];
-    const bool zero_row =
-        std::all_of(f.coefficients.begin(), f.coefficients.end(), [](double c) { return c == 0.0; });
+    const bool zero_row = std::all_of(f.coefficients.begin(), f.coefficients.end(),
+                                      [](double c) { return c == 0.0; });
     if (f.kind == control::FunctionKind::position && zero_row && maps.size() == 1 &&
         maps[0].axis == axis && maps[0].coefficient == 1.0 &&
         maps[0].joints == std::vector<std::size_t>{m.theta1, m.theta5}) {
@@ -290,6 +289,35 @@ void put_mechanisms(char*& p, char* end, const TraceLayout& l, const MechanismTi
   }
 }
 
+// Modes, limit bits, ages, then the load's and the hands' columns.
+void put_node_columns(char*& p, char* end, const TraceLayout& l, const std::size_t* order,
+                      const TickRecord& r) noexcept {
+  static constexpr const char* kModes[] = {"active", "hold", "safe"};
+  for (std::size_t k = 0; k < l.n; ++k) {
+    const std::uint8_t m = r.mode[order[k]];
+    const char* text = m < 3 ? kModes[m] : "unknown";
+    for (; *text && p < end; ++text) *p++ = *text;
+    if (p < end) *p++ = ',';
+  }
+  const auto put_int = [&](std::uint64_t v) {
+    const auto res = std::to_chars(p, end, v);
+    if (res.ec == std::errc{}) p = res.ptr;
+    if (p < end) *p++ = ',';
+  };
+  for (std::size_t k = 0; k < l.n; ++k) put_int(r.limits[order[k]]);
+  for (std::size_t k = 0; k < l.n; ++k) put_int(r.actuation_age[order[k]]);
+  for (std::size_t k = 0; k < l.n; ++k) put_int(r.command_age[order[k]]);
+  if (l.load) {
+    put(p, end, r.x_load);
+    put(p, end, r.v_load);
+    for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.f_load[order[k]]);
+  }
+  if (l.hands) {
+    for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.f_hand[order[k]]);
+    if (l.load) put(p, end, r.f_hand_load);
+  }
+}
+
 }  // namespace
 
 std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
@@ -344,30 +372,7 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
     put_flags();
     put_tail();
   }
-  static constexpr const char* kModes[] = {"active", "hold", "safe"};
-  for (std::size_t k = 0; k < l.n; ++k) {
-    const std::uint8_t m = r.mode[order[k]];
-    const char* text = m < 3 ? kModes[m] : "unknown";
-    for (; *text && p < end; ++text) *p++ = *text;
-    if (p < end) *p++ = ',';
-  }
-  const auto put_int = [&](std::uint64_t v) {
-    const auto res = std::to_chars(p, end, v);
-    if (res.ec == std::errc{}) p = res.ptr;
-    if (p < end) *p++ = ',';
-  };
-  for (std::size_t k = 0; k < l.n; ++k) put_int(r.limits[order[k]]);
-  for (std::size_t k = 0; k < l.n; ++k) put_int(r.actuation_age[order[k]]);
-  for (std::size_t k = 0; k < l.n; ++k) put_int(r.command_age[order[k]]);
-  if (l.load) {
-    put(p, end, r.x_load);
-    put(p, end, r.v_load);
-    for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.f_load[order[k]]);
-  }
-  if (l.hands) {
-    for (std::size_t k = 0; k < l.n; ++k) put(p, end, r.f_hand[order[k]]);
-    if (l.load) put(p, end, r.f_hand_load);
-  }
+  put_node_columns(p, end, l, order.data(), r);
   put_mechanisms(p, end, l, mech.data(), r);
   if (!l.phase_names.empty()) {
     const char* text = r.phase < l.phase_names.size() ? l.phase_names[r.phase].c_str() : "?";
