@@ -502,7 +502,10 @@ bool FunctionCoordinator::accelerations(const Phase& p, const Vec& v, Vec& a) no
 double FunctionCoordinator::control(int j, double t_s, const Vec& fhat,
                                     CoordinatorOutput& out) noexcept {
   const FunctionConfig& f = functions_[static_cast<std::size_t>(j)];
-  const SignalSample ref = evaluate(f.reference, t_s);
+  SignalSample& last = last_ref_[static_cast<std::size_t>(j)];
+  const std::optional<SignalSample> sample = reference_at(f, t_s);
+  last = sample ? *sample : SignalSample{last.value, 0.0, 0.0};
+  const SignalSample ref = last;
   double vj = 0.0;
   switch (f.kind) {
     case FunctionKind::force: vj = force_row(j, ref, out); break;

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <Eigen/LU>
+
 namespace teleop::control {
 namespace {
 
@@ -13,7 +15,41 @@ std::string row_label(const std::vector<FunctionConfig>& functions, std::size_t 
   return "row " + std::to_string(j + 1) + " '" + functions[j].name + "'";
 }
 
+bool positive_lengths(const PantographGeometry& g) noexcept {
+  for (const double a : {g.a1_m, g.a2_m, g.a3_m, g.a4_m, g.a5_m}) {
+    if (!(std::isfinite(a) && a > 0.0)) return false;
+  }
+  return true;
+}
+
 }  // namespace
+
+std::optional<SignalSample> evaluate(const TipPathReference& r, double t_s) noexcept {
+  if (!positive_lengths(r.geometry)) return std::nullopt;
+  const SignalSample x = evaluate(r.x, t_s);
+  const SignalSample y = evaluate(r.y, t_s);
+  const std::optional<PantographAngles> q = inverse(r.geometry, {x.value, y.value});
+  if (!q) return std::nullopt;
+  const std::optional<Eigen::Matrix2d> j = tip_jacobian(r.geometry, *q);
+  if (!j || !(std::abs(j->determinant()) > 0.0)) return std::nullopt;
+  const Eigen::Matrix2d j_inv = j->inverse();
+  const Eigen::Vector2d qdot = j_inv * Eigen::Vector2d(x.rate, y.rate);
+  // J̇ θ̇ per axis: the maps' second-order term along θ̇.
+  const PantographTipMap mx(r.geometry, TipAxis::x), my(r.geometry, TipAxis::y);
+  const double angles[2] = {q->theta1_rad, q->theta5_rad};
+  const double rates[2] = {qdot.x(), qdot.y()};
+  MapEval ex, ey;
+  if (!mx.evaluate(angles, rates, ex) || !my.evaluate(angles, rates, ey)) return std::nullopt;
+  const Eigen::Vector2d qddot =
+      j_inv * Eigen::Vector2d(x.accel - ex.jdot_qdot, y.accel - ey.jdot_qdot);
+  const int k = r.theta5 ? 1 : 0;
+  return SignalSample{angles[k], qdot(k), qddot(k)};
+}
+
+std::optional<SignalSample> reference_at(const FunctionConfig& f, double t_s) noexcept {
+  if (f.tip_path) return evaluate(*f.tip_path, t_s);
+  return evaluate(f.reference, t_s);
+}
 
 FunctionSpace build_function_space(const std::vector<FunctionConfig>& functions,
                                    std::size_t n_manipulators) {

@@ -381,12 +381,14 @@ void require_joint(bool ok, std::size_t i, const char* key, double value) {
 
 void check_joint(const MujocoJoint& j, std::size_t i, std::size_t mechanisms) {
   const auto fine = [](double v) { return std::isfinite(v) && v >= 0.0; };
-  require_joint(fine(j.torque_constant_Nm_per_A), i, "torque_constant_Nm_per_A",
-                j.torque_constant_Nm_per_A);
-  require_joint(fine(j.brake_damping_Nms_per_rad), i, "brake_damping_Nms_per_rad",
-                j.brake_damping_Nms_per_rad);
-  require_joint(fine(j.encoder_resolution_rad), i, "encoder_resolution_rad",
-                j.encoder_resolution_rad);
+  const std::pair<const char*, double> non_negative[] = {
+      {"torque_constant_Nm_per_A", j.torque_constant_Nm_per_A},
+      {"damping_Nms_per_rad", j.damping_Nms_per_rad},
+      {"friction_loss_Nm", j.friction_loss_Nm},
+      {"armature_kg_m2", j.armature_kg_m2},
+      {"brake_damping_Nms_per_rad", j.brake_damping_Nms_per_rad},
+      {"encoder_resolution_rad", j.encoder_resolution_rad}};
+  for (const auto& [key, value] : non_negative) require_joint(fine(value), i, key, value);
   require_joint(std::isfinite(j.initial_angle_rad), i, "initial_angle_rad", j.initial_angle_rad);
   if (j.mechanism >= mechanisms) {
     fail("joints[" + std::to_string(i) + "].mechanism: expected an index < " +
@@ -394,20 +396,32 @@ void check_joint(const MujocoJoint& j, std::size_t i, std::size_t mechanisms) {
   }
 }
 
+// `actuators[l]` of mechanism k's plant in `text` as `joints[globals[l]]`.
+std::string global_indices(std::string text, const std::vector<std::size_t>& globals) {
+  constexpr std::string_view kList = "actuators[";
+  for (std::size_t at = text.find(kList); at != std::string::npos; at = text.find(kList, at)) {
+    const std::size_t close = text.find(']', at);
+    const std::string index = text.substr(at + kList.size(), close - at - kList.size());
+    const std::size_t local = index.empty() ? globals.size() : std::stoul(index);
+    if (close == std::string::npos || local >= globals.size()) break;
+    const std::string global = "joints[" + std::to_string(globals[local]) + "]";
+    text.replace(at, close + 1 - at, global);
+    at += global.size();
+  }
+  return text;
+}
+
 // A MujocoPlant message in the joint plant's fields: `actuators[l]` is the
-// mechanism's l-th joint, `model_path` and the rest the mechanism's own.
+// mechanism's l-th joint, the period is the plant's own, and the rest is
+// about the mechanism's model.
 [[noreturn]] void rethrow_for(const MujocoPlantError& e, std::size_t k,
                               const std::vector<std::size_t>& globals) {
   const std::string what = e.what();
-  constexpr std::string_view kList = "actuators[";
-  if (what.rfind(kList, 0) == 0) {
-    const std::size_t close = what.find(']');
-    const std::size_t local = std::stoul(what.substr(kList.size(), close - kList.size()));
-    if (local < globals.size()) {
-      fail("joints[" + std::to_string(globals[local]) + "]" + what.substr(close + 1));
-    }
-  }
-  fail("mechanisms[" + std::to_string(k) + "]." + what);
+  if (what.rfind("actuators[", 0) == 0) fail(global_indices(what, globals));
+  if (what.rfind("period_s:", 0) == 0 || what.rfind("substeps:", 0) == 0) fail(what);
+  const std::string field = "mechanisms[" + std::to_string(k) + "].model_path: ";
+  constexpr std::string_view kModel = "model_path: ";
+  fail(field + (what.rfind(kModel, 0) == 0 ? what.substr(kModel.size()) : what));
 }
 
 // Motor 1 or 2 of the pantograph, from the joint the actuator drives.
@@ -428,6 +442,10 @@ MujocoJointPlant::MujocoJointPlant(const MujocoJointPlantConfig& config)
     : joints_(config.joints), lanes_(config.joints.size()) {
   const std::size_t n_mech = config.mechanisms.size();
   if (n_mech == 0) fail("mechanisms: expected at least one mechanism, got none");
+  if (joints_.size() > static_cast<std::size_t>(kMaxManipulators)) {
+    fail("joints: expected at most " + std::to_string(kMaxManipulators) + " joints, got " +
+         std::to_string(joints_.size()));
+  }
   for (std::size_t i = 0; i < joints_.size(); ++i) check_joint(joints_[i], i, n_mech);
   plants_.reserve(n_mech);
   for (std::size_t k = 0; k < n_mech; ++k) add_mechanism(config, k);

@@ -84,6 +84,13 @@ MetricsAccumulator::Row MetricsAccumulator::external_forces(const TickRecord& r)
 
 namespace {
 
+// A function's reference value at t (0 where a tip path is undefined: a
+// validated scenario's never is).
+double reference_value(const control::FunctionConfig& f, double t_s) noexcept {
+  const std::optional<control::SignalSample> r = control::reference_at(f, t_s);
+  return r ? r->value : 0.0;
+}
+
 double row_dot(const std::array<double, kMaxManipulators>& row, const double* values,
                std::size_t n) noexcept {
   double sum = 0.0;
@@ -136,7 +143,8 @@ std::optional<control::PlanarForce> tip_force(const scenario::MechanismModel& m,
   const std::optional<Eigen::Matrix2d> j =
       control::tip_jacobian(m.geometry, {r.x[m.theta1], r.x[m.theta5]});
   if (!j || !(std::abs(j->determinant()) > 0.0)) return std::nullopt;
-  const Eigen::Vector2d f = j->transpose().inverse() * Eigen::Vector2d(tau[m.theta1], tau[m.theta5]);
+  const Eigen::Vector2d f =
+      j->transpose().inverse() * Eigen::Vector2d(tau[m.theta1], tau[m.theta5]);
   return control::PlanarForce{f.x(), f.y()};
 }
 
@@ -150,12 +158,12 @@ void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r, con
   double at = r.t_s;
   switch (c.kind) {
     case control::FunctionKind::position:
-      error = position_value(c, f.coefficients, r.x.data(), n) -
-              control::evaluate(c.reference, r.t_s).value - f.offset;
+      error =
+          position_value(c, f.coefficients, r.x.data(), n) - reference_value(c, r.t_s) - f.offset;
       break;
     case control::FunctionKind::force:
-      error = force_value(c, f.coefficients, force.data(), r.x.data(), n) -
-              control::evaluate(c.reference, r.t_s).value;
+      error =
+          force_value(c, f.coefficients, force.data(), r.x.data(), n) - reference_value(c, r.t_s);
       break;
     case control::FunctionKind::impedance: {
       // The residual at the middle one of three consecutive ticks.
@@ -192,7 +200,7 @@ void MetricsAccumulator::enter_phase(std::size_t from, std::size_t to,
       continue;
     }
     f.offset = keeps_offset_[to] ? position_value(f.config, f.coefficients, r.x.data(), layout_.n) -
-                                       control::evaluate(f.config.reference, r.t_s).value
+                                       reference_value(f.config, r.t_s)
                                  : 0.0;
   }
 }
@@ -278,8 +286,7 @@ void MetricsAccumulator::add_bilateral(
   double e = xm - r.x[layout_.slave];
   if (position_row_) {
     const FunctionState& p = functions_[*position_row_];
-    e = (row_dot(p.coefficients, r.x.data(), n) -
-         control::evaluate(p.config.reference, r.t_s).value - p.offset) /
+    e = (row_dot(p.coefficients, r.x.data(), n) - reference_value(p.config, r.t_s) - p.offset) /
         p.coefficients[layout_.master];
   }
   if (settled_ == 0) {
@@ -305,8 +312,7 @@ void MetricsAccumulator::add_bilateral(
     double fe = (r.has_operator ? r.f_op : 0.0) + r.f_env;
     if (force_row_) {
       const FunctionState& f = functions_[*force_row_];
-      fe = (row_dot(f.coefficients, force.data(), n) -
-            control::evaluate(f.config.reference, r.t_s).value) /
+      fe = (row_dot(f.coefficients, force.data(), n) - reference_value(f.config, r.t_s)) /
            f.coefficients[layout_.slave];
     }
     force_sq_ += fe * fe;
@@ -324,9 +330,9 @@ Metrics MetricsAccumulator::result() const {
       m.position_error_rms_m = std::sqrt(pos_sq_ / static_cast<double>(position_ticks_));
       m.position_error_max_m = pos_max_;
     }
-    m.master_motion_p2p_m = task_pair_ ? std::hypot(tip_max_[0] - tip_min_[0],
-                                                    tip_max_[1] - tip_min_[1])
-                                       : xm_max_ - xm_min_;
+    m.master_motion_p2p_m = task_pair_
+                                ? std::hypot(tip_max_[0] - tip_min_[0], tip_max_[1] - tip_min_[1])
+                                : xm_max_ - xm_min_;
     m.contact_fraction = static_cast<double>(contact_) / settled;
     m.peak_contact_force_N = peak_force_;
     if (contact_ > 0) {

@@ -544,6 +544,32 @@ void check_maps(const Reporter& r, const Scenario& s) {
   }
 }
 
+// A tip path: on a position function, its lengths positive, its signals
+// good, and in the working mode at every tick of the run.
+void check_tip_reference(const Reporter& r, const Scenario& s, const std::string& p,
+                         const control::FunctionConfig& f) {
+  const control::TipPathReference& tip = *f.tip_path;
+  if (f.kind != FunctionKind::position) {
+    r.fail(p, "only a position function has a tip reference, not a " +
+                  std::string(control::kind_name(f.kind)) + " function");
+  }
+  check_fields(r, p, schema::kTipReferenceFields, tip.geometry);
+  check_signal(r, child_path(p, "x"), tip.x);
+  check_signal(r, child_path(p, "y"), tip.y);
+  const std::uint64_t ticks = s.ticks();
+  for (std::uint64_t k = 0; k <= ticks; ++k) {
+    const double t = static_cast<double>(k) * s.period_s;
+    if (control::evaluate(tip, t)) continue;
+    std::array<char, 160> text{};
+    std::snprintf(text.data(), text.size(),
+                  "the path leaves the working mode at t = %.3f s (tip (%.3f, %.3f) mm: no "
+                  "inverse kinematics, or J singular)",
+                  t, control::evaluate(tip.x, t).value * 1e3,
+                  control::evaluate(tip.y, t).value * 1e3);
+    r.fail(p, text.data());
+  }
+}
+
 void check_functions(const Reporter& r, const Scenario& s) {
   const std::size_t n = s.manipulators.size();
   for (std::size_t j = 0; j < s.functions.size(); ++j) {
@@ -569,6 +595,7 @@ void check_functions(const Reporter& r, const Scenario& s) {
       check_value(r, index_path(c, i), f.coefficients[i], Rule::finite);
     }
     check_signal(r, child_path(p, "reference"), f.reference);
+    if (f.tip_path) check_tip_reference(r, s, child_path(p, "tip_reference"), f);
     check_controller(r, child_path(p, "controller"), f.kind, f.controller);
   }
   if (!s.phases.empty()) {
@@ -1511,9 +1538,31 @@ class Parser {
       f.reference =
           parse_signal(sub_map(m, "reference", *e), schema::kSignalShapes, Spelling::plain);
     }
+    if (const auto e = m.get("tip_reference")) {
+      if (m.has("reference")) {
+        fail(m.at("tip_reference"), e->line, "give `reference` or `tip_reference`, not both");
+      }
+      f.tip_path = parse_tip_reference(sub_map(m, "tip_reference", *e));
+    }
     f.controller = parse_controller(m, f.kind);
     s.functions.push_back(std::move(f));
     s.function_maps.push_back(std::move(maps));
+  }
+
+  control::TipPathReference parse_tip_reference(const MapView& m) {
+    m.allow(keys_of(schema::kTipReferenceFields));
+    control::TipPathReference r;
+    read_fields(m, schema::kTipReferenceFields, r.geometry);
+    r.theta5 = required_enum(
+        m, "motor",
+        std::array<std::pair<std::string_view, bool>, 2>{{{"theta1", false}, {"theta5", true}}});
+    for (auto [key, signal] : {std::pair{"x", &control::TipPathReference::x},
+                               std::pair{"y", &control::TipPathReference::y}}) {
+      const auto e = m.get(key);
+      if (!e) missing(m, key, "a signal map");
+      r.*signal = parse_signal(sub_map(m, key, *e), schema::kSignalShapes, Spelling::plain);
+    }
+    return r;
   }
 
   void parse_coefficients(const MapView& m, const std::optional<Entry>& coefficients,

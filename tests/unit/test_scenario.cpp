@@ -252,14 +252,16 @@ TEST(ScenarioLoad, FullFileParsesWithEveryValue) {
                                                   .D = 100.0,
                                                   .Ku = 0.5,
                                                   .limit = 5000.0},
-                                   .maps = {}});
+                                   .maps = {},
+                                   .tip_path = {}});
   expect_function(s.functions[1],
                   {.name = "force_sum",
                    .kind = FunctionKind::force,
                    .coefficients = {1.0, 1.0},
                    .reference = control::step_signal(-0.5, 1.5, 1.0),
                    .controller = {.type = ControllerType::force, .Kf = 5.0, .limit = 1.0e4},
-                   .maps = {}});
+                   .maps = {},
+                   .tip_path = {}});
 
   ASSERT_TRUE(s.op.has_value());
   EXPECT_EQ(s.op->manipulator, 0u);
@@ -552,7 +554,7 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
        "dob_cutoff", "manipulators[1].observer.dob_cutoff", "did you mean 'dob_cutoff_rad_s'?"},
       {"function", edit(kBase, "    kind: force\n", "    kind: force\n    gain: 3\n"), "gain",
        "functions[1].gain",
-       "unknown key (expected one of: name, kind, coefficients, reference, controller, maps)"},
+       "unknown key (expected one of: name, kind, coefficients, reference, controller, maps, tip_reference)"},
       {"controller", edit(kBase, "D: 100.0}", "D: 100.0, Kf: 2}"), "Kf: 2",
        "functions[0].controller.Kf",
        "unknown key for controller type smc (expected one of: type, C, D, limit)"},

@@ -702,6 +702,7 @@ std::vector<std::pair<std::string, std::string>> doc_tables() {
       {"workspace", key_table<WorkspaceSpec>(schema::kWorkspaceFields)},
       {"function", key_table<control::FunctionConfig>(schema::kFunctionFields)},
       {"map", key_table<MapSpec>(schema::kMapFields)},
+      {"tip reference", key_table<control::PantographGeometry>(schema::kTipReferenceFields)},
       {"controller types", controller_types()},
       {"controller keys", key_table<control::ControllerConfig>(schema::kControllerFields)},
       {"phase", key_table<PhaseSpec>(schema::kPhaseFields)},

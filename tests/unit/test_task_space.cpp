@@ -471,6 +471,24 @@ TEST(MujocoJointPlantSetup, BadConfigsNameTheField) {
   c.joints[3].actuator = "motor3";
   expect_one_line_starting(thrown_by(c), "joints[3].actuator: \"motor3\" is not an actuator of " +
                                              model_path() + " (it has motor1, motor2)");
+
+  // A joint's parameters name the joint of the plant, not of its mechanism.
+  c = two_pantographs({}, {});
+  c.joints[3].damping_Nms_per_rad = -1.0;
+  expect_one_line_starting(thrown_by(c),
+                           "joints[3].damping_Nms_per_rad: expected a finite number ≥ 0, got -1");
+  c = two_pantographs({}, {});
+  c.joints[3].actuator = c.joints[2].actuator;
+  expect_one_line_starting(thrown_by(c),
+                           "joints[3].actuator: \"motor1\" is mapped twice (also "
+                           "joints[2])");
+  // Messages about a model name its path; the period is the plant's own.
+  c = two_pantographs({}, {});
+  c.substeps = 7;
+  expect_one_line_starting(thrown_by(c), "period_s: ");
+  c = two_pantographs({}, {});
+  c.joints.resize(9, c.joints[0]);
+  expect_one_line_starting(thrown_by(c), "joints: expected at most 8 joints, got 9");
 }
 
 }  // namespace

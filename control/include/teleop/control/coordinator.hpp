@@ -188,6 +188,9 @@ class FunctionCoordinator {
   std::array<double, kMaxManipulators> offset_rate_{};  // per function: its reference's return rate
   double switch_rate_ = 0.05;
   std::array<double, kMaxManipulators> ref_offset_{};
+  // Each row's last defined reference (a tip path outside the working mode
+  // holds it, at rest).
+  std::array<SignalSample, kMaxManipulators> last_ref_{};
   // Operator requests waiting for their tick, and retunes under way.
   struct Scheduled {
     OperatorRequest request;

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -84,6 +85,21 @@ struct MapTerm {
   double min_manipulability = 0.0;
 };
 
+// A motor angle's reference from a tip path (thesis §5.5.1, classical
+// control): θ_ref(t) = IK(p_ref(t)) for motor 1 or 2 of a pantograph,
+// p_ref = (x(t), y(t)), with θ̇_ref = J⁻¹ ṗ_ref and
+// θ̈_ref = J⁻¹ (p̈_ref − J̇ θ̇_ref), J the tip Jacobian at θ_ref.
+struct TipPathReference {
+  PantographGeometry geometry;
+  Signal x;             // m
+  Signal y;             // m
+  bool theta5 = false;  // motor 2's angle (else motor 1's)
+};
+
+// The sample at t; nullopt where the path leaves the working mode
+// (inverse() undefined) or J is singular there.
+std::optional<SignalSample> evaluate(const TipPathReference& reference, double t_s) noexcept;
+
 struct FunctionConfig {
   std::string name;
   FunctionKind kind = FunctionKind::position;
@@ -93,7 +109,16 @@ struct FunctionConfig {
   // ε_j = T_j x + Σ c_k ζ_k(q): with maps the row of T is J_j(q), built
   // every tick, and the accelerations are a = J⁻¹ (v − J̇ q̇).
   std::vector<MapTerm> maps;
+  // When set, the reference instead of `reference` (a position function's
+  // value in rad, a motor angle).
+  std::optional<TipPathReference> tip_path;
 };
+
+// The function's reference at t: its tip path's, or `reference`'s (always
+// defined). nullopt where a tip path is (scenario validation checks the
+// path at every tick of the run; the coordinator holds the last defined
+// sample, at rest, should it meet one).
+std::optional<SignalSample> reference_at(const FunctionConfig& function, double t_s) noexcept;
 
 // What starts a phase other than the first: a time, or a signal the
 // coordinator sees crossing a value.

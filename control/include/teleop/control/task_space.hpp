@@ -73,7 +73,7 @@ TipForces tip_forces(const TipLoads& loads, double t_s, const TipState& s) noexc
 
 // The pantograph's tip from its motor angles and rates: p = forward(q),
 // ṗ = J(q) q̇ (q̇ = (θ̇1, θ̇5), rad/s). nullopt where the tip Jacobian is
-// (kinematics.hpp).
+// undefined (kinematics.hpp).
 std::optional<TipState> pantograph_tip_state(const PantographGeometry& g, const PantographAngles& q,
                                              const std::array<double, 2>& qdot) noexcept;
 

@@ -133,10 +133,10 @@ inline constexpr Field<TipOperatorSpec> kTipOperatorFields[] = {
 };
 
 inline constexpr Field<TipWallSpec> kTipWallFields[] = {
-    {"stiffness_N_per_m", &TipWallSpec::stiffness_N_per_m, Need::required, Rule::nonnegative,
-     "N/m", "contact stiffness C_e"},
-    {"damping_Ns_per_m", &TipWallSpec::damping_Ns_per_m, Need::optional, Rule::nonnegative,
-     "N·s/m", "contact damping D_e"},
+    {"stiffness_N_per_m", &TipWallSpec::stiffness_N_per_m, Need::required, Rule::nonnegative, "N/m",
+     "contact stiffness C_e"},
+    {"damping_Ns_per_m", &TipWallSpec::damping_Ns_per_m, Need::optional, Rule::nonnegative, "N·s/m",
+     "contact damping D_e"},
     {"x_m", &TipWallSpec::x_m, Need::required, Rule::finite, "m", "a point of the face"},
     {"y_m", &TipWallSpec::y_m, Need::required, Rule::finite, "m", "a point of the face"},
     {"normal_x", &TipWallSpec::normal_x, Need::required, Rule::finite, "",
@@ -236,6 +236,29 @@ inline constexpr Field<control::FunctionConfig> kFunctionFields[] = {
     {"controller", Nested{"map"}, Need::required, Rule::any, "", "the function's controller"},
     {"maps", Nested{"list of maps"}, Need::optional, Rule::any, "",
      "nonlinear terms c·ζ(q) added to T_j x (position and force functions) *(added)*"},
+    {"tip_reference", Nested{"map"}, Need::optional, Rule::any, "",
+     "a position function's reference as a motor angle: the inverse kinematics of a tip path "
+     "(thesis §5.5.1); instead of `reference` *(added)*"},
+};
+
+// A tip path's inverse kinematics (control::TipPathReference); the lengths
+// are the pantograph's, kinematics.hpp's PantographGeometry.
+inline constexpr Field<control::PantographGeometry> kTipReferenceFields[] = {
+    {"motor", Nested{"`theta1` or `theta5`"}, Need::required, Rule::any, "",
+     "whose angle the reference is (rad)"},
+    {"x", Nested{"signal"}, Need::required, Rule::any, "", "the tip path's x(t), m"},
+    {"y", Nested{"signal"}, Need::required, Rule::any, "",
+     "and y(t), m; in the working mode (inverse() defined) at every tick"},
+    {"a1_m", &control::PantographGeometry::a1_m, Need::optional, Rule::positive, "m",
+     "link a1, motor 1 to elbow P5"},
+    {"a2_m", &control::PantographGeometry::a2_m, Need::optional, Rule::positive, "m",
+     "link a2, elbow P5 to tip P4"},
+    {"a3_m", &control::PantographGeometry::a3_m, Need::optional, Rule::positive, "m",
+     "link a3, elbow P3 to tip P4"},
+    {"a4_m", &control::PantographGeometry::a4_m, Need::optional, Rule::positive, "m",
+     "link a4, motor 2 to elbow P3"},
+    {"a5_m", &control::PantographGeometry::a5_m, Need::optional, Rule::positive, "m",
+     "link a5, the base"},
 };
 
 inline constexpr Field<MapSpec> kMapFields[] = {
