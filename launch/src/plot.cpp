@@ -215,6 +215,19 @@ bool is_force_function(std::string_view name, const nlohmann::json* summary) {
   return name.find("force") != std::string_view::npos;
 }
 
+// The unit summary.json gives function `name`'s value ("m", "rad", "N",
+// "N·m"), or "" when it does not say.
+std::string function_unit(std::string_view name, const nlohmann::json* summary) {
+  if (summary == nullptr || !summary->contains("functions") ||
+      !(*summary)["functions"].is_object()) {
+    return {};
+  }
+  const nlohmann::json& f = (*summary)["functions"];
+  const auto it = f.find(std::string(name));
+  if (it == f.end() || !it->is_object()) return {};
+  return it->value("unit", std::string{});
+}
+
 void add(Panel& p, std::optional<std::size_t> column, Series s) {
   if (!column) return;
   s.column = *column;
@@ -289,13 +302,28 @@ Panel function_panel(const Header& h, const Plan& plan, const nlohmann::json* su
   for_each_prefixed(h, "eps_", [&](std::size_t c, std::string_view fn) {
     if (plan.bilateral && (fn == "x" || fn == "f")) return;  // the pair's ε_x−, ε_F+
     const std::string key = "ε_{" + enh_escape(fn) + "}";
+    const std::string unit = function_unit(fn, summary);
     if (is_force_function(fn, summary)) {
-      add(err, c, {key + "  [N, right]", 0, 1.0, Axis::y2, "error_force", ++n});
+      const std::string shown = unit == "N·m" ? "N·m" : "N";
+      add(err, c, {key + "  [" + shown + ", right]", 0, 1.0, Axis::y2, "error_force", ++n});
     } else {
-      add(err, c, {key + "  [mm, left]", 0, 1e3, Axis::y1, "error_position", ++n});
+      // A joint's angle (rad) in mrad, a task coordinate (m) in mm.
+      const std::string shown = unit == "rad" ? "mrad" : "mm";
+      add(err, c, {key + "  [" + shown + ", left]", 0, 1e3, Axis::y1, "error_position", ++n});
     }
   });
   return err;
+}
+
+// "mrad" when every position-kind function is a joint angle, else "mm".
+std::string position_function_unit(const Header& h, const nlohmann::json* summary) {
+  bool any = false, all_rad = true;
+  for_each_prefixed(h, "eps_", [&](std::size_t, std::string_view fn) {
+    if (is_force_function(fn, summary)) return;
+    any = true;
+    all_rad = all_rad && function_unit(fn, summary) == "rad";
+  });
+  return any && all_rad ? "mrad" : "mm";
 }
 
 // Function errors: position-kind in mm on y1, force-kind in N on y2.
@@ -307,7 +335,9 @@ Panel error_panel(const Header& h, const Plan& plan, const nlohmann::json* summa
     return err;
   }
   // Without the pair the functions' own values (each beside its reference).
-  return function_panel(h, plan, summary, "function value [mm]", "function value [N]");
+  return function_panel(h, plan, summary,
+                        "function value [" + position_function_unit(h, summary) + "]",
+                        "function value [N]");
 }
 
 // A bilateral run whose functions are not only the default pair (phases,

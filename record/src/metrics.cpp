@@ -11,9 +11,28 @@
 
 namespace teleop::record {
 
-std::string_view error_unit(control::FunctionKind kind) noexcept {
-  return kind == control::FunctionKind::position ? "m" : "N";
+std::string_view error_unit(control::FunctionKind kind, bool revolute) noexcept {
+  if (kind == control::FunctionKind::position) return revolute ? "rad" : "m";
+  return revolute ? "N·m" : "N";
 }
+
+namespace {
+
+// A function in joint units: a row on revolute joints only, without maps
+// (a map's value is a task coordinate, m).
+bool in_joint_units(const Scenario& s, const control::FunctionConfig& f,
+                    const std::vector<scenario::MapSpec>& maps) noexcept {
+  if (!maps.empty()) return false;
+  bool any = false;
+  for (std::size_t i = 0; i < f.coefficients.size() && i < s.manipulators.size(); ++i) {
+    if (f.coefficients[i] == 0.0) continue;
+    if (s.manipulators[i].joint != scenario::Joint::revolute) return false;
+    any = true;
+  }
+  return any;
+}
+
+}  // namespace
 
 MetricsAccumulator::MetricsAccumulator(const Scenario& s, const TraceLayout& layout)
     : layout_(layout), settle_s_(s.settle_s), period_s_(s.period_s) {
@@ -421,8 +440,12 @@ nlohmann::json make_summary(const Scenario& s, const std::string& mode, const Me
   if (s.plant.engine == scenario::PlantEngine::mujoco) j["mechanisms"] = mechanisms_json(s);
   nlohmann::json functions = nlohmann::json::object();
   for (const FunctionMetrics& f : m.functions) {
+    const std::optional<std::size_t> j_f = s.find_function(f.name);
+    const bool revolute = j_f && *j_f < s.function_maps.size()
+                              ? in_joint_units(s, s.functions[*j_f], s.function_maps[*j_f])
+                              : j_f && in_joint_units(s, s.functions[*j_f], {});
     functions[f.name] = {{"kind", control::kind_name(f.kind)},
-                         {"unit", error_unit(f.kind)},
+                         {"unit", error_unit(f.kind, revolute)},
                          {"error_rms", opt(f.error_rms)},
                          {"error_max", opt(f.error_max)}};
   }

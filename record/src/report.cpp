@@ -43,12 +43,12 @@ void print_summary(std::ostream& out, const nlohmann::json& s, const std::filesy
   if (s.contains("functions") && s["functions"].is_object()) {
     for (const auto& [name, f] : s["functions"].items()) {
       const std::string unit = f.value("unit", "");
-      const bool metres = unit == "m";
+      // Positions in mm or mrad, forces in N or N·m.
+      const bool scaled = unit == "m" || unit == "rad";
+      const char* shown = unit == "m" ? "mm" : unit == "rad" ? "mrad" : unit == "N·m" ? "N·m" : "N";
       out << "  function " << name << " (" << f.value("kind", "?") << ")  error rms "
-          << fmt(f.value("error_rms", nlohmann::json()), metres ? 1e3 : 1.0, metres ? "mm" : "N", 4)
-          << "  max "
-          << fmt(f.value("error_max", nlohmann::json()), metres ? 1e3 : 1.0, metres ? "mm" : "N", 4)
-          << "\n";
+          << fmt(f.value("error_rms", nlohmann::json()), scaled ? 1e3 : 1.0, shown, 4) << "  max "
+          << fmt(f.value("error_max", nlohmann::json()), scaled ? 1e3 : 1.0, shown, 4) << "\n";
     }
   }
   if (s.contains("deadline_miss_fraction")) {

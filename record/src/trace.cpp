@@ -47,11 +47,30 @@ std::optional<control::Signal> tip_reference(const Scenario& s, const scenario::
   return std::nullopt;
 }
 
+// A motor angle's function whose reference is a tip path (tip_reference)
+// on mechanism m's motor 1: that path is the tip's.
+const control::TipPathReference* motor_tip_path(const Scenario& s,
+                                                const scenario::MechanismModel& m) {
+  for (const control::FunctionConfig& f : s.functions) {
+    if (!f.tip_path || f.tip_path->theta5 || f.coefficients.size() <= m.theta1) continue;
+    bool unit_row = f.coefficients[m.theta1] == 1.0;
+    for (std::size_t i = 0; i < f.coefficients.size(); ++i) {
+      unit_row = unit_row && (i == m.theta1 || f.coefficients[i] == 0.0);
+    }
+    if (unit_row) return &*f.tip_path;
+  }
+  return nullptr;
+}
+
 void add_mechanism_columns(const Scenario& s, TraceLayout& l) {
   for (scenario::MechanismModel& m : scenario::mechanism_models(s)) {
     MechanismColumns c{std::move(m), {}, {}};
     c.ref_x = tip_reference(s, c.model, control::TipAxis::x);
     c.ref_y = tip_reference(s, c.model, control::TipAxis::y);
+    if (const control::TipPathReference* path = motor_tip_path(s, c.model)) {
+      c.ref_x = path->x;
+      c.ref_y = path->y;
+    }
     if (!c.ref_x || !c.ref_y) c.ref_x = c.ref_y = std::nullopt;
     const std::string& name = c.model.name;
     std::vector<std::string> names = {"tip_x_", "tip_y_"};

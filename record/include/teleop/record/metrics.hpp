@@ -32,7 +32,9 @@ struct FunctionMetrics {
   std::optional<double> error_max;
 };
 
-std::string_view error_unit(control::FunctionKind kind) noexcept;
+// m or N, in rad or N·m for a function in joint units (a row on revolute
+// joints only, without maps).
+std::string_view error_unit(control::FunctionKind kind, bool revolute = false) noexcept;
 
 // When a phase was in force (a scenario with phases).
 struct PhaseSpan {

@@ -30,7 +30,8 @@
 // with `phase`, the name of the phase in force. A mujoco plant adds, per
 // mechanism M whose two motors are manipulators (in the plant's order),
 // tip_x_M,tip_y_M (the tip from the true motor angles, m), ref_x_M,ref_y_M
-// when two position functions track its tip's x and y, hand_x_M,hand_y_M,
+// when two position functions track its tip's x and y (or its motor 1's
+// angle follows a tip path, tip_reference), hand_x_M,hand_y_M,
 // fop_x_M,fop_y_M with an operator (its target, m, and force on the tip, N)
 // and fenv_x_M,fenv_y_M with a wall (its force on the tip, N), before
 // `phase`; its walls set `contact` and `penetration`. Absent
@@ -121,13 +122,13 @@ struct TraceLayout {
   bool bilateral = false;
   std::size_t master = 0;  // column indices when bilateral
   std::size_t slave = 1;
-  std::vector<std::string> suffix;          // per manipulator
-  std::vector<std::string> function_names;  // per function
-  std::vector<std::string> phase_names;     // per phase; none: no `phase` column
-  bool load = false;                        // x_load, v_load, f_load_<suffix>... columns
-  bool hands = false;                       // f_hand_<suffix>... (and f_hand_load) columns
+  std::vector<std::string> suffix;           // per manipulator
+  std::vector<std::string> function_names;   // per function
+  std::vector<std::string> phase_names;      // per phase; none: no `phase` column
+  bool load = false;                         // x_load, v_load, f_load_<suffix>... columns
+  bool hands = false;                        // f_hand_<suffix>... (and f_hand_load) columns
   std::vector<MechanismColumns> mechanisms;  // tip_x_M ... columns
-  std::vector<std::string> columns;         // header, in order
+  std::vector<std::string> columns;          // header, in order
 };
 
 // Bilateral when there are exactly two manipulators, one master and one slave.
