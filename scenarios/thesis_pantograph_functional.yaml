@@ -20,7 +20,13 @@ plant_substeps: 10
 settle_s: 0.0
 plant:
   engine: mujoco
-  model: ../models/pantograph.xml
+  mechanisms:
+    - name: pantograph
+      model: ../models/pantograph.xml
+      # The dexterous 20 × 20 mm square about the centre: the tip's
+      # workspace limit (docs/control.md) and the plot's square.
+      workspace: {x_min_m: -0.010, x_max_m: 0.010, y_min_m: -0.07917185750503863,
+                  y_max_m: -0.05917185750503863}
 manipulators:
   - id: motor1
     role: master

@@ -1,7 +1,10 @@
 #include "teleop/control/coordinator.hpp"
 
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 namespace teleop::control {
@@ -477,8 +480,79 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
     out.singular = true;
     out.a.setZero();
   }
+  out.workspace_limited.fill(false);
+  if (!out.singular) limit_tips(x, v, out);
   a_prev_ = out.a;
   return !out.singular;
+}
+
+void FunctionCoordinator::set_tip_workspaces(std::vector<TipWorkspace> workspaces) {
+  tip_limits_.clear();
+  const std::size_t n = manipulators();
+  for (std::size_t k = 0; k < workspaces.size(); ++k) {
+    const TipWorkspace& w = workspaces[k];
+    const std::string at = "tip workspace " + std::to_string(k) + ": ";
+    if (w.theta1 >= n || w.theta5 >= n || w.theta1 == w.theta5) {
+      throw std::invalid_argument(at + "theta1, theta5 must be two manipulators < " +
+                                  std::to_string(n));
+    }
+    if (!(w.x_min_m < w.x_max_m && w.y_min_m < w.y_max_m)) {
+      throw std::invalid_argument(at + "expected x_min_m < x_max_m and y_min_m < y_max_m");
+    }
+    if (!(std::isfinite(w.stiffness_per_s2) && w.stiffness_per_s2 > 0.0 &&
+          std::isfinite(w.damping_per_s) && w.damping_per_s > 0.0)) {
+      throw std::invalid_argument(at + "the wall's stiffness and damping must be finite and > 0");
+    }
+    tip_limits_.push_back(
+        {w, PantographTipMap(w.geometry, TipAxis::x), PantographTipMap(w.geometry, TipAxis::y)});
+  }
+}
+
+namespace {
+
+// A one-sided wall on one axis: the acceleration along it, limited to no
+// more outward than the wall's push (true where the wall is crossed).
+bool wall_axis(double p, double pdot, double lo, double hi, double k, double b,
+               double& accel) noexcept {
+  if (p > hi) {
+    accel = std::min(accel, -k * (p - hi) - b * pdot);
+    return true;
+  }
+  if (p < lo) {
+    accel = std::max(accel, -k * (p - lo) - b * pdot);
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+void FunctionCoordinator::limit_tips(const Vec& x, const Vec& v,
+                                     CoordinatorOutput& out) const noexcept {
+  for (const TipLimit& l : tip_limits_) {
+    const TipWorkspace& w = l.w;
+    const int i1 = static_cast<int>(w.theta1), i5 = static_cast<int>(w.theta5);
+    const double q[2] = {x(i1), x(i5)};
+    const double qd[2] = {v(i1), v(i5)};
+    MapEval ex, ey;
+    if (!l.x_map.evaluate(q, qd, ex) || !l.y_map.evaluate(q, qd, ey)) continue;
+    Eigen::Matrix2d j;
+    j << ex.jacobian[0], ex.jacobian[1], ey.jacobian[0], ey.jacobian[1];
+    const Eigen::Vector2d jdq(ex.jdot_qdot, ey.jdot_qdot);
+    const Eigen::Vector2d pdot = j * Eigen::Vector2d(qd[0], qd[1]);
+    Eigen::Vector2d pddot = j * Eigen::Vector2d(out.a(i1), out.a(i5)) + jdq;
+    const bool hit_x = wall_axis(ex.value, pdot.x(), w.x_min_m, w.x_max_m, w.stiffness_per_s2,
+                                 w.damping_per_s, pddot.x());
+    const bool hit_y = wall_axis(ey.value, pdot.y(), w.y_min_m, w.y_max_m, w.stiffness_per_s2,
+                                 w.damping_per_s, pddot.y());
+    if (!hit_x && !hit_y) continue;
+    const double det = j.determinant();
+    if (!(std::abs(det) > 0.0)) continue;
+    const Eigen::Vector2d a = j.inverse() * (pddot - jdq);
+    out.a(i1) = a.x();
+    out.a(i5) = a.y();
+    out.workspace_limited[w.theta1] = out.workspace_limited[w.theta5] = true;
+  }
 }
 
 bool FunctionCoordinator::accelerations(const Phase& p, const Vec& v, Vec& a) noexcept {

@@ -127,7 +127,7 @@ void CoordinatorLoop::compute_gathered(std::uint64_t tick) {
     // A singular J(q): a = 0 and HOLD, as the in-process run asks its nodes.
     out_.commands[out_.command_count++] =
         command_sample(i, tick, output_.a(static_cast<int>(i)), output_.singular,
-                       output_.force_limited, instance_, latest_[i].sensor_ns);
+                       output_.limit_flags(i), instance_, latest_[i].sensor_ns);
   }
   out_.statuses[out_.status_count++] = status_sample(instance_, tick, output_);
   next_tick_ = tick + 1;
@@ -146,7 +146,7 @@ void CoordinatorLoop::serve_each(std::int64_t now_ns) {
     if (!server_->pending(i)) continue;
     const PerNodeServer::Served r = server_->serve(i, now_ns);
     out_.commands[out_.command_count++] = command_sample(
-        i, r.tick, r.accel_m_s2, r.hold, r.force_limited, instance_, r.sensor_publish_ns);
+        i, r.tick, r.accel_m_s2, r.hold, r.limit_flags, instance_, r.sensor_publish_ns);
     ++serves_;
     note_singular(server_->output(i).singular, r.tick);
     // One recorded status per tick: the first serve of each new tick.

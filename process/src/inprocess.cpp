@@ -115,9 +115,8 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
       const int ii = static_cast<int>(i);
       // In process every command is fresh (age 0); HOLD is requested where
       // J(q) is singular (a = 0), as the distributed coordinator requests it.
-      const scenario::NodeActuation act =
-          scenario::actuate_node(nodes[i], safety[i], t, 0.0, out.singular, out.a(ii),
-                                 out.force_limited ? control::limit_force : 0u, estimates[i]);
+      const scenario::NodeActuation act = scenario::actuate_node(
+          nodes[i], safety[i], t, 0.0, out.singular, out.a(ii), out.limit_flags(i), estimates[i]);
       current[i] = act.current_A;
       r.current[i] = act.current_A;
       r.accel[i] = act.accel_m_s2;

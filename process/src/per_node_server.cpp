@@ -109,7 +109,7 @@ PerNodeServer::Served PerNodeServer::serve(std::size_t i, std::int64_t now_ns) n
   r.accel_m_s2 = out.a(static_cast<int>(i));
   // A singular J(q) gives a = 0: the nodes HOLD where they are.
   r.hold = holding_ || out.singular;
-  r.force_limited = out.force_limited;
+  r.limit_flags = out.limit_flags(i);
   return r;
 }
 

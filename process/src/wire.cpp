@@ -50,7 +50,7 @@ msg::ManipulatorState state_sample(std::size_t manipulator, std::uint64_t tick,
 }
 
 msg::AccelerationCommand command_sample(std::size_t manipulator, std::uint64_t tick,
-                                        double accel_m_s2, bool hold, bool force_limited,
+                                        double accel_m_s2, bool hold, std::uint32_t limit_flags,
                                         std::uint32_t coordinator_id,
                                         std::int64_t sensor_publish_ns) noexcept {
   msg::AccelerationCommand c{};
@@ -58,7 +58,7 @@ msg::AccelerationCommand command_sample(std::size_t manipulator, std::uint64_t t
   c.tick = tick;
   c.accel_m_s2 = accel_m_s2;
   c.mode = hold ? 1 : 0;
-  c.limit_flags = force_limited ? control::limit_force : 0u;
+  c.limit_flags = limit_flags;
   c.coordinator_id = coordinator_id;
   c.sensor_publish_ns = sensor_publish_ns;
   return c;

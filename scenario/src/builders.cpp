@@ -93,6 +93,17 @@ double max_command_accel(const Scenario& s, std::size_t i) {
   return worst;
 }
 
+std::vector<control::TipWorkspace> tip_workspaces(const Scenario& s) {
+  std::vector<control::TipWorkspace> out;
+  for (const MechanismModel& m : mechanism_models(s)) {
+    if (!m.workspace) continue;
+    const WorkspaceSpec& w = *m.workspace;
+    out.push_back({m.geometry, m.theta1, m.theta5, w.x_min_m, w.x_max_m, w.y_min_m, w.y_max_m,
+                   s.safety.wall_stiffness_per_s2, s.safety.wall_damping_per_s});
+  }
+  return out;
+}
+
 control::FunctionCoordinator make_coordinator(const Scenario& s) {
   const auto pair = bilateral_pair(s);
   const int master = pair ? static_cast<int>(pair->master) : -1;
@@ -100,7 +111,10 @@ control::FunctionCoordinator make_coordinator(const Scenario& s) {
   control::FunctionCoordinator c(function_configs(s), s.manipulators.size(), s.period_s, master,
                                  slave, phase_configs(s));
   c.set_switch_rate(s.safety.reengage_rate_m_per_s);
-  if (s.safety.limits) c.set_force_limit(s.safety.force_limit_N);
+  if (s.safety.limits) {
+    c.set_force_limit(s.safety.force_limit_N);
+    c.set_tip_workspaces(tip_workspaces(s));
+  }
   return c;
 }
 
@@ -174,13 +188,15 @@ control::PlantConfig plant_config(const Scenario& s, const std::vector<std::size
 control::TipLoads tip_loads(const MechanismSpec& m) {
   control::TipLoads loads;
   if (m.op) {
-    loads.op = control::TipOperator{m.op->stiffness_N_per_m, m.op->damping_Ns_per_m,
-                                    m.op->intent_x, m.op->intent_y};
+    loads.op = control::TipOperator{m.op->stiffness_N_per_m, m.op->damping_Ns_per_m, m.op->intent_x,
+                                    m.op->intent_y};
   }
   if (m.wall) {
     const TipWallSpec& w = *m.wall;
     const double norm = std::hypot(w.normal_x, w.normal_y);
-    loads.wall = control::TipWall{w.stiffness_N_per_m, w.damping_Ns_per_m, {w.x_m, w.y_m},
+    loads.wall = control::TipWall{w.stiffness_N_per_m,
+                                  w.damping_Ns_per_m,
+                                  {w.x_m, w.y_m},
                                   norm > 0.0 ? w.normal_x / norm : 0.0,
                                   norm > 0.0 ? w.normal_y / norm : 0.0};
   }
@@ -189,8 +205,12 @@ control::TipLoads tip_loads(const MechanismSpec& m) {
 
 std::vector<MechanismSpec> mechanisms_of(const Scenario& s) {
   if (!s.plant.mechanisms.empty() || s.plant.model_path.empty()) return s.plant.mechanisms;
-  return {{std::filesystem::path(s.plant.model_path).stem().string(), s.plant.model,
-           s.plant.model_path, {}, {}, {}}};
+  return {{std::filesystem::path(s.plant.model_path).stem().string(),
+           s.plant.model,
+           s.plant.model_path,
+           {},
+           {},
+           {}}};
 }
 
 control::MujocoJointPlantConfig mujoco_config(const Scenario& s) {

@@ -4,6 +4,7 @@
 // the in-process run, and the singular-configuration HOLD.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 
 #include <cmath>
@@ -15,6 +16,7 @@
 #include "scenario_error.hpp"
 #include "shipped_scenarios.hpp"
 #include "teleop/control/mujoco_plant.hpp"
+#include "teleop/control/node_safety.hpp"
 #include "teleop/process/inprocess.hpp"
 #include "teleop/record/metrics.hpp"
 #include "teleop/scenario/builders.hpp"
@@ -89,8 +91,9 @@ TEST(PantographScenario, BadPlantKeysNameTheKey) {
   EXPECT_EQ(after_line(error_of("model: ../models/pantograph.xml", "model: ../models/none.xml")),
             "plant.model: no such file: " + std::string(TELEOP_SOURCE_DIR) +
                 "/scenarios/../models/none.xml");
-  EXPECT_EQ(after_line(error_of("  model: ../models/pantograph.xml\n", "")),
-            "plant.model: missing required key (expected the MJCF file of a mujoco plant, or `mechanisms`)");
+  EXPECT_EQ(
+      after_line(error_of("  model: ../models/pantograph.xml\n", "")),
+      "plant.model: missing required key (expected the MJCF file of a mujoco plant, or `mechanisms`)");
   // MuJoCo's own parser message is part of the error.
   const std::string not_mjcf =
       error_of("model: ../models/pantograph.xml", "model: " + kName + ".yaml");
@@ -217,6 +220,43 @@ TEST(PantographScenario, SingularConfigurationHoldsTheNodes) {
   ASSERT_TRUE(r.result.singular_from);
   EXPECT_EQ(*r.result.singular_from, 0u);
   EXPECT_EQ(r.modes.back(), static_cast<std::uint8_t>(control::NodeMode::hold));
+}
+
+// The tip workspace limit (eq. 70's position-limit function): a 12 mm
+// circle asked of a tip limited to the ±10 mm square. Without the limit the
+// tip follows the circle out; with it the tip stays within the square but
+// for the wall's give (K = 2500 1/s², B = 100 1/s: critically damped, the
+// tip crossing at up to 75 mm/s stops within about v/(e ω) ≈ 0.55 mm), and
+// the limit's bit shows on both motors.
+TEST(PantographScenario, TheTipWorkspaceLimitKeepsTheTipInTheSquare) {
+  scenario::Scenario s = teleop::test::load_shipped(kName);
+  s.duration_s = 2.0;
+  for (control::FunctionConfig& f : s.functions) f.reference.amplitude = 0.012;
+  const double cy = s.functions[1].reference.offset;
+  const auto widest = [&](const scenario::Scenario& sc, std::uint64_t& limited) {
+    double worst = 0.0;
+    limited = 0;
+    process::run_inprocess(sc, {}, [&](const record::TickRecord& r) {
+      const auto tip = control::forward({}, {r.x[0], r.x[1]});
+      if (!tip || r.t_s < 1.0) return;  // the last turn
+      worst = std::max({worst, std::abs(tip->x_m), std::abs(tip->y_m - cy)});
+      if ((r.limits[0] & control::limit_workspace) && (r.limits[1] & control::limit_workspace)) {
+        ++limited;
+      }
+    });
+    return worst;
+  };
+  std::uint64_t limited = 0;
+  const double free_m = widest(s, limited);
+  EXPECT_NEAR(free_m, 0.012, 0.2e-3);
+  EXPECT_EQ(limited, 0u);
+  ASSERT_EQ(s.plant.mechanisms.size(), 1u);
+  s.plant.mechanisms[0].workspace = scenario::WorkspaceSpec{-0.010, 0.010, cy - 0.010, cy + 0.010};
+  const double held_m = widest(s, limited);
+  std::printf("free: %.3f mm; limited to the square: %.3f mm, %llu limited ticks\n", free_m * 1e3,
+              held_m * 1e3, static_cast<unsigned long long>(limited));
+  EXPECT_LE(held_m, 0.0106);
+  EXPECT_GT(limited, 100u);
 }
 
 }  // namespace

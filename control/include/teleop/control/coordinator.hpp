@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "teleop/control/function_space.hpp"
+#include "teleop/control/kinematics.hpp"
+#include "teleop/control/node_safety.hpp"
 
 namespace teleop::control {
 
@@ -32,6 +34,37 @@ struct CoordinatorOutput {
   // min_manipulability, or J(q) is singular: a = 0, and the nodes are to
   // HOLD (step returns false).
   bool singular = false;
+  // A tip workspace's wall set the accelerations of a mechanism's joints
+  // (set_tip_workspaces); per manipulator, LimitFlag's limit_workspace bit
+  // (node_safety.hpp) is theirs.
+  std::array<bool, kMaxManipulators> workspace_limited{};
+  // The coordinator's limit functions active for manipulator i this tick:
+  // LimitFlag bits (limit_force, limit_workspace).
+  std::uint32_t limit_flags(std::size_t i) const noexcept {
+    return (force_limited ? static_cast<std::uint32_t>(limit_force) : 0u) |
+           (i < workspace_limited.size() && workspace_limited[i]
+                ? static_cast<std::uint32_t>(limit_workspace)
+                : 0u);
+  }
+};
+
+// The task-space position limit of a pantograph's tip (thesis eq. 70: the
+// position-limit function ahead of the others in priority): outside its
+// rectangle, the tip's acceleration along the crossed axis is that of a
+// one-sided virtual wall, p̈ = −K (p − edge) − B ṗ, wherever the functions
+// ask for more outward, and the mechanism's joints get
+// a = J⁻¹ (p̈ − J̇ q̇) for the limited p̈ (the other axis as the functions
+// asked). The 1-DOF node walls' law (node_safety.hpp), on the tip.
+struct TipWorkspace {
+  PantographGeometry geometry;
+  std::size_t theta1 = 0;  // manipulator indices of its motors
+  std::size_t theta5 = 1;
+  double x_min_m = 0.0;
+  double x_max_m = 0.0;
+  double y_min_m = 0.0;
+  double y_max_m = 0.0;
+  double stiffness_per_s2 = 2500.0;
+  double damping_per_s = 100.0;
 };
 
 // An operator's request while running (teleop_ctl), already validated
@@ -72,6 +105,12 @@ class FunctionCoordinator {
   // Force limit function: each force function's error F_j − F_ref is
   // clamped to ±limit (N) before its controller (infinity: off).
   void set_force_limit(double limit_N) noexcept { force_limit_N_ = limit_N; }
+
+  // The tips' workspace limits, applied after every step's back-transform.
+  // Throws std::invalid_argument naming the field (a motor index out of
+  // range or shared, an empty rectangle, a gain not finite and > 0, a bad
+  // geometry).
+  void set_tip_workspaces(std::vector<TipWorkspace> workspaces);
 
   // Re-engagement after a HOLD: from the next step on, every position
   // function's reference is offset so that its error starts at zero, and
@@ -123,6 +162,14 @@ class FunctionCoordinator {
 
   // A row's controller memory: the discrete SMC's v and σ of the tick
   // before; force_pd's error of the tick before and its filtered rate.
+  void limit_tips(const Vec& x, const Vec& v, CoordinatorOutput& out) const noexcept;
+  struct TipLimit {
+    TipWorkspace w;
+    PantographTipMap x_map;
+    PantographTipMap y_map;
+  };
+  std::vector<TipLimit> tip_limits_;
+
   struct RowMemory {
     double v_prev = 0.0;
     double sigma_prev = 0.0;

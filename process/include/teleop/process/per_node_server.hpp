@@ -53,10 +53,10 @@ class PerNodeServer {
   enum class Event { none, hold_began, reengaged };
 
   struct Served {
-    std::uint64_t tick = 0;   // node i's tick: the command is for it
-    double accel_m_s2 = 0.0;  // a_i = (T⁻¹ v)_i
-    bool hold = false;        // the system is in HOLD
-    bool force_limited = false;
+    std::uint64_t tick = 0;              // node i's tick: the command is for it
+    double accel_m_s2 = 0.0;             // a_i = (T⁻¹ v)_i
+    bool hold = false;                   // the system is in HOLD
+    std::uint32_t limit_flags = 0;       // the coordinator's limit functions (LimitFlag bits)
     std::int64_t sensor_publish_ns = 0;  // of node i's state, echoed back
     std::int64_t other_age_ns = 0;       // the oldest other node's state, at serve time
     bool joined = false;                 // node i's first state was of tick > 0: it was running

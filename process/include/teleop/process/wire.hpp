@@ -83,7 +83,7 @@ msg::ManipulatorState state_sample(std::size_t manipulator, std::uint64_t tick,
                                    const control::NodeEstimate& estimate, control::NodeMode mode,
                                    std::int64_t sensor_publish_ns) noexcept;
 msg::AccelerationCommand command_sample(std::size_t manipulator, std::uint64_t tick,
-                                        double accel_m_s2, bool hold, bool force_limited,
+                                        double accel_m_s2, bool hold, std::uint32_t limit_flags,
                                         std::uint32_t coordinator_id,
                                         std::int64_t sensor_publish_ns) noexcept;
 // The node's actuation of `tick`; `command` is the command it acted on

@@ -32,8 +32,12 @@ control::NodeSafetyConfig node_safety_config(const Scenario& scenario, std::size
 double max_command_accel(const Scenario& scenario, std::size_t manipulator);
 // The scenario's phases for the coordinator (names resolved to indices).
 std::vector<control::PhaseConfig> phase_configs(const Scenario& scenario);
-// The coordinator with the scenario's functions, phases and force limit.
+// The coordinator with the scenario's functions, phases and, with
+// safety.limits, the force limit and the tips' workspace limits.
 control::FunctionCoordinator make_coordinator(const Scenario& scenario);
+// The workspace limit of each mechanism with a `workspace` (mechanism_models
+// below), its wall the safety's wall_stiffness_per_s2 / wall_damping_per_s.
+std::vector<control::TipWorkspace> tip_workspaces(const Scenario& scenario);
 
 // One node's actuation step, shared by the in-process loop and the node
 // process: the safety layer decides mode and acceleration (command age and

@@ -49,8 +49,9 @@ struct TipWallSpec {
   double normal_y = 0.0;
 };
 
-// The tip's working rectangle (the plot draws it; the thesis's dexterous
-// 20 × 20 mm square).
+// The tip's working rectangle (the thesis's dexterous 20 × 20 mm square):
+// with safety.limits the coordinator's tip workspace limit
+// (control::TipWorkspace), and the plot draws it.
 struct WorkspaceSpec {
   double x_min_m = 0.0;
   double x_max_m = 0.0;

@@ -119,7 +119,8 @@ inline constexpr Field<MechanismSpec> kMechanismFields[] = {
     {"wall", Nested{"map"}, Need::optional, Rule::any, "",
      "a wall in the plane that the tip meets"},
     {"workspace", Nested{"map"}, Need::optional, Rule::any, "",
-     "the tip's working rectangle (plotted, in summary.json)"},
+     "the tip's working rectangle: with safety.limits its position limit (a virtual wall, "
+     "safety.wall_*); plotted, in summary.json"},
 };
 
 inline constexpr Field<TipOperatorSpec> kTipOperatorFields[] = {
