@@ -1,5 +1,6 @@
 #include "teleop/control/mujoco_plant.hpp"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -471,6 +472,17 @@ void MujocoJointPlant::add_mechanism(const MujocoJointPlantConfig& config, std::
   }
   MujocoPlant& plant = plants_.back();
   const mjModel* m = plant.model();
+  // Every actuator of the model drives a manipulator: one left out would
+  // leave its motor passive behind the scenario's back.
+  for (int a = 0; a < m->nu; ++a) {
+    const char* name = mj_id2name(m, mjOBJ_ACTUATOR, a);
+    const std::string_view actuator = name != nullptr ? name : "";
+    if (std::none_of(c.actuators.begin(), c.actuators.end(),
+                     [&](const MujocoActuatorBinding& b) { return b.actuator == actuator; })) {
+      fail("mechanisms[" + std::to_string(k) + "]: actuator \"" + std::string(actuator) +
+           "\" of " + mech.model_path + " drives no joint (each of the model's actuators needs one)");
+    }
+  }
   PantographAngles start{m->qpos0[qpos_of(m, "theta1")], m->qpos0[qpos_of(m, "theta5")]};
   for (std::size_t l = 0; l < globals.size(); ++l) {
     const std::size_t i = globals[l];

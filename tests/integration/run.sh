@@ -162,15 +162,17 @@ print('%016x %016x'%(fnv(open(sys.argv[1],'rb').read()),fnv(open(sys.argv[2],'rb
     # Two pantographs, four joint nodes, at 1 kHz in realtime: the chapter-4
     # bars in task space (position error rms <= 0.5 % of the master tip's
     # motion, force error rms <= 5 % of the peak contact force, the scales
-    # from the lockstep run), taken while the control is in charge as in
-    # realtime_default (tests/integration/trace_check.py task_space_errors).
-    # Deadline misses are printed, not judged: six processes and two MuJoCo
-    # models (about 100 us of plant per model and tick) keep both vCPUs of
-    # this machine busy, and the plant's own timer wakes late on a share of
-    # the ticks (plant_overruns), so the misses measure the machine's load
-    # (docs/performance.md). One retry.
+    # from the in-process run), taken while the control is in charge as in
+    # realtime_default (tests/integration/trace_check.py task_space_errors),
+    # and the deadline misses on ticks released on time against 1 % plus
+    # the machine's floor in the same run, as realtime_default judges them:
+    # six processes and two MuJoCo models (about 100 us of plant per model
+    # and tick) share the two vCPUs, and the plant's own timer wakes late on
+    # a share of the ticks (plant_overruns; docs/performance.md). One retry.
     s="$scen/pantograph_bilateral.yaml"
-    "$launch" "$s" --out "$work/ls" --duration 3 --domain "$domain" --no-plot -q
+    # The reference figures in process (lockstep_pantograph_bilateral holds
+    # lockstep to it byte for byte).
+    "$sim" "$s" --out "$work/ls" --duration 3 --no-plot -q
     for attempt in 1 2; do
       "$launch" "$s" --out "$work/rt$attempt" --duration 3 --domain "$domain" --mode realtime --no-plot -q
       if PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/ls" "$work/rt$attempt" "$attempt" <<'PY'
@@ -192,13 +194,16 @@ check(rt["finite"] and rt["singular_ticks"] == 0, "finite, no singular tick")
 check(left_out <= 0.5, "control in charge for %.1f %% of the settled rows" % (100 * (1 - left_out)))
 for k, share, ref, unit, f in (("position_error_rms_m", 0.005, "master_motion_p2p_m", "um", 1e6),
                                ("force_error_rms_N", 0.05, "peak_contact_force_N", "mN", 1e3)):
-    check(err[k] <= share * ls[ref], "%s %.4g %s <= %g %% of %s %.4g (lockstep %.4g %s, whole run %.4g)"
+    check(err[k] <= share * ls[ref], "%s %.4g %s <= %g %% of %s %.4g (in process %.4g %s, whole run %.4g)"
           % (k, f * err[k], unit, 100 * share, ref, ls[ref], f * ls[k], unit, f * rt[k]))
-print("  deadline misses %.1f %% (on ticks released on time %.1f %%); plant overruns %d, skipped %d of %d; "
-      "latency p50 %.0f us, p99 %.0f us; no fresh command %d ticks"
-      % (100 * rt["deadline_miss_fraction"], 100 * rt["deadline_miss_on_time_fraction"],
-         plant["plant_overruns"], plant["skipped_ticks"], rt["ticks"], rt["latency_p50_us"],
-         rt["latency_p99_us"], rt["no_fresh_command_ticks"]))
+floor = plant["plant_overruns"] / max(1, rt["ticks"])
+check(rt["deadline_miss_on_time_fraction"] <= 0.01 + floor,
+      "deadline misses on ticks released on time %.2f %% <= 1 %% + the machine's floor %.2f %% (in all %.2f %%; "
+      "plant overruns %d, skipped %d of %d)"
+      % (100 * rt["deadline_miss_on_time_fraction"], 100 * floor, 100 * rt["deadline_miss_fraction"],
+         plant["plant_overruns"], plant["skipped_ticks"], rt["ticks"]))
+print("  latency p50 %.0f us, p99 %.0f us; no fresh command %d ticks"
+      % (rt["latency_p50_us"], rt["latency_p99_us"], rt["no_fresh_command_ticks"]))
 sys.exit(0 if good else 1)
 PY
       then exit 0; fi

@@ -486,6 +486,11 @@ TEST(MujocoJointPlantSetup, BadConfigsNameTheField) {
   c = two_pantographs({}, {});
   c.substeps = 7;
   expect_one_line_starting(thrown_by(c), "period_s: ");
+  // A model's actuator that no joint drives (its motor would be passive).
+  c = two_pantographs({}, {});
+  c.joints.pop_back();
+  expect_one_line_starting(thrown_by(c), "mechanisms[1]: actuator \"motor2\" of " + model_path() +
+                                             " drives no joint");
   c = two_pantographs({}, {});
   c.joints.resize(9, c.joints[0]);
   expect_one_line_starting(thrown_by(c), "joints: expected at most 8 joints, got 9");

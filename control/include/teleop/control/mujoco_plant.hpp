@@ -218,7 +218,8 @@ struct MujocoJointPlantConfig {
 // motor joint of joints[i].actuator in its mechanism, x its angle (rad), v
 // its rate (rad/s), the current turned into torque by K_t. The mechanisms
 // do not touch each other: each integrates its own model over the period.
-// A motor angle no joint sets stays at its model's qpos0.
+// Every actuator of a model drives one of the joints (a passive motor is
+// refused).
 //
 // The truth of a joint carries, as f_ext, the torque the tip loads put on it
 // at t: (Jᵀ F)_joint with F = tip_forces(loads, t, tip state) of its
