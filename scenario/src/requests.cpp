@@ -60,6 +60,9 @@ Result parse_set(const Scenario& s, const std::string& target, const std::string
     r.column = column;
     f.coefficients[column] = value;
   } else if (key == "reference") {
+    if (f.tip_path) {
+      return function + "'s reference is a tip path (tip_reference): it cannot be set";
+    }
     if (f.reference.type != control::SignalType::constant) {
       return "only a constant reference can be set (" + function + "'s is not)";
     }

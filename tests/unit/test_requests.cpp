@@ -78,6 +78,10 @@ TEST(RequestText, NamesWhatItChangesOrSaysWhyNot) {
                 "only a constant reference can be set (" + f.name + "'s is not)");
     }
   }
+  // A motor angle whose reference is a tip path's inverse kinematics.
+  const scenario::Scenario c = teleop::test::load_shipped("thesis_pantograph_classical");
+  EXPECT_EQ(rejection(c, "set theta1.reference 1"),
+            "theta1's reference is a tip path (tip_reference): it cannot be set");
 }
 
 TEST(RequestApplied, PhaseRequestSwitchesOnItsTickAndStopsTheTimedPhases) {
