@@ -214,17 +214,63 @@ std::vector<MechanismSpec> mechanisms_of(const Scenario& s) {
 }
 
 control::MujocoJointPlantConfig mujoco_config(const Scenario& s) {
+  return mujoco_config(s, all_manipulators(s));
+}
+
+// The mechanisms a subset drives whole, renumbered in their order (every
+// mechanism, as it is, for the whole scenario: one that no manipulator
+// drives is the plant's error to report); a mechanism the subset drives in
+// part is an error (its motors move together).
+std::vector<std::size_t> whole_mechanisms(const Scenario& s, const std::vector<std::size_t>& subset,
+                                          std::size_t count) {
+  std::vector<std::size_t> local(count, count);  // mechanism → local index
+  if (subset == all_manipulators(s)) {
+    for (std::size_t k = 0; k < count; ++k) local[k] = k;
+    return local;
+  }
+  std::vector<std::size_t> kept;
+  for (std::size_t i : subset) {
+    const std::size_t k = s.manipulators.at(i).mechanism;
+    if (k < count && local[k] == count) {
+      local[k] = kept.size();
+      kept.push_back(k);
+    }
+  }
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    const std::size_t k = s.manipulators[i].mechanism;
+    const bool in = std::find(subset.begin(), subset.end(), i) != subset.end();
+    if (k < count && local[k] != count && !in) {
+      throw std::invalid_argument("manipulator " + s.manipulators[i].id +
+                                  " drives a mechanism of this plant_sim: a mujoco plant "
+                                  "simulates whole mechanisms (give all of its manipulators)");
+    }
+  }
+  return local;
+}
+
+control::MujocoJointPlantConfig mujoco_config(const Scenario& s,
+                                              const std::vector<std::size_t>& subset) {
   control::MujocoJointPlantConfig c;
   c.period_s = s.period_s;
   c.substeps = s.plant_substeps;
-  for (const MechanismSpec& m : mechanisms_of(s)) {
+  const std::vector<MechanismSpec> mechanisms = mechanisms_of(s);
+  const std::vector<std::size_t> local = whole_mechanisms(s, subset, mechanisms.size());
+  std::vector<std::size_t> order(mechanisms.size(), mechanisms.size());
+  for (std::size_t k = 0; k < mechanisms.size(); ++k) {
+    if (local[k] < mechanisms.size()) order[local[k]] = k;
+  }
+  for (const std::size_t k : order) {
+    if (k == mechanisms.size()) break;
+    const MechanismSpec& m = mechanisms[k];
     c.mechanisms.push_back({m.name, m.model_path, {}, tip_loads(m)});
   }
-  for (const ManipulatorSpec& m : s.manipulators) {
+  for (const std::size_t i : subset) {
+    const ManipulatorSpec& m = s.manipulators.at(i);
     const control::ManipulatorParams& p = m.plant;
+    const std::size_t k = m.mechanism < local.size() ? local[m.mechanism] : m.mechanism;
     c.joints.push_back({m.actuator, p.force_constant_N_per_A, p.viscous_friction_Ns_per_m,
                         p.coulomb_friction_N, p.mass_kg, m.brake_damping_Ns_per_m,
-                        m.initial_position_m, m.encoder_resolution_m, m.mechanism});
+                        m.initial_position_m, m.encoder_resolution_m, k});
   }
   return c;
 }
@@ -251,12 +297,7 @@ std::unique_ptr<control::Plant> make_plant(const Scenario& s,
   if (s.plant.engine == PlantEngine::rk4) {
     return std::make_unique<control::PlantSimulator>(plant_config(s, subset));
   }
-  if (subset != all_manipulators(s)) {
-    throw std::invalid_argument(
-        "the scenario's mujoco plant is one mechanism of every manipulator: simulate them all in "
-        "one plant_sim (no --manipulators)");
-  }
-  return std::make_unique<control::MujocoJointPlant>(mujoco_config(s));
+  return std::make_unique<control::MujocoJointPlant>(mujoco_config(s, subset));
 }
 
 }  // namespace teleop::scenario

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -224,6 +225,26 @@ TEST(PantographBilateral, ReplayedCurrentsRepeatTheRunWithTheLoopsClosed) {
   EXPECT_LE(worst[0], 1e-6);
   EXPECT_LE(worst[1], 1e-6);
   EXPECT_EQ(plant.diverged_periods(), 0u);
+}
+
+// Each site's plant_sim may simulate its own pantograph (--manipulators of
+// whole mechanisms): the slave's alone moves as it does beside the master,
+// bit for bit, under the run's currents; a subset that splits a mechanism is
+// refused.
+TEST(PantographBilateral, APlantSimulatesWholeMechanisms) {
+  const scenario::Scenario s = teleop::test::load_shipped(kName);
+  const RunResult& r = shipped_run();
+  const std::unique_ptr<control::Plant> slave = scenario::make_plant(s, {2, 3});
+  ASSERT_EQ(slave->size(), 2u);
+  for (std::size_t k = 0; k < 1000; ++k) {
+    ASSERT_EQ(slave->truth(0, 0.0).x_m, r.x[k][2]) << "tick " << k;
+    ASSERT_EQ(slave->truth(1, 0.0).x_m, r.x[k][3]) << "tick " << k;
+    const double currents[2] = {r.current[k][2], r.current[k][3]};
+    slave->advance(static_cast<double>(k) * s.period_s, currents);
+  }
+  EXPECT_THROW((void)scenario::make_plant(s, {0, 2}), std::invalid_argument);
+  EXPECT_THROW((void)scenario::make_plant(s, {3}), std::invalid_argument);
+  EXPECT_EQ(scenario::make_plant(s, {0, 1})->size(), 2u);
 }
 
 TEST(PantographBilateral, TwoRunsAreIdentical) {

@@ -64,6 +64,11 @@ std::vector<std::size_t> all_manipulators(const Scenario& scenario);
 // initial position as the motor angle (rad); each mechanism's operator and
 // wall as its tip loads (the wall's normal scaled to unit length).
 control::MujocoJointPlantConfig mujoco_config(const Scenario& scenario);
+// The same for the manipulators of a subset (indices into the scenario, in
+// the plant's order): the mechanisms it drives, each whole (a mechanism it
+// drives in part throws std::invalid_argument).
+control::MujocoJointPlantConfig mujoco_config(const Scenario& scenario,
+                                              const std::vector<std::size_t>& manipulators);
 // The mechanisms of a mujoco plant: plant.mechanisms, or for a scenario built
 // in code with plant.model_path alone, one named after the file's stem.
 std::vector<MechanismSpec> mechanisms_of(const Scenario& scenario);
@@ -86,9 +91,10 @@ struct MechanismModel {
 // (which drives which motor read from the models); empty for rk4. Throws
 // what MujocoJointPlant's constructor throws.
 std::vector<MechanismModel> mechanism_models(const Scenario& scenario);
-// The plant of a subset: the RK4 plant_config, or the MuJoCo plant, which
-// simulates every manipulator of its mechanism in one plant (a proper subset
-// throws std::invalid_argument). Throws what the plants' constructors throw.
+// The plant of a subset: the RK4 plant_config, or the MuJoCo plant of the
+// mechanisms the subset drives, each whole (one site's pantograph; a subset
+// that splits a mechanism throws std::invalid_argument). Throws what the
+// plants' constructors throw.
 std::unique_ptr<control::Plant> make_plant(const Scenario& scenario,
                                            const std::vector<std::size_t>& manipulators);
 
