@@ -479,8 +479,8 @@ void MujocoJointPlant::add_mechanism(const MujocoJointPlantConfig& config, std::
     const std::string_view actuator = name != nullptr ? name : "";
     if (std::none_of(c.actuators.begin(), c.actuators.end(),
                      [&](const MujocoActuatorBinding& b) { return b.actuator == actuator; })) {
-      fail("mechanisms[" + std::to_string(k) + "]: actuator \"" + std::string(actuator) +
-           "\" of " + mech.model_path + " drives no joint (each of the model's actuators needs one)");
+      fail("mechanisms[" + std::to_string(k) + "]: actuator \"" + std::string(actuator) + "\" of " +
+           mech.model_path + " drives no joint (each of the model's actuators needs one)");
     }
   }
   PantographAngles start{m->qpos0[qpos_of(m, "theta1")], m->qpos0[qpos_of(m, "theta5")]};

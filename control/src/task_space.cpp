@@ -15,15 +15,13 @@ void add_operator(const TipOperator& op, double t_s, const TipState& s, TipForce
   const SignalSample hx = evaluate(op.intent_x, t_s);
   const SignalSample hy = evaluate(op.intent_y, t_s);
   out.hand = {hx.value, hy.value};
-  out.f_op = {op.stiffness_N_per_m * (hx.value - s.p.x_m) +
-                  op.damping_Ns_per_m * (hx.rate - s.v.x_m_s),
-              op.stiffness_N_per_m * (hy.value - s.p.y_m) +
-                  op.damping_Ns_per_m * (hy.rate - s.v.y_m_s)};
+  out.f_op = {
+      op.stiffness_N_per_m * (hx.value - s.p.x_m) + op.damping_Ns_per_m * (hx.rate - s.v.x_m_s),
+      op.stiffness_N_per_m * (hy.value - s.p.y_m) + op.damping_Ns_per_m * (hy.rate - s.v.y_m_s)};
 }
 
 void add_wall(const TipWall& w, const TipState& s, TipForces& out) noexcept {
-  const double depth =
-      (w.point.x_m - s.p.x_m) * w.normal_x + (w.point.y_m - s.p.y_m) * w.normal_y;
+  const double depth = (w.point.x_m - s.p.x_m) * w.normal_x + (w.point.y_m - s.p.y_m) * w.normal_y;
   if (!(depth > 0.0)) return;
   out.penetration = true;
   const double rate = -(s.v.x_m_s * w.normal_x + s.v.y_m_s * w.normal_y);

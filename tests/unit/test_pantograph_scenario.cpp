@@ -222,6 +222,32 @@ TEST(PantographScenario, SingularConfigurationHoldsTheNodes) {
   EXPECT_EQ(r.modes.back(), static_cast<std::uint8_t>(control::NodeMode::hold));
 }
 
+// The loop-closure bar in every single-pantograph file (pantograph_bilateral
+// has its own, test_pantograph_bilateral): the run's recorded currents,
+// applied to a plant of the file's own, repeat its angles bit for bit, and
+// the loop stays closed within 1 µm at every tick.
+TEST(PantographScenario, EveryPantographFileKeepsTheLoopClosed) {
+  for (const char* name :
+       {"pantograph_xy_tracking", "thesis_pantograph_classical", "thesis_pantograph_functional"}) {
+    const scenario::Scenario s = teleop::test::load_shipped(name);
+    std::vector<std::array<double, 2>> x, current;
+    process::run_inprocess(s, {}, [&](const record::TickRecord& r) {
+      x.push_back({r.x[0], r.x[1]});
+      current.push_back({r.current[0], r.current[1]});
+    });
+    control::MujocoJointPlant plant(scenario::mujoco_config(s));
+    double worst = 0.0;
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      ASSERT_EQ(plant.truth(0, 0.0).x_m, x[k][0]) << name << " tick " << k;
+      ASSERT_EQ(plant.truth(1, 0.0).x_m, x[k][1]) << name << " tick " << k;
+      worst = std::max(worst, plant.mechanism().loop_closure_violation_m());
+      plant.advance(static_cast<double>(k) * s.period_s, current[k].data());
+    }
+    std::printf("%s: loop closure %.1f nm at worst over %zu ticks\n", name, worst * 1e9, x.size());
+    EXPECT_LE(worst, 1e-6) << name;
+  }
+}
+
 // The tip workspace limit (eq. 70's position-limit function): a 12 mm
 // circle asked of a tip limited to the ±10 mm square. Without the limit the
 // tip follows the circle out; with it the tip stays within the square but

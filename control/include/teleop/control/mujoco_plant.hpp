@@ -254,14 +254,14 @@ class MujocoJointPlant final : public Plant {
 
   struct Lane {
     std::size_t mechanism = 0;
-    std::size_t local = 0;   // the manipulator index inside that MujocoPlant
-    bool theta5 = false;     // drives θ5 (else θ1)
+    std::size_t local = 0;  // the manipulator index inside that MujocoPlant
+    bool theta5 = false;    // drives θ5 (else θ1)
   };
 
   std::vector<MujocoPlant> plants_;
   std::vector<MujocoJoint> joints_;
-  std::vector<Lane> lanes_;                       // by manipulator
-  std::vector<std::vector<double>> torques_Nm_;   // per mechanism, sized at construction
+  std::vector<Lane> lanes_;                      // by manipulator
+  std::vector<std::vector<double>> torques_Nm_;  // per mechanism, sized at construction
   std::array<bool, kMaxManipulators> braking_{};
   std::uint64_t diverged_ = 0;
 };
