@@ -155,16 +155,18 @@ double force_value(const control::FunctionConfig& c,
 }
 
 // The force along the tip's x and y that joint torques τ balance, F = J⁻ᵀ τ
-// (nullopt where J is singular).
+// (PantographTipMap::task_force; nullopt where J is singular).
 std::optional<control::PlanarForce> tip_force(const scenario::MechanismModel& m,
                                               const TickRecord& r,
                                               const std::array<double, kMaxManipulators>& tau) {
-  const std::optional<Eigen::Matrix2d> j =
-      control::tip_jacobian(m.geometry, {r.x[m.theta1], r.x[m.theta5]});
-  if (!j || !(std::abs(j->determinant()) > 0.0)) return std::nullopt;
-  const Eigen::Vector2d f =
-      j->transpose().inverse() * Eigen::Vector2d(tau[m.theta1], tau[m.theta5]);
-  return control::PlanarForce{f.x(), f.y()};
+  const double q[2] = {r.x[m.theta1], r.x[m.theta5]};
+  const double t[2] = {tau[m.theta1], tau[m.theta5]};
+  control::PlanarForce f;
+  if (!control::PantographTipMap(m.geometry, control::TipAxis::x).task_force(q, t, f.x_N) ||
+      !control::PantographTipMap(m.geometry, control::TipAxis::y).task_force(q, t, f.y_N)) {
+    return std::nullopt;
+  }
+  return f;
 }
 
 }  // namespace

@@ -203,14 +203,13 @@ control::TipLoads tip_loads(const MechanismSpec& m) {
   return loads;
 }
 
+MechanismSpec model_mechanism(const PlantSpec& p) {
+  return {std::filesystem::path(p.model_path).stem().string(), p.model, p.model_path, {}, {}, {}};
+}
+
 std::vector<MechanismSpec> mechanisms_of(const Scenario& s) {
   if (!s.plant.mechanisms.empty() || s.plant.model_path.empty()) return s.plant.mechanisms;
-  return {{std::filesystem::path(s.plant.model_path).stem().string(),
-           s.plant.model,
-           s.plant.model_path,
-           {},
-           {},
-           {}}};
+  return {model_mechanism(s.plant)};
 }
 
 control::MujocoJointPlantConfig mujoco_config(const Scenario& s) {
@@ -287,7 +286,7 @@ std::vector<MechanismModel> mechanism_models(const Scenario& s) {
     }
     if (!motor[0] || !motor[1]) continue;
     out.push_back({specs[k].name, plant.mechanism(k).geometry(), tip_loads(specs[k]),
-                   specs[k].workspace, specs[k].wall, *motor[0], *motor[1]});
+                   specs[k].workspace, *motor[0], *motor[1]});
   }
   return out;
 }

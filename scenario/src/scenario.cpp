@@ -1403,8 +1403,7 @@ class Parser {
     }
     if (!p.model.empty()) {
       p.model_path = resolve_path(p.model);
-      p.mechanisms.push_back(
-          {std::filesystem::path(p.model).stem().string(), p.model, p.model_path, {}, {}, {}});
+      p.mechanisms.push_back(model_mechanism(p));
     }
     if (m.has("mechanisms")) {
       const Entry list = required_list(m, "mechanisms");

@@ -25,23 +25,13 @@ namespace control = teleop::control;
 namespace scenario = teleop::scenario;
 namespace record = teleop::record;
 namespace process = teleop::process;
-using teleop::test::replaced;
-using teleop::test::scenario_error;
-using teleop::test::shipped_text;
 
 namespace {
 
 const std::string kName = "pantograph_bilateral";
-const std::string kSource = std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + kName + ".yaml";
 
 std::string error_of(const std::string& from, const std::string& to) {
-  return scenario_error(replaced(shipped_text(kName), from, to), kSource);
-}
-
-// The text after "<file>:<line>: " of an error.
-std::string after_line(const std::string& what) {
-  const auto at = what.find(": ", kSource.size() + 1);
-  return at == std::string::npos ? what : what.substr(at + 2);
+  return teleop::test::shipped_error(kName, from, to);
 }
 
 struct RunResult {
@@ -157,18 +147,18 @@ TEST(PantographBilateral, BadMechanismKeysNameTheKey) {
        "plant.mechanisms[1].model: no such file: " + s + "none.xml"},
   }};
   for (const auto& [from, to, message] : cases) {
-    EXPECT_EQ(after_line(error_of(from, to)), message) << to;
+    EXPECT_EQ(error_of(from, to), message) << to;
   }
   // `model` and `mechanisms` at once; a mechanism no manipulator drives.
-  EXPECT_EQ(after_line(error_of("  engine: mujoco\n", "  engine: mujoco\n  model: x.xml\n")),
+  EXPECT_EQ(error_of("  engine: mujoco\n", "  engine: mujoco\n  model: x.xml\n"),
             "plant.mechanisms: give `model` (one mechanism) or `mechanisms`, not both");
-  const std::string idle = after_line(error_of(
-      "manipulators:", "    - {name: spare, model: ../models/pantograph.xml}\nmanipulators:"));
+  const std::string idle = error_of(
+      "manipulators:", "    - {name: spare, model: ../models/pantograph.xml}\nmanipulators:");
   EXPECT_EQ(idle, "plant.mechanisms[2]: no joint drives mechanism \"spare\"");
-  const std::string missing_intent = after_line(
-      error_of("        intent_x: {type: sine, offset_m: 0.0, amplitude_m: 0.005, omega_rad_s: "
-               "3.141592653589793}\n",
-               ""));
+  const std::string missing_intent = error_of(
+      "        intent_x: {type: sine, offset_m: 0.0, amplitude_m: 0.005, omega_rad_s: "
+      "3.141592653589793}\n",
+      "");
   EXPECT_EQ(missing_intent,
             "plant.mechanisms[0].operator.intent_x: missing required key (expected a map with a "
             "type)");

@@ -201,13 +201,8 @@ TEST(TipPathReference, RateAndAccelerationAreTheAnglesDerivatives) {
 }
 
 TEST(TipPathReference, BadTipReferencesNameTheKey) {
-  const std::string name = "thesis_pantograph_classical";
-  const std::string source = std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml";
-  const auto error_of = [&](const std::string& from, const std::string& to) {
-    const std::string what = teleop::test::scenario_error(
-        teleop::test::replaced(teleop::test::shipped_text(name), from, to), source);
-    const auto at = what.find(": ", source.size() + 1);
-    return at == std::string::npos ? what : what.substr(at + 2);
+  const auto error_of = [](const std::string& from, const std::string& to) {
+    return teleop::test::shipped_error("thesis_pantograph_classical", from, to);
   };
   EXPECT_EQ(error_of("      motor: theta1\n", "      motor: theta2\n"),
             "functions[0].tip_reference.motor: expected one of: theta1, theta5, got 'theta2'");

@@ -40,11 +40,7 @@ std::string error_of(const std::string& from, const std::string& to) {
   return scenario_error(replaced(shipped_text(kName), from, to), kSource);
 }
 
-// The text after "<file>:<line>: " of an error.
-std::string after_line(const std::string& what) {
-  const auto at = what.find(": ", kSource.size() + 1);
-  return at == std::string::npos ? what : what.substr(at + 2);
-}
+std::string after_line(const std::string& what) { return teleop::test::after_line(what, kSource); }
 
 struct RunResult {
   record::Metrics metrics;

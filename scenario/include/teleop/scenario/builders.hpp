@@ -72,6 +72,8 @@ control::MujocoJointPlantConfig mujoco_config(const Scenario& scenario,
 // The mechanisms of a mujoco plant: plant.mechanisms, or for a scenario built
 // in code with plant.model_path alone, one named after the file's stem.
 std::vector<MechanismSpec> mechanisms_of(const Scenario& scenario);
+// The one mechanism of `plant.model` alone, named after the file's stem.
+MechanismSpec model_mechanism(const PlantSpec& plant);
 control::TipLoads tip_loads(const MechanismSpec& mechanism);
 
 // A mechanism as the recorder sees it: its kinematics and tip loads, and the
@@ -82,8 +84,7 @@ struct MechanismModel {
   control::PantographGeometry geometry;
   control::TipLoads loads;
   std::optional<WorkspaceSpec> workspace;
-  std::optional<TipWallSpec> wall;  // as written (the plot's line)
-  std::size_t theta1 = 0;           // manipulator indices
+  std::size_t theta1 = 0;  // manipulator indices
   std::size_t theta5 = 0;
 };
 
