@@ -28,6 +28,8 @@ void check_function(const FunctionConfig& f, std::size_t n_manipulators) {
                 m.min_manipulability >= 0.0,
             f, "a map's coefficient and min_manipulability must be finite (and >= 0)");
   }
+  require(std::isfinite(f.dob_cutoff_rad_s) && f.dob_cutoff_rad_s >= 0.0, f,
+          "dob_cutoff_rad_s must be finite and >= 0");
   require(f.maps.empty() || f.kind != FunctionKind::impedance, f,
           "an impedance function cannot have maps");
   const ControllerConfig& c = f.controller;
@@ -105,6 +107,11 @@ FunctionCoordinator::FunctionCoordinator(std::vector<FunctionConfig> functions,
   }
   for (const auto& f : functions_) check_function(f, n_manipulators);
   build_phases(n_manipulators);
+  for (std::size_t j = 0; j < functions_.size(); ++j) {
+    const double g = functions_[j].dob_cutoff_rad_s;
+    dob_alpha_[j] = g > 0.0 ? filter_alpha(g, period_s_) : 0.0;
+    observing_ = observing_ || g > 0.0;
+  }
   reset();
 }
 
@@ -157,6 +164,7 @@ void FunctionCoordinator::build_phases(std::size_t n) {
   }
   a_prev_ = Vec::Zero(static_cast<int>(n));
   a_old_ = Vec::Zero(static_cast<int>(n));
+  v_cmd_ = Vec::Zero(f);
   v_row_ = Vec::Zero(static_cast<int>(n));
   augmented_ = Mat::Zero(static_cast<int>(n), 2 * static_cast<int>(n));
   jac_ = rows_;
@@ -167,6 +175,8 @@ void FunctionCoordinator::build_phases(std::size_t n) {
 
 void FunctionCoordinator::reset() noexcept {
   memory_ = {};
+  dob_z_ = {};
+  restart_dob_ = true;
   ref_offset_ = {};
   offset_pending_ = {};
   phase_ = previous_ = 0;
@@ -178,6 +188,8 @@ void FunctionCoordinator::reset() noexcept {
 
 void FunctionCoordinator::begin_reengage(double rate_m_per_s) noexcept {
   memory_ = {};
+  dob_z_ = {};  // restarted below from the functions' rates (d̂ = 0)
+  restart_dob_ = true;
   offset_pending_.fill(true);
   offset_rate_.fill(std::abs(rate_m_per_s));
   blend_tick_ = phases_[phase_].ramp_ticks;  // no blend from a phase left during HOLD
@@ -367,6 +379,7 @@ CoordinatorOutput FunctionCoordinator::make_output() const {
   out.eps_rate = Vec::Zero(f);
   out.v = Vec::Zero(f);
   out.sigma = Vec::Zero(f);
+  out.dhat = Vec::Zero(f);
   return out;
 }
 
@@ -428,6 +441,7 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
   out.eps_rate.setZero(f);
   out.v.setZero(f);
   out.sigma.setZero(f);
+  out.dhat.setZero(f);
   out.eps_x = 0.0;
   out.eps_f = 0.0;
   out.force_limited = false;
@@ -459,6 +473,8 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
   }
   out.phase = static_cast<std::uint8_t>(phase_);
 
+  if (observing_ && defined) observe_functions(out);
+
   const Phase& now = phases_[phase_];
   const bool blending = blend_tick_ < now.ramp_ticks;
   const Phase& before = phases_[previous_];
@@ -467,12 +483,13 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
     if (now.has[ju] || (blending && before.has[ju])) out.v(j) = control(j, t_s, fhat, out);
   }
   for (auto& pending : offset_pending_) pending = false;
-  bool regular = defined && accelerations(now, out.v, out.a);
+  v_cmd_ = out.v + out.dhat;
+  bool regular = defined && accelerations(now, v_cmd_, out.a);
   if (blending) {
     // From the previous set's accelerations to the new set's, linearly.
     ++blend_tick_;
     const double w = static_cast<double>(blend_tick_) / static_cast<double>(now.ramp_ticks);
-    regular = accelerations(before, out.v, a_old_) && regular;
+    regular = accelerations(before, v_cmd_, a_old_) && regular;
     out.a = (1.0 - w) * a_old_ + w * out.a;
   }
   if (!regular || !all_finite(out.a)) {
@@ -484,6 +501,25 @@ bool FunctionCoordinator::step(double t_s, const Vec& x, const Vec& v, const Vec
   if (!out.singular) limit_tips(x, v, out);
   a_prev_ = out.a;
   return !out.singular;
+}
+
+void FunctionCoordinator::observe_functions(CoordinatorOutput& out) noexcept {
+  for (int j = 0; j < out.eps.size(); ++j) {
+    const auto ju = static_cast<std::size_t>(j);
+    const double alpha = dob_alpha_[ju];
+    if (alpha == 0.0) continue;
+    const FunctionConfig& fn = functions_[ju];
+    const double g = fn.dob_cutoff_rad_s;
+    const double rate = out.eps_rate(j);
+    double& z = dob_z_[ju];
+    if (restart_dob_) z = g * rate;  // d̂ = 0 from here, the filter at rest
+    // What the row was commanded: J_j a_{k−1} (+ J̇_j q̇ for a nonlinear row).
+    const double u = jac_.row(j).dot(a_prev_) + (fn.maps.empty() ? 0.0 : jdq_(j));
+    z += alpha * (u + g * rate - z);
+    const double limit = fn.controller.limit;
+    out.dhat(j) = std::clamp(z - g * rate, -limit, limit);
+  }
+  restart_dob_ = false;
 }
 
 void FunctionCoordinator::set_tip_workspaces(std::vector<TipWorkspace> workspaces) {

@@ -123,7 +123,10 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
       r.mode[i] = static_cast<std::uint8_t>(act.mode);
       r.limits[i] = act.limits;
     }
-    for (int j = 0; j < out.eps.size(); ++j) r.eps[static_cast<std::size_t>(j)] = out.eps(j);
+    for (int j = 0; j < out.eps.size(); ++j) {
+      r.eps[static_cast<std::size_t>(j)] = out.eps(j);
+      r.dhat[static_cast<std::size_t>(j)] = out.dhat(j);
+    }
     r.phase = out.phase;
     r.tick = k;
     r.t_s = t;

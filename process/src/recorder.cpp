@@ -89,7 +89,10 @@ void Recorder::take() {
       continue;
     }
     p.status = true;
-    for (std::size_t j = 0; j < fs.n && j < msg::max_manipulators; ++j) p.record.eps[j] = fs.eps[j];
+    for (std::size_t j = 0; j < fs.n && j < msg::max_manipulators; ++j) {
+      p.record.eps[j] = fs.eps[j];
+      p.record.dhat[j] = fs.dhat[j];
+    }
     p.record.phase = fs.phase;
     p.record.eps_x = fs.eps_x;
     p.record.eps_f = fs.eps_f;
@@ -103,6 +106,7 @@ void Recorder::emit(Partial& p) {
   record::TickRecord& r = p.record;
   if (p.status) {
     last_eps_ = r.eps;
+    last_dhat_ = r.dhat;
     last_eps_x_ = r.eps_x;
     last_eps_f_ = r.eps_f;
     last_phase_ = r.phase;
@@ -110,6 +114,7 @@ void Recorder::emit(Partial& p) {
     // The coordinator skipped this tick (realtime): keep its last view.
     ++rows_without_status_;
     r.eps = last_eps_;
+    r.dhat = last_dhat_;
     r.eps_x = last_eps_x_;
     r.eps_f = last_eps_f_;
     r.phase = last_phase_;

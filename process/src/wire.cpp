@@ -106,6 +106,7 @@ msg::FunctionStatus status_sample(std::uint32_t coordinator_id, std::uint64_t ti
     fs.eps[j] = o.eps(jj);
     fs.eps_rate[j] = o.eps_rate(jj);
     fs.v[j] = o.v(jj);
+    fs.dhat[j] = o.dhat.size() > jj ? o.dhat(jj) : 0.0;
   }
   fs.eps_x = o.eps_x;
   fs.eps_f = o.eps_f;

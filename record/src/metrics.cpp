@@ -207,6 +207,8 @@ void MetricsAccumulator::add_function(FunctionState& f, const TickRecord& r, con
   }
   if (!judged || !error || at < settle_s_) return;
   ++f.count;
+  const double control = row_dot(f.coefficients, r.current.data(), n);
+  f.control_sq += control * control;
   f.sq += *error * *error;
   f.max = std::max(f.max, std::abs(*error));
 }
@@ -365,10 +367,13 @@ Metrics MetricsAccumulator::result() const {
     }
   }
   for (const FunctionState& f : functions_) {
-    FunctionMetrics fm{f.config.name, f.config.kind, std::nullopt, std::nullopt};
+    FunctionMetrics fm{f.config.name, f.config.kind, std::nullopt, std::nullopt, std::nullopt};
     if (f.count > 0) {
       fm.error_rms = std::sqrt(f.sq / static_cast<double>(f.count));
       fm.error_max = f.max;
+      if (f.config.maps.empty()) {
+        fm.control_rms = std::sqrt(f.control_sq / static_cast<double>(f.count));
+      }
     }
     m.functions.push_back(std::move(fm));
   }
@@ -449,7 +454,8 @@ nlohmann::json make_summary(const Scenario& s, const std::string& mode, const Me
     functions[f.name] = {{"kind", control::kind_name(f.kind)},
                          {"unit", error_unit(f.kind, revolute)},
                          {"error_rms", opt(f.error_rms)},
-                         {"error_max", opt(f.error_max)}};
+                         {"error_max", opt(f.error_max)},
+                         {"control_rms_A", opt(f.control_rms)}};
   }
   j["functions"] = std::move(functions);
   if (!s.phases.empty()) {

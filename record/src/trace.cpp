@@ -145,6 +145,10 @@ TraceLayout make_trace_layout(const Scenario& s) {
     if (l.load) c.push_back("f_hand_load");
   }
   add_mechanism_columns(s, l);
+  l.function_dob = s.observer_space == scenario::ObserverSpace::function;
+  if (l.function_dob) {
+    for (const auto& f : l.function_names) c.push_back("dhat_" + f);
+  }
   for (const auto& ph : s.phases) l.phase_names.push_back(ph.name);
   if (!l.phase_names.empty()) c.push_back("phase");
   return l;
@@ -393,6 +397,9 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
   }
   put_node_columns(p, end, l, order.data(), r);
   put_mechanisms(p, end, l, mech.data(), r);
+  if (l.function_dob) {
+    for (std::size_t j = 0; j < l.function_names.size(); ++j) put(p, end, r.dhat[j]);
+  }
   if (!l.phase_names.empty()) {
     const char* text = r.phase < l.phase_names.size() ? l.phase_names[r.phase].c_str() : "?";
     for (; *text && p < end; ++text) *p++ = *text;

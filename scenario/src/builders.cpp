@@ -13,6 +13,36 @@ control::PantographGeometry map_geometry(const MapSpec& m) noexcept {
   return {m.a1_m, m.a2_m, m.a3_m, m.a4_m, m.a5_m};
 }
 
+namespace {
+
+// Function j's DOB cutoff (0: none): what the file gives, else the smallest
+// DOB cutoff of the manipulators it involves.
+double function_dob_cutoff(const Scenario& s, std::size_t j) {
+  if (s.observer_space != ObserverSpace::function) return 0.0;
+  const control::FunctionConfig& f = s.functions.at(j);
+  if (f.dob_cutoff_rad_s > 0.0) return f.dob_cutoff_rad_s;
+  // The smallest of the manipulators the function involves: its row's
+  // nonzero coefficients and its maps' joints.
+  std::vector<bool> in_row(s.manipulators.size(), false);
+  for (std::size_t i = 0; i < f.coefficients.size() && i < in_row.size(); ++i) {
+    in_row[i] = f.coefficients[i] != 0.0;
+  }
+  if (j < s.function_maps.size()) {
+    for (const MapSpec& m : s.function_maps[j]) {
+      for (const std::size_t q : m.joints) {
+        if (q < in_row.size()) in_row[q] = true;
+      }
+    }
+  }
+  double g = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < in_row.size(); ++i) {
+    if (in_row[i]) g = std::min(g, s.manipulators[i].observer.dob_cutoff_rad_s);
+  }
+  return std::isfinite(g) ? g : 0.0;
+}
+
+}  // namespace
+
 std::vector<control::FunctionConfig> function_configs(const Scenario& s) {
   std::vector<control::FunctionConfig> out = s.functions;
   for (std::size_t j = 0; j < out.size() && j < s.function_maps.size(); ++j) {
@@ -22,6 +52,7 @@ std::vector<control::FunctionConfig> function_configs(const Scenario& s) {
            m.coefficient, m.min_manipulability});
     }
   }
+  for (std::size_t j = 0; j < out.size(); ++j) out[j].dob_cutoff_rad_s = function_dob_cutoff(s, j);
   return out;
 }
 
@@ -33,6 +64,7 @@ control::NodeConfig node_config(const Scenario& s, std::size_t i) {
   c.period_s = s.period_s;
   c.current_limit_A = m.current_limit_A;
   c.initial_position_m = m.initial_position_m;
+  c.coordinator_compensates = s.observer_space == ObserverSpace::function;
   return c;
 }
 
@@ -83,10 +115,12 @@ double max_command_accel(const Scenario& s, std::size_t i) {
       rows.push_back(functions[j]);
     }
     const control::FunctionSpace fs = control::build_function_space(rows, s.manipulators.size());
+    // A function-space DOB adds its estimate, clamped to the same limit.
+    const double shares = s.observer_space == ObserverSpace::function ? 2.0 : 1.0;
     double sum = 0.0;
     for (std::size_t r = 0; r < rows.size(); ++r) {
-      sum +=
-          std::abs(fs.T_inv(static_cast<int>(i), static_cast<int>(r))) * rows[r].controller.limit;
+      sum += std::abs(fs.T_inv(static_cast<int>(i), static_cast<int>(r))) *
+             rows[r].controller.limit * shares;
     }
     worst = std::max(worst, sum);
   }
@@ -122,11 +156,18 @@ NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& s
                            double command_age_s, bool hold_requested, double a_cmd,
                            std::uint32_t command_limits,
                            const control::NodeEstimate& estimate) noexcept {
+  // With the DOBs in function space the command holds the coordinator's
+  // compensation: the node's law (M_n a + F̂_dis)/K_tn gets a − F̂_dis/M_n,
+  // which makes the current M_n a/K_tn while ACTIVE, and HOLD (the node's
+  // own DOB compensating) blends from it without a step.
+  const double own_share = node.config().coordinator_compensates
+                               ? estimate.fhat_dis_N / node.config().nominal.mass_kg
+                               : 0.0;
   const control::SafetyDecision d =
-      safety.step(t_s, command_age_s, hold_requested, a_cmd, estimate);
+      safety.step(t_s, command_age_s, hold_requested, a_cmd - own_share, estimate);
   NodeActuation out;
   out.mode = d.mode;
-  out.accel_m_s2 = d.zero_current ? 0.0 : d.accel_m_s2;
+  out.accel_m_s2 = d.zero_current ? 0.0 : d.accel_m_s2 + own_share;
   out.current_A = d.zero_current ? node.actuate_zero() : node.actuate(d.accel_m_s2);
   out.limits = d.limits | command_limits;
   if (std::abs(out.current_A) >= node.config().current_limit_A)

@@ -376,18 +376,37 @@ std::optional<std::string> controller_kind_mismatch(FunctionKind kind, Controlle
          std::string(shape != nullptr ? shape->type_name : "?");
 }
 
-void check_signal(const Reporter& r, const std::string& path, const Signal& s) {
+// A noise signal's own rules: a whole seed, and samples no
+// faster than the control period can carry (bandwidth <= Nyquist).
+void check_noise(const Reporter& r, const Scenario& scenario, const std::string& path,
+                 const Signal& s) {
+  if (!(s.seed == std::floor(s.seed) && s.seed <= 0x1.0p53)) {
+    r.fail_value(child_path(path, "seed"), "a whole number from 0 to 2^53", s.seed);
+  }
+  const double nyquist_hz = 0.5 / scenario.period_s;
+  if (s.bandwidth_hz > nyquist_hz) {
+    r.fail_value(child_path(path, "bandwidth_hz"),
+                 "at most the Nyquist rate 1/(2 period_s) = " + format_number(nyquist_hz) + " Hz",
+                 s.bandwidth_hz);
+  }
+}
+
+void check_signal(const Reporter& r, const Scenario& scenario, const std::string& path,
+                  const Signal& s) {
   const SignalShape* shape = shape_of(schema::kSignalShapes, s.type);
   if (shape == nullptr) r.fail(child_path(path, "type"), "unknown signal type");
   for (const ShapeKey& k : shape->keys) {
     if (k.key.empty()) break;
-    check_field(r, path, row_of(schema::kSignalFields, k.key).field, s);
+    Field<Signal> field = row_of(schema::kSignalFields, k.key).field;
+    if (k.rule != Rule::any) field.rule = k.rule;
+    check_field(r, path, field, s);
   }
   // +inf (the default) means the ramp never stops.
   if (s.type == SignalType::ramp && !(s.until_s > s.at_s)) {
     r.fail_value(child_path(path, "until_s"), "a number > at_s (" + format_number(s.at_s) + ")",
                  s.until_s);
   }
+  if (s.type == SignalType::noise) check_noise(r, scenario, path, s);
 }
 
 void check_controller(const Reporter& r, const std::string& path, FunctionKind kind,
@@ -474,7 +493,7 @@ void check_hands(const Reporter& r, const Scenario& s) {
              h.manipulator ? "no manipulator with index " + std::to_string(*h.manipulator)
                            : "no load in this scenario (add `load:`)");
     }
-    check_signal(r, child_path(p, "force"), h.force);
+    check_signal(r, s, child_path(p, "force"), h.force);
     if (!(h.to_s > h.from_s)) {
       r.fail_value(child_path(p, "to_s"), "a time after from_s (" + format_number(h.from_s) + " s)",
                    h.to_s);
@@ -554,8 +573,8 @@ void check_tip_reference(const Reporter& r, const Scenario& s, const std::string
                   std::string(control::kind_name(f.kind)) + " function");
   }
   check_fields(r, p, schema::kTipReferenceFields, tip.geometry);
-  check_signal(r, child_path(p, "x"), tip.x);
-  check_signal(r, child_path(p, "y"), tip.y);
+  check_signal(r, s, child_path(p, "x"), tip.x);
+  check_signal(r, s, child_path(p, "y"), tip.y);
   const std::uint64_t ticks = s.ticks();
   for (std::uint64_t k = 0; k <= ticks; ++k) {
     const double t = static_cast<double>(k) * s.period_s;
@@ -594,7 +613,11 @@ void check_functions(const Reporter& r, const Scenario& s) {
     for (std::size_t i = 0; i < n; ++i) {
       check_value(r, index_path(c, i), f.coefficients[i], Rule::finite);
     }
-    check_signal(r, child_path(p, "reference"), f.reference);
+    check_signal(r, s, child_path(p, "reference"), f.reference);
+    if (f.dob_cutoff_rad_s > 0.0 && s.observer_space != ObserverSpace::function) {
+      r.fail(child_path(p, "dob_cutoff_rad_s"),
+             "a function's DOB needs observer_space: function (it is robot)");
+    }
     if (f.tip_path) check_tip_reference(r, s, child_path(p, "tip_reference"), f);
     check_controller(r, child_path(p, "controller"), f.kind, f.controller);
   }
@@ -717,7 +740,7 @@ void check_attachment(const Reporter& r, const Scenario& s, const std::string& p
                                                 std::to_string(s.manipulators.size()) + ")");
   }
   check_fields(r, path, fields, spec);
-  check_signal(r, child_path(path, signal_key), signal);
+  check_signal(r, s, child_path(path, signal_key), signal);
 }
 
 void check_safety(const Reporter& r, const Scenario& s) {
@@ -845,7 +868,12 @@ void check_mechanisms(const Reporter& r, const Scenario& s) {
         r.fail(child_path(p, "name"), "mechanism " + quote(mech.name) + " is named twice");
       }
     }
-    if (mech.op) check_fields(r, child_path(p, "operator"), schema::kTipOperatorFields, *mech.op);
+    if (mech.op) {
+      const std::string op = child_path(p, "operator");
+      check_fields(r, op, schema::kTipOperatorFields, *mech.op);
+      check_signal(r, s, child_path(op, "intent_x"), mech.op->intent_x);
+      check_signal(r, s, child_path(op, "intent_y"), mech.op->intent_y);
+    }
     if (mech.wall) check_wall(r, child_path(p, "wall"), *mech.wall);
     if (mech.workspace) check_workspace(r, child_path(p, "workspace"), *mech.workspace);
   }
@@ -944,6 +972,9 @@ void check_plant(const Reporter& r, const Scenario& s) {
 
 void check_scenario(const Reporter& r, const Scenario& s) {
   check_fields(r, "", schema::kTopFields, s);
+  if (s.observer_space != ObserverSpace::robot && s.observer_space != ObserverSpace::function) {
+    r.fail("observer_space", "expected robot or function");
+  }
   check_ticks(r, s);
   if (!(s.settle_s < s.duration_s)) {
     r.fail_value("settle_s", "a number >= 0 and < duration_s (" + format_number(s.duration_s) + ")",
@@ -1096,6 +1127,12 @@ class Parser {
     for (std::size_t i = 0; i < manipulators.value.size(); ++i) {
       s.manipulators.push_back(
           parse_manipulator(manipulators.value[i], index_path("manipulators", i)));
+    }
+    if (top.has("observer_space")) {
+      s.observer_space = required_enum(
+          top, "observer_space",
+          std::array<std::pair<std::string_view, ObserverSpace>, 2>{
+              {{"robot", ObserverSpace::robot}, {"function", ObserverSpace::function}}});
     }
     if (const auto e = top.get("plant")) s.plant = parse_plant(sub_map(top, "plant", *e));
     resolve_mechanisms(s);

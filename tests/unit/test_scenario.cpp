@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "scenario_error.hpp"
+#include "teleop/scenario/builders.hpp"
 #include "teleop/scenario/scenario.hpp"
 
 namespace teleop::scenario {
@@ -537,7 +538,7 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
   expect_cases({
       {"top level", kBase + "colour: red\n", "colour", "colour",
        "unknown key (expected one of: name, duration_s, period_s, plant_substeps, settle_s, "
-       "manipulators, functions, phases, operator, environment, load, hand, safety, plant)"},
+       "manipulators, functions, phases, operator, environment, load, hand, safety, plant, observer_space)"},
       {"manipulator", edit(kBase, "mass_kg: 0.2", "mas_kg: 0.2"), "mas_kg",
        "manipulators[0].mas_kg",
        "unknown key (expected one of: id, role, current_limit_A, initial_position_m, "
@@ -554,7 +555,7 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
        "dob_cutoff", "manipulators[1].observer.dob_cutoff", "did you mean 'dob_cutoff_rad_s'?"},
       {"function", edit(kBase, "    kind: force\n", "    kind: force\n    gain: 3\n"), "gain",
        "functions[1].gain",
-       "unknown key (expected one of: name, kind, coefficients, reference, controller, maps, tip_reference)"},
+       "unknown key (expected one of: name, kind, coefficients, reference, controller, maps, tip_reference, dob_cutoff_rad_s)"},
       {"controller", edit(kBase, "D: 100.0}", "D: 100.0, Kf: 2}"), "Kf: 2",
        "functions[0].controller.Kf",
        "unknown key for controller type smc (expected one of: type, C, D, limit)"},
@@ -634,7 +635,7 @@ TEST(ScenarioErrors, MissingRequiredKeyNamesTheEnclosingMap) {
        "operator:", "operator.intent", "missing required key"},
       {"intent type", edit(kFull, "{type: sine, offset_m", "{offset_m"), "{offset_m",
        "operator.intent.type",
-       "missing required key (expected one of: constant, step, ramp, sine)"},
+       "missing required key (expected one of: constant, step, ramp, sine, noise)"},
       {"step value",
        edit(kBase, "    kind: force\n", "    kind: force\n    reference: {type: step, at_s: 1}\n"),
        "type: step", "functions[1].reference.value", "missing required key (expected a number)"},
@@ -759,10 +760,59 @@ TEST(ScenarioErrors, BadIdsAndEnumerationValues) {
       {"reference type",
        edit(kBase, "    kind: force\n", "    kind: force\n    reference: {type: square}\n"),
        "square", "functions[1].reference.type",
-       "expected one of: constant, step, ramp, sine, got 'square'"},
+       "expected one of: constant, step, ramp, sine, noise, got 'square'"},
       {"obstacle type", edit(kFull, "type: wall", "type: ramp"), "type: ramp",
        "environment.obstacle.type", "expected one of: wall, sine, got 'ramp'"},
   });
+}
+
+TEST(ScenarioErrors, ObserverSpaceAndNoiseMistakesNameTheKey) {
+  const std::string noise_ref =
+      "    kind: force\n    reference: {type: noise, amplitude: 0.1, bandwidth_hz: 100}\n";
+  expect_cases({
+      {"observer space",
+       edit(kBase, "period_s: 0.001\n", "period_s: 0.001\nobserver_space: task\n"), "task",
+       "observer_space", "expected one of: robot, function, got 'task'"},
+      {"function dob in robot space",
+       edit(kBase, "    kind: force\n", "    kind: force\n    dob_cutoff_rad_s: 300\n"),
+       "dob_cutoff_rad_s", "functions[1].dob_cutoff_rad_s",
+       "a function's DOB needs observer_space: function (it is robot)"},
+      {"negative dob cutoff",
+       edit(edit(kBase, "period_s: 0.001\n", "period_s: 0.001\nobserver_space: function\n"),
+            "    kind: force\n", "    kind: force\n    dob_cutoff_rad_s: -3\n"),
+       "dob_cutoff_rad_s", "functions[1].dob_cutoff_rad_s", "expected a number >= 0, got -3"},
+      {"noise above nyquist",
+       edit(kBase, "    kind: force\n", edit(noise_ref, "bandwidth_hz: 100", "bandwidth_hz: 600")),
+       "type: noise", "functions[1].reference.bandwidth_hz",
+       "expected at most the Nyquist rate 1/(2 period_s) = 500 Hz, got 600"},
+      {"noise negative amplitude",
+       edit(kBase, "    kind: force\n", edit(noise_ref, "amplitude: 0.1", "amplitude: -0.1")),
+       "type: noise", "functions[1].reference.amplitude", "expected a number >= 0, got -0.1"},
+      {"noise fractional seed",
+       edit(kBase, "    kind: force\n",
+            edit(noise_ref, "bandwidth_hz: 100", "bandwidth_hz: 100, seed: 1.5")),
+       "type: noise", "functions[1].reference.seed",
+       "expected a whole number from 0 to 2^53, got 1.5"},
+      {"noise needs a bandwidth",
+       edit(kBase, "    kind: force\n", edit(noise_ref, ", bandwidth_hz: 100", "")), "type: noise",
+       "functions[1].reference.bandwidth_hz", "missing required key (expected a number)"},
+  });
+}
+
+TEST(Scenario, FunctionDobCutoffDefaultsToTheSmallestOfItsManipulators) {
+  const std::string text =
+      edit(edit(edit(kBase, "period_s: 0.001\n", "period_s: 0.001\nobserver_space: function\n"),
+                "    current_limit_A: 40.0\n",
+                "    current_limit_A: 40.0\n    observer: {dob_cutoff_rad_s: 300}\n"),
+           "    kind: force\n", "    kind: force\n    dob_cutoff_rad_s: 800\n");
+  const Scenario s = parse_scenario(text, kSource);
+  EXPECT_EQ(s.observer_space, ObserverSpace::function);
+  const auto f = function_configs(s);
+  EXPECT_EQ(f[0].dob_cutoff_rad_s, 300.0);  // min(500 master default, 300 slave)
+  EXPECT_EQ(f[1].dob_cutoff_rad_s, 800.0);  // its own
+  EXPECT_TRUE(node_config(s, 0).coordinator_compensates);
+  EXPECT_FALSE(node_config(parse_scenario(kBase, kSource), 0).coordinator_compensates);
+  EXPECT_EQ(function_configs(parse_scenario(kBase, kSource))[0].dob_cutoff_rad_s, 0.0);
 }
 
 TEST(ScenarioErrors, ControllerMustSuitTheFunctionKind) {

@@ -460,6 +460,7 @@ void expect_signals(std::span<const schema::SignalShape> shapes, const Site& sit
         fields.push_back(row.field);
         fields.back().key = spellings[i];
         fields.back().need = shape.keys[i].need;
+        if (shape.keys[i].rule != Rule::any) fields.back().rule = shape.keys[i].rule;
       }
     }
     const std::string base = with_map(kBase, site, keys);

@@ -24,6 +24,7 @@ struct CoordinatorOutput {
   Vec eps_rate;        // T_j v (m/s)
   Vec v;               // function-space control outputs after saturation (m/s²)
   Vec sigma;           // sliding variable of smc/smc_discrete rows (m/s), else 0
+  Vec dhat;            // function-space disturbance estimate d̂_j (m/s²), 0 without its DOB
   double eps_x = 0.0;  // x_m − x_s (bilateral indices set), else 0
   double eps_f = 0.0;  // F̂_m + F̂_s (bilateral indices set), else 0
   bool force_limited = false;  // a force function's error was clamped this tick
@@ -67,6 +68,17 @@ struct TipWorkspace {
   double damping_per_s = 100.0;
 };
 
+// A function's disturbance observer (FunctionConfig::dob_cutoff_rad_s > 0),
+// the node DOB's law on the virtual plant ε̈_j = u_j − d_j with unit
+// nominal gain: u_j is the function-space acceleration commanded the tick
+// before, u_j = J_j a_{k−1} + J̇_j q̇ (T_j a_{k−1} for a linear row), and
+//   z_k = z_{k−1} + α_j (u_j + g_j ε̇_j − z_{k−1}),  d̂_j = z_k − g_j ε̇_j,
+// α_j = 1 − exp(−g_j Ts), ε̇_j = J_j v from the nodes' velocity estimates.
+// The row's controller output v_j is then compensated, v_j + d̂_j, before
+// the back-transform a = T⁻¹ (v + d̂) (or J⁻¹ (v + d̂ − J̇ q̇)); d̂_j is
+// clamped to ± the controller's limit. A row's DOB runs every tick, in force
+// or not; reset() and begin_reengage() restart it from d̂ = 0.
+//
 // An operator's request while running (teleop_ctl), already validated
 // against the scenario (scenario::parse_request). Applied by the coordinator
 // at the tick boundary of the tick it is scheduled for.
@@ -230,6 +242,13 @@ class FunctionCoordinator {
   Mat j_phase_;
   Mat j_inv_;
   std::array<RowMemory, kMaxManipulators> memory_{};
+  // The function-space DOBs: each row's filter state z_j and gain α_j (0: none).
+  void observe_functions(CoordinatorOutput& out) noexcept;
+  std::array<double, kMaxManipulators> dob_z_{};
+  std::array<double, kMaxManipulators> dob_alpha_{};
+  bool observing_ = false;    // some function has a DOB
+  bool restart_dob_ = false;  // after a HOLD: the filters start from d̂ = 0
+  Vec v_cmd_;                 // scratch: v + d̂
   double force_limit_N_ = std::numeric_limits<double>::infinity();
   std::array<bool, kMaxManipulators> offset_pending_{};
   std::array<double, kMaxManipulators> offset_rate_{};  // per function: its reference's return rate

@@ -112,6 +112,11 @@ struct FunctionConfig {
   // When set, the reference instead of `reference` (a position function's
   // value in rad, a motor angle).
   std::optional<TipPathReference> tip_path;
+  // > 0: a disturbance observer on the function's virtual plant
+  // ε̈_j = u_j − d_j in the coordinator (thesis §5.6.2.2, Fig 5-22; the
+  // coordinator's header has the law), its low-pass cutoff g_j (rad/s).
+  // 0: none (the nodes' robot-space DOBs compensate).
+  double dob_cutoff_rad_s = 0.0;
 };
 
 // The function's reference at t: its tip path's, or `reference`'s (always

@@ -20,6 +20,11 @@ struct NodeConfig {
   double period_s = 0.001;    // Ts
   double current_limit_A = 1.0;
   double initial_position_m = 0.0;  // x_{−1}
+  // The DOBs are in function space (scenario observer_space: function): the
+  // coordinator's acceleration already compensates the disturbance, and the
+  // node's own F̂_dis compensates only outside ACTIVE (scenario::actuate_node).
+  // The observers run the same either way.
+  bool coordinator_compensates = false;
 };
 
 // Observer memory. Initial state: x_{−1} = initial position, v = z = w = 0,

@@ -2,11 +2,12 @@
 // trajectories. Pure and allocation-free.
 #pragma once
 
+#include <cstdint>
 #include <limits>
 
 namespace teleop::control {
 
-enum class SignalType { constant, step, ramp, sine };
+enum class SignalType { constant, step, ramp, sine, noise };
 
 // One scalar trajectory s(t). Units are those of the quantity it drives
 // (m for positions, N for forces). Fields not used by `type` are ignored.
@@ -14,6 +15,16 @@ enum class SignalType { constant, step, ramp, sine };
 //   step:     s = initial for t < at_s, value for t >= at_s (derivatives 0)
 //   ramp:     s = offset + rate_per_s * clamp(t - at_s, 0, until_s - at_s)
 //   sine:     s = offset + amplitude * sin(omega_rad_s * t + phase_rad)
+//   noise:    band-limited white noise, a pure function of (seed, t): samples
+//             n_k ~ N(0, 1) at t_k = k h, h = 1 / (2 bandwidth_hz) (the
+//             bandwidth is their Nyquist frequency), linearly interpolated,
+//             s = offset + amplitude ((1 − u) n_k + u n_{k+1}), u = t/h − k.
+//             amplitude is the samples' standard deviation; s's RMS over
+//             time is sqrt(2/3) of it, and its power spectrum is the
+//             samples' white one shaped by the interpolation, sinc⁴(f h):
+//             −1.8 dB at bandwidth/2, −7.8 dB at the bandwidth. n_k comes
+//             from a counter-based hash of (seed, k) (SplitMix64, Box–Muller),
+//             so every process evaluating it at t gets the same bits.
 struct Signal {
   SignalType type = SignalType::constant;
   double value = 0.0;
@@ -25,6 +36,8 @@ struct Signal {
   double amplitude = 0.0;
   double omega_rad_s = 0.0;
   double phase_rad = 0.0;
+  double bandwidth_hz = 0.0;  // noise: > 0
+  double seed = 0.0;          // noise: a whole number, 0 … 2^53
 };
 
 // s(t) and its first two time derivatives (the step's and the ramp corners'
@@ -37,6 +50,9 @@ struct SignalSample {
 
 SignalSample evaluate(const Signal& signal, double t_s) noexcept;
 
+// The noise signal's k-th standard normal sample for a seed (the n_k above).
+double noise_sample(std::uint64_t seed, std::int64_t k) noexcept;
+
 // Builders for code and tests (scenario files are the usual source).
 Signal constant_signal(double value) noexcept;
 Signal step_signal(double initial, double value, double at_s) noexcept;
@@ -44,5 +60,7 @@ Signal ramp_signal(double offset, double rate_per_s, double at_s,
                    double until_s = std::numeric_limits<double>::infinity()) noexcept;
 Signal sine_signal(double offset, double amplitude, double omega_rad_s,
                    double phase_rad = 0.0) noexcept;
+Signal noise_signal(double amplitude, double bandwidth_hz, std::uint64_t seed,
+                    double offset = 0.0) noexcept;
 
 }  // namespace teleop::control

@@ -71,6 +71,7 @@ class Recorder {
   std::uint64_t newest_status_tick_ = 0;
   bool any_status_ = false;
   std::array<double, control::kMaxManipulators> last_eps_{};
+  std::array<double, control::kMaxManipulators> last_dhat_{};
   double last_eps_x_ = 0.0, last_eps_f_ = 0.0;
   std::uint8_t last_phase_ = 0;
   std::uint64_t rows_without_status_ = 0;

@@ -30,6 +30,9 @@ struct FunctionMetrics {
   control::FunctionKind kind = control::FunctionKind::position;
   std::optional<double> error_rms;
   std::optional<double> error_max;
+  // RMS of T_j i, the function's share of the drive currents (A), over the
+  // ticks its error is taken on; a function with maps has none.
+  std::optional<double> control_rms;
 };
 
 // m or N, in rad or N·m for a function in joint units (a row on revolute
@@ -97,6 +100,7 @@ class MetricsAccumulator {
     std::uint64_t count = 0;
     double sq = 0.0;
     double max = 0.0;
+    double control_sq = 0.0;  // Σ (T_j i)²
     // position: the offset a phase with keep_offset gave its reference
     double offset = 0.0;
     // impedance: the last two ticks' t, ε, ε̇ and T_j F (index 0 the newer)

@@ -34,7 +34,9 @@
 // angle follows a tip path, tip_reference), hand_x_M,hand_y_M,
 // fop_x_M,fop_y_M with an operator (its target, m, and force on the tip, N)
 // and fenv_x_M,fenv_y_M with a wall (its force on the tip, N), before
-// `phase`; its walls set `contact` and `penetration`. Absent
+// `phase`; its walls set `contact` and `penetration`. With observer_space
+// function, dhat_<function>... (each function's DOB estimate d̂_j, m/s² in
+// its units) come after those and before `phase`. Absent
 // operator/environment values are empty fields. Numbers are written in the
 // shortest form that round-trips the double exactly (std::to_chars), so equal
 // runs give equal bytes.
@@ -71,6 +73,7 @@ struct TickRecord {
   std::array<double, kMaxManipulators> current{};  // applied currents (A)
   std::array<double, kMaxManipulators> accel{};    // acceleration references (m/s²)
   std::array<double, kMaxManipulators> eps{};      // function values as the coordinator saw them
+  std::array<double, kMaxManipulators> dhat{};     // function-space DOB estimates (m/s²)
   bool has_operator = false;
   double x_h = 0.0;
   double f_op = 0.0;
@@ -127,6 +130,7 @@ struct TraceLayout {
   std::vector<std::string> phase_names;      // per phase; none: no `phase` column
   bool load = false;                         // x_load, v_load, f_load_<suffix>... columns
   bool hands = false;                        // f_hand_<suffix>... (and f_hand_load) columns
+  bool function_dob = false;                 // dhat_<function>... columns (observer_space function)
   std::vector<MechanismColumns> mechanisms;  // tip_x_M ... columns
   std::vector<std::string> columns;          // header, in order
 };

@@ -24,6 +24,11 @@ enum class Role { master, slave };
 // keep their SI names and are read in the joint's units, docs/control.md).
 enum class Joint { prismatic, revolute };
 
+// Where the disturbance observers are (thesis §5.6.2): one per manipulator
+// in its node (robot space), or one per function on its virtual plant in the
+// coordinator (function space; control::FunctionConfig::dob_cutoff_rad_s).
+enum class ObserverSpace { robot, function };
+
 // What simulates the manipulators: the built-in RK4 plant of independent
 // 1-DOF axes, or a MuJoCo multibody model whose actuated joints they are.
 enum class PlantEngine { rk4, mujoco };
@@ -218,6 +223,7 @@ struct Scenario {
   std::optional<LoadSpec> load;
   std::vector<HandSpec> hands;
   SafetySpec safety;
+  ObserverSpace observer_space = ObserverSpace::robot;
   // FNV-1a 64 of the file's bytes: peers compare it to refuse mismatched runs.
   std::uint64_t content_hash = 0;
 

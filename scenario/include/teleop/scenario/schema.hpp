@@ -91,6 +91,9 @@ inline constexpr Field<Scenario> kTopFields[] = {
     {"safety", Nested{"map"}, Need::optional, Rule::any, "", "the fail-safe layer *(added)*"},
     {"plant", Nested{"map"}, Need::optional, Rule::any, "",
      "what simulates the manipulators; default the built-in RK4 plant *(added)*"},
+    {"observer_space", Nested{"`robot` or `function`"}, Need::optional, Rule::any, "",
+     "where the disturbance observers are: robot (default), each node's DOB; function, one "
+     "DOB per function in the coordinator (thesis §5.6.2) *(added)*"},
 };
 
 // ---------------------------------------------------------------- plant
@@ -240,6 +243,10 @@ inline constexpr Field<control::FunctionConfig> kFunctionFields[] = {
     {"tip_reference", Nested{"map"}, Need::optional, Rule::any, "",
      "a position function's reference as a motor angle: the inverse kinematics of a tip path "
      "(thesis §5.5.1); instead of `reference` *(added)*"},
+    {"dob_cutoff_rad_s", &control::FunctionConfig::dob_cutoff_rad_s, Need::optional,
+     Rule::nonnegative, "rad/s",
+     "observer_space function only: the cutoff of the function's DOB; default the smallest "
+     "`observer.dob_cutoff_rad_s` of the manipulators in its row *(added)*"},
 };
 
 // A tip path's inverse kinematics (control::TipPathReference); the lengths
@@ -402,16 +409,23 @@ inline constexpr SignalField kSignalFields[] = {
       "ramp: slope"},
      "rate_m_per_s"},
     {{"offset", &control::Signal::offset, Need::optional, Rule::finite, "m or N",
-      "ramp: the value until at_s; sine: the mean"},
+      "ramp: the value until at_s; sine, noise: the mean"},
      "offset_m"},
     {{"amplitude", &control::Signal::amplitude, Need::optional, Rule::finite, "m or N",
-      "sine: the amplitude"},
+      "sine: the amplitude; noise: the samples' standard deviation, >= 0"},
      "amplitude_m"},
     {{"omega_rad_s", &control::Signal::omega_rad_s, Need::optional, Rule::nonnegative, "rad/s",
       "sine: angular frequency"},
      ""},
     {{"phase_rad", &control::Signal::phase_rad, Need::optional, Rule::finite, "rad",
       "sine: phase at t = 0"},
+     ""},
+    {{"bandwidth_hz", &control::Signal::bandwidth_hz, Need::optional, Rule::positive, "Hz",
+      "noise: the samples' Nyquist frequency (they come every 1/(2 bandwidth_hz) s), at most "
+      "1/(2 period_s)"},
+     ""},
+    {{"seed", &control::Signal::seed, Need::optional, Rule::nonnegative, "",
+      "noise: a whole number 0 … 2^53; the same seed, the same noise in every process"},
      ""},
 };
 
@@ -421,6 +435,7 @@ struct ShapeKey {
   std::string_view key;
   Need need = Need::optional;
   std::string_view position_key = {};
+  Rule rule = Rule::any;  // any: the row's rule; else this type's own, stricter one
 };
 
 struct SignalShape {
@@ -440,6 +455,12 @@ inline constexpr SignalShape kSignalShapes[] = {
     {"sine",
      control::SignalType::sine,
      {{{"offset"}, {"amplitude", Need::required}, {"omega_rad_s", Need::required}, {"phase_rad"}}}},
+    {"noise",
+     control::SignalType::noise,
+     {{{"amplitude", Need::required, {}, Rule::nonnegative},
+       {"bandwidth_hz", Need::required},
+       {"seed"},
+       {"offset"}}}},
 };
 
 // Obstacles x_e(t), spelled with `_m` only: a wall is a constant at offset_m.
