@@ -14,5 +14,5 @@ target_include_directories(teleop_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(teleop_control PUBLIC Eigen3::Eigen PRIVATE teleop_warnings)
 
 # The MuJoCo multibody plant, apart so that teleop_control stays free of MuJoCo.
-add_library(teleop_mujoco STATIC src/mujoco_plant.cpp)
+add_library(teleop_mujoco STATIC src/mujoco_common.cpp src/mujoco_plant.cpp src/mujoco_platform.cpp)
 target_link_libraries(teleop_mujoco PUBLIC teleop_control mujoco::mujoco PRIVATE teleop_warnings)

@@ -25,6 +25,8 @@ endforeach()
 target_link_libraries(test_thesis_table PRIVATE yaml-cpp)
 # test_mujoco_plant simulates models/pantograph.xml with MuJoCo.
 target_link_libraries(test_mujoco_plant PRIVATE teleop_mujoco)
+# test_mujoco_platform simulates models/three_legged.xml with MuJoCo.
+target_link_libraries(test_mujoco_platform PRIVATE teleop_mujoco)
 # test_task_space runs the task-space loads in MuJoCo's joint plant.
 target_link_libraries(test_task_space PRIVATE teleop_mujoco)
 

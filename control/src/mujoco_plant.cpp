@@ -2,14 +2,13 @@
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <cmath>
-#include <filesystem>
 #include <string>
 #include <string_view>
 
 #include <mujoco/mujoco.h>
 
+#include "mujoco_common.hpp"
 #include "teleop/control/text.hpp"
 
 namespace teleop::control {
@@ -18,55 +17,11 @@ namespace {
 // How closely the model at qpos0 must match pose() of its own motor angles.
 constexpr double kAssemblyTolerance_m = 1e-9;
 constexpr double kAssemblyTolerance_rad = 1e-9;
-// How closely period_s must equal substeps × timestep (relative).
-constexpr double kPeriodTolerance = 1e-9;
-constexpr int kErrorSize = 1024;
-
 using control::format_number;
+using mujoco_detail::fail;
 
 std::string point_mm(double x_m, double y_m) {
   return "(" + format_number(x_m * 1e3) + ", " + format_number(y_m * 1e3) + ") mm";
-}
-
-// MuJoCo's multi-line messages on one line: lines trimmed, empty ones
-// dropped, the rest joined by "; ".
-std::string one_line(std::string_view text) {
-  std::string out;
-  while (!text.empty()) {
-    const std::size_t end = text.find('\n');
-    std::string_view line = text.substr(0, end);
-    text = end == std::string_view::npos ? std::string_view{} : text.substr(end + 1);
-    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.remove_suffix(1);
-    while (!line.empty() && line.front() == ' ') line.remove_prefix(1);
-    if (line.empty()) continue;
-    if (!out.empty()) out += "; ";
-    out += line;
-  }
-  return out;
-}
-
-[[noreturn]] void fail(const std::string& message) { throw MujocoPlantError(message); }
-
-std::string actuator_names(const mjModel* m) {
-  std::string names;
-  for (int a = 0; a < m->nu; ++a) {
-    if (!names.empty()) names += ", ";
-    const char* name = mj_id2name(m, mjOBJ_ACTUATOR, a);
-    names += name != nullptr ? name : "(unnamed)";
-  }
-  return names.empty() ? "none" : names;
-}
-
-mjModel* load(const std::string& path) {
-  std::error_code ec;
-  if (path.empty()) fail("model_path: expected the path of an MJCF file, got an empty string");
-  if (!std::filesystem::is_regular_file(path, ec)) fail("model_path: no such file: " + path);
-  std::array<char, kErrorSize> error{};
-  mjModel* m = mj_loadXML(path.c_str(), nullptr, error.data(), static_cast<int>(error.size()));
-  if (m == nullptr) {
-    fail("model_path: MuJoCo cannot load " + path + ": " + one_line(error.data()));
-  }
-  return m;
 }
 
 // The qpos address of a hinge joint named `name`, or a MujocoPlantError.
@@ -85,30 +40,14 @@ int qpos_of(const mjModel* m, const char* joint) {
 
 }  // namespace
 
-void MujocoPlant::ModelDeleter::operator()(mjModel_* m) const noexcept { mj_deleteModel(m); }
-void MujocoPlant::DataDeleter::operator()(mjData_* d) const noexcept { mj_deleteData(d); }
-
 MujocoPlant::MujocoPlant(const MujocoPlantConfig& config)
-    : model_path_(config.model_path),
-      geometry_(config.geometry),
-      period_s_(config.period_s),
-      substeps_(config.substeps) {
+    : MujocoSimulation(config.model_path, config.period_s, config.substeps),
+      geometry_(config.geometry) {
   try {
     validate(geometry_);
   } catch (const std::invalid_argument& e) {
     fail(std::string("geometry.") + e.what());
   }
-  model_.reset(load(config.model_path));
-  const double h = model_->opt.timestep;
-  if (substeps_ < 1) fail("substeps: expected an integer ≥ 1, got " + std::to_string(substeps_));
-  if (!(std::isfinite(period_s_) && period_s_ > 0.0) ||
-      std::abs(period_s_ - substeps_ * h) > kPeriodTolerance * period_s_) {
-    fail("period_s: expected substeps × timestep = " + std::to_string(substeps_) + " × " +
-         format_number(h) + " s = " + format_number(substeps_ * h) + " s (" + model_path_ +
-         "), got " + format_number(period_s_));
-  }
-  data_.reset(mj_makeData(model_.get()));
-  if (!data_) fail(model_path_ + ": MuJoCo could not allocate its data");
   map_actuators(config);
   find_contract_ids();
   start_qpos_.assign(model_->qpos0, model_->qpos0 + model_->nq);
@@ -128,11 +67,7 @@ void MujocoPlant::map_actuators(const MujocoPlantConfig& config) {
   for (std::size_t k = 0; k < n; ++k) {
     const MujocoActuatorBinding& b = config.actuators[k];
     const std::string field = "actuators[" + std::to_string(k) + "]";
-    const int a = mj_name2id(m, mjOBJ_ACTUATOR, b.actuator.c_str());
-    if (a < 0) {
-      fail(field + ".actuator: \"" + b.actuator + "\" is not an actuator of " + model_path_ +
-           " (it has " + actuator_names(m) + ")");
-    }
+    const int a = mujoco_detail::find_actuator(m, b.actuator, field + ".actuator", model_path_);
     if (b.manipulator >= n) {
       fail(field + ".manipulator: expected an index < " + std::to_string(n) +
            " (one per binding), got " + std::to_string(b.manipulator));
@@ -273,17 +208,13 @@ MujocoStepStatus MujocoPlant::advance(const double* torques_Nm, double t_s) noex
     }
     d->ctrl[bindings_[i].actuator] = tau;
   }
-  const auto resets = [d] {
-    return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number +
-           d->warning[mjWARN_BADQACC].number;
-  };
-  const int resets_before = resets();
+  const int resets_before = mujoco_detail::divergence_resets(d);
   const double h = period_s_ / static_cast<double>(substeps_);
   for (int s = 0; s < substeps_; ++s) {
     apply_tip_force(t_s + static_cast<double>(s) * h);
     mj_step(m, d);
   }
-  if (resets() != resets_before) status = MujocoStepStatus::diverged;
+  if (mujoco_detail::divergence_resets(d) != resets_before) status = MujocoStepStatus::diverged;
   update_positions();
   return status;
 }
@@ -351,22 +282,9 @@ PlanarPoint MujocoPlant::tip() const noexcept {
   return {x[0], x[1]};
 }
 
-// eq_data holds the anchor in body1's frame (0–2) and in body2's frame
-// (3–5), the latter fixed by MuJoCo from the pose at qpos0.
 double MujocoPlant::loop_closure_violation_m() const noexcept {
-  const mjModel* m = model_.get();
-  const mjData* d = data_.get();
-  const int body[2] = {m->eq_obj1id[loop_eq_], m->eq_obj2id[loop_eq_]};
-  mjtNum world[2][3];
-  for (int k = 0; k < 2; ++k) {
-    mju_rotVecMat(world[k], m->eq_data + mjNEQDATA * loop_eq_ + 3 * k, d->xmat + 9 * body[k]);
-    mju_addTo3(world[k], d->xpos + 3 * body[k]);
-  }
-  return std::hypot(world[0][0] - world[1][0], world[0][1] - world[1][1],
-                    world[0][2] - world[1][2]);
+  return mujoco_detail::connect_gap(model_.get(), data_.get(), loop_eq_);
 }
-
-double MujocoPlant::time_s() const noexcept { return data_->time; }
 
 // ---------------------------------------------------------------- MujocoJointPlant
 

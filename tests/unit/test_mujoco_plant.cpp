@@ -20,14 +20,16 @@
 #include <Eigen/Dense>
 #include <mujoco/mujoco.h>
 
-#include "alloc_counter.hpp"
-#include "c_alloc_counter.hpp"
+#include "all_alloc_counter.hpp"
+#include "mujoco_test.hpp"
 #include "temp_dir.hpp"
 
 // MuJoCo allocates with posix_memalign (and its parser with operator new,
 // which alloc_counter.hpp counts): c_alloc_counter.hpp counts the C side.
 
 using namespace teleop::control;
+using teleop::test::all_allocations_during;
+using teleop::test::expect_one_line_containing;
 
 namespace {
 
@@ -35,15 +37,6 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 // The assembly of models/pantograph.xml: the dexterous centre (kinematics.hpp).
 constexpr double kCentreTheta_rad = 61.736 * kDeg;
 constexpr double kCentreY_m = -69.172e-3;
-
-// C-allocator and operator new calls made while `fn` runs on this thread.
-template <typename Fn>
-long all_allocations_during(Fn&& fn) {
-  long news = 0;
-  const long c =
-      teleop::test::c_allocations_during([&] { news = teleop::test::allocations_during(fn); });
-  return news + c;
-}
 
 std::string model_path() { return std::string(TELEOP_SOURCE_DIR) + "/models/pantograph.xml"; }
 
@@ -84,20 +77,7 @@ std::array<double, 2> sweep_torques(const MujocoPlant& plant) {
 }
 
 std::string thrown_by(const MujocoPlantConfig& c) {
-  try {
-    MujocoPlant plant(c);
-  } catch (const MujocoPlantError& e) {
-    return e.what();
-  }
-  return "(nothing thrown)";
-}
-
-void expect_one_line_containing(const std::string& message, const std::vector<std::string>& parts) {
-  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
-  for (const std::string& part : parts) {
-    EXPECT_NE(message.find(part), std::string::npos)
-        << "missing \"" << part << "\" in: " << message;
-  }
+  return teleop::test::mujoco_error<MujocoPlant>(c);
 }
 
 // ------------------------------------------------------------------ geometry
@@ -331,27 +311,11 @@ TEST(MujocoPantograph, TheWallStopsTheTipAtItsFaceOnceEnabled) {
 
 TEST(MujocoPantograph, TheSameTorquesGiveBitIdenticalRuns) {
   MujocoPlant a(config()), b(config());
-  std::vector<double> first;
-  for (int run = 0; run < 3; ++run) {
-    MujocoPlant& plant = run == 1 ? b : a;  // a, then b, then a after reset()
-    if (run == 2) a.reset();
-    std::vector<double> trace;
-    for (int k = 0; k < 500; ++k) {
-      const std::array<double, 2> tau = sweep_torques(plant);
-      plant.set_tip_force(0.01 * std::sin(k * 0.01), 0.0);
-      ASSERT_EQ(plant.advance(tau.data()), MujocoStepStatus::ok);
-      const mjData* d = plant.data();
-      trace.insert(trace.end(), d->qpos, d->qpos + plant.model()->nq);
-      trace.insert(trace.end(), d->qvel, d->qvel + plant.model()->nv);
-    }
-    if (run == 0) {
-      first = trace;
-      continue;
-    }
-    ASSERT_EQ(trace.size(), first.size());
-    EXPECT_EQ(std::memcmp(trace.data(), first.data(), trace.size() * sizeof(double)), 0)
-        << "run " << run;
-  }
+  teleop::test::expect_bit_identical_runs(a, b, 500, [](MujocoPlant& plant, int k) {
+    const std::array<double, 2> tau = sweep_torques(plant);
+    plant.set_tip_force(0.01 * std::sin(k * 0.01), 0.0);
+    EXPECT_EQ(plant.advance(tau.data()), MujocoStepStatus::ok);
+  });
 }
 
 // ------------------------------------------------------------------ bad input

@@ -19,6 +19,7 @@
 #include <Eigen/Dense>
 #include <mujoco/mujoco.h>
 
+#include "mujoco_test.hpp"
 #include "teleop/control/mujoco_plant.hpp"
 
 using namespace teleop::control;
@@ -435,12 +436,7 @@ TEST(MujocoJointPlantLoads, TwoMechanismsDoNotTouchEachOther) {
 // ------------------------------------------------------------------ bad configs
 
 std::string thrown_by(const MujocoJointPlantConfig& c) {
-  try {
-    MujocoJointPlant plant(c);
-  } catch (const MujocoPlantError& e) {
-    return e.what();
-  }
-  return "(nothing thrown)";
+  return teleop::test::mujoco_error<MujocoJointPlant>(c);
 }
 
 void expect_one_line_starting(const std::string& message, const std::string& start) {

@@ -27,26 +27,15 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "teleop/control/kinematics.hpp"
+#include "teleop/control/mujoco_types.hpp"
 #include "teleop/control/plant.hpp"
 #include "teleop/control/task_space.hpp"
 
-struct mjModel_;
-struct mjData_;
-
 namespace teleop::control {
-
-// Setup errors of the plant. The message is one line naming the field and the
-// bad value (a MuJoCo parser message is included with its line breaks
-// replaced by "; ").
-class MujocoPlantError : public std::invalid_argument {
- public:
-  using std::invalid_argument::invalid_argument;
-};
 
 // Which model actuator drives which manipulator index (the index into
 // advance()'s torques and into the per-manipulator readouts and setters).
@@ -75,7 +64,7 @@ enum class MujocoStepStatus {
   diverged,           // MuJoCo found a bad acceleration and reset its data to qpos0
 };
 
-class MujocoPlant {
+class MujocoPlant : public MujocoSimulation {
  public:
   // Loads the model (the plant owns its copy: the damping and friction
   // setters change it), maps the actuators, checks the model contract and
@@ -137,22 +126,9 @@ class MujocoPlant {
   PlanarPoint tip() const noexcept;                           // site `tip`, world x, y (m)
   // |anchor in body1 − anchor in body2| of `loop`, in world coordinates (m).
   double loop_closure_violation_m() const noexcept;
-  double time_s() const noexcept;
-  double period_s() const noexcept { return period_s_; }
-  int substeps() const noexcept { return substeps_; }
-
-  // The simulation itself, for tests and diagnostics. The model is the
-  // plant's own copy.
-  const mjModel_* model() const noexcept { return model_.get(); }
-  const mjData_* data() const noexcept { return data_.get(); }
+  // time_s(), period_s(), substeps(), model(), data(): MujocoSimulation's.
 
  private:
-  struct ModelDeleter {
-    void operator()(mjModel_* m) const noexcept;
-  };
-  struct DataDeleter {
-    void operator()(mjData_* d) const noexcept;
-  };
   struct Binding {
     int actuator = -1;
     int joint = -1;
@@ -166,12 +142,7 @@ class MujocoPlant {
   void update_positions() noexcept;
   const Binding& binding(std::size_t i, const char* field) const;
 
-  std::unique_ptr<mjModel_, ModelDeleter> model_;
-  std::unique_ptr<mjData_, DataDeleter> data_;
-  std::string model_path_;
   PantographGeometry geometry_;
-  double period_s_ = 0.0;
-  int substeps_ = 0;
   std::vector<Binding> bindings_;  // by manipulator index
   void apply_tip_force(double t_s) noexcept;
 
