@@ -316,7 +316,7 @@ control::MujocoJointPlantConfig mujoco_config(const Scenario& s,
 }
 
 std::vector<MechanismModel> mechanism_models(const Scenario& s) {
-  if (s.plant.engine != PlantEngine::mujoco) return {};
+  if (s.plant.engine != PlantEngine::mujoco || s.plant.kind == MechanismKind::platform) return {};
   const control::MujocoJointPlant plant(mujoco_config(s));
   const std::vector<MechanismSpec> specs = mechanisms_of(s);
   std::vector<MechanismModel> out;
@@ -332,10 +332,45 @@ std::vector<MechanismModel> mechanism_models(const Scenario& s) {
   return out;
 }
 
+control::MujocoPlatformConfig platform_config(const Scenario& s) {
+  return platform_config(s, all_manipulators(s));
+}
+
+control::MujocoPlatformConfig platform_config(const Scenario& s,
+                                              const std::vector<std::size_t>& subset) {
+  if (subset != all_manipulators(s)) {
+    throw std::invalid_argument(
+        "the platform couples its legs: simulate them all in one plant_sim (no --manipulators)");
+  }
+  control::MujocoPlatformConfig c;
+  c.model_path = s.plant.model_path;
+  c.period_s = s.period_s;
+  c.substeps = s.plant_substeps;
+  for (const ManipulatorSpec& m : s.manipulators) {
+    const control::ManipulatorParams& p = m.plant;
+    c.legs.push_back({m.actuator, p.force_constant_N_per_A, p.viscous_friction_Ns_per_m,
+                      p.coulomb_friction_N, p.mass_kg, m.brake_damping_Ns_per_m,
+                      m.encoder_resolution_m});
+  }
+  if (s.plant.platform_load) {
+    const PlatformLoadSpec& l = *s.plant.platform_load;
+    c.load = {l.force_z_N, l.torque_x_Nm, l.torque_y_Nm};
+  }
+  for (const HandSpec& h : s.hands) {
+    if (h.manipulator) {
+      c.hands.push_back({static_cast<int>(*h.manipulator), h.force, h.from_s, h.to_s});
+    }
+  }
+  return c;
+}
+
 std::unique_ptr<control::Plant> make_plant(const Scenario& s,
                                            const std::vector<std::size_t>& subset) {
   if (s.plant.engine == PlantEngine::rk4) {
     return std::make_unique<control::PlantSimulator>(plant_config(s, subset));
+  }
+  if (s.plant.kind == MechanismKind::platform) {
+    return std::make_unique<control::MujocoPlatformPlant>(platform_config(s, subset));
   }
   return std::make_unique<control::MujocoJointPlant>(mujoco_config(s, subset));
 }

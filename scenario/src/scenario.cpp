@@ -811,6 +811,21 @@ std::string_view joint_key(std::string_view field) {
   return "mass_kg";
 }
 
+// The scenario key a MujocoPlatformPlant field `legs[i].<field>` is read from.
+std::string_view leg_key(std::string_view field) {
+  constexpr std::pair<std::string_view, std::string_view> kKeys[] = {
+      {"actuator", "actuator"},
+      {"force_constant_N_per_A", "force_constant_N_per_A"},
+      {"viscous_friction_Ns_per_m", "viscous_friction_Ns_per_m"},
+      {"friction_loss_N", "coulomb_friction_N"},
+      {"brake_damping_Ns_per_m", "brake_damping_Ns_per_m"},
+      {"encoder_resolution_m", "encoder_resolution_m"}};
+  for (const auto& [plant, key] : kKeys) {
+    if (field == plant) return key;
+  }
+  return "mass_kg";
+}
+
 // The key path a MujocoPlantError's message begins with (the plant's own
 // field names), in the scenario's spelling, and the message without it.
 std::pair<std::string, std::string> mujoco_key(const Scenario& s, const std::string& what) {
@@ -826,6 +841,14 @@ std::pair<std::string, std::string> mujoco_key(const Scenario& s, const std::str
         dot == std::string::npos ? "" : std::string_view(field).substr(dot + 2);
     return {"manipulators[" + index_in("joints[") + "]." + std::string(joint_key(sub)), rest};
   }
+  if (field.rfind("legs[", 0) == 0) {
+    const std::size_t dot = field.find("].");
+    const std::string_view sub =
+        dot == std::string::npos ? "" : std::string_view(field).substr(dot + 2);
+    return {"manipulators[" + index_in("legs[") + "]." + std::string(leg_key(sub)), rest};
+  }
+  if (field == "legs" || field == "model_path") return {"plant.model", rest};
+  if (field.rfind("hands[", 0) == 0) return {"hand[" + index_in("hands[") + "]", rest};
   if (field.rfind("mechanisms[", 0) == 0) {
     // `plant.model` alone is the one mechanism.
     if (!s.plant.model.empty()) return {"plant.model", rest};
@@ -930,9 +953,64 @@ void check_mujoco_joint(const Reporter& r, const Scenario& s, std::size_t i) {
   }
 }
 
+// A three-legged platform: one model, prismatic legs with an actuator each,
+// the platform's load signals, hands on the legs only, and a model whose
+// legs are the manipulators.
+void check_platform(const Reporter& r, const Scenario& s) {
+  if (s.plant.model.empty()) {
+    r.fail("plant.kind", "a platform is one model: give plant.model, not plant.mechanisms");
+  }
+  if (s.plant.platform_load) {
+    const PlatformLoadSpec& l = *s.plant.platform_load;
+    check_signal(r, s, "plant.platform_load.force_z_N", l.force_z_N);
+    check_signal(r, s, "plant.platform_load.torque_x_Nm", l.torque_x_Nm);
+    check_signal(r, s, "plant.platform_load.torque_y_Nm", l.torque_y_Nm);
+  }
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    const ManipulatorSpec& m = s.manipulators[i];
+    const std::string p = index_path("manipulators", i);
+    if (m.joint != Joint::prismatic) {
+      r.fail(child_path(p, "joint"), "expected prismatic on a platform (its legs), got revolute");
+    }
+    if (m.actuator.empty()) {
+      r.fail(child_path(p, "actuator"),
+             "missing required key (expected the model actuator that drives the leg)");
+    }
+    if (m.initial_position_m != 0.0) {
+      r.fail_value(child_path(p, "initial_position_m"),
+                   "0 (a platform starts assembled, at its legs' zero extension)",
+                   m.initial_position_m);
+    }
+  }
+  const std::pair<const char*, bool> refused[] = {{"operator", s.op.has_value()},
+                                                  {"environment", s.environment.has_value()},
+                                                  {"load", s.load.has_value()}};
+  for (const auto& [key, present] : refused) {
+    if (present) {
+      r.fail(key,
+             "not on a platform plant (plant.platform_load acts on the platform, `hand` on a "
+             "leg)");
+    }
+  }
+  try {
+    (void)control::MujocoPlatformPlant(platform_config(s));
+  } catch (const control::MujocoPlantError& e) {
+    const auto [key, message] = mujoco_key(s, e.what());
+    r.fail(key, message);
+  }
+}
+
 // A mujoco plant: its mechanisms, revolute manipulators, nothing attached
 // along a manipulator's own axis, and models that load.
 void check_mujoco(const Reporter& r, const Scenario& s) {
+  if (s.plant.kind == MechanismKind::platform) {
+    check_platform(r, s);
+    return;
+  }
+  if (s.plant.kind != MechanismKind::pantograph) r.fail("plant.kind", "bad mechanism kind");
+  if (s.plant.platform_load) {
+    r.fail("plant.platform_load", "only on a platform (plant.kind: platform)");
+  }
   check_mechanisms(r, s);
   for (std::size_t i = 0; i < s.manipulators.size(); ++i) check_mujoco_joint(r, s, i);
   const std::pair<const char*, bool> refused[] = {{"operator", s.op.has_value()},
@@ -962,6 +1040,10 @@ void check_plant(const Reporter& r, const Scenario& s) {
     return;
   }
   if (s.plant.engine != PlantEngine::rk4) r.fail("plant.engine", "bad plant engine");
+  if (s.plant.kind != MechanismKind::pantograph || s.plant.platform_load) {
+    r.fail(s.plant.platform_load ? "plant.platform_load" : "plant.kind",
+           "only a mujoco plant has a platform (plant.engine is rk4)");
+  }
   for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
     if (!s.manipulators[i].actuator.empty()) {
       r.fail(child_path(index_path("manipulators", i), "actuator"),
@@ -1430,6 +1512,25 @@ class Parser {
       p.engine = required_enum(m, "engine",
                                std::array<std::pair<std::string_view, PlantEngine>, 2>{
                                    {{"rk4", PlantEngine::rk4}, {"mujoco", PlantEngine::mujoco}}});
+    }
+    if (m.has("kind")) {
+      p.kind = required_enum(
+          m, "kind",
+          std::array<std::pair<std::string_view, MechanismKind>, 2>{
+              {{"pantograph", MechanismKind::pantograph}, {"platform", MechanismKind::platform}}});
+    }
+    if (const auto e = m.get("platform_load")) {
+      const MapView load = sub_map(m, "platform_load", *e);
+      p.platform_load.emplace();
+      load.allow(keys_of(schema::kPlatformLoadFields));
+      for (auto [key, signal] : {std::pair{"force_z_N", &PlatformLoadSpec::force_z_N},
+                                 std::pair{"torque_x_Nm", &PlatformLoadSpec::torque_x_Nm},
+                                 std::pair{"torque_y_Nm", &PlatformLoadSpec::torque_y_Nm}}) {
+        if (const auto sig = load.get(key)) {
+          (*p.platform_load).*signal =
+              parse_signal(sub_map(load, key, *sig), schema::kSignalShapes, Spelling::plain);
+        }
+      }
     }
     if (p.engine == PlantEngine::mujoco && m.has("model") == m.has("mechanisms")) {
       if (m.has("model")) {

@@ -34,6 +34,10 @@ teleop_integration(lockstep_clutch 176 clutch 5)
 teleop_integration(lockstep_pantograph_xy_tracking 178 pantograph_xy_tracking 1)
 # Two pantographs, four joint nodes, through the first contact (from 0.55 s).
 teleop_integration(lockstep_pantograph_bilateral 179 pantograph_bilateral 1.2)
+# The three-legged platform on MuJoCo with noise forces and the DOBs in
+# function space; the bilateral pair with a cutoff per function.
+teleop_integration(lockstep_thesis_three_legged_function_dob 181 thesis_three_legged_function_dob 0.3)
+teleop_integration(lockstep_bilateral_function_dob 182 bilateral_function_dob 3)
 # teleop_ctl during a lockstep run, replayed by teleop_sim --events.
 teleop_integration(operator_requests 177)
 teleop_integration(startup_order 156)

@@ -282,3 +282,70 @@ TEST(PantographScenario, TheTipWorkspaceLimitKeepsTheTipInTheSquare) {
 }
 
 }  // namespace
+
+// ------------------------------------------------------------ the platform
+
+TEST(PlatformScenario, BadInputNamesTheKey) {
+  using teleop::test::shipped_error;
+  const std::string name = "thesis_three_legged_robot_dob";
+  // A model whose legs do not match the manipulators: two legs given.
+  std::string text = teleop::test::shipped_text(name);
+  const auto leg3 = text.find("  - id: leg3");
+  const auto hands = text.find("hand:");
+  ASSERT_NE(leg3, std::string::npos);
+  ASSERT_NE(hands, std::string::npos);
+  text.erase(leg3, hands - leg3);
+  text = teleop::test::replaced(text,
+                                "  - {on: leg3, force: {type: noise, amplitude: 2.0e-6, "
+                                "bandwidth_hz: 100, seed: 3}}\n",
+                                "");
+  text = teleop::test::replaced(text, "coefficients: [1, 1, 1]", "coefficients: [1, 1]");
+  text = teleop::test::replaced(text, "coefficients: [1, -1, 0]", "coefficients: [1, -1]");
+  const auto rot13 = text.find("  - name: rotation_13");
+  ASSERT_NE(rot13, std::string::npos);
+  text.erase(rot13);
+  const std::string source = std::string(TELEOP_SOURCE_DIR) + "/scenarios/" + name + ".yaml";
+  EXPECT_EQ(teleop::test::after_line(teleop::test::scenario_error(text, source), source),
+            "plant.model: " + std::string(TELEOP_SOURCE_DIR) +
+                "/scenarios/../models/three_legged.xml has 3 legs (its actuators: leg1, leg2, "
+                "leg3), 2 legs were given (one per actuator)");
+  EXPECT_EQ(shipped_error(name, "actuator: leg2", "actuator: leg9"),
+            "manipulators[1].actuator: \"leg9\" is not an actuator of " +
+                std::string(TELEOP_SOURCE_DIR) +
+                "/scenarios/../models/three_legged.xml (it has leg1, leg2, leg3)");
+  EXPECT_EQ(
+      shipped_error(name, "    actuator: leg1\n", "    actuator: leg1\n    joint: revolute\n"),
+      "manipulators[0].joint: expected prismatic on a platform (its legs), got revolute");
+  EXPECT_EQ(shipped_error(name, "    actuator: leg1\n",
+                          "    actuator: leg1\n    initial_position_m: 0.001\n"),
+            "manipulators[0].initial_position_m: expected 0 (a platform starts assembled, at its "
+            "legs' zero extension), got 0.001");
+  EXPECT_EQ(shipped_error(name, "kind: platform", "kind: tripod"),
+            "plant.kind: expected one of: pantograph, platform, got 'tripod'");
+  EXPECT_EQ(shipped_error(name, "  kind: platform\n", ""),
+            "manipulators[0].joint: expected revolute on a mujoco plant, got prismatic");
+  EXPECT_EQ(shipped_error(name, "  kind: platform\n",
+                          "  kind: platform\n  platform_load: {force_z_N: {type: noise, "
+                          "amplitude: 0.1, bandwidth_hz: 9000}}\n"),
+            "plant.platform_load.force_z_N.bandwidth_hz: expected at most the Nyquist rate "
+            "1/(2 period_s) = 5000 Hz, got 9000");
+  EXPECT_EQ(shipped_error("pantograph_bilateral", "  engine: mujoco\n",
+                          "  engine: mujoco\n  platform_load: {}\n"),
+            "plant.platform_load: only on a platform (plant.kind: platform)");
+  EXPECT_EQ(shipped_error(name, "observer_space: robot", "observer_space: joint"),
+            "observer_space: expected one of: robot, function, got 'joint'");
+}
+
+TEST(PlatformScenario, PlatformLoadActsOnTheLegsAsTheirShares) {
+  // An upward 3 N on the platform's centre: at the assembly each leg's share
+  // is 1 N (f = Aᵀ w), the truth f_ext of every leg (with the file's noise
+  // hands of 2e-6 N).
+  const std::string text = teleop::test::replaced(
+      teleop::test::shipped_text("thesis_three_legged_robot_dob"), "  kind: platform\n",
+      "  kind: platform\n  platform_load: {force_z_N: {type: constant, value: 3.0}}\n");
+  const scenario::Scenario s = scenario::parse_scenario(
+      text, std::string(TELEOP_SOURCE_DIR) + "/scenarios/thesis_three_legged_robot_dob.yaml");
+  const std::unique_ptr<control::Plant> plant =
+      scenario::make_plant(s, scenario::all_manipulators(s));
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(plant->truth(i, 0.0).f_ext_N, 1.0, 1e-5) << i;
+}

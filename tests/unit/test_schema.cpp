@@ -697,6 +697,7 @@ std::vector<std::pair<std::string, std::string>> doc_tables() {
       {"observer", key_table<control::ObserverCutoffs>(schema::kObserverFields)},
       {"mount", key_table<MountSpec>(schema::kMountFields)},
       {"plant engine", key_table<PlantSpec>(schema::kPlantEngineFields)},
+      {"platform load", key_table<PlatformLoadSpec>(schema::kPlatformLoadFields)},
       {"mechanism", key_table<MechanismSpec>(schema::kMechanismFields)},
       {"tip operator", key_table<TipOperatorSpec>(schema::kTipOperatorFields)},
       {"wall", key_table<TipWallSpec>(schema::kTipWallFields)},

@@ -13,6 +13,7 @@
 
 #include "teleop/control/coordinator.hpp"
 #include "teleop/control/mujoco_plant.hpp"
+#include "teleop/control/mujoco_platform.hpp"
 #include "teleop/control/node_controller.hpp"
 #include "teleop/control/node_safety.hpp"
 #include "teleop/control/plant.hpp"
@@ -69,6 +70,16 @@ control::MujocoJointPlantConfig mujoco_config(const Scenario& scenario);
 // drives in part throws std::invalid_argument).
 control::MujocoJointPlantConfig mujoco_config(const Scenario& scenario,
                                               const std::vector<std::size_t>& manipulators);
+// The three-legged platform of a scenario with plant.kind platform: leg i
+// manipulator i on its actuator's slide, its force constant, viscous friction
+// as the slide's damping, Coulomb friction as its friction loss, the mass as
+// the drive's mass reflected on the slide (armature), brake damping added
+// while braking; plant.platform_load on the platform and `hand` on the legs.
+// The platform couples its legs: a subset other than all of them throws
+// std::invalid_argument.
+control::MujocoPlatformConfig platform_config(const Scenario& scenario);
+control::MujocoPlatformConfig platform_config(const Scenario& scenario,
+                                              const std::vector<std::size_t>& manipulators);
 // The mechanisms of a mujoco plant: plant.mechanisms, or for a scenario built
 // in code with plant.model_path alone, one named after the file's stem.
 std::vector<MechanismSpec> mechanisms_of(const Scenario& scenario);
@@ -89,7 +100,8 @@ struct MechanismModel {
 };
 
 // The mechanisms of a mujoco plant whose two motors are both manipulators
-// (which drives which motor read from the models); empty for rk4. Throws
+// (which drives which motor read from the models); empty for rk4 and a
+// platform. Throws
 // what MujocoJointPlant's constructor throws.
 std::vector<MechanismModel> mechanism_models(const Scenario& scenario);
 // The plant of a subset: the RK4 plant_config, or the MuJoCo plant of the

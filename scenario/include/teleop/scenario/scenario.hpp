@@ -75,10 +75,25 @@ struct MechanismSpec {
   std::optional<WorkspaceSpec> workspace;
 };
 
+// What a mujoco plant's one model is: pantographs (MujocoPlant's contract,
+// one or more mechanisms) or the three-legged platform
+// (control::MujocoPlatformPlant's contract: its prismatic legs are the
+// manipulators, the platform couples them).
+enum class MechanismKind { pantograph, platform };
+
+// What acts on the platform's centre (world frame): signals of t.
+struct PlatformLoadSpec {
+  control::Signal force_z_N;
+  control::Signal torque_x_Nm;
+  control::Signal torque_y_Nm;
+};
+
 struct PlantSpec {
   PlantEngine engine = PlantEngine::rk4;
-  std::string model;       // as written (mujoco, one mechanism)
-  std::string model_path;  // resolved against the scenario file's directory
+  MechanismKind kind = MechanismKind::pantograph;
+  std::optional<PlatformLoadSpec> platform_load;  // kind platform
+  std::string model;                              // as written (mujoco, one mechanism)
+  std::string model_path;                         // resolved against the scenario file's directory
   // mujoco: the mechanisms; `model` alone is one named after the file's stem.
   std::vector<MechanismSpec> mechanisms;
 };

@@ -107,6 +107,22 @@ inline constexpr Field<PlantSpec> kPlantEngineFields[] = {
     {"mechanisms", Nested{"list of maps"}, Need::optional, Rule::any, "",
      "mujoco: the mechanisms, each its own model (two pantographs: master and slave); this or "
      "`model`"},
+    {"kind", Nested{"`pantograph` or `platform`"}, Need::optional, Rule::any, "",
+     "mujoco: pantograph (default), or platform: `model` is the three-legged platform "
+     "(models/three_legged.xml), its prismatic legs the manipulators *(added)*"},
+    {"platform_load", Nested{"map"}, Need::optional, Rule::any, "",
+     "kind platform: what acts on the platform's centre *(added)*"},
+};
+
+// ---------------------------------------------------------------- plant.platform_load
+
+inline constexpr Field<PlatformLoadSpec> kPlatformLoadFields[] = {
+    {"force_z_N", Nested{"signal"}, Need::optional, Rule::any, "",
+     "a force along world z on the platform's centre, N (default 0)"},
+    {"torque_x_Nm", Nested{"signal"}, Need::optional, Rule::any, "",
+     "a torque about world x, N·m (default 0)"},
+    {"torque_y_Nm", Nested{"signal"}, Need::optional, Rule::any, "",
+     "a torque about world y, N·m (default 0)"},
 };
 
 // ---------------------------------------------------------------- plant.mechanisms[k]
