@@ -4,7 +4,9 @@
 # The legs are 1-DOF prismatic actuators; the thesis gives no leg mass, so
 # the chapter-4 arm (0.644 kg, 2.92 N/A) is used. Its band-limited noise
 # disturbance is not modelled. No operator or environment: the functions
-# are driven by their references alone.
+# are driven by their references alone. The uncoupled reference for
+# thesis_three_legged_robot_dob.yaml and thesis_three_legged_function_dob.yaml,
+# which run the legs as the 3-RPS platform on MuJoCo with noise.
 name: thesis_three_legged
 duration_s: 10.0
 period_s: 0.0001   # section 5.6.2: sampling time 0.1 ms

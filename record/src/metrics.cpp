@@ -444,6 +444,8 @@ nlohmann::json make_summary(const Scenario& s, const std::string& mode, const Me
     joints[man.id] = man.joint == scenario::Joint::revolute ? "revolute" : "prismatic";
   }
   j["joints"] = std::move(joints);
+  j["observer_space"] =
+      s.observer_space == scenario::ObserverSpace::function ? "function" : "robot";
   if (s.plant.engine == scenario::PlantEngine::mujoco) j["mechanisms"] = mechanisms_json(s);
   nlohmann::json functions = nlohmann::json::object();
   for (const FunctionMetrics& f : m.functions) {
