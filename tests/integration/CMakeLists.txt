@@ -64,9 +64,12 @@ set_tests_properties(integration.realtime_default integration.realtime_pantograp
 # Deployment checks (tests/integration/two_host.sh, security.sh): the two
 # sites in two network namespaces (needs root: skipped otherwise), and DDS
 # Security over loopback with a passive listener (needs CAP_NET_RAW). Exit
-# code 77 means skipped. Serial: both measure realtime figures.
+# code 77 means skipped. Serial: both measure realtime figures. two_host runs
+# its 13 realtime cases and baselines 7 s each (the 200 ppm skew sweeps a
+# whole period in 5 s): 7 s instead of the script's 10 keeps the test run
+# within its budget.
 add_test(NAME integration.two_host
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/two_host.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 189)
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/two_host.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 189 7)
 set_tests_properties(integration.two_host PROPERTIES LABELS integration TIMEOUT 400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 add_test(NAME integration.security
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/security.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 188 10)
