@@ -194,6 +194,31 @@ void MujocoPlant::apply_tip_force(double t_s) noexcept {
   mjtNum* f = data_->xfrc_applied + 6 * tip_body_;
   f[0] = fx;
   f[1] = fy;
+  if (hands_.empty()) return;
+  for (std::size_t i = 0; i < bindings_.size(); ++i) {
+    data_->qfrc_applied[bindings_[i].dof] = joint_hand_Nm(i, t_s);
+  }
+}
+
+void MujocoPlant::set_joint_hands(std::vector<HandForce> hands) {
+  for (std::size_t k = 0; k < hands.size(); ++k) {
+    const int on = hands[k].on;
+    if (on < 0 || static_cast<std::size_t>(on) >= bindings_.size()) {
+      fail("hands[" + std::to_string(k) + "].on: expected a manipulator index < " +
+           std::to_string(bindings_.size()) + ", got " + std::to_string(on));
+    }
+  }
+  hands_ = std::move(hands);
+}
+
+double MujocoPlant::joint_hand_Nm(std::size_t i, double t_s) const noexcept {
+  double tau = 0.0;
+  for (const HandForce& h : hands_) {
+    if (h.on == static_cast<int>(i) && t_s >= h.from_s && t_s < h.to_s) {
+      tau += evaluate(h.force, t_s).value;
+    }
+  }
+  return tau;
 }
 
 MujocoStepStatus MujocoPlant::advance(const double* torques_Nm, double t_s) noexcept {
@@ -366,6 +391,14 @@ MujocoJointPlant::MujocoJointPlant(const MujocoJointPlantConfig& config)
          std::to_string(joints_.size()));
   }
   for (std::size_t i = 0; i < joints_.size(); ++i) check_joint(joints_[i], i, n_mech);
+  for (std::size_t k = 0; k < config.hands.size(); ++k) {
+    const int on = config.hands[k].on;
+    if (on < 0 || static_cast<std::size_t>(on) >= joints_.size()) {
+      fail("hands[" + std::to_string(k) + "].on: expected a joint index < " +
+           std::to_string(joints_.size()) + " (a hand on a load: the plant has none), got " +
+           std::to_string(on));
+    }
+  }
   plants_.reserve(n_mech);
   for (std::size_t k = 0; k < n_mech; ++k) add_mechanism(config, k);
 }
@@ -418,6 +451,14 @@ void MujocoJointPlant::add_mechanism(const MujocoJointPlantConfig& config, std::
          std::string(e.what()).substr(std::string_view("start: ").size()));
   }
   plant.set_tip_loads(mech.loads);
+  std::vector<HandForce> hands;
+  for (const HandForce& h : config.hands) {
+    const auto at = std::find(globals.begin(), globals.end(), static_cast<std::size_t>(h.on));
+    if (h.on >= 0 && at != globals.end()) {
+      hands.push_back({static_cast<int>(at - globals.begin()), h.force, h.from_s, h.to_s});
+    }
+  }
+  plant.set_joint_hands(std::move(hands));
   torques_Nm_.emplace_back(globals.size(), 0.0);
 }
 
@@ -441,10 +482,12 @@ PlantTruthSample MujocoJointPlant::truth(std::size_t i, double t_s) const noexce
   PlantTruthSample s;
   s.x_m = plant.joint_angle_rad(l.local);
   s.v_m_s = plant.joint_velocity_rad_s(l.local);
+  s.f_hand_N = plant.joint_hand_Nm(l.local, t_s);
+  s.f_ext_N = s.f_hand_N;
   if (!plant.tip_loads().empty()) {
     const std::array<double, 2> tau = pantograph_joint_torques(
         plant.geometry(), plant.motor_angles(), tip_forces_at(l.mechanism, t_s).total());
-    s.f_ext_N = tau[l.theta5 ? 1 : 0];
+    s.f_ext_N += tau[l.theta5 ? 1 : 0];
   }
   return s;
 }

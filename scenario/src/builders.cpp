@@ -312,6 +312,13 @@ control::MujocoJointPlantConfig mujoco_config(const Scenario& s,
                         p.coulomb_friction_N, p.mass_kg, m.brake_damping_Ns_per_m,
                         m.initial_position_m, m.encoder_resolution_m, k});
   }
+  for (const HandSpec& h : s.hands) {
+    const auto at =
+        h.manipulator ? std::find(subset.begin(), subset.end(), *h.manipulator) : subset.end();
+    if (at != subset.end()) {
+      c.hands.push_back({static_cast<int>(at - subset.begin()), h.force, h.from_s, h.to_s});
+    }
+  }
   return c;
 }
 

@@ -1015,13 +1015,12 @@ void check_mujoco(const Reporter& r, const Scenario& s) {
   for (std::size_t i = 0; i < s.manipulators.size(); ++i) check_mujoco_joint(r, s, i);
   const std::pair<const char*, bool> refused[] = {{"operator", s.op.has_value()},
                                                   {"environment", s.environment.has_value()},
-                                                  {"load", s.load.has_value()},
-                                                  {"hand", !s.hands.empty()}};
+                                                  {"load", s.load.has_value()}};
   for (const auto& [key, present] : refused) {
     if (present) {
       r.fail(key,
              "not on a mujoco plant (its forces act on the tip in task space: a mechanism's "
-             "`operator` and `wall`)");
+             "`operator` and `wall`; `hand` on a joint)");
     }
   }
   std::optional<control::MujocoJointPlant> plant;

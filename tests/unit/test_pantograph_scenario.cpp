@@ -349,3 +349,38 @@ TEST(PlatformScenario, PlatformLoadActsOnTheLegsAsTheirShares) {
       scenario::make_plant(s, scenario::all_manipulators(s));
   for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(plant->truth(i, 0.0).f_ext_N, 1.0, 1e-5) << i;
 }
+
+// ------------------------------------------------------------ hands on joints
+
+TEST(PantographScenario, AHandIsATorqueOnItsJoint) {
+  // A constant 1 mN·m on master1's joint from t = 0: the truth carries it
+  // (f_hand, in f_ext), and the undriven mechanism turns the joint the
+  // hand's way (its first period from rest: Δθ ≈ ½ (M⁻¹ τ)_1 Ts² > 0 and
+  // the same sign for a noise hand's first sample).
+  const std::string base = teleop::test::shipped_text("pantograph_bilateral");
+  const std::string source =
+      std::string(TELEOP_SOURCE_DIR) + "/scenarios/pantograph_bilateral.yaml";
+  const std::string with_hand = teleop::test::replaced(
+      base, "manipulators:\n",
+      "hand:\n  - {on: master1, force: {type: constant, value: 1.0e-3}}\nmanipulators:\n");
+  const scenario::Scenario s = scenario::parse_scenario(with_hand, source);
+  const scenario::Scenario plain = scenario::parse_scenario(base, source);
+  const std::unique_ptr<control::Plant> pushed =
+      scenario::make_plant(s, scenario::all_manipulators(s));
+  const std::unique_ptr<control::Plant> free =
+      scenario::make_plant(plain, scenario::all_manipulators(plain));
+  const control::PlantTruthSample t0 = pushed->truth(0, 0.0);
+  EXPECT_EQ(t0.f_hand_N, 1.0e-3);
+  EXPECT_NEAR(t0.f_ext_N - free->truth(0, 0.0).f_ext_N, 1.0e-3, 1e-15);
+  EXPECT_EQ(pushed->truth(1, 0.0).f_hand_N, 0.0);
+  const double zero[4] = {0.0, 0.0, 0.0, 0.0};
+  pushed->advance(0.0, zero);
+  free->advance(0.0, zero);
+  EXPECT_GT(pushed->truth(0, s.period_s).x_m - free->truth(0, s.period_s).x_m, 0.0);
+  // Hands on a mujoco plant act on manipulators only.
+  const std::string on_load = teleop::test::replaced(
+      base, "manipulators:\n",
+      "hand:\n  - {on: load, force: {type: constant, value: 1.0}}\nmanipulators:\n");
+  EXPECT_EQ(teleop::test::after_line(scenario_error(on_load, source), source),
+            "hand[0].on: no load in this scenario (add `load:`)");
+}

@@ -239,7 +239,8 @@ MujocoJointPlantConfig one_pantograph(const TipLoads& loads) {
   return {{{"pantograph", model_path(), {}, loads}},
           {joint("motor1", 0), joint("motor2", 0)},
           1e-3,
-          10};
+          10,
+          {}};
 }
 
 // Two pantographs, joints 0, 1 on mechanism 0 and 2, 3 on mechanism 1.
@@ -247,7 +248,8 @@ MujocoJointPlantConfig two_pantographs(const TipLoads& loads0, const TipLoads& l
   return {{{"master", model_path(), {}, loads0}, {"slave", model_path(), {}, loads1}},
           {joint("motor1", 0), joint("motor2", 0), joint("motor1", 1), joint("motor2", 1)},
           1e-3,
-          10};
+          10,
+          {}};
 }
 
 // The hand holds the tip at (0, y_h) below a wall whose face is y = y_w.

@@ -98,6 +98,13 @@ class MujocoPlant : public MujocoSimulation {
   // What acts on the tip in task space (task_space.hpp), added to
   // set_tip_force's force from the next advance() on. reset() keeps them.
   void set_tip_loads(const TipLoads& loads) noexcept { loads_ = loads; }
+  // Hands on the motor joints: `on` is a manipulator index, the force a
+  // torque on its joint (N·m, positive turning it positive), for from_s <=
+  // t < to_s, evaluated before every substep as the tip loads are. Throws
+  // MujocoPlantError for an index out of range. reset() keeps them.
+  void set_joint_hands(std::vector<HandForce> hands);
+  // The hands' torque on manipulator i's joint at t (N·m).
+  double joint_hand_Nm(std::size_t i, double t_s) const noexcept;
   const TipLoads& tip_loads() const noexcept { return loads_; }
   // The tip from the motor angles and rates (pantograph_tip_state; the
   // site `tip` agrees with it within the loop closure). nullopt where the
@@ -152,6 +159,7 @@ class MujocoPlant : public MujocoSimulation {
   std::vector<double> start_qpos_;  // nq entries, sized at construction
   double tip_force_N_[2] = {0.0, 0.0};
   TipLoads loads_;
+  std::vector<HandForce> hands_;
 };
 
 // One mechanism of a MujocoJointPlant: its own model (a pantograph, the
@@ -183,6 +191,9 @@ struct MujocoJointPlantConfig {
   std::vector<MujocoJoint> joints;          // manipulator i is joints[i]
   double period_s = 1e-3;
   int substeps = 10;
+  // Hands on the joints: `on` a manipulator index (kOnLoad refused), a
+  // torque on its joint (N·m).
+  std::vector<HandForce> hands;
 };
 
 // control::Plant over one MujocoPlant per mechanism: manipulator i is the
@@ -194,7 +205,8 @@ struct MujocoJointPlantConfig {
 //
 // The truth of a joint carries, as f_ext, the torque the tip loads put on it
 // at t: (Jᵀ F)_joint with F = tip_forces(loads, t, tip state) of its
-// mechanism, the force the first substep of advance(t) applies.
+// mechanism, the force the first substep of advance(t) applies, plus the
+// hands' torque on it (also f_hand).
 class MujocoJointPlant final : public Plant {
  public:
   // Throws MujocoPlantError as MujocoPlant does (a field `joints[i].…` for a

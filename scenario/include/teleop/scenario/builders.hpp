@@ -63,7 +63,8 @@ std::vector<std::size_t> all_manipulators(const Scenario& scenario);
 // joint's damping, Coulomb friction as its friction loss, the mass as its
 // armature (kg·m²), brake damping as damping added while braking, the
 // initial position as the motor angle (rad); each mechanism's operator and
-// wall as its tip loads (the wall's normal scaled to unit length).
+// wall as its tip loads (the wall's normal scaled to unit length); `hand`
+// on a manipulator as a torque on its joint.
 control::MujocoJointPlantConfig mujoco_config(const Scenario& scenario);
 // The same for the manipulators of a subset (indices into the scenario, in
 // the plant's order): the mechanisms it drives, each whole (a mechanism it
