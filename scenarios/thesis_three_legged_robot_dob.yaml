@@ -14,7 +14,8 @@ duration_s: 10.0
 period_s: 0.0001   # section 5.6.2: sampling time 0.1 ms
 plant_substeps: 1  # one MuJoCo step of 0.1 ms per period
 settle_s: 1.0      # the drives start at zero current: the platform sags 0.2 mm
-                   # until the DOBs take up its weight (about 0.3 s)
+                   # until the DOBs take up its weight (about 0.3 s);
+                   # `teleop_plot DIR --from 1` shows the 2 um motion
 observer_space: robot
 plant:
   engine: mujoco

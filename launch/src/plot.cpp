@@ -91,6 +91,12 @@ std::string num(double v, int precision = 9) {
   return std::string(buf.data(), res.ptr);
 }
 
+// A time window's bound for messages: "1.5 s", or the run's start or end.
+std::string bound_text(double t_s) {
+  if (std::isinf(t_s)) return t_s < 0 ? "the start" : "the end";
+  return num(t_s, 6) + " s";
+}
+
 // gnuplot single-quoted string literal: no escapes are processed inside, a
 // quote is doubled. Control characters would break the script line.
 std::string gp_quote(std::string_view s) {
@@ -468,8 +474,10 @@ struct Samples {
   std::vector<std::size_t> columns;  // trace column per slot
   std::vector<double> values;        // rows × columns.size(), row-major
   std::size_t rows = 0;              // sampled rows
-  std::size_t total_rows = 0;        // data rows in the trace
+  std::size_t total_rows = 0;        // data rows in the trace (in the window)
   std::size_t stride = 1;
+  bool windowed = false;  // a time window was asked for
+  double from_s = 0.0, to_s = 0.0;
 
   std::size_t slot(std::size_t column) const {
     return static_cast<std::size_t>(std::find(columns.begin(), columns.end(), column) -
@@ -516,24 +524,67 @@ void sample_row(std::string_view line, Samples& s, std::size_t max_column) {
   ++s.rows;
 }
 
+// The value of field `column` of a data row (NaN where it has none).
+double field_value(std::string_view line, std::size_t column) {
+  std::size_t start = 0;
+  for (std::size_t col = 0; col < column; ++col) {
+    start = line.find(',', start);
+    if (start == std::string_view::npos) return kNaN;
+    ++start;
+  }
+  const std::size_t comma = line.find(',', start);
+  return parse_value(
+      line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
+}
+
+// Whether a row lies in the time window [from_s, to_s] (t in `t_column`).
+struct Window {
+  std::size_t t_column = 0;
+  double from_s = -std::numeric_limits<double>::infinity();
+  double to_s = std::numeric_limits<double>::infinity();
+  bool whole() const noexcept { return std::isinf(from_s) && std::isinf(to_s); }
+  bool holds(std::string_view line) const {
+    if (whole()) return true;
+    const double t = field_value(line, t_column);
+    return t >= from_s && t <= to_s;
+  }
+};
+
+// The data rows in the window (a pass over the file; the whole trace by
+// counting line ends).
+std::size_t rows_in(const fs::path& trace, const Window& w) {
+  if (w.whole()) return count_data_rows(trace);
+  std::ifstream in(trace, std::ios::binary);
+  std::string line;
+  std::getline(in, line);
+  std::size_t rows = 0;
+  while (std::getline(in, line)) {
+    if (!trim(line).empty() && w.holds(line)) ++rows;
+  }
+  return rows;
+}
+
 Samples sample_trace(const fs::path& trace, std::vector<std::size_t> columns,
-                     std::size_t max_points) {
+                     std::size_t max_points, const Window& window) {
   Samples s;
   std::sort(columns.begin(), columns.end());
   columns.erase(std::unique(columns.begin(), columns.end()), columns.end());
   s.columns = std::move(columns);
+  s.windowed = !window.whole();
+  s.from_s = window.from_s;
+  s.to_s = window.to_s;
   const std::size_t max_column = s.columns.empty() ? 0 : s.columns.back();
 
-  const std::size_t estimate = count_data_rows(trace);
+  const std::size_t estimate = rows_in(trace, window);
   s.stride = std::max<std::size_t>(1, (estimate + max_points - 1) / max_points);
 
   std::ifstream in(trace, std::ios::binary);
   std::string line, previous;
   std::getline(in, line);  // header, already parsed
-  std::size_t index = 0;   // data row index (blank lines skipped)
+  std::size_t index = 0;   // data row index in the window (blank lines skipped)
   bool last_sampled = false;
   while (std::getline(in, line)) {
-    if (trim(line).empty()) continue;
+    if (trim(line).empty() || !window.holds(line)) continue;
     last_sampled = index % s.stride == 0;
     if (last_sampled) sample_row(line, s, max_column);
     ++index;
@@ -835,6 +886,9 @@ void prune(Plan& plan, const Samples& s) {
 // "60000 rows, all plotted" / "600000 rows, every 30th plotted (and the last)".
 std::string decimation_note(const Samples& s) {
   std::string note = std::to_string(s.total_rows) + (s.total_rows == 1 ? " row" : " rows");
+  if (s.windowed) {
+    note += " from " + bound_text(s.from_s) + " to " + bound_text(s.to_s);
+  }
   if (s.stride == 1) return note + ", all plotted";
   const std::size_t n = s.stride;
   const char* suffix = (n % 100 >= 11 && n % 100 <= 13) ? "th"
@@ -1278,7 +1332,8 @@ Header read_header(const fs::path& trace) {
 }
 
 // The trace's samples of every column the plan may draw or look at.
-Samples sample_plan(const Plan& plan, const fs::path& trace, std::size_t max_points) {
+Samples sample_plan(const Plan& plan, const fs::path& trace, std::size_t max_points,
+                    const PlotOptions& options) {
   std::vector<std::size_t> needed{plan.t_column};
   for (const auto c : {plan.x_h, plan.x_e, plan.f_op, plan.f_env, plan.contact}) {
     if (c) needed.push_back(*c);
@@ -1287,7 +1342,12 @@ Samples sample_plan(const Plan& plan, const fs::path& trace, std::size_t max_poi
     for (const auto& ser : panel.series) needed.push_back(ser.column);
   }
   for (const auto& path : plan.paths) needed.insert(needed.end(), {path.x_column, path.y_column});
-  Samples samples = sample_trace(trace, needed, max_points);
+  const Window window{plan.t_column, options.from_s, options.to_s};
+  Samples samples = sample_trace(trace, needed, max_points, window);
+  if (samples.total_rows == 0 && !window.whole()) {
+    throw PlotError(trace.string() + " has no row from " + bound_text(options.from_s) + " to " +
+                    bound_text(options.to_s));
+  }
   if (samples.total_rows == 0) throw PlotError(trace.string() + " has a header but no data rows");
   if (!stats(samples, plan.t_column).any_finite) {
     throw PlotError(trace.string() + ": column 't' has no finite value");
@@ -1406,7 +1466,11 @@ void write_plot(const fs::path& run_dir, const PlotOptions& options) {
   const Header header = read_header(trace);
   const std::optional<nlohmann::json> summary = read_summary(run_dir);
   Plan plan = make_plan(header, summary ? &*summary : nullptr);
-  const Samples samples = sample_plan(plan, trace, options.max_points_per_series);
+  if (std::isnan(options.from_s) || std::isnan(options.to_s) || !(options.from_s < options.to_s)) {
+    throw PlotError("the time window needs from < to, got from " + bound_text(options.from_s) +
+                    " to " + bound_text(options.to_s));
+  }
+  const Samples samples = sample_plan(plan, trace, options.max_points_per_series, options);
   prune(plan, samples);
   if (plan.panels.empty() && plan.paths.empty()) {
     throw PlotError(trace.string() + " has no finite position, force or error data to plot");

@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -630,6 +631,39 @@ TEST_F(PlotTest, LongTraceIsDecimatedToAtMostMaxPointsPerSeries) {
   EXPECT_GE(rows, 900);
   EXPECT_LE(rows, 1001);  // every 50th row plus the last
   EXPECT_NE(block.find("\n49.999 "), std::string::npos) << "last row must be kept";
+}
+
+TEST_F(PlotTest, ATimeWindowPlotsOnlyItsRows) {
+  REQUIRE_GNUPLOT();
+  write_bilateral_trace(1000, 0.01);  // t = 0 … 9.99 s
+  PlotOptions opt;
+  opt.keep_script = true;
+  opt.from_s = 2.0;
+  opt.to_s = 4.0;
+  write_plot(dir_, opt);
+  std::istringstream data(read_text(dir_ / "plot.dat"));
+  double first = 1e9, last = -1e9;
+  long rows = 0;
+  for (std::string line; std::getline(data, line);) {
+    if (line.empty() || line.starts_with("#")) continue;
+    const double t = std::stod(line.substr(0, line.find(' ')));
+    first = std::min(first, t);
+    last = std::max(last, t);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 201);  // t = 2.00 … 4.00, all plotted
+  EXPECT_DOUBLE_EQ(first, 2.0);
+  EXPECT_DOUBLE_EQ(last, 4.0);
+  EXPECT_NE(read_text(dir_ / "plot.gp").find("201 rows from 2 s to 4 s, all plotted"),
+            std::string::npos);
+  opt.from_s = 20.0;
+  opt.to_s = std::numeric_limits<double>::infinity();
+  EXPECT_NE(plot_error_message([&] { write_plot(dir_, opt); }).find("no row from 20 s to the end"),
+            std::string::npos);
+  opt.from_s = 4.0;
+  opt.to_s = 2.0;
+  EXPECT_NE(plot_error_message([&] { write_plot(dir_, opt); }).find("from < to"),
+            std::string::npos);
 }
 
 TEST_F(PlotTest, MissingTraceThrowsAndCreatesNothing) {

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   std::string out;
   bool keep_script = false;
   std::size_t max_points = 20000;
+  launch::PlotOptions options;
   app.add_option("DIR", dir, "run directory containing trace.csv")->required();
   app.add_option("-o,--out", out, "output PNG (default: DIR/plot.png)");
   app.add_flag("--keep-script", keep_script,
@@ -34,6 +35,11 @@ int main(int argc, char** argv) {
                  "at most this many points per series; longer traces are decimated")
       ->check(CLI::Range(std::size_t{2}, std::size_t{10'000'000}))
       ->capture_default_str();
+  app.add_option("--from", options.from_s,
+                 "plot the rows from this time on (s; default: the start of the run)")
+      ->check(CLI::Number);
+  app.add_option("--to", options.to_s, "plot the rows up to this time (s; default: its end)")
+      ->check(CLI::Number);
 
   try {
     app.parse(argc, argv);
@@ -42,7 +48,10 @@ int main(int argc, char** argv) {
     return code == 0 ? launch::kExitOk : launch::kExitUsage;
   }
 
-  launch::PlotOptions options;
+  if (!(options.from_s < options.to_s)) {
+    std::cerr << "teleop_plot: --from must be before --to\n";
+    return launch::kExitUsage;
+  }
   options.out_png = out;
   options.keep_script = keep_script;
   options.max_points_per_series = max_points;

@@ -68,6 +68,7 @@
 #include <atomic>
 #include <cstddef>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 
 namespace teleop::launch {
@@ -91,6 +92,10 @@ struct PlotOptions {
   bool keep_script = false;
   // Decimation target: stride = ceil(rows / max_points_per_series). >= 2.
   std::size_t max_points_per_series = 20000;
+  // The time window plotted: the rows with from_s <= t <= to_s (the whole
+  // run by default). from_s < to_s; a window holding no row is a PlotError.
+  double from_s = -std::numeric_limits<double>::infinity();
+  double to_s = std::numeric_limits<double>::infinity();
   // gnuplot executable; empty: the first "gnuplot" on PATH.
   std::filesystem::path gnuplot;
   // The figure script; empty: find_plot_script().
