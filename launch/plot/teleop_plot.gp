@@ -146,7 +146,7 @@ set multiplot title figure_title noenhanced font ',14'
 # The time panels, stacked in [panel_left, panel_right] × [0.065, 0.935] of
 # the screen with 0.045 between them (the same arithmetic as gnuplot's
 # `layout npanels,1 margins …`, so a figure without x–y panel is as before).
-panel_left = 105.0 / canvas_w
+panel_left = 115.0 / canvas_w  # room for ten-digit tick labels and the y label
 panel_right = 1295.0 / canvas_w
 panel_h = npanels > 0 ? (0.935 - 0.065 - (npanels - 1) * 0.045) / npanels : 0
 panel_bottom(p) = 0.065 + (npanels - p) * (panel_h + 0.045)
@@ -201,6 +201,11 @@ do for [p=1:npanels] {
   set tmargin at screen panel_bottom(p) + panel_h
   set ylabel panel_ylabel[p] offset 1,0
   set ytics nomirror
+  # Ten significant digits: a narrow band around a large value (an RFOB
+  # holding a weight, to µN) still gets distinct tick labels; %g drops the
+  # trailing zeros of ordinary ticks.
+  set format y '%.10g'
+  set format y2 '%.10g'
   set autoscale y
   if (on_y2) {
     set y2label panel_y2label[p] offset -1,0
