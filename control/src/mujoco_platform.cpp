@@ -291,12 +291,10 @@ void MujocoPlatformPlant::attachment(std::size_t i, double out[3]) const noexcep
   mju_addTo3(out, data_->xpos + 3 * platform_body_);
 }
 
-std::array<double, 3> MujocoPlatformPlant::load_shares(double f_z_N, double tau_x_Nm,
-                                                       double tau_y_Nm) const noexcept {
-  // Mᵀ f = w with M's rows (1, y_i, −x_i): Σ f_i = f_z, Σ y_i f_i = τ_x,
-  // −Σ x_i f_i = τ_y (the moments of vertical forces at (x_i, y_i)).
+// Mᵀ: column i is (1, y_i, −x_i), leg i's attachment point relative to the
+// centre at the pose now; false where the points are collinear.
+bool MujocoPlatformPlant::plane_transpose(Eigen::Matrix3d& mt) const noexcept {
   const mjtNum* c = data_->site_xpos + 3 * centre_site_;
-  Eigen::Matrix3d mt;
   for (std::size_t i = 0; i < kLegs; ++i) {
     double p[3];
     attachment(i, p);
@@ -306,9 +304,29 @@ std::array<double, 3> MujocoPlatformPlant::load_shares(double f_z_N, double tau_
     mt(2, col) = -(p[0] - c[0]);
   }
   const double det = mt.determinant();
-  if (!(std::isfinite(det) && det != 0.0)) return {0.0, 0.0, 0.0};
+  return std::isfinite(det) && det != 0.0;
+}
+
+std::array<double, 3> MujocoPlatformPlant::load_shares(double f_z_N, double tau_x_Nm,
+                                                       double tau_y_Nm) const noexcept {
+  // Mᵀ f = w with M's rows (1, y_i, −x_i): Σ f_i = f_z, Σ y_i f_i = τ_x,
+  // −Σ x_i f_i = τ_y (the moments of vertical forces at (x_i, y_i)).
+  Eigen::Matrix3d mt;
+  if (!plane_transpose(mt)) return {0.0, 0.0, 0.0};
   const Eigen::Vector3d f = mt.inverse() * Eigen::Vector3d(f_z_N, tau_x_Nm, tau_y_Nm);
   return {f(0), f(1), f(2)};
+}
+
+std::array<double, 9> MujocoPlatformPlant::pose_from_extensions() const noexcept {
+  // M p = x (z_i = z + roll·y_i − pitch·x_i = x_i): p = M⁻¹ x.
+  Eigen::Matrix3d mt;
+  if (!plane_transpose(mt)) return {};
+  const Eigen::Matrix3d a = mt.transpose().inverse();
+  std::array<double, 9> out{};
+  for (Eigen::Index r = 0; r < 3; ++r) {
+    for (Eigen::Index k = 0; k < 3; ++k) out[static_cast<std::size_t>(3 * r + k)] = a(r, k);
+  }
+  return out;
 }
 
 }  // namespace teleop::control

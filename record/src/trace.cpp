@@ -145,6 +145,10 @@ TraceLayout make_trace_layout(const Scenario& s) {
     if (l.load) c.push_back("f_hand_load");
   }
   add_mechanism_columns(s, l);
+  l.platform_pose = scenario::platform_pose_map(s);
+  if (l.platform_pose) {
+    for (const char* name : {"platform_z", "platform_roll", "platform_pitch"}) c.push_back(name);
+  }
   l.function_dob = s.observer_space == scenario::ObserverSpace::function;
   if (l.function_dob) {
     for (const auto& f : l.function_names) c.push_back("dhat_" + f);
@@ -397,6 +401,12 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
   }
   put_node_columns(p, end, l, order.data(), r);
   put_mechanisms(p, end, l, mech.data(), r);
+  if (l.platform_pose) {
+    const std::array<double, 9>& a = *l.platform_pose;
+    for (std::size_t row = 0; row < 3; ++row) {
+      put(p, end, a[3 * row] * r.x[0] + a[3 * row + 1] * r.x[1] + a[3 * row + 2] * r.x[2]);
+    }
+  }
   if (l.function_dob) {
     for (std::size_t j = 0; j < l.function_names.size(); ++j) put(p, end, r.dhat[j]);
   }

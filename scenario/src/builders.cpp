@@ -371,6 +371,13 @@ control::MujocoPlatformConfig platform_config(const Scenario& s,
   return c;
 }
 
+std::optional<std::array<double, 9>> platform_pose_map(const Scenario& s) {
+  if (s.plant.engine != PlantEngine::mujoco || s.plant.kind != MechanismKind::platform) {
+    return std::nullopt;
+  }
+  return control::MujocoPlatformPlant(platform_config(s)).pose_from_extensions();
+}
+
 std::unique_ptr<control::Plant> make_plant(const Scenario& s,
                                            const std::vector<std::size_t>& subset) {
   if (s.plant.engine == PlantEngine::rk4) {

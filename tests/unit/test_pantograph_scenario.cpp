@@ -19,6 +19,7 @@
 #include "teleop/control/node_safety.hpp"
 #include "teleop/process/inprocess.hpp"
 #include "teleop/record/metrics.hpp"
+#include "teleop/record/trace.hpp"
 #include "teleop/scenario/builders.hpp"
 #include "teleop/scenario/scenario.hpp"
 
@@ -383,4 +384,40 @@ TEST(PantographScenario, AHandIsATorqueOnItsJoint) {
       "hand:\n  - {on: load, force: {type: constant, value: 1.0}}\nmanipulators:\n");
   EXPECT_EQ(teleop::test::after_line(scenario_error(on_load, source), source),
             "hand[0].on: no load in this scenario (add `load:`)");
+}
+
+TEST(PlatformScenario, TracePoseFollowsTheLegsAsThePlantsPose) {
+  // The trace's platform_z/roll/pitch come from the legs' extensions by the
+  // small-angle plane (no MuJoCo in the recorder). With the legs driven by
+  // a PD to (+1, −0.5, +0.2) mm they agree with the simulated platform's
+  // pose within 5 nm and 2 µrad (the legs' tilt and second-order terms).
+  const scenario::Scenario s = teleop::test::load_shipped("thesis_three_legged_robot_dob");
+  const record::TraceLayout layout = record::make_trace_layout(s);
+  ASSERT_TRUE(layout.platform_pose.has_value());
+  const auto& cols = layout.columns;
+  for (const char* name : {"platform_z", "platform_roll", "platform_pitch"}) {
+    EXPECT_NE(std::find(cols.begin(), cols.end(), name), cols.end()) << name;
+  }
+  control::MujocoPlatformPlant plant(scenario::platform_config(s));
+  const double target[3] = {1.0e-3, -0.5e-3, 0.2e-3};
+  double currents[3] = {};
+  for (int k = 0; k < 10000; ++k) {  // 1 s at 0.1 ms
+    for (std::size_t i = 0; i < 3; ++i) {
+      const control::PlantTruthSample t = plant.truth(i, k * s.period_s);
+      // ~7.3 N of weight per leg, plus a stiff PD: 2.92 N/A drives.
+      currents[i] = (7.3 + 4.0e4 * (target[i] - t.x_m) - 400.0 * t.v_m_s) / 2.92;
+    }
+    plant.advance(k * s.period_s, currents);
+  }
+  const std::array<double, 9>& a = *layout.platform_pose;
+  double x[3];
+  for (std::size_t i = 0; i < 3; ++i) x[i] = plant.truth(i, 1.0).x_m;
+  const control::PlatformPose truth = plant.platform_pose();
+  const double z = a[0] * x[0] + a[1] * x[1] + a[2] * x[2];
+  const double roll = a[3] * x[0] + a[4] * x[1] + a[5] * x[2];
+  const double pitch = a[6] * x[0] + a[7] * x[1] + a[8] * x[2];
+  EXPECT_NEAR(z, truth.z_m, 5e-9);
+  EXPECT_NEAR(roll, truth.roll_rad, 2e-6);
+  EXPECT_NEAR(pitch, truth.pitch_rad, 2e-6);
+  EXPECT_GT(std::abs(roll) + std::abs(pitch), 1e-3);  // the platform did tilt
 }

@@ -131,6 +131,14 @@ class MujocoPlatformPlant final : public Plant, public MujocoSimulation {
   // tilt (relative error of order roll², pitch²). Zeros where the three points are collinear.
   std::array<double, 3> load_shares(double f_z_N, double tau_x_Nm, double tau_y_Nm) const noexcept;
 
+  // The small-angle map from the legs' extensions to the platform's pose at
+  // the pose now: p = A x with A = M⁻¹, M's rows (1, y_i, −x_i) as in
+  // load_shares (the plane through the attachment points, each risen by
+  // its leg's extension). Row-major (z; roll; pitch) × (x1, x2, x3); zeros
+  // where the points are collinear. At the assembly it is what a recorder
+  // that sees only the legs makes of their extensions.
+  std::array<double, 9> pose_from_extensions() const noexcept;
+
   // Back to qpos0 at rest, time 0, brakes released, no divergence counted,
   // MuJoCo's warm start cleared: a run after reset() repeats the first bit
   // for bit.
@@ -157,6 +165,7 @@ class MujocoPlatformPlant final : public Plant, public MujocoSimulation {
   void apply_loads(double t_s) noexcept;
   double hand_force(std::size_t i, double t_s) const noexcept;
   void attachment(std::size_t i, double out[3]) const noexcept;
+  bool plane_transpose(Eigen::Matrix3d& mt) const noexcept;
 
   std::vector<Leg> legs_;  // by manipulator index
   PlatformLoad load_;

@@ -34,7 +34,10 @@
 // angle follows a tip path, tip_reference), hand_x_M,hand_y_M,
 // fop_x_M,fop_y_M with an operator (its target, m, and force on the tip, N)
 // and fenv_x_M,fenv_y_M with a wall (its force on the tip, N), before
-// `phase`; its walls set `contact` and `penetration`. With observer_space
+// `phase`; its walls set `contact` and `penetration`. A platform adds
+// platform_z,platform_roll,platform_pitch (m, rad: the small-angle plane
+// through its attachment points, each risen by its leg's true extension)
+// after those. With observer_space
 // function, dhat_<function>... (each function's DOB estimate d̂_j, m/s² in
 // its units) come after those and before `phase`. Absent
 // operator/environment values are empty fields. Numbers are written in the
@@ -125,12 +128,15 @@ struct TraceLayout {
   bool bilateral = false;
   std::size_t master = 0;  // column indices when bilateral
   std::size_t slave = 1;
-  std::vector<std::string> suffix;           // per manipulator
-  std::vector<std::string> function_names;   // per function
-  std::vector<std::string> phase_names;      // per phase; none: no `phase` column
-  bool load = false;                         // x_load, v_load, f_load_<suffix>... columns
-  bool hands = false;                        // f_hand_<suffix>... (and f_hand_load) columns
-  bool function_dob = false;                 // dhat_<function>... columns (observer_space function)
+  std::vector<std::string> suffix;          // per manipulator
+  std::vector<std::string> function_names;  // per function
+  std::vector<std::string> phase_names;     // per phase; none: no `phase` column
+  bool load = false;                        // x_load, v_load, f_load_<suffix>... columns
+  bool hands = false;                       // f_hand_<suffix>... (and f_hand_load) columns
+  bool function_dob = false;                // dhat_<function>... columns (observer_space function)
+  // A platform: platform_z, platform_roll, platform_pitch from the legs'
+  // extensions (scenario::platform_pose_map, row-major).
+  std::optional<std::array<double, 9>> platform_pose;
   std::vector<MechanismColumns> mechanisms;  // tip_x_M ... columns
   std::vector<std::string> columns;          // header, in order
 };

@@ -3,6 +3,7 @@
 // same code with the same parameters.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -81,6 +82,11 @@ control::MujocoJointPlantConfig mujoco_config(const Scenario& scenario,
 control::MujocoPlatformConfig platform_config(const Scenario& scenario);
 control::MujocoPlatformConfig platform_config(const Scenario& scenario,
                                               const std::vector<std::size_t>& manipulators);
+// A platform scenario's small-angle map from the legs' extensions to the
+// platform's (z, roll, pitch) at the assembly (MujocoPlatformPlant::
+// pose_from_extensions, row-major); nullopt for any other plant. Throws
+// what the plant's constructor throws.
+std::optional<std::array<double, 9>> platform_pose_map(const Scenario& scenario);
 // The mechanisms of a mujoco plant: plant.mechanisms, or for a scenario built
 // in code with plant.model_path alone, one named after the file's stem.
 std::vector<MechanismSpec> mechanisms_of(const Scenario& scenario);
