@@ -176,6 +176,7 @@ void FunctionCoordinator::build_phases(std::size_t n) {
 void FunctionCoordinator::reset() noexcept {
   memory_ = {};
   dob_z_ = {};
+  dhat_prev_ = {};
   restart_dob_ = true;
   ref_offset_ = {};
   offset_pending_ = {};
@@ -189,6 +190,7 @@ void FunctionCoordinator::reset() noexcept {
 void FunctionCoordinator::begin_reengage(double rate_m_per_s) noexcept {
   memory_ = {};
   dob_z_ = {};  // restarted below from the functions' rates (d̂ = 0)
+  dhat_prev_ = {};
   restart_dob_ = true;
   offset_pending_.fill(true);
   offset_rate_.fill(std::abs(rate_m_per_s));
@@ -208,7 +210,8 @@ void FunctionCoordinator::begin_phase(std::size_t next, bool keep_offset) noexce
       offset_pending_[ju] = true;
       offset_rate_[ju] = keep_offset ? 0.0 : switch_rate_;
     }
-    const double v_prev = jac_.row(j).dot(a_prev_);
+    // The row's own share of last tick's command: without its DOB's d̂.
+    const double v_prev = jac_.row(j).dot(a_prev_) - dhat_prev_[ju];
     memory_[ju] = RowMemory{.v_prev = functions_[ju].maps.empty() ? v_prev : v_prev + jdq_(j)};
   }
   previous_ = phase_;
@@ -518,6 +521,7 @@ void FunctionCoordinator::observe_functions(CoordinatorOutput& out) noexcept {
     z += alpha * (u + g * rate - z);
     const double limit = fn.controller.limit;
     out.dhat(j) = std::clamp(z - g * rate, -limit, limit);
+    dhat_prev_[ju] = out.dhat(j);
   }
   restart_dob_ = false;
 }

@@ -130,6 +130,42 @@ TEST(FunctionDob, StepsAllocateNothing) {
             0);
 }
 
+TEST(FunctionDob, ADiscreteSmcComingIntoForceTakesOverWithoutItsDhat) {
+  // At 0.5 s the translation passes from the continuous SMC to a discrete
+  // SMC on the same row (ramp 0). The discrete law starts from the row's
+  // share of last tick's command, T_j a − d̂_j; the DOB then adds d̂_j again,
+  // so the command goes on without the step of d̂_j = 0.6 m/s² that starting
+  // from T_j a would make (0.625 measured so). What is left, 0.025 m/s², is
+  // the law's own first increment, Ku·D·σ with σ = the switch's 0.05 m/s
+  // return rate.
+  control::FunctionConfig discrete = row("translation_d", {1, 1, 1}, 500.0);
+  discrete.controller.type = control::ControllerType::smc_discrete;
+  discrete.controller.Ku = 0.01;
+  control::PhaseConfig first{"continuous", {0, 1, 2}, {}, 0.0};
+  control::PhaseConfig second{"discrete", {3, 1, 2}, {}, 0.0};
+  second.start = {control::PhaseTrigger::Source::time, 0, true, 0.5};
+  control::FunctionCoordinator c({row("translation", {1, 1, 1}, 500.0),
+                                  row("rotation_12", {1, -1, 0}, 500.0),
+                                  row("rotation_13", {1, 0, -1}, 500.0), discrete},
+                                 3, kTs, -1, -1, {first, second});
+  control::CoordinatorOutput out = c.make_output();
+  control::Vec x = control::Vec::Zero(3), v = control::Vec::Zero(3), f = control::Vec::Zero(3);
+  const double d[3] = {0.3, -0.2, 0.5};  // T d: 0.6 on the translation
+  double before = 0.0, jump = 0.0;
+  for (int k = 0; k <= 5001; ++k) {
+    c.step(k * kTs, x, v, f, out);
+    const double translation = out.a.sum();
+    if (k == 5000) jump = std::abs(translation - before);
+    before = translation;
+    for (int i = 0; i < 3; ++i) {
+      const double a = out.a(i) - d[i];
+      x(i) += v(i) * kTs + 0.5 * a * kTs * kTs;
+      v(i) += a * kTs;
+    }
+  }
+  EXPECT_NEAR(jump, 0.01 * 50.0 * 0.05, 1e-3);
+}
+
 namespace {
 
 std::vector<record::TickRecord> run(const scenario::Scenario& s) {

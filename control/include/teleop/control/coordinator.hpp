@@ -245,6 +245,7 @@ class FunctionCoordinator {
   // The function-space DOBs: each row's filter state z_j and gain α_j (0: none).
   void observe_functions(CoordinatorOutput& out) noexcept;
   std::array<double, kMaxManipulators> dob_z_{};
+  std::array<double, kMaxManipulators> dhat_prev_{};  // each row's d̂ of the tick before
   std::array<double, kMaxManipulators> dob_alpha_{};
   bool observing_ = false;    // some function has a DOB
   bool restart_dob_ = false;  // after a HOLD: the filters start from d̂ = 0
