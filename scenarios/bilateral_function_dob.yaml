@@ -6,7 +6,7 @@
 # constant). What function space adds is a cutoff per function: the force
 # sum's common mode x_m + x_s is observed at 2000 rad/s while the position
 # difference keeps 500 rad/s (at 2000 rad/s, g·Ts = 2, its loop breaks up:
-# 19 mm of error). Measured over 60 s: force error 1.21 % of the peak
+# 17 mm of error over 60 s). Measured over 60 s: force error 1.21 % of the peak
 # contact force against default.yaml's 1.50 %, position error 0.026 % as
 # default's.
 name: bilateral_function_dob

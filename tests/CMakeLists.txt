@@ -57,9 +57,9 @@ set_tests_properties(style.function_length PROPERTIES LABELS style)
 add_test(NAME format.clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/tests/format_check.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(format.clang_format PROPERTIES LABELS format TIMEOUT 300 SKIP_RETURN_CODE 77)
 
-# docs/control.md's robot- vs function-space observer table is what
-# `./teleop compare` makes of the shipped files (six 10 s platform runs on
-# one core, about 15 s).
+# docs/control.md's robot- vs function-space observer tables are what
+# `./teleop compare` makes of the shipped files (six 10 s platform runs and
+# four 60 s bilateral ones on one core, about 20 s).
 add_test(NAME docs.compare_observers
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/compare_observers.py ${PROJECT_BINARY_DIR}
                  --check --jobs 1)

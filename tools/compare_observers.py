@@ -16,6 +16,7 @@ Usage: tools/compare_observers.py BUILD_DIR [--write | --check]
 
 import argparse
 import concurrent.futures
+import csv
 import json
 import math
 import os
@@ -28,6 +29,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOC = os.path.join(ROOT, "docs", "control.md")
 BEGIN = "<!-- compare_observers: begin (tools/compare_observers.py --write) -->"
 END = "<!-- compare_observers: end -->"
+BILATERAL_BEGIN = "<!-- compare_observers bilateral: begin (tools/compare_observers.py --write) -->"
+BILATERAL_END = "<!-- compare_observers bilateral: end -->"
 FUNCTIONS = ["translation", "rotation_12", "rotation_13"]
 # Simulink's band-limited white noise of power 2e-6 sampled every 0.1 ms
 # has the standard deviation sqrt(2e-6 / 1e-4) = 0.1414 N: the other
@@ -54,7 +57,19 @@ CASES = [
 ]
 
 
-def variant(base, edits, directory, index):
+# The bilateral pair (rk4, 60 s each): (label, base scenario, edits).
+FORCE_2000 = "    dob_cutoff_rad_s: 2000   # the position difference keeps its legs' 500 rad/s\n"
+BILATERAL_CASES = [
+    ("robot space, 500 rad/s (default.yaml)", "default", []),
+    ("function space, both rows 500 rad/s", "bilateral_function_dob", [(FORCE_2000, "")]),
+    ("function space, force sum 2000 rad/s (bilateral_function_dob.yaml)",
+     "bilateral_function_dob", []),
+    ("function space, both rows 2000 rad/s", "bilateral_function_dob",
+     [("    coefficients: [1, -1]\n", "    coefficients: [1, -1]\n    dob_cutoff_rad_s: 2000\n")]),
+]
+
+
+def variant(base, edits, directory, name):
     """The scenario file of a case: the shipped one, or a copy with its edits
     in `directory` (its model path made absolute, so that it resolves)."""
     path = os.path.join(ROOT, "scenarios", base + ".yaml")
@@ -63,28 +78,44 @@ def variant(base, edits, directory, index):
     with open(path, encoding="utf-8") as f:
         text = f.read()
     model = "model: ../models/"
-    edits = edits + [(model, "model: " + os.path.join(ROOT, "models") + "/")]
+    if model in text:
+        edits = edits + [(model, "model: " + os.path.join(ROOT, "models") + "/")]
     for old, new in edits:
         if old not in text:
             sys.exit("compare_observers: %s.yaml no longer holds %r" % (base, old))
         text = text.replace(old, new, 1)
-    copy = os.path.join(directory, "case%d.yaml" % index)
+    copy = os.path.join(directory, name + ".yaml")
     with open(copy, "w", encoding="utf-8") as f:
         f.write(text)
     return copy
 
 
-def run_case(sim, index, case, out_root, duration):
-    label, placement, noise, base, edits = case
-    scenario = variant(base, edits, out_root, index)
-    out = os.path.join(out_root, "case%d" % index)
+def run(sim, name, base, edits, out_root, duration):
+    """Runs one case in out_root/name; its summary.json and its directory."""
+    scenario = variant(base, edits, out_root, name)
+    out = os.path.join(out_root, name)
     cmd = [sim, scenario, "--out", out, "--force", "--no-plot", "--quiet"]
     if duration:
         cmd += ["--duration", str(duration)]
     subprocess.run(cmd, check=True)
     with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
-        summary = json.load(f)
-    return label, placement, noise, summary["functions"]
+        return json.load(f), out
+
+
+def largest_differences(dir_a, dir_b):
+    """The largest |Δx| (m) and |Δi| (A) of any leg between two runs' traces."""
+    with open(os.path.join(dir_a, "trace.csv"), encoding="utf-8") as fa, \
+            open(os.path.join(dir_b, "trace.csv"), encoding="utf-8") as fb:
+        ra, rb = csv.reader(fa), csv.reader(fb)
+        header = next(ra)
+        next(rb)
+        xs = [header.index("x_leg%d" % i) for i in (1, 2, 3)]
+        cs = [header.index("i_leg%d" % i) for i in (1, 2, 3)]
+        dx = di = 0.0
+        for a, b in zip(ra, rb):
+            dx = max([dx] + [abs(float(a[c]) - float(b[c])) for c in xs])
+            di = max([di] + [abs(float(a[c]) - float(b[c])) for c in cs])
+    return dx, di
 
 
 def figure(value):
@@ -114,12 +145,22 @@ def table(results):
     return "\n".join(lines) + "\n"
 
 
-def with_table(doc, text):
-    if BEGIN not in doc or END not in doc:
-        sys.exit("compare_observers: %s has no %s ... %s markers" % (DOC, BEGIN, END))
-    head, rest = doc.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    return head + BEGIN + "\n" + text + END + tail
+def bilateral_table(summaries):
+    lines = ["| observers | position error rms | force error rms |", "| --- | --- | --- |"]
+    for label, m in summaries:
+        lines.append("| %s | %s µm = %s %% | %s N = %s %% |" % (
+            label, figure(m["position_error_rms_m"] * 1e6),
+            figure(m["position_error_ratio"] * 100), figure(m["force_error_rms_N"]),
+            figure(m["force_error_ratio"] * 100)))
+    return "\n".join(lines) + "\n"
+
+
+def with_table(doc, begin, end, text):
+    if begin not in doc or end not in doc:
+        sys.exit("compare_observers: %s has no %s ... %s markers" % (DOC, begin, end))
+    head, rest = doc.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    return head + begin + "\n" + text + end + tail
 
 
 def main():
@@ -145,29 +186,39 @@ def main():
     out_root = args.keep or tempfile.mkdtemp(prefix="compare_observers_")
     os.makedirs(out_root, exist_ok=True)
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        futures = [pool.submit(run_case, sim, k, c, out_root, args.duration)
-                   for k, c in enumerate(CASES)]
+        platform = [pool.submit(run, sim, "platform%d" % k, c[3], c[4], out_root, args.duration)
+                    for k, c in enumerate(CASES)]
+        bilateral = [pool.submit(run, sim, "bilateral%d" % k, c[1], c[2], out_root, args.duration)
+                     for k, c in enumerate(BILATERAL_CASES)]
         try:
-            results = [f.result() for f in futures]
+            runs = [f.result() for f in platform]
+            bilateral_runs = [f.result() for f in bilateral]
         except subprocess.CalledProcessError as e:
             sys.exit("compare_observers: a run failed: %s" % e)
-    text = table(results)
+    results = [(c[0], c[1], c[2], summary["functions"]) for c, (summary, _) in zip(CASES, runs)]
+    dx, di = largest_differences(runs[0][1], runs[1][1])
+    text = table(results) + (
+        "\nBetween the two g = 500 runs at 2e-6 N, trace for trace: at most %.1e m in a leg "
+        "and %.1e A in a current.\n" % (dx, di))
+    bilateral_text = bilateral_table(
+        [(c[0], summary) for c, (summary, _) in zip(BILATERAL_CASES, bilateral_runs)])
     if not args.keep:
         shutil.rmtree(out_root, ignore_errors=True)
     if args.write or args.check:
         with open(DOC, encoding="utf-8") as f:
             doc = f.read()
-        updated = with_table(doc, text)
+        updated = with_table(doc, BEGIN, END, text)
+        updated = with_table(updated, BILATERAL_BEGIN, BILATERAL_END, bilateral_text)
         if args.check:
             if updated != doc:
-                sys.stdout.write(text)
-                sys.exit("compare_observers: docs/control.md does not hold this table")
-            print("compare_observers: docs/control.md holds the table")
+                sys.stdout.write(text + "\n" + bilateral_text)
+                sys.exit("compare_observers: docs/control.md does not hold these tables")
+            print("compare_observers: docs/control.md holds the tables")
             return
         with open(DOC, "w", encoding="utf-8") as f:
             f.write(updated)
-        print("compare_observers: wrote the table into docs/control.md")
-    sys.stdout.write(text)
+        print("compare_observers: wrote the tables into docs/control.md")
+    sys.stdout.write(text + "\n" + bilateral_text)
 
 
 if __name__ == "__main__":

@@ -212,13 +212,7 @@ void MujocoPlant::set_joint_hands(std::vector<HandForce> hands) {
 }
 
 double MujocoPlant::joint_hand_Nm(std::size_t i, double t_s) const noexcept {
-  double tau = 0.0;
-  for (const HandForce& h : hands_) {
-    if (h.on == static_cast<int>(i) && t_s >= h.from_s && t_s < h.to_s) {
-      tau += evaluate(h.force, t_s).value;
-    }
-  }
-  return tau;
+  return hand_force_on(hands_, static_cast<int>(i), t_s);
 }
 
 MujocoStepStatus MujocoPlant::advance(const double* torques_Nm, double t_s) noexcept {

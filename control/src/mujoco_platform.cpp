@@ -197,12 +197,7 @@ void MujocoPlatformPlant::reset() noexcept {
 }
 
 double MujocoPlatformPlant::hand_force(std::size_t i, double t_s) const noexcept {
-  const int on = static_cast<int>(i);
-  double f = 0.0;
-  for (const HandForce& h : hands_) {
-    if (h.on == on && t_s >= h.from_s && t_s < h.to_s) f += evaluate(h.force, t_s).value;
-  }
-  return f;
+  return hand_force_on(hands_, static_cast<int>(i), t_s);
 }
 
 void MujocoPlatformPlant::apply_loads(double t_s) noexcept {

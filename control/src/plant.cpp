@@ -164,13 +164,16 @@ double PlantSimulator::load_contact(std::size_t i, double x, double v, double x_
   return std::max(0.0, l.stiffness_N_per_m * depth + l.damping_Ns_per_m * rate);
 }
 
-double PlantSimulator::hand_force(std::size_t i, double t_s) const noexcept {
-  const int on = i == size() ? HandForce::kOnLoad : static_cast<int>(i);
+double hand_force_on(const std::vector<HandForce>& hands, int on, double t_s) noexcept {
   double f = 0.0;
-  for (const HandForce& h : config_.hands) {
+  for (const HandForce& h : hands) {
     if (h.on == on && t_s >= h.from_s && t_s < h.to_s) f += evaluate(h.force, t_s).value;
   }
   return f;
+}
+
+double PlantSimulator::hand_force(std::size_t i, double t_s) const noexcept {
+  return hand_force_on(config_.hands, i == size() ? HandForce::kOnLoad : static_cast<int>(i), t_s);
 }
 
 double PlantSimulator::measured_position(std::size_t i) const noexcept {

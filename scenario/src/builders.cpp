@@ -175,6 +175,23 @@ NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& s
   return out;
 }
 
+std::vector<control::HandForce> local_hands(const Scenario& s,
+                                            const std::vector<std::size_t>& subset) {
+  std::vector<control::HandForce> out;
+  for (const HandSpec& h : s.hands) {
+    int on = control::HandForce::kOnLoad;
+    if (h.manipulator) {
+      const auto local = std::find(subset.begin(), subset.end(), *h.manipulator);
+      if (local == subset.end()) continue;  // another plant_sim simulates it
+      on = static_cast<int>(local - subset.begin());
+    } else if (!s.load) {
+      continue;
+    }
+    out.push_back({on, h.force, h.from_s, h.to_s});
+  }
+  return out;
+}
+
 std::vector<std::size_t> all_manipulators(const Scenario& s) {
   std::vector<std::size_t> all(s.manipulators.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
@@ -212,17 +229,7 @@ control::PlantConfig plant_config(const Scenario& s, const std::vector<std::size
     c.load = control::LoadModel{s.load->mass_kg, s.load->width_m, s.load->stiffness_N_per_m,
                                 s.load->damping_Ns_per_m, s.load->initial_position_m};
   }
-  for (const HandSpec& h : s.hands) {
-    int on = control::HandForce::kOnLoad;
-    if (h.manipulator) {
-      const auto local = std::find(subset.begin(), subset.end(), *h.manipulator);
-      if (local == subset.end()) continue;  // another plant_sim simulates it
-      on = static_cast<int>(local - subset.begin());
-    } else if (!s.load) {
-      continue;
-    }
-    c.hands.push_back({on, h.force, h.from_s, h.to_s});
-  }
+  c.hands = local_hands(s, subset);
   return c;
 }
 
@@ -312,13 +319,7 @@ control::MujocoJointPlantConfig mujoco_config(const Scenario& s,
                         p.coulomb_friction_N, p.mass_kg, m.brake_damping_Ns_per_m,
                         m.initial_position_m, m.encoder_resolution_m, k});
   }
-  for (const HandSpec& h : s.hands) {
-    const auto at =
-        h.manipulator ? std::find(subset.begin(), subset.end(), *h.manipulator) : subset.end();
-    if (at != subset.end()) {
-      c.hands.push_back({static_cast<int>(at - subset.begin()), h.force, h.from_s, h.to_s});
-    }
-  }
+  c.hands = local_hands(s, subset);
   return c;
 }
 
@@ -363,11 +364,7 @@ control::MujocoPlatformConfig platform_config(const Scenario& s,
     const PlatformLoadSpec& l = *s.plant.platform_load;
     c.load = {l.force_z_N, l.torque_x_Nm, l.torque_y_Nm};
   }
-  for (const HandSpec& h : s.hands) {
-    if (h.manipulator) {
-      c.hands.push_back({static_cast<int>(*h.manipulator), h.force, h.from_s, h.to_s});
-    }
-  }
+  c.hands = local_hands(s, subset);
   return c;
 }
 

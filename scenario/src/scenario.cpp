@@ -376,6 +376,12 @@ std::optional<std::string> controller_kind_mismatch(FunctionKind kind, Controlle
          std::string(shape != nullptr ? shape->type_name : "?");
 }
 
+// plant.platform_load's signals (the keys of schema::kPlatformLoadFields).
+constexpr std::pair<const char*, Signal PlatformLoadSpec::*> kPlatformLoadSignals[] = {
+    {"force_z_N", &PlatformLoadSpec::force_z_N},
+    {"torque_x_Nm", &PlatformLoadSpec::torque_x_Nm},
+    {"torque_y_Nm", &PlatformLoadSpec::torque_y_Nm}};
+
 // A noise signal's own rules: a whole seed, and samples no
 // faster than the control period can carry (bandwidth <= Nyquist).
 void check_noise(const Reporter& r, const Scenario& scenario, const std::string& path,
@@ -796,29 +802,23 @@ void check_ticks(const Reporter& r, const Scenario& s) {
   }
 }
 
-// The scenario key a MujocoJointPlant field `joints[i].<field>` is read from.
-std::string_view joint_key(std::string_view field) {
+// The scenario key a MuJoCo plant's field `joints[i].<field>` (the joint
+// plant) or `legs[i].<field>` (the platform) is read from; the rest is the
+// armature, read from mass_kg.
+std::string_view plant_field_key(std::string_view field) {
   constexpr std::pair<std::string_view, std::string_view> kKeys[] = {
       {"actuator", "actuator"},
+      {"mechanism", "mechanism"},
       {"initial_angle_rad", "initial_position_m"},
       {"torque_constant_Nm_per_A", "force_constant_N_per_A"},
-      {"brake_damping_Nms_per_rad", "brake_damping_Ns_per_m"},
-      {"encoder_resolution_rad", "encoder_resolution_m"},
-      {"mechanism", "mechanism"}};
-  for (const auto& [plant, key] : kKeys) {
-    if (field == plant) return key;
-  }
-  return "mass_kg";
-}
-
-// The scenario key a MujocoPlatformPlant field `legs[i].<field>` is read from.
-std::string_view leg_key(std::string_view field) {
-  constexpr std::pair<std::string_view, std::string_view> kKeys[] = {
-      {"actuator", "actuator"},
       {"force_constant_N_per_A", "force_constant_N_per_A"},
+      {"damping_Nms_per_rad", "viscous_friction_Ns_per_m"},
       {"viscous_friction_Ns_per_m", "viscous_friction_Ns_per_m"},
+      {"friction_loss_Nm", "coulomb_friction_N"},
       {"friction_loss_N", "coulomb_friction_N"},
+      {"brake_damping_Nms_per_rad", "brake_damping_Ns_per_m"},
       {"brake_damping_Ns_per_m", "brake_damping_Ns_per_m"},
+      {"encoder_resolution_rad", "encoder_resolution_m"},
       {"encoder_resolution_m", "encoder_resolution_m"}};
   for (const auto& [plant, key] : kKeys) {
     if (field == plant) return key;
@@ -835,17 +835,12 @@ std::pair<std::string, std::string> mujoco_key(const Scenario& s, const std::str
   const auto index_in = [&](std::string_view list) {
     return field.substr(list.size(), field.find(']') - list.size());
   };
-  if (field.rfind("joints[", 0) == 0) {
+  for (const std::string_view list : {"joints[", "legs["}) {
+    if (field.rfind(list, 0) != 0) continue;
     const std::size_t dot = field.find("].");
     const std::string_view sub =
         dot == std::string::npos ? "" : std::string_view(field).substr(dot + 2);
-    return {"manipulators[" + index_in("joints[") + "]." + std::string(joint_key(sub)), rest};
-  }
-  if (field.rfind("legs[", 0) == 0) {
-    const std::size_t dot = field.find("].");
-    const std::string_view sub =
-        dot == std::string::npos ? "" : std::string_view(field).substr(dot + 2);
-    return {"manipulators[" + index_in("legs[") + "]." + std::string(leg_key(sub)), rest};
+    return {"manipulators[" + index_in(list) + "]." + std::string(plant_field_key(sub)), rest};
   }
   if (field == "legs" || field == "model_path") return {"plant.model", rest};
   if (field.rfind("hands[", 0) == 0) return {"hand[" + index_in("hands[") + "]", rest};
@@ -922,13 +917,17 @@ void check_wall_start(const Reporter& r, const Scenario& s,
   }
 }
 
-// Every manipulator a revolute joint with an actuator of its own in a
-// mechanism that exists.
+// Every manipulator a joint of the plant's kind (revolute motors of
+// pantographs, prismatic legs of a platform) with an actuator of its own in
+// a mechanism that exists.
 void check_mujoco_joint(const Reporter& r, const Scenario& s, std::size_t i) {
   const ManipulatorSpec& m = s.manipulators[i];
   const std::string p = index_path("manipulators", i);
-  if (m.joint != Joint::revolute) {
-    r.fail(child_path(p, "joint"), "expected revolute on a mujoco plant, got prismatic");
+  const bool platform = s.plant.kind == MechanismKind::platform;
+  if (m.joint != (platform ? Joint::prismatic : Joint::revolute)) {
+    r.fail(child_path(p, "joint"), platform
+                                       ? "expected prismatic on a platform (its legs), got revolute"
+                                       : "expected revolute on a mujoco plant, got prismatic");
   }
   if (m.actuator.empty()) {
     r.fail(child_path(p, "actuator"),
@@ -953,6 +952,17 @@ void check_mujoco_joint(const Reporter& r, const Scenario& s, std::size_t i) {
   }
 }
 
+// Operator, environment and load act along a manipulator's own axis: a
+// MuJoCo plant takes its forces otherwise (`why`).
+void refuse_axis_attachments(const Reporter& r, const Scenario& s, const std::string& why) {
+  const std::pair<const char*, bool> refused[] = {{"operator", s.op.has_value()},
+                                                  {"environment", s.environment.has_value()},
+                                                  {"load", s.load.has_value()}};
+  for (const auto& [key, present] : refused) {
+    if (present) r.fail(key, why);
+  }
+}
+
 // A three-legged platform: one model, prismatic legs with an actuator each,
 // the platform's load signals, hands on the legs only, and a model whose
 // legs are the manipulators.
@@ -961,37 +971,21 @@ void check_platform(const Reporter& r, const Scenario& s) {
     r.fail("plant.kind", "a platform is one model: give plant.model, not plant.mechanisms");
   }
   if (s.plant.platform_load) {
-    const PlatformLoadSpec& l = *s.plant.platform_load;
-    check_signal(r, s, "plant.platform_load.force_z_N", l.force_z_N);
-    check_signal(r, s, "plant.platform_load.torque_x_Nm", l.torque_x_Nm);
-    check_signal(r, s, "plant.platform_load.torque_y_Nm", l.torque_y_Nm);
+    for (const auto& [key, signal] : kPlatformLoadSignals) {
+      check_signal(r, s, child_path("plant.platform_load", key), (*s.plant.platform_load).*signal);
+    }
   }
   for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    check_mujoco_joint(r, s, i);
     const ManipulatorSpec& m = s.manipulators[i];
-    const std::string p = index_path("manipulators", i);
-    if (m.joint != Joint::prismatic) {
-      r.fail(child_path(p, "joint"), "expected prismatic on a platform (its legs), got revolute");
-    }
-    if (m.actuator.empty()) {
-      r.fail(child_path(p, "actuator"),
-             "missing required key (expected the model actuator that drives the leg)");
-    }
     if (m.initial_position_m != 0.0) {
-      r.fail_value(child_path(p, "initial_position_m"),
+      r.fail_value(child_path(index_path("manipulators", i), "initial_position_m"),
                    "0 (a platform starts assembled, at its legs' zero extension)",
                    m.initial_position_m);
     }
   }
-  const std::pair<const char*, bool> refused[] = {{"operator", s.op.has_value()},
-                                                  {"environment", s.environment.has_value()},
-                                                  {"load", s.load.has_value()}};
-  for (const auto& [key, present] : refused) {
-    if (present) {
-      r.fail(key,
-             "not on a platform plant (plant.platform_load acts on the platform, `hand` on a "
-             "leg)");
-    }
-  }
+  refuse_axis_attachments(
+      r, s, "not on a platform plant (plant.platform_load acts on the platform, `hand` on a leg)");
   try {
     (void)control::MujocoPlatformPlant(platform_config(s));
   } catch (const control::MujocoPlantError& e) {
@@ -1013,16 +1007,9 @@ void check_mujoco(const Reporter& r, const Scenario& s) {
   }
   check_mechanisms(r, s);
   for (std::size_t i = 0; i < s.manipulators.size(); ++i) check_mujoco_joint(r, s, i);
-  const std::pair<const char*, bool> refused[] = {{"operator", s.op.has_value()},
-                                                  {"environment", s.environment.has_value()},
-                                                  {"load", s.load.has_value()}};
-  for (const auto& [key, present] : refused) {
-    if (present) {
-      r.fail(key,
-             "not on a mujoco plant (its forces act on the tip in task space: a mechanism's "
-             "`operator` and `wall`; `hand` on a joint)");
-    }
-  }
+  refuse_axis_attachments(r, s,
+                          "not on a mujoco plant (its forces act on the tip in task space: a "
+                          "mechanism's `operator` and `wall`; `hand` on a joint)");
   std::optional<control::MujocoJointPlant> plant;
   try {
     plant.emplace(mujoco_config(s));
@@ -1522,9 +1509,7 @@ class Parser {
       const MapView load = sub_map(m, "platform_load", *e);
       p.platform_load.emplace();
       load.allow(keys_of(schema::kPlatformLoadFields));
-      for (auto [key, signal] : {std::pair{"force_z_N", &PlatformLoadSpec::force_z_N},
-                                 std::pair{"torque_x_Nm", &PlatformLoadSpec::torque_x_Nm},
-                                 std::pair{"torque_y_Nm", &PlatformLoadSpec::torque_y_Nm}}) {
+      for (const auto& [key, signal] : kPlatformLoadSignals) {
         if (const auto sig = load.get(key)) {
           (*p.platform_load).*signal =
               parse_signal(sub_map(load, key, *sig), schema::kSignalShapes, Spelling::plain);

@@ -113,11 +113,12 @@ TEST(FunctionDob, RestartsFromZeroAfterAHold) {
   const double d[3] = {1.0, 1.0, 1.0};
   for (int k = 0; k < 200; ++k) legs.tick(k, d);
   ASSERT_GT(std::abs(legs.out.dhat(0)), 1.0);
+  const double u = legs.out.a.sum();  // the translation row's last command, T_1 a
   legs.c.begin_reengage(0.05);
   legs.tick(200, d);
-  // The first step after a HOLD: the filter starts at rest, d̂ = α·u (the
-  // last command's share only).
-  EXPECT_LT(std::abs(legs.out.dhat(0)), 0.1 * std::abs(legs.out.a.sum()) + 1e-12);
+  // The first step after a HOLD: the filter starts at rest (z = g ε̇), so
+  // d̂ = α·u exactly, the last command's share only.
+  EXPECT_NEAR(legs.out.dhat(0), control::filter_alpha(500.0, kTs) * u, 1e-12 * std::abs(u));
 }
 
 TEST(FunctionDob, StepsAllocateNothing) {

@@ -98,6 +98,9 @@ struct HandForce {
   double to_s = std::numeric_limits<double>::infinity();
 };
 
+// The sum of the hands acting on `on` (a manipulator index or kOnLoad) at t.
+double hand_force_on(const std::vector<HandForce>& hands, int on, double t_s) noexcept;
+
 struct PlantManipulator {
   ManipulatorParams params;  // the true parameters
   double initial_position_m = 0.0;

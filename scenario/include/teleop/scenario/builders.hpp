@@ -59,6 +59,11 @@ NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& s
 control::PlantConfig plant_config(const Scenario& scenario,
                                   const std::vector<std::size_t>& manipulators);
 std::vector<std::size_t> all_manipulators(const Scenario& scenario);
+// The scenario's hands on the manipulators of a subset, `on` renumbered to
+// the subset's order (a hand on the load kept only when there is one; the
+// MuJoCo plants refuse it, there is none there).
+std::vector<control::HandForce> local_hands(const Scenario& scenario,
+                                            const std::vector<std::size_t>& manipulators);
 // The MuJoCo plant a scenario with plant.engine mujoco describes: manipulator
 // i on the joint of its actuator, K_t as N·m/A, viscous friction as the
 // joint's damping, Coulomb friction as its friction loss, the mass as its
