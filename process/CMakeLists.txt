@@ -22,6 +22,9 @@ add_library(teleop_process STATIC
   src/topics.cpp
   src/peers.cpp
   src/node_process.cpp
+  src/drive_node.cpp
+  src/drive_site.cpp
+  src/local_drive.cpp
   src/coordinator_process.cpp
   src/plant_process.cpp
   src/recorder.cpp
@@ -29,4 +32,4 @@ add_library(teleop_process STATIC
 target_include_directories(teleop_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(teleop_process
   PUBLIC teleop_loops teleop_launcher teleop_transport CLI11::CLI11
-  PRIVATE teleop_warnings Threads::Threads)
+  PRIVATE teleop_drive teleop_warnings Threads::Threads)

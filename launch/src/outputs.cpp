@@ -53,6 +53,14 @@ WrittenOutputs write_run_outputs(const OutputOptions& o, const RunResult& run,
 
 namespace {
 
+// The largest of each key's values seen so far.
+void worst_keys(const nlohmann::json& from, std::initializer_list<const char*> keys,
+                nlohmann::json& to) {
+  for (const char* key : keys) {
+    if (from.contains(key) && (!to.contains(key) || from[key] > to[key])) to[key] = from[key];
+  }
+}
+
 nlohmann::json read_json(const std::filesystem::path& p) {
   std::ifstream in(p);
   if (!in) return nullptr;
@@ -86,12 +94,18 @@ nlohmann::json merge_process_reports(const std::filesystem::path& logs,
     rejected += rep.value("rejected_samples", std::uint64_t{0});
     no_fresh += rep.value("no_fresh_command_ticks", std::uint64_t{0});
     rss[end.name] = static_cast<double>(rep.value("peak_rss_kib", 0L)) / 1024.0;
-    if (end.name == "plant_sim") {
-      copy_keys(rep,
-                {"deadline_miss_fraction", "deadline_miss_on_time_fraction", "latency_p50_us",
-                 "latency_p99_us", "latency_max_us", "late_actuations", "plant_overruns",
-                 "ticks_per_second"},
-                extra);
+    if (end.name == "plant_sim" || rep.contains("drive")) {
+      // The sites' clocks (plant_sim, the nodes with a local drive): the
+      // worst site's figure.
+      worst_keys(rep,
+                 {"deadline_miss_fraction", "deadline_miss_on_time_fraction", "latency_p50_us",
+                  "latency_p99_us", "latency_max_us", "late_actuations", "plant_overruns"},
+                 extra);
+      if (rep.contains("ticks_per_second") &&
+          (!extra.contains("ticks_per_second") ||
+           rep["ticks_per_second"] < extra["ticks_per_second"])) {
+        extra["ticks_per_second"] = rep["ticks_per_second"];
+      }
     }
     if (end.name == "function_coordinator") {
       // Realtime: what each node's commands saw of the other nodes' states.

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -43,15 +44,38 @@ std::size_t select_manipulator(const scenario::Scenario& s, const std::string& i
 int node_main(int argc, char** argv, scenario::Role role) {
   const std::string role_name = role == scenario::Role::master ? "master" : "slave";
   std::string manipulator;
+  std::string drive;
+  std::vector<std::string> drive_args;
   return process_main(
       argc, argv, role_name + "_node",
       "Runs the local loop of the scenario's " + role_name + " manipulator (or --manipulator ID).",
       [&](CLI::App& app) {
         app.add_option("--manipulator", manipulator,
                        "manipulator id to drive (default: the scenario's " + role_name + ")");
+        app.add_option("--drive", drive,
+                       "the drive, instead of the scenario's manipulators[i].drive: dds "
+                       "(plant_sim over DDS), local (simulated in this process, which then "
+                       "owns the site's tick clock), or one this executable registers");
+        app.add_option(
+            "--drive-arg", drive_args,
+            "KEY=VALUE for a registered drive (repeatable; the drive documents its keys)");
       },
       [&](Context& ctx) {
-        return run_node(ctx, select_manipulator(ctx.scenario, manipulator, role));
+        const std::size_t i = select_manipulator(ctx.scenario, manipulator, role);
+        if (!drive.empty()) {
+          try {
+            scenario::set_drive(ctx.scenario, i, drive);
+          } catch (const std::invalid_argument& e) {
+            throw std::invalid_argument(std::string("--drive: ") + e.what());
+          }
+        }
+        if (ctx.scenario.manipulators[i].drive == "dds") {
+          if (!drive_args.empty()) {
+            throw std::invalid_argument("--drive-arg: the dds drive takes no arguments");
+          }
+          return run_node(ctx, i);
+        }
+        return run_drive_node(ctx, i, drive_args);
       });
 }
 

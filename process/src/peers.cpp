@@ -79,7 +79,7 @@ RunWatch::Verdict RunWatch::check(std::uint64_t tick, std::uint64_t rejected, bo
 bool Peers::all_plants_finished() const {
   bool any = false;
   for (const auto& [key, p] : peers_) {
-    if (p.role != Role::plant_sim) continue;
+    if (!p.owns_clock()) continue;
     any = true;
     if (p.alive && p.state != PeerState::done && p.state != PeerState::failed) return false;
   }
@@ -95,6 +95,43 @@ std::size_t Peers::count(Role role, PeerState at_least) const {
     }
   }
   return n;
+}
+
+}  // namespace teleop::process
+
+namespace teleop::process {
+
+StartupResult wait_at_start_barrier(Context& ctx, Peers& peers, std::uint32_t local_mask) {
+  const std::size_t n = ctx.scenario.manipulators.size();
+  const bool leader = (local_mask & 1u) != 0;
+  const std::uint32_t all_mask = (1u << n) - 1u;
+  const auto clocks_ready = [&] {
+    std::uint32_t seen = local_mask;
+    for (const auto& [key, p] : peers.all()) {
+      if (p.owns_clock() && p.alive &&
+          (p.state == PeerState::ready || p.state == PeerState::running)) {
+        seen |= p.manipulators;
+      }
+    }
+    return seen == all_mask;
+  };
+  const auto leader_running = [&] {
+    for (const auto& [key, p] : peers.all()) {
+      if (p.owns_clock() && p.alive && p.state == PeerState::running && (p.manipulators & 1u)) {
+        return true;
+      }
+    }
+    return false;
+  };
+  peers.announce(PeerState::ready);
+  return wait_for(
+      ctx, peers, ctx.options.startup_timeout_s,
+      [&] { return leader ? clocks_ready() : leader_running(); },
+      [&] {
+        return leader ? std::string("the other sites' clocks (plant_sim or a node's drive)")
+                      : "the clock of " + ctx.scenario.manipulators[0].id + " to start";
+      },
+      PeerState::ready);
 }
 
 }  // namespace teleop::process

@@ -47,47 +47,6 @@ Role node_role(const scenario::Scenario& s, std::size_t i) {
   return s.manipulators[i].role == scenario::Role::master ? Role::master_node : Role::slave_node;
 }
 
-// Realtime with one plant_sim per site: a start barrier. Each waits READY
-// until every manipulator's plant_sim is; the one that simulates
-// manipulator 0 then starts the run, and the others start when they see it
-// running, so tick k of every site is released within about a one-way
-// heartbeat latency of the others' (before each clock's own phase and
-// drift), and the trace's rows, which join the sites by tick, are of nearly
-// the same instant.
-StartupResult wait_at_start_barrier(Context& ctx, Peers& peers, std::uint32_t local_mask) {
-  const std::size_t n = ctx.scenario.manipulators.size();
-  const bool leader = (local_mask & 1u) != 0;
-  const std::uint32_t all_mask = (1u << n) - 1u;
-  const auto plants_ready = [&] {
-    std::uint32_t seen = local_mask;
-    for (const auto& [key, p] : peers.all()) {
-      if (p.role == Role::plant_sim && p.alive &&
-          (p.state == PeerState::ready || p.state == PeerState::running)) {
-        seen |= p.manipulators;
-      }
-    }
-    return seen == all_mask;
-  };
-  const auto leader_running = [&] {
-    for (const auto& [key, p] : peers.all()) {
-      if (p.role == Role::plant_sim && p.alive && p.state == PeerState::running &&
-          (p.manipulators & 1u)) {
-        return true;
-      }
-    }
-    return false;
-  };
-  peers.announce(PeerState::ready);
-  return wait_for(
-      ctx, peers, ctx.options.startup_timeout_s,
-      [&] { return leader ? plants_ready() : leader_running(); },
-      [&] {
-        return leader ? std::string("the other sites' plant_sims")
-                      : "the plant_sim of " + ctx.scenario.manipulators[0].id + " to start";
-      },
-      PeerState::ready);
-}
-
 // Tick 0's release on CLOCK_MONOTONIC: 20 ms from now (after the barrier:
 // from when the run's first plant_sim announced it is running, plus the
 // heartbeat's latency); with the --start-offset-s test hook, the next whole

@@ -164,8 +164,7 @@ void Recorder::run(const std::atomic<bool>& stop, double drain_s) {
       next_beat = now + 100'000'000;
       bool finished = false;
       for (const auto& [k, p] : peers_.all()) {
-        if (p.role == Role::plant_sim &&
-            (p.state == PeerState::done || p.state == PeerState::failed)) {
+        if (p.owns_clock() && (p.state == PeerState::done || p.state == PeerState::failed)) {
           finished = true;
         }
       }

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "teleop/control/node_safety.hpp"
+#include "teleop/drive/drive.hpp"
 #include "teleop/launch/cli.hpp"
 #include "teleop/transport/transport.hpp"
 
@@ -52,6 +53,9 @@ std::string describe(const Event& e, const scenario::Scenario& s) {
           "tick {}: the function Jacobian J(q) is singular (or a map undefined): "
           "HOLD",
           e.tick);
+    case EventKind::drive_fault:
+      return fmt::format("tick {}: the drive reports a fault ({}): braking for the rest of the run",
+                         e.tick, drive::describe_faults(static_cast<std::uint32_t>(e.code)));
     case EventKind::braking:
       return fmt::format("tick {}: no command for {:.1f} ms: braking", e.tick, e.value * 1e3);
     case EventKind::request:

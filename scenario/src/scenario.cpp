@@ -31,6 +31,7 @@
 #include <variant>
 
 #include "teleop/control/text.hpp"
+#include "teleop/drive/drive.hpp"
 #include "teleop/scenario/builders.hpp"
 #include "teleop/scenario/schema.hpp"
 
@@ -1038,6 +1039,29 @@ void check_plant(const Reporter& r, const Scenario& s) {
   }
 }
 
+// Each manipulator's drive: one this executable knows, and a `local` one
+// only where the plant does not couple it to another site.
+// Why manipulator i cannot have drive `name` here (empty: it can).
+std::string drive_refusal(const Scenario& s, std::size_t i, const std::string& name) {
+  const std::vector<std::string> known = known_drives();
+  if (std::find(known.begin(), known.end(), name) == known.end()) {
+    std::string list;
+    for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+    return "unknown drive " + quote(name) + " (this executable knows: " + list + ")";
+  }
+  return name == "local" ? local_drive_refusal(s, i) : std::string();
+}
+
+// Each manipulator's drive: one this executable knows, and a `local` one
+// only where the plant does not couple it to another site.
+void check_drives(const Reporter& r, const Scenario& s) {
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    if (const std::string why = drive_refusal(s, i, s.manipulators[i].drive); !why.empty()) {
+      r.fail(child_path(index_path("manipulators", i), "drive"), why);
+    }
+  }
+}
+
 void check_scenario(const Reporter& r, const Scenario& s) {
   check_fields(r, "", schema::kTopFields, s);
   if (s.observer_space != ObserverSpace::robot && s.observer_space != ObserverSpace::function) {
@@ -1062,6 +1086,7 @@ void check_scenario(const Reporter& r, const Scenario& s) {
   check_hands(r, s);
   check_safety(r, s);
   check_plant(r, s);
+  check_drives(r, s);
 }
 
 // ---------------------------------------------------------------- key lists
@@ -1973,6 +1998,30 @@ Scenario load_scenario(const std::string& path) {
 
 void validate(const Scenario& scenario) {
   check_scenario(Reporter(kCodeSource, nullptr), scenario);
+}
+
+std::vector<std::string> known_drives() {
+  std::vector<std::string> out{"dds", "local"};
+  for (std::string& d : drive::registered_drives()) out.push_back(std::move(d));
+  return out;
+}
+
+std::string local_drive_refusal(const Scenario& s, std::size_t i) {
+  if (s.manipulators.size() == 1) return {};
+  try {
+    (void)make_plant(s, {i});
+  } catch (const std::invalid_argument& e) {
+    return "a local drive simulates " + quote(s.manipulators[i].id) + " on its own, but " +
+           e.what();
+  }
+  return {};
+}
+
+void set_drive(Scenario& s, std::size_t i, const std::string& name) {
+  if (const std::string why = drive_refusal(s, i, name); !why.empty()) {
+    throw std::invalid_argument(why);
+  }
+  s.manipulators.at(i).drive = name;
 }
 
 std::optional<BilateralPair> bilateral_pair(const Scenario& s) noexcept {

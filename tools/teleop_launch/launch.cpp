@@ -27,9 +27,9 @@ Launch::Launch(LaunchOptions options, Plan plan, std::shared_ptr<spdlog::logger>
       log_(std::move(log)),
       bar_(opt_.out.quiet ? std::string()
                           : plan_.scenario.name + " (" + tp::to_string(opt_.common.mode) + ")") {
-  const auto plant = std::find_if(plan_.children.begin(), plan_.children.end(),
-                                  [](const Planned& p) { return p.program == "plant_sim"; });
-  plant_ = static_cast<std::size_t>(plant - plan_.children.begin());
+  for (std::size_t i = 0; i < plan_.children.size(); ++i) {
+    if (plan_.children[i].clock) clocks_.push_back(i);
+  }
 }
 
 int Launch::run() {
@@ -124,8 +124,8 @@ void Launch::supervise(const std::atomic<bool>& interrupted) {
 bool Launch::child_ended(std::size_t index) {
   const launch::ChildStatus& st = sup_.status(index);
   if (st.state == launch::ChildState::exited && st.exit_code == 0) return false;
-  const bool is_plant = plan_.children[index].program == "plant_sim";
-  if ((opt_.keep_going || opt_.restart) && !is_plant) {
+  // A site's clock (plant_sim, a node with a local drive) ends the run.
+  if ((opt_.keep_going || opt_.restart) && !plan_.children[index].clock) {
     bar_.finish();
     log_->warn("{}; the others go on{}", sup_.describe(index),
                opt_.restart ? " (restarting it)" : "");
@@ -158,12 +158,15 @@ void Launch::restart_due() {
   }
 }
 
-// The run ends when the plant ends; nodes or a coordinator that are still
-// up after it are told to stop.
+// The run ends when every site's clock (plant_sim, the nodes with a local
+// drive) has ended; nodes or a coordinator that are still up after it are
+// told to stop.
 bool Launch::run_over() {
-  const launch::ChildState plant = sup_.status(plant_).state;
-  if (plant != launch::ChildState::running && plant != launch::ChildState::not_started &&
-      restarts_.empty()) {
+  const bool clocks_ended = std::all_of(clocks_.begin(), clocks_.end(), [&](std::size_t i) {
+    const launch::ChildState st = sup_.status(i).state;
+    return st != launch::ChildState::running && st != launch::ChildState::not_started;
+  });
+  if (clocks_ended && restarts_.empty()) {
     if (!sup_.wait_all(3000ms)) sup_.terminate_all(2000ms);
     return true;
   }

@@ -53,7 +53,7 @@ class Launch {
   std::unique_ptr<teleop::process::Recorder> recorder_;
   teleop::launch::Supervisor sup_;
   teleop::launch::ProgressBar bar_;
-  std::size_t plant_ = 0;  // plant_sim's index
+  std::vector<std::size_t> clocks_;  // the children that release a site's ticks
 
   // The outcome.
   int exit_code_ = teleop::launch::kExitOk;

@@ -33,6 +33,10 @@ void add_start_options(CLI::App& app, LaunchOptions& o) {
   app.add_option("--cpus", o.cpus,
                  "run every process (and the recorder) on these CPUs only, e.g. 0 or 0-1 "
                  "(docs/performance.md: on a VM one CPU can be faster)");
+  app.add_option("--drive", o.drive,
+                 "every node's drive instead of the scenario's manipulators[i].drive: dds "
+                 "(plant_sim over DDS) or local (each node simulates its manipulator and owns its "
+                 "site's clock: no plant_sim)");
 }
 
 void add_fault_options(CLI::App& app, LaunchOptions& o) {

@@ -24,6 +24,7 @@ struct LaunchOptions {
   bool standby = false;  // a hot-standby function_coordinator too
   int xmit_lossiness = 0;
   std::string cpus;
+  std::string drive;  // every node's drive instead of the scenario's (empty: the scenario's)
 };
 
 // Bad input (exit 2); what() is the one-line message.

@@ -21,8 +21,20 @@ using teleop::process::CommonOptions;
 using teleop::scenario::Role;
 using teleop::scenario::Scenario;
 
-std::vector<Planned> plan_processes(const Scenario& s, bool standby) {
-  std::vector<Planned> plan{{"plant_sim", "plant_sim", {}, {}}};
+std::vector<Planned> plan_processes(const Scenario& s, bool standby, const std::string& drive) {
+  std::vector<Planned> plan;
+  std::string over_dds;
+  std::size_t dds = 0;
+  for (const auto& m : s.manipulators) {
+    if (m.drive != "dds") continue;
+    over_dds += (over_dds.empty() ? "" : ",") + m.id;
+    ++dds;
+  }
+  if (dds == s.manipulators.size()) {
+    plan.push_back({"plant_sim", "plant_sim", {}, {}, true});
+  } else if (dds > 0) {
+    plan.push_back({"plant_sim", "plant_sim", {"--manipulators", over_dds}, {}, true});
+  }
   std::size_t masters = 0;
   for (const auto& m : s.manipulators) masters += m.role == Role::master ? 1 : 0;
   const std::size_t slaves = s.manipulators.size() - masters;
@@ -30,7 +42,11 @@ std::vector<Planned> plan_processes(const Scenario& s, bool standby) {
     const bool master = m.role == Role::master;
     const std::string program = master ? "master_node" : "slave_node";
     const bool unique = (master ? masters : slaves) == 1;
-    plan.push_back({unique ? program : program + "." + m.id, program, {"--manipulator", m.id}, {}});
+    Planned node{unique ? program : program + "." + m.id, program, {"--manipulator", m.id}, {}};
+    if (!drive.empty()) node.args.insert(node.args.end(), {"--drive", drive});
+    node.clock = m.drive != "dds";
+    if (node.clock) node.args.push_back("--expect-recorder");
+    plan.push_back(std::move(node));
   }
   plan.push_back({"function_coordinator", "function_coordinator", {}, {}});
   if (standby) {
@@ -111,7 +127,23 @@ Plan make_plan(const LaunchOptions& o) {
       throw UsageError(std::string("--cpus: ") + e.what());
     }
   }
-  plan.children = order_processes(plan_processes(plan.scenario, o.standby), o.start_order);
+  if (!o.drive.empty()) {
+    for (std::size_t i = 0; i < plan.scenario.manipulators.size(); ++i) {
+      try {
+        teleop::scenario::set_drive(plan.scenario, i, o.drive);
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string("--drive: ") + e.what());
+      }
+    }
+  }
+  for (const auto& m : plan.scenario.manipulators) {
+    if (m.drive != "dds" && m.drive != "local") {
+      throw UsageError("manipulators '" + m.id + "' has drive '" + m.drive +
+                       "': teleop_launch runs the stock nodes (drives dds and local); start a "
+                       "node with its own drive from its own executable");
+    }
+  }
+  plan.children = order_processes(plan_processes(plan.scenario, o.standby, o.drive), o.start_order);
   for (auto& child : plan.children) child.executable = find_executable(o.bin_dir, child.program);
   return plan;
 }

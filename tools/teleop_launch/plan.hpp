@@ -21,6 +21,9 @@ struct Planned {
   std::string program;
   std::vector<std::string> args;
   std::filesystem::path executable;
+  // It releases its site's ticks (plant_sim, or a node with a local
+  // drive): the run is over when every one of them has ended.
+  bool clock = false;
 };
 
 struct Plan {
@@ -28,10 +31,14 @@ struct Plan {
   std::vector<Planned> children;  // in start order
 };
 
-// plant_sim, one node per manipulator (master_node / slave_node by role,
-// named <program>.<id> when the role is not unique), function_coordinator,
-// and with `standby` function_coordinator.standby.
-std::vector<Planned> plan_processes(const teleop::scenario::Scenario& s, bool standby);
+// plant_sim for the manipulators with a `dds` drive (none: no plant_sim;
+// some: `--manipulators` those), one node per manipulator (master_node /
+// slave_node by role, named <program>.<id> when the role is not unique; a
+// node with a local drive owns its site's clock), function_coordinator, and
+// with `standby` function_coordinator.standby. `drive`: given, every node
+// gets --drive with it (the scenario's drives were set to it).
+std::vector<Planned> plan_processes(const teleop::scenario::Scenario& s, bool standby,
+                                    const std::string& drive = {});
 
 // The plan in --start-order: "shuffle", or every name once, comma-separated
 // (empty: as planned). Throws UsageError naming an unknown or missing name.

@@ -26,8 +26,9 @@ enum class EventKind : std::uint8_t {
   braking,   // node: a slave's silent HOLD reached its brake stage; value = command age (s)
   singular,  // coordinator: J(q) singular or a map undefined from `tick` on: HOLD (once per
              // episode)
+  drive_fault,  // node with a polled drive: the reading carried fault bits `code`: braking
 };
-inline constexpr std::size_t kEventKinds = 10;
+inline constexpr std::size_t kEventKinds = 11;
 
 // The streams a write_failed event names.
 enum class StreamId : std::uint32_t { sensor, state, command, actuation };

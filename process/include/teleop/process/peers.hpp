@@ -24,8 +24,11 @@ struct PeerInfo {
   PeerState state = PeerState::starting;
   std::uint64_t tick = 0;
   std::uint64_t rejected_samples = 0;
-  std::uint32_t manipulators = 0;  // plant_sim: the manipulators it simulates (bit per index)
+  // A site's clock owner (plant_sim, or a node with a polled drive): the
+  // manipulators whose ticks it releases (bit per index); 0 for the others.
+  std::uint32_t manipulators = 0;
   bool alive = true;
+  bool owns_clock() const noexcept { return manipulators != 0; }
 };
 
 class Peers {
@@ -34,7 +37,8 @@ class Peers {
 
   // Publishes our heartbeat (keeps our liveliness lease).
   void announce(PeerState state, std::uint64_t tick = 0, std::uint64_t rejected = 0);
-  // plant_sim: the manipulators it simulates, carried by every heartbeat.
+  // A clock owner: the manipulators whose ticks it releases, carried by
+  // every heartbeat.
   void set_manipulators(std::uint32_t mask) noexcept { manipulators_ = mask; }
 
   // Takes pending heartbeats. Returns a mismatch message when a peer runs a
@@ -44,8 +48,9 @@ class Peers {
   // Count of distinct peers (not us) of this role in at least `state`.
   std::size_t count(Role role, PeerState at_least) const;
 
-  // True once every plant_sim seen has ended (done, failed or gone) — with
-  // one plant per site, the run is over only when all sites are.
+  // True once every clock owner seen (plant_sim, a node with a polled
+  // drive) has ended (done, failed or gone) — with one clock per site, the
+  // run is over only when all sites are.
   bool all_plants_finished() const;
 
   const std::map<std::pair<std::uint8_t, std::uint32_t>, PeerInfo>& all() const { return peers_; }
@@ -77,6 +82,16 @@ struct StartupResult {
 template <typename Ready, typename Missing>
 StartupResult wait_for(Context& ctx, Peers& peers, double timeout_s, Ready ready, Missing missing,
                        PeerState state = PeerState::starting);
+
+// Realtime with one clock per site (a plant_sim or a node with a polled
+// drive each): a start barrier. Each waits READY until every manipulator's
+// clock owner is; the one that owns manipulator 0's clock then starts the
+// run, and the others start when they see it running, so tick k of every
+// site is released within about a one-way heartbeat latency of the others'
+// (before each clock's own phase and drift), and the trace's rows, which
+// join the sites by tick, are of nearly the same instant. `local_mask`: the
+// manipulators this process owns the clock of.
+StartupResult wait_at_start_barrier(Context& ctx, Peers& peers, std::uint32_t local_mask);
 
 // The housekeeping every process loop does each iteration: a heartbeat at
 // 10 Hz (with the tick and rejected count), the end of the run when every

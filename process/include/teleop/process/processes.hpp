@@ -17,8 +17,16 @@ namespace teleop::process {
 // AccelerationCommands, publishing ManipulatorState and ActuationCommand.
 int run_node(Context& ctx, std::size_t manipulator);
 
+// A node with a polled drive (its manipulators[i].drive is not `dds`): the
+// node owns its site's tick clock, reads and writes the drive each period
+// and records the manipulator's truth; `drive_args` are --drive-arg's
+// KEY=VALUE strings for a registered drive.
+int run_drive_node(Context& ctx, std::size_t manipulator,
+                   const std::vector<std::string>& drive_args);
+
 // The whole main of master_node / slave_node: the common options plus
-// --manipulator (default: the scenario's only manipulator of `role`).
+// --manipulator (default: the scenario's only manipulator of `role`),
+// --drive and --drive-arg.
 int node_main(int argc, char** argv, scenario::Role role);
 
 // Finds the manipulator a node process drives: `id` if given, else the only

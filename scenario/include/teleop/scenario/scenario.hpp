@@ -140,6 +140,10 @@ struct ManipulatorSpec {
   MountSpec mount;
   Joint joint = Joint::prismatic;
   std::string actuator;  // the MJCF actuator that drives it (mujoco plant)
+  // How its node reaches the manipulator: `dds` (plant_sim over DDS),
+  // `local` (the node simulates it in process), or a drive its node
+  // executable registered (teleop/drive/drive.hpp).
+  std::string drive = "dds";
   // The mechanism whose joint it is (mujoco plant): as written, and its
   // index into PlantSpec::mechanisms (the only one when not written).
   std::string mechanism_name;
@@ -279,6 +283,20 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& source_
 // Re-checks a scenario built or modified in code (same rules as loading).
 // Throws ScenarioError with file "<scenario>".
 void validate(const Scenario& scenario);
+
+// The drives a node of this executable can run: `dds`, `local` and those
+// registered (teleop::drive::register_drive), in that order.
+std::vector<std::string> known_drives();
+
+// Why a `local` drive cannot simulate manipulator i on its own (its plant
+// couples it to another site: a shared load, one MuJoCo mechanism or
+// platform); empty when it can.
+std::string local_drive_refusal(const Scenario& scenario, std::size_t i);
+
+// Sets manipulator i's drive (a command line's --drive): throws
+// std::invalid_argument for a drive this executable does not know, or a
+// `local` one local_drive_refusal refuses.
+void set_drive(Scenario& scenario, std::size_t i, const std::string& name);
 
 // A bilateral pair: exactly two prismatic manipulators, one master and one
 // slave (their indices). The trace names their columns _m/_s and the coordinator

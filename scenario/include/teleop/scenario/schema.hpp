@@ -223,6 +223,10 @@ inline constexpr Field<ManipulatorSpec> kManipulatorFields[] = {
      "*(added)*"},
     {"mechanism", &ManipulatorSpec::mechanism_name, Need::optional, Rule::any, "",
      "mujoco: the name of the mechanism it drives; required with more than one *(added)*"},
+    {"drive", &ManipulatorSpec::drive, Need::optional, Rule::identifier, "",
+     "how its node reaches it: `dds` (default: plant_sim over DDS), `local` (the node simulates "
+     "it in process; not where the plant couples it to another site), or a drive its node "
+     "executable registers *(added)*"},
 };
 
 inline constexpr Field<MountSpec> kMountFields[] = {
