@@ -29,6 +29,8 @@ target_link_libraries(test_mujoco_plant PRIVATE teleop_mujoco)
 target_link_libraries(test_mujoco_platform PRIVATE teleop_mujoco)
 # test_task_space runs the task-space loads in MuJoCo's joint plant.
 target_link_libraries(test_task_space PRIVATE teleop_mujoco)
+# test_example_drive runs the example serial drive against its simulated device.
+target_link_libraries(test_example_drive PRIVATE teleop_example_drive)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
