@@ -50,7 +50,7 @@ endif()
 # libraries they share (tests/function_length.py says which and where).
 add_test(NAME style.function_length
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/function_length.py ${PROJECT_SOURCE_DIR} 80
-                 control process tools launch record scenario transport)
+                 control drive process tools launch record scenario transport)
 set_tests_properties(style.function_length PROPERTIES LABELS style)
 
 # The C++ sources as clang-format makes them with the root .clang-format

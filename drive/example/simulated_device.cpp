@@ -108,7 +108,8 @@ void SimulatedDevice::advance(double dt_s) {
 SimulatedDeviceState SimulatedDevice::state() {
   const std::lock_guard lock(mutex_);
   advance_to_now_locked();
-  SimulatedDeviceState s = counters_;
+  SimulatedDeviceState s;
+  s.counters = counters_;
   s.time_s = time_s_;
   s.position_m = x_m_;
   s.velocity_m_s = v_m_s_;
@@ -172,7 +173,8 @@ void SimulatedDevice::receive() noexcept {
       ++bad;
       continue;
     }
-    handle(frame);
+    handle(frame, garbage, bad);  // counted before its reply goes out
+    garbage = bad = 0;
     begin += protocol::command_size;
   }
   std::memmove(rx_.data(), rx_.data() + begin, rx_used_ - begin);
@@ -182,9 +184,12 @@ void SimulatedDevice::receive() noexcept {
   counters_.bad_frames += bad;
 }
 
-void SimulatedDevice::handle(const protocol::CommandFrame& frame) noexcept {
+void SimulatedDevice::handle(const protocol::CommandFrame& frame, std::uint64_t garbage,
+                             std::uint64_t bad) noexcept {
   const std::lock_guard lock(mutex_);
   advance_to_now_locked();
+  counters_.garbage_bytes += garbage;
+  counters_.bad_frames += bad;
   ++counters_.commands;
   last_command_s_ = time_s_;
   protocol::ReplyFrame out;

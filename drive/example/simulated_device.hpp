@@ -60,6 +60,13 @@ enum class ReplyFault : std::uint8_t {
   short_frame,     // only the first half of the reply
 };
 
+struct SimulatedDeviceCounters {
+  std::uint64_t commands = 0;       // valid command frames received
+  std::uint64_t bad_frames = 0;     // command frames dropped for their CRC
+  std::uint64_t garbage_bytes = 0;  // bytes skipped looking for a sync byte
+  std::uint64_t replies = 0;        // replies sent (whole or, injected, short)
+};
+
 struct SimulatedDeviceState {
   double time_s = 0.0;  // simulated time since construction
   double position_m = 0.0;
@@ -67,11 +74,8 @@ struct SimulatedDeviceState {
   double current_A = 0.0;  // held now
   Mode mode = Mode::off;
   bool watchdog_tripped = false;
-  std::int32_t counts = 0;          // what the encoder reads now
-  std::uint64_t commands = 0;       // valid command frames received
-  std::uint64_t bad_frames = 0;     // command frames dropped for their CRC
-  std::uint64_t garbage_bytes = 0;  // bytes skipped looking for a sync byte
-  std::uint64_t replies = 0;        // replies sent (whole or, injected, short)
+  std::int32_t counts = 0;  // what the encoder reads now
+  SimulatedDeviceCounters counters;
 };
 
 class SimulatedDevice {
@@ -100,7 +104,10 @@ class SimulatedDevice {
  private:
   void run() noexcept;
   void receive() noexcept;
-  void handle(const protocol::CommandFrame& frame) noexcept;
+  // Applies and answers a command; `garbage` and `bad` are the bytes and
+  // frames skipped before it.
+  void handle(const protocol::CommandFrame& frame, std::uint64_t garbage,
+              std::uint64_t bad) noexcept;
   void reply(const protocol::ReplyFrame& frame, ReplyFault fault) noexcept;
   // The plant over dt_s of simulated time, the watchdog tripping within it.
   void advance_locked(double dt_s) noexcept;
@@ -127,7 +134,7 @@ class SimulatedDevice {
   std::int64_t wall_ns_ = 0;  // CLOCK_MONOTONIC at time_s_ (real-time mode)
   ReplyFault injection_ = ReplyFault::none;
   std::uint32_t status_ = 0;
-  SimulatedDeviceState counters_;  // the counters only
+  SimulatedDeviceCounters counters_;
 
   std::thread thread_;  // last: started when everything above is ready
 };

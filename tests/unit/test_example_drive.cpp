@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <poll.h>
 #include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -408,6 +410,42 @@ TEST(ExampleSerialDrive, StartChecksTheDeviceAnswersFaultFree) {
   EXPECT_TRUE(contains(f, "overtemperature")) << f;
 }
 
+TEST(SimulatedDevice, ACorruptCommandIsDroppedAndTheNextFrameFound) {
+  // The node's end by hand: two stray bytes, a command with a bad CRC and a
+  // good one in one write; only the good one is applied and answered.
+  int ends[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, ends), 0);
+  UniqueFd node(ends[0]);
+  SimulatedDeviceParams p;
+  p.step_mode = true;
+  SimulatedDevice device(ends[1], p);
+  std::array<std::uint8_t, protocol::command_size> bad{}, good{};
+  protocol::encode(protocol::CommandFrame{1, 0, 700}, bad);
+  bad[8] ^= 0x01;
+  protocol::encode(protocol::CommandFrame{2, 0, 300}, good);
+  std::vector<std::uint8_t> bytes = {0x00, 0x11};
+  bytes.insert(bytes.end(), bad.begin(), bad.end());
+  bytes.insert(bytes.end(), good.begin(), good.end());
+  ASSERT_EQ(::write(node.get(), bytes.data(), bytes.size()), static_cast<ssize_t>(bytes.size()));
+  std::array<std::uint8_t, protocol::reply_size> in{};
+  std::size_t got = 0;
+  while (got < in.size()) {
+    pollfd pfd{node.get(), POLLIN, 0};
+    ASSERT_EQ(::poll(&pfd, 1, 5000), 1) << "no reply within 5 s";
+    const ssize_t k = ::read(node.get(), in.data() + got, in.size() - got);
+    ASSERT_GT(k, 0);
+    got += static_cast<std::size_t>(k);
+  }
+  protocol::ReplyFrame reply;
+  ASSERT_EQ(protocol::decode(in.data(), in.size(), reply), protocol::Decode::ok);
+  EXPECT_EQ(reply.sequence, 2);
+  const SimulatedDeviceState s = device.state();
+  EXPECT_EQ(s.current_A, 0.3);
+  EXPECT_EQ(s.counters.commands, 1u);
+  EXPECT_GE(s.counters.bad_frames, 1u);  // a 0xA5 inside the bad frame may count as another
+  EXPECT_GE(s.counters.garbage_bytes, 2u);
+}
+
 TEST(ExampleSerialDrive, TheDeviceWatchdogCutsTheCurrentUntilABrake) {
   // 1 A on 1 kg (1 m/s²) for the 50 ms watchdog, then braked (c = 20 Ns/m):
   //   x = ½·1·0.05² + 0.05·(1 − e^{−20·0.05})/20 after 0.1 s.
@@ -450,14 +488,14 @@ TEST(ExampleSerialDrive, StopBrakesAndMayBeCalledAgain) {
   EXPECT_EQ(s.current_A, 0.0);
   b.device->advance(0.25);
   EXPECT_NEAR(b.device->state().velocity_m_s, 0.2 * std::exp(-8.0 * 0.25 / 2.0), 1e-15);
-  const std::uint64_t commands = b.device->state().commands;
+  const std::uint64_t commands = b.device->state().counters.commands;
   b.drive->stop();
-  EXPECT_EQ(b.device->state().commands, commands + 1);
+  EXPECT_EQ(b.device->state().counters.commands, commands + 1);
   EXPECT_EQ(b.device->state().mode, Mode::brake);
   // Before start() there is nothing to stop.
   Bench idle = make_bench({}, {}, false);
   idle.drive->stop();
-  EXPECT_EQ(idle.device->state().commands, 0u);
+  EXPECT_EQ(idle.device->state().counters.commands, 0u);
 }
 
 TEST(ExampleSerialDrive, ReadAndWriteAllocateNothing) {
