@@ -102,7 +102,8 @@ std::uint32_t faults_from_status(std::uint32_t status) noexcept;
 
 struct ExampleSerialConfig {
   // Where the device is: a tty path (configured raw, 8N1, at `baud`), or,
-  // when `device` is empty, the already-open `fd` (the drive owns and closes it).
+  // when `device` is empty, the already-open `fd` (the drive owns and closes
+  // it, also when the constructor throws).
   std::string device;
   int fd = -1;
   int baud = 1000000;            // a termios rate (B9600 … B4000000); ttys only

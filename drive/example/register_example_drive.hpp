@@ -14,6 +14,11 @@
 // are the spec's kt_N_per_A and current_limit_A):
 //   mass_kg=1  viscous_Ns_per_m=0  brake_damping_Ns_per_m=20
 //   watchdog_s=0.05  position_m=0 (initial position)
+// The simulated device answers from its own thread, which inherits the
+// scheduling of the thread that makes the drive: made from a SCHED_FIFO
+// thread it answers within tens of µs; on a loaded machine without
+// realtime priority a reply can miss the default timeout (a
+// communication fault, the node brakes): raise timeout_s (< the period).
 #pragma once
 
 #include <memory>
