@@ -29,6 +29,8 @@ target_link_libraries(test_mujoco_plant PRIVATE teleop_mujoco)
 target_link_libraries(test_mujoco_platform PRIVATE teleop_mujoco)
 # test_task_space runs the task-space loads in MuJoCo's joint plant.
 target_link_libraries(test_task_space PRIVATE teleop_mujoco)
+# test_example_drive runs the example serial drive against its simulated device.
+target_link_libraries(test_example_drive PRIVATE teleop_example_drive)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
@@ -48,7 +50,7 @@ endif()
 # libraries they share (tests/function_length.py says which and where).
 add_test(NAME style.function_length
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/function_length.py ${PROJECT_SOURCE_DIR} 80
-                 control process tools launch record scenario transport)
+                 control drive process tools launch record scenario transport)
 set_tests_properties(style.function_length PROPERTIES LABELS style)
 
 # The C++ sources as clang-format makes them with the root .clang-format
