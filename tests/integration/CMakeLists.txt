@@ -38,6 +38,18 @@ teleop_integration(lockstep_pantograph_bilateral 179 pantograph_bilateral 1.2)
 # function space; the bilateral pair with a cutoff per function.
 teleop_integration(lockstep_thesis_three_legged_function_dob 181 thesis_three_legged_function_dob 0.3)
 teleop_integration(lockstep_bilateral_function_dob 182 bilateral_function_dob 3)
+# Local drives (each node simulates its own manipulator and releases its
+# site's ticks; no plant_sim): the scenario key, and --drive local on
+# scenarios that have no coupled plant; one site local and one over DDS.
+teleop_integration(lockstep_local_drives 183 local_drives 3)
+teleop_integration(lockstep_local_thesis_position_control 184 thesis_position_control 3 --drive local)
+teleop_integration(lockstep_local_thesis_force_control 185 thesis_force_control 0.4 --drive local)
+teleop_integration(lockstep_local_thesis_smc_sim2 186 thesis_smc_sim2 0.4 --drive local)
+teleop_integration(lockstep_local_switching 187 switching 13 --drive local)
+teleop_integration(lockstep_local_clutch 188 clutch 5 --drive local)
+teleop_integration(lockstep_local_bilateral_function_dob 189 bilateral_function_dob 3 --drive local)
+teleop_integration(lockstep_mixed_drives 190)
+teleop_integration(drive_errors 191)
 # teleop_ctl during a lockstep run, replayed by teleop_sim --events.
 teleop_integration(operator_requests 177)
 teleop_integration(startup_order 156)
@@ -45,6 +57,7 @@ teleop_integration(two_systems 157)
 teleop_integration(scenario_mismatch 158)
 teleop_integration(bad_samples 159)
 teleop_integration(realtime_default 160)
+teleop_integration(realtime_local_drives 192)
 teleop_integration(realtime_pantograph_bilateral 180)
 teleop_integration(child_failure 161)
 # Fail-safe behaviour in realtime mode (timing-sensitive: run one at a time).
@@ -56,6 +69,7 @@ teleop_integration(fault_packet_loss 167)
 teleop_integration(fault_standby 168)
 teleop_integration(fault_impersonator 169)
 set_tests_properties(integration.realtime_default integration.realtime_pantograph_bilateral
+  integration.realtime_local_drives
   integration.fault_coordinator_kill integration.fault_standby
   integration.fault_impersonator
   integration.fault_coordinator_restart integration.fault_slave_kill integration.fault_stall

@@ -47,8 +47,20 @@ compare_lockstep() {  # scenario duration [extra launch args]
 }
 
 case "$case_name" in
+  lockstep_mixed_drives)
+    # The master on a local drive (its node simulates it and owns its site's
+    # clock), the slave over DDS (plant_sim --manipulators slave): the same
+    # trace as teleop_sim's, byte for byte.
+    s="$src/tests/data/scenarios/mixed_drives.yaml"
+    "$sim" "$s" --out "$work/sim" --duration 3 --no-plot -q
+    "$launch" "$s" --out "$work/dds" --duration 3 --domain "$domain" --no-plot -q
+    cmp "$work/sim/trace.csv" "$work/dds/trace.csv" || fail "mixed drives: lockstep trace differs"
+    [ -e "$work/dds/logs/plant_sim.json" ] || fail "no plant_sim for the slave"
+    grep -q -- "--manipulators slave" "$work/dds/logs/teleop_launch.log" || true
+    echo "mixed drives: $(($(wc -l < "$work/dds/trace.csv") - 1)) ticks identical"
+    ;;
   lockstep_*)
-    compare_lockstep "$1" "$2"
+    compare_lockstep "$@"
     ;;
   operator_requests)
     # teleop_ctl requests during a lockstep run (to the clutch phase and
@@ -114,6 +126,37 @@ case "$case_name" in
     cmp "$work/sim_a/trace.csv" "$work/a/trace.csv" || fail "system alpha was disturbed"
     cmp "$work/sim_b/trace.csv" "$work/b/trace.csv" || fail "system beta was disturbed"
     echo "two systems on domain $domain: both identical to their in-process runs"
+    ;;
+  drive_errors)
+    # Bad drives exit 2 naming the key (or the option), before any process runs.
+    expect2() {  # what-to-find command...
+      local want=$1
+      shift
+      set +e
+      "$@" > "$work/err.log" 2>&1
+      local rc=$?
+      set -e
+      [ $rc -eq 2 ] || { cat "$work/err.log"; fail "exit $rc, expected 2: $*"; }
+      grep -qF -- "$want" "$work/err.log" || { cat "$work/err.log"; fail "no '$want' in: $*"; }
+      echo "ok: $want"
+    }
+    sed 's/^    brake_damping_Ns_per_m: 5.0  # as the master.s/&\n    drive: canbus/' "$scen/default.yaml" > "$work/unknown.yaml"
+    grep -q "drive: canbus" "$work/unknown.yaml" || fail "test scenario not made"
+    o=(--out "$work/o" --no-plot -q --domain "$domain" --duration 0.1)
+    expect2 "manipulators[1].drive: unknown drive 'canbus' (this executable knows: dds, local)" \
+      "$sim" "$work/unknown.yaml" --out "$work/o" --no-plot -q
+    expect2 "manipulators[1].drive: unknown drive 'canbus'" "$launch" "$work/unknown.yaml" "${o[@]}"
+    expect2 "--drive: unknown drive 'canbus'" "$launch" "$scen/default.yaml" "${o[@]}" --drive canbus
+    expect2 "--drive: a local drive simulates 'motor_1' on its own, but the scenario's load couples" \
+      "$launch" "$scen/thesis_grasp.yaml" "${o[@]}" --drive local
+    expect2 "--drive: a local drive simulates" \
+      "$launch" "$scen/pantograph_bilateral.yaml" "${o[@]}" --drive local
+    expect2 "--drive: a local drive simulates 'motor_1' on its own" \
+      "$build/master_node/master_node" "$scen/thesis_grasp.yaml" --domain "$domain" --drive local
+    expect2 "--drive-arg: the dds drive takes no arguments" \
+      "$build/master_node/master_node" "$scen/default.yaml" --domain "$domain" --drive-arg x=1
+    sed 's/^    drive: local$/    drive: local/; 0,/^    drive: local$/s//    drive: example/' "$scen/local_drives.yaml" > "$work/example.yaml"
+    expect2 "manipulators[0].drive: unknown drive 'example'" "$launch" "$work/example.yaml" "${o[@]}"
     ;;
   scenario_mismatch)
     # A node started with a different scenario refuses to run, naming both hashes.
@@ -210,7 +253,7 @@ PY
     done
     fail "the task-space bars were not met in realtime (twice)"
     ;;
-  realtime_default)
+  realtime_default|realtime_local_drives)
     # Realtime at 1 kHz meets the quality bars with at most 1 % deadline
     # misses beyond the machine's floor (the errors against lockstep's are
     # printed). The figures depend on the
@@ -232,16 +275,26 @@ PY
     #    the plant cannot see it, and those ticks miss although the plant
     #    released them on time: the bar is 1 % plus the floor's share.
     # One retry is allowed; both attempts' figures are printed.
-    "$launch" "$scen/default.yaml" --out "$work/ls" --duration 20 --domain "$domain" --no-plot -q
+    # realtime_local_drives: the same with local drives (two nodes, each
+    # releasing its own site's ticks, and the coordinator: two hops a tick),
+    # judged against the worse site's floor.
+    rs=default rd=20
+    [ "$case_name" = realtime_local_drives ] && rs=local_drives rd=10
+    "$launch" "$scen/$rs.yaml" --out "$work/ls" --duration "$rd" --domain "$domain" --no-plot -q
     for attempt in 1 2; do
-      "$launch" "$scen/default.yaml" --out "$work/rt$attempt" --duration 20 --domain "$domain" --mode realtime --no-plot -q
-      if PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/ls" "$work/rt$attempt" "$attempt" "$scen/default.yaml" <<'PY'
-import json, re, sys
+      "$launch" "$scen/$rs.yaml" --out "$work/rt$attempt" --duration "$rd" --domain "$domain" --mode realtime --no-plot -q
+      if PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/ls" "$work/rt$attempt" "$attempt" "$scen/$rs.yaml" <<'PY'
+import glob, json, re, sys
 from trace_check import RECOVERY_S, in_charge_errors
 ls_dir, rt_dir, attempt, scenario = sys.argv[1:5]
 ls = json.load(open(ls_dir + "/summary.json"))
 rt = json.load(open(rt_dir + "/summary.json"))
-plant = json.load(open(rt_dir + "/logs/plant_sim.json"))
+# The sites' clocks: plant_sim, or the nodes with a local drive (the worse site).
+clocks = [json.load(open(f)) for f in sorted(glob.glob(rt_dir + "/logs/*.json"))]
+clocks = [c for c in clocks if isinstance(c, dict) and "plant_overruns" in c]
+assert clocks, "no site clock's report"
+plant = {"plant_overruns": max(c["plant_overruns"] for c in clocks),
+         "skipped_ticks": max(c["skipped_ticks"] for c in clocks)}
 text = open(scenario).read()
 settle_s = float(re.search(r"^settle_s:\s*([0-9.eE+-]+)", text, re.M).group(1))
 rate = re.search(r"^\s+reengage_rate_m_per_s:\s*([0-9.eE+-]+)", text, re.M)

@@ -542,7 +542,7 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
       {"manipulator", edit(kBase, "mass_kg: 0.2", "mas_kg: 0.2"), "mas_kg",
        "manipulators[0].mas_kg",
        "unknown key (expected one of: id, role, current_limit_A, initial_position_m, "
-       "encoder_resolution_m, brake_damping_Ns_per_m, nominal, observer, workspace_min_m, workspace_max_m, mount, joint, actuator, mechanism, mass_kg, "
+       "encoder_resolution_m, brake_damping_Ns_per_m, nominal, observer, workspace_min_m, workspace_max_m, mount, joint, actuator, mechanism, drive, mass_kg, "
        "force_constant_N_per_A, viscous_friction_Ns_per_m, coulomb_friction_N); did you mean "
        "'mass_kg'?"},
       {"nominal",

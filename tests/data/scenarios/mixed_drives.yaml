@@ -1,0 +1,62 @@
+# default.yaml with the master on a local drive and the slave over DDS (tests).
+# The demo: bilateral function-based control of a master/slave pair.
+# The operator's hand (a spring-damper around an intended 5 cm sine at
+# pi/3 rad/s) moves the master; the slave follows through the
+# position-difference function
+# eps_x- = x_m - x_s (SMC), and the force-sum function eps_F+ = F_m + F_s
+# (force controller on the RFOB estimates) makes the operator feel the
+# sinusoidal obstacle the slave presses against.
+name: mixed_drives
+duration_s: 60.0
+period_s: 0.001
+plant_substeps: 10
+settle_s: 2.0
+manipulators:
+  - id: master
+    role: master
+    mass_kg: 0.2
+    force_constant_N_per_A: 1.0
+    viscous_friction_Ns_per_m: 0.5
+    coulomb_friction_N: 0.0
+    current_limit_A: 50.0
+    initial_position_m: 0.0
+    # In SAFE the drive shorts its windings: K_t^2 / R = 1^2 / 0.2 ohm
+    # (chosen) = 5 N s/m of damping instead of coasting.
+    brake_damping_Ns_per_m: 5.0
+    nominal: {mass_kg: 0.2, force_constant_N_per_A: 1.0,
+              viscous_friction_Ns_per_m: 0.5, coulomb_friction_N: 0.0}
+    observer: {velocity_cutoff_rad_s: 500, dob_cutoff_rad_s: 500, rfob_cutoff_rad_s: 500}
+    drive: local  # the master's node simulates it; plant_sim only the slave
+  - id: slave
+    role: slave
+    mass_kg: 0.2
+    force_constant_N_per_A: 1.0
+    viscous_friction_Ns_per_m: 0.5
+    coulomb_friction_N: 0.0
+    current_limit_A: 50.0
+    initial_position_m: 0.0
+    brake_damping_Ns_per_m: 5.0  # as the master's
+    nominal: {mass_kg: 0.2, force_constant_N_per_A: 1.0,
+              viscous_friction_Ns_per_m: 0.5, coulomb_friction_N: 0.0}
+    observer: {velocity_cutoff_rad_s: 500, dob_cutoff_rad_s: 500, rfob_cutoff_rad_s: 500}
+functions:
+  - name: position_difference
+    kind: position
+    coefficients: [1, -1]
+    reference: {type: constant, value: 0.0}
+    controller: {type: smc, C: 40.0, D: 100.0, limit: 1.0e4}
+  - name: force_sum
+    kind: force
+    coefficients: [1, 1]
+    reference: {type: constant, value: 0.0}
+    controller: {type: force, Kf: 5.0, limit: 1.0e4}
+operator:
+  manipulator: master
+  stiffness_N_per_m: 200.0
+  damping_Ns_per_m: 5.0
+  intent: {type: sine, offset_m: 0.0, amplitude_m: 0.05, omega_rad_s: 1.0472}
+environment:
+  manipulator: slave
+  stiffness_N_per_m: 2000.0
+  damping_Ns_per_m: 10.0
+  obstacle: {type: sine, offset_m: 0.02, amplitude_m: 0.01, omega_rad_s: 1.0}
