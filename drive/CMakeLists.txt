@@ -9,3 +9,7 @@ add_library(teleop_example_drive STATIC example/fd_io.cpp example/example_serial
                                         example/simulated_device.cpp example/register_example_drive.cpp)
 target_include_directories(teleop_example_drive PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/example)
 target_link_libraries(teleop_example_drive PUBLIC teleop_drive Threads::Threads PRIVATE teleop_warnings)
+
+# The example's node executable: a node main that registers the drive.
+add_executable(example_drive_node example/example_drive_node.cpp)
+target_link_libraries(example_drive_node PRIVATE teleop_example_drive teleop_process teleop_warnings)

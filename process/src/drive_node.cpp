@@ -297,6 +297,7 @@ int run_drive_node(Context& ctx, std::size_t manipulator, const std::vector<std:
   report["ticks_per_second"] = wall_s > 0 ? static_cast<double>(ticks) / wall_s : 0.0;
   report["drive"] = s.manipulators[manipulator].drive;
   report["drive_fault_ticks"] = site.stats().fault_ticks;
+  report["drive_comm_fault_ticks"] = site.stats().comm_fault_ticks;
   report["drive_faults"] = drive::describe_faults(site.faults());
   report["no_fresh_command_ticks"] = site.node().stats().no_fresh_command;
   report["manipulator"] = s.manipulators[manipulator].id;

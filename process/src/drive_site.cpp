@@ -15,6 +15,8 @@ DriveSite::DriveSite(const scenario::Scenario& s, std::size_t manipulator, std::
       ticks_(ticks),
       lockstep_(lockstep),
       miss_after_ns_(static_cast<std::int64_t>(std::llround(s.period_s * 1e9)) * 95 / 100),
+      comm_fault_ticks_(
+          static_cast<std::uint64_t>(std::ceil(s.safety.safe_after_s / s.period_s - 1e-9))),
       last_{.current_A = 0.0, .mode = drive::Mode::brake} {
   stats_.first_misses.reserve(64);
 }
@@ -40,6 +42,16 @@ DriveSite::Out DriveSite::begin_tick(std::uint64_t tick, std::int64_t now_ns) {
   released_ns_ = now_ns;
   ++stats_.ticks;
   reading_ = faults_ == 0 ? drive_.read() : drive::Reading{};
+  if (faults_ == 0 && reading_.faults == drive::fault_communication &&
+      ++comm_faults_in_a_row_ <= comm_fault_ticks_) {
+    // A transfer that failed: the tick is not observed (as a lost sensor
+    // sample) and the drive holds the last command, up to safe_after_s.
+    ++stats_.comm_fault_ticks;
+    drive_.write(last_);
+    done_ = true;
+    out.truth = truth_of_tick(applied_ ? &*applied_ : nullptr, -1.0);
+    return out;
+  }
   if (faults_ != 0 || reading_.faults != 0) {
     if (faults_ == 0) {
       node_.events().push({.kind = EventKind::drive_fault,
@@ -55,6 +67,7 @@ DriveSite::Out DriveSite::begin_tick(std::uint64_t tick, std::int64_t now_ns) {
     out.truth = truth_of_tick(nullptr, -1.0);
     return out;
   }
+  comm_faults_in_a_row_ = 0;
   const msg::SensorSample sample =
       sensor_sample(me_, tick, reading_.position_m, reading_.applied_current_A, now_ns);
   const NodeLoop::Out o = node_.on_sensor(sample, now_ns);

@@ -50,6 +50,12 @@ teleop_integration(lockstep_local_clutch 188 clutch 5 --drive local)
 teleop_integration(lockstep_local_bilateral_function_dob 189 bilateral_function_dob 3 --drive local)
 teleop_integration(lockstep_mixed_drives 190)
 teleop_integration(drive_errors 191)
+# The example serial drive on its simulated device in a realtime run (serial).
+add_test(NAME integration.example_drive
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/example_drive.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} 193)
+set_tests_properties(integration.example_drive PROPERTIES LABELS integration TIMEOUT 120
+                     RUN_SERIAL TRUE)
 # teleop_ctl during a lockstep run, replayed by teleop_sim --events.
 teleop_integration(operator_requests 177)
 teleop_integration(startup_order 156)

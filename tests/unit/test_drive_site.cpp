@@ -224,3 +224,26 @@ TEST(LocalDrive, BrakesAndCoastsAsPlantSimDoes) {
   EXPECT_FALSE(d.braking());
   EXPECT_EQ(d.periods(), 3u);
 }
+
+TEST(DriveSite, ACommunicationFaultIsALostSampleUpToSafeAfterS) {
+  const scenario::Scenario s = load_shipped("default");  // safe_after_s 0.05 s: 50 ticks
+  ScriptedDrive d;
+  d.fault_from = 1;
+  d.fault = drive::fault_communication;
+  DriveSite site(s, 1, 100, false, d, nullptr);
+  ASSERT_TRUE(site.begin_tick(0, 0).state);
+  ASSERT_TRUE(site.on_command(command(1, 0, 1.0), 100).truth);
+  const drive::Command held = d.writes.back();
+  for (std::uint64_t k = 1; k <= 50; ++k) {
+    const DriveSite::Out out = site.begin_tick(k, 0);
+    EXPECT_FALSE(out.state) << k;
+    EXPECT_TRUE(site.tick_done());
+    EXPECT_EQ(d.writes.back().current_A, held.current_A) << k;
+    EXPECT_EQ(d.writes.back().mode, drive::Mode::active) << k;
+  }
+  EXPECT_FALSE(site.faulted());
+  EXPECT_EQ(site.stats().comm_fault_ticks, 50u);
+  (void)site.begin_tick(51, 0);  // the 51st in a row latches
+  EXPECT_TRUE(site.faulted());
+  EXPECT_EQ(d.writes.back().mode, drive::Mode::brake);
+}

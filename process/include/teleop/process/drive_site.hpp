@@ -14,9 +14,12 @@
 // and the actuation becomes the drive's command as plant_sim applies it
 // (SAFE with zero current brakes; anything else holds its current).
 //
-// A reading with a fault bit is not used: the drive is told to brake, and
-// stays braked for the rest of the run (faulted()); the coordinator sees no
-// more states of this node and HOLDs the system.
+// A reading with a fault bit is not used. A communication fault alone (a
+// transfer that failed or timed out) is taken as a lost sensor sample: the
+// tick is not observed and the drive holds the last command, for up to
+// safety.safe_after_s of such ticks in a row. Any other fault, or that many,
+// brakes the drive for the rest of the run (faulted()); the coordinator
+// sees no more states of this node and HOLDs the system.
 #pragma once
 
 #include <cstddef>
@@ -80,6 +83,7 @@ class DriveSite {
     std::uint64_t missed_on_time = 0;         // … of ticks released on time
     std::uint64_t overruns = 0;               // released more than half a period late
     std::uint64_t fault_ticks = 0;            // braked for a drive fault
+    std::uint64_t comm_fault_ticks = 0;       // not observed: the transfer failed
     std::vector<std::uint64_t> first_misses;  // the first 64 missed ticks
   };
   const Stats& stats() const noexcept { return stats_; }
@@ -100,6 +104,8 @@ class DriveSite {
   bool lockstep_;
   std::int64_t miss_after_ns_;
   bool released_late_ = false;
+  std::uint64_t comm_fault_ticks_;  // in a row, before a communication fault latches
+  std::uint64_t comm_faults_in_a_row_ = 0;
   std::uint64_t k_ = 0;
   bool done_ = true;
   std::int64_t released_ns_ = 0;
