@@ -61,7 +61,7 @@ control::NodeConfig node_config(const Scenario& s, std::size_t i) {
   control::NodeConfig c;
   c.nominal = m.nominal;
   c.cutoffs = m.observer;
-  c.period_s = s.period_s;
+  c.period_s = s.inner_period();
   c.current_limit_A = m.current_limit_A;
   c.initial_position_m = m.initial_position_m;
   c.coordinator_compensates = s.observer_space == ObserverSpace::function;
@@ -74,7 +74,7 @@ control::NodeSafetyConfig node_safety_config(const Scenario& s, std::size_t i) {
   control::NodeSafetyConfig c{s.safety, m.role == Role::master, m.nominal.mass_kg};
   c.workspace_min_m = m.workspace_min_m.value_or(s.safety.workspace_min_m);
   c.workspace_max_m = m.workspace_max_m.value_or(s.safety.workspace_max_m);
-  c.period_s = s.period_s;
+  c.period_s = s.inner_period();
   return c;
 }
 
@@ -175,6 +175,18 @@ NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& s
   return out;
 }
 
+NodeActuation inner_step(control::NodeController& node, control::NodeSafety& safety, double t_s,
+                         double command_age_s, const HeldCommand& held, double measured_position,
+                         double applied_current_A) noexcept {
+  const control::NodeEstimate e = node.observe(measured_position, applied_current_A);
+  return actuate_node(node, safety, t_s, command_age_s, held.hold_requested, held.accel_m_s2,
+                      held.limits, e);
+}
+
+int mujoco_substeps(const Scenario& s) noexcept {
+  return std::max(1, s.plant_substeps / s.inner_steps());
+}
+
 std::vector<control::HandForce> local_hands(const Scenario& s,
                                             const std::vector<std::size_t>& subset) {
   std::vector<control::HandForce> out;
@@ -200,8 +212,8 @@ std::vector<std::size_t> all_manipulators(const Scenario& s) {
 
 control::PlantConfig plant_config(const Scenario& s, const std::vector<std::size_t>& subset) {
   control::PlantConfig c;
-  c.period_s = s.period_s;
-  c.substeps = s.plant_substeps;
+  c.period_s = s.inner_period();
+  c.substeps = s.plant_substeps;  // per inner period
   for (std::size_t local = 0; local < subset.size(); ++local) {
     const ManipulatorSpec& m = s.manipulators.at(subset[local]);
     c.manipulators.push_back({m.plant,
@@ -298,8 +310,8 @@ std::vector<std::size_t> whole_mechanisms(const Scenario& s, const std::vector<s
 control::MujocoJointPlantConfig mujoco_config(const Scenario& s,
                                               const std::vector<std::size_t>& subset) {
   control::MujocoJointPlantConfig c;
-  c.period_s = s.period_s;
-  c.substeps = s.plant_substeps;
+  c.period_s = s.inner_period();
+  c.substeps = mujoco_substeps(s);
   const std::vector<MechanismSpec> mechanisms = mechanisms_of(s);
   const std::vector<std::size_t> local = whole_mechanisms(s, subset, mechanisms.size());
   std::vector<std::size_t> order(mechanisms.size(), mechanisms.size());
@@ -352,8 +364,8 @@ control::MujocoPlatformConfig platform_config(const Scenario& s,
   }
   control::MujocoPlatformConfig c;
   c.model_path = s.plant.model_path;
-  c.period_s = s.period_s;
-  c.substeps = s.plant_substeps;
+  c.period_s = s.inner_period();
+  c.substeps = mujoco_substeps(s);
   for (const ManipulatorSpec& m : s.manipulators) {
     const control::ManipulatorParams& p = m.plant;
     c.legs.push_back({m.actuator, p.force_constant_N_per_A, p.viscous_friction_Ns_per_m,

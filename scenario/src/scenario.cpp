@@ -54,6 +54,10 @@ constexpr const char* kCodeSource = "<scenario>";
 constexpr std::string_view kTopLevel = "(top level)";
 constexpr long long kMaxTicks = 2'000'000'000;
 constexpr double kTickTolerance = 1e-6;
+// period_s / inner_period_s: a whole number within this relative tolerance,
+// at most kMaxInnerSteps (1 µs at 1 ms; a bound that keeps a run finite).
+constexpr double kInnerTolerance = 1e-9;
+constexpr int kMaxInnerSteps = 1000;
 
 // ---------------------------------------------------------------- text helpers
 
@@ -802,6 +806,42 @@ void check_ticks(const Reporter& r, const Scenario& s) {
   }
 }
 
+// inner_period_s: period_s / N for a whole N from 1 to kMaxInnerSteps.
+void check_inner_period(const Reporter& r, const Scenario& s) {
+  if (!s.inner_period_s) return;
+  const double inner = *s.inner_period_s;
+  const double n = s.period_s / inner;
+  const double whole = std::round(n);
+  if (whole >= 1.0 && whole <= static_cast<double>(kMaxInnerSteps) &&
+      std::abs(n - whole) <= kInnerTolerance * whole) {
+    return;
+  }
+  r.fail_value("inner_period_s",
+               "period_s (" + format_number(s.period_s) + ") divided by a whole number from 1 to " +
+                   std::to_string(kMaxInnerSteps),
+               inner, " = period_s / " + format_approx(n));
+}
+
+// A MuJoCo plant steps its model's timestep: an inner period of period_s / N
+// is plant_substeps / N of them (period_s = plant_substeps timesteps, which
+// building the plant has checked).
+void check_mujoco_inner(const Reporter& r, const Scenario& s) {
+  const int n = s.inner_steps();
+  if (s.plant_substeps % n == 0) return;
+  r.fail_value("inner_period_s",
+               "a whole multiple of the model's timestep (period_s / plant_substeps = " +
+                   format_number(s.period_s / s.plant_substeps) + " s)",
+               *s.inner_period_s);
+}
+
+// The scenario at one inner step per period: what a MuJoCo plant is first
+// built from, so that its own period check comes before check_mujoco_inner.
+Scenario single_rate(const Scenario& s) {
+  Scenario out = s;
+  out.inner_period_s.reset();
+  return out;
+}
+
 // The scenario key a MuJoCo plant's field `joints[i].<field>` (the joint
 // plant) or `legs[i].<field>` (the platform) is read from; the rest is the
 // armature, read from mass_kg.
@@ -987,11 +1027,12 @@ void check_platform(const Reporter& r, const Scenario& s) {
   refuse_axis_attachments(
       r, s, "not on a platform plant (plant.platform_load acts on the platform, `hand` on a leg)");
   try {
-    (void)control::MujocoPlatformPlant(platform_config(s));
+    (void)control::MujocoPlatformPlant(platform_config(single_rate(s)));
   } catch (const control::MujocoPlantError& e) {
     const auto [key, message] = mujoco_key(s, e.what());
     r.fail(key, message);
   }
+  check_mujoco_inner(r, s);
 }
 
 // A mujoco plant: its mechanisms, revolute manipulators, nothing attached
@@ -1012,11 +1053,12 @@ void check_mujoco(const Reporter& r, const Scenario& s) {
                           "mechanism's `operator` and `wall`; `hand` on a joint)");
   std::optional<control::MujocoJointPlant> plant;
   try {
-    plant.emplace(mujoco_config(s));
+    plant.emplace(mujoco_config(single_rate(s)));
   } catch (const control::MujocoPlantError& e) {
     const auto [key, message] = mujoco_key(s, e.what());
     r.fail(key, message);
   }
+  check_mujoco_inner(r, s);
   check_wall_start(r, s, *plant);
 }
 
@@ -1044,6 +1086,7 @@ void check_scenario(const Reporter& r, const Scenario& s) {
     r.fail("observer_space", "expected robot or function");
   }
   check_ticks(r, s);
+  check_inner_period(r, s);
   if (!(s.settle_s < s.duration_s)) {
     r.fail_value("settle_s", "a number >= 0 and < duration_s (" + format_number(s.duration_s) + ")",
                  s.settle_s);
@@ -1882,6 +1925,18 @@ std::uint64_t Scenario::ticks() const noexcept {
   return static_cast<std::uint64_t>(std::llround(periods));
 }
 
+int Scenario::inner_steps() const noexcept {
+  if (!inner_period_s) return 1;
+  const double n = period_s / *inner_period_s;
+  // Outside the range validation allows (1 to kMaxInnerSteps) there is no inner loop.
+  if (!(n >= 0.5 && n <= static_cast<double>(kMaxInnerSteps) + 0.5)) return 1;
+  return static_cast<int>(std::llround(n));
+}
+
+double Scenario::inner_period() const noexcept {
+  return period_s / static_cast<double>(inner_steps());
+}
+
 std::optional<control::PhaseTrigger> Scenario::when_trigger(
     const std::string& signal) const noexcept {
   using Source = control::PhaseTrigger::Source;
@@ -1973,6 +2028,14 @@ Scenario load_scenario(const std::string& path) {
 
 void validate(const Scenario& scenario) {
   check_scenario(Reporter(kCodeSource, nullptr), scenario);
+}
+
+void check_distributed(const Scenario& s) {
+  if (s.inner_steps() == 1) return;
+  throw std::invalid_argument(
+      "inner_period_s: " + format_number(s.inner_period()) + " s is " +
+      std::to_string(s.inner_steps()) + " inner steps per period_s (" + format_number(s.period_s) +
+      " s); the distributed processes run one step per period: run it in process (teleop_sim)");
 }
 
 std::optional<BilateralPair> bilateral_pair(const Scenario& s) noexcept {

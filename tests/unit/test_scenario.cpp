@@ -537,7 +537,8 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
   const std::string intent = "amplitude_m: 0.05, omega_rad_s: 1.0}";
   expect_cases({
       {"top level", kBase + "colour: red\n", "colour", "colour",
-       "unknown key (expected one of: name, duration_s, period_s, plant_substeps, settle_s, "
+       "unknown key (expected one of: name, duration_s, period_s, inner_period_s, plant_substeps, "
+       "settle_s, "
        "manipulators, functions, phases, operator, environment, load, hand, safety, plant, observer_space)"},
       {"manipulator", edit(kBase, "mass_kg: 0.2", "mas_kg: 0.2"), "mas_kg",
        "manipulators[0].mas_kg",
@@ -838,6 +839,45 @@ TEST(ScenarioErrors, DurationMustBeAWholeNumberOfPeriods) {
                         "expected at most 2000000000 periods"));
 }
 
+TEST(ScenarioParse, InnerPeriodDefaultsToThePeriod) {
+  const Scenario s = parse_scenario(kBase, kSource);
+  EXPECT_FALSE(s.inner_period_s.has_value());
+  EXPECT_EQ(s.inner_steps(), 1);
+  EXPECT_EQ(s.inner_period(), 0.001);
+  for (const auto& [text, steps] : {std::pair{"0.0001", 10}, std::pair{"0.001", 1},
+                                    std::pair{"2.5e-4", 4}, std::pair{"1.0e-6", 1000}}) {
+    const Scenario t = parse_scenario(kBase + "inner_period_s: " + text + "\n", kSource);
+    EXPECT_EQ(t.inner_steps(), steps) << text;
+    EXPECT_EQ(t.inner_period(), 0.001 / steps) << text;
+  }
+  // Within 1e-9 relative of a whole number.
+  EXPECT_EQ(parse_scenario(kBase + "inner_period_s: 0.00010000000001\n", kSource).inner_steps(),
+            10);
+}
+
+TEST(ScenarioErrors, InnerPeriodMustDivideThePeriod) {
+  const auto inner = [](const std::string& value) {
+    return error_of(kBase + "inner_period_s: " + value + "\n");
+  };
+  EXPECT_EQ(inner("0.0003"),
+            "test.yaml:24: inner_period_s: expected period_s (0.001) divided by a whole number "
+            "from 1 to 1000, got 0.0003 = period_s / 3.333333333");
+  EXPECT_EQ(inner("0.002"),
+            "test.yaml:24: inner_period_s: expected period_s (0.001) divided by a whole number "
+            "from 1 to 1000, got 0.002 = period_s / 0.5");
+  EXPECT_EQ(inner("0.0001001"),
+            "test.yaml:24: inner_period_s: expected period_s (0.001) divided by a whole number "
+            "from 1 to 1000, got 0.0001001 = period_s / 9.99000999");
+  EXPECT_EQ(inner("1.0e-7"),
+            "test.yaml:24: inner_period_s: expected period_s (0.001) divided by a whole number "
+            "from 1 to 1000, got 1.0e-7 = period_s / 10000");
+  EXPECT_EQ(inner("0"), "test.yaml:24: inner_period_s: expected a number > 0, got 0");
+  EXPECT_EQ(inner("-0.0001"), "test.yaml:24: inner_period_s: expected a number > 0, got -0.0001");
+  EXPECT_EQ(inner(".inf"), "test.yaml:24: inner_period_s: expected a finite number, got .inf");
+  EXPECT_EQ(inner(".nan"), "test.yaml:24: inner_period_s: expected a finite number, got .nan");
+  EXPECT_EQ(inner("fast"), "test.yaml:24: inner_period_s: expected a number, got 'fast'");
+}
+
 TEST(ScenarioErrors, SettleMustEndBeforeTheRun) {
   EXPECT_EQ(error_of(kBase + "settle_s: 1.0\n"),
             "test.yaml:24: settle_s: expected a number >= 0 and < duration_s (1), got 1.0");
@@ -937,6 +977,12 @@ TEST(ScenarioValidate, RejectsBadValuesInCodeBuiltScenarios) {
        "duration_s: expected a whole number of periods..."},
       {[](Scenario& s) { s.plant_substeps = 0; },
        "plant_substeps: expected an integer >= 1, got 0"},
+      {[](Scenario& s) { s.inner_period_s = std::nan(""); },
+       "inner_period_s: expected a finite number > 0, got nan"},
+      {[](Scenario& s) { s.inner_period_s = 0.0; }, "inner_period_s: expected a number > 0, got 0"},
+      {[](Scenario& s) { s.inner_period_s = 0.0004; },
+       "inner_period_s: expected period_s (0.001) divided by a whole number from 1 to 1000, got "
+       "4e-04 = period_s / 2.5"},
   };
   for (const CodeCase& c : cases) {
     SCOPED_TRACE(c.message);

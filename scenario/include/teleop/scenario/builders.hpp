@@ -27,6 +27,7 @@ namespace teleop::scenario {
 std::vector<control::FunctionConfig> function_configs(const Scenario& scenario);
 control::PantographGeometry map_geometry(const MapSpec& map) noexcept;
 
+// A node and its safety layer run at the inner period (Scenario::inner_period()).
 control::NodeConfig node_config(const Scenario& scenario, std::size_t manipulator);
 control::NodeSafetyConfig node_safety_config(const Scenario& scenario, std::size_t manipulator);
 // The largest |a| the coordinator can send manipulator i: Σ_j |T⁻¹_ij| limit_j
@@ -54,8 +55,30 @@ NodeActuation actuate_node(control::NodeController& node, control::NodeSafety& s
                            double command_age_s, bool hold_requested, double a_cmd,
                            std::uint32_t command_limits,
                            const control::NodeEstimate& estimate) noexcept;
+// What a node holds between two coordinator ticks: the last command (its
+// acceleration, HOLD request and limit flags).
+struct HeldCommand {
+  double accel_m_s2 = 0.0;
+  bool hold_requested = false;
+  std::uint32_t limits = 0;
+};
+// One inner step of a node (Scenario::inner_period_s, N > 1) after the
+// coordinator's tick: observe the position measured one inner period after
+// the last observation with the current the drive applied over it, then
+// actuate_node with the held command, `command_age_s` old (m inner periods
+// at inner step m). The node and its safety layer run at the inner period
+// (node_config, node_safety_config). Shared by the in-process loop and,
+// later, a node with its own drive loop.
+NodeActuation inner_step(control::NodeController& node, control::NodeSafety& safety, double t_s,
+                         double command_age_s, const HeldCommand& held, double measured_position,
+                         double applied_current_A) noexcept;
+// A MuJoCo plant's timesteps per inner period: plant_substeps / N (validation
+// holds N to a divisor of plant_substeps).
+int mujoco_substeps(const Scenario& scenario) noexcept;
 // The plant for a subset of the manipulators (indices into the scenario),
 // with the operator/environment models attached if their manipulator is in it.
+// Every plant steps one inner period per advance(): the RK4 plant with
+// plant_substeps steps, a MuJoCo plant with mujoco_substeps timesteps.
 control::PlantConfig plant_config(const Scenario& scenario,
                                   const std::vector<std::size_t>& manipulators);
 std::vector<std::size_t> all_manipulators(const Scenario& scenario);

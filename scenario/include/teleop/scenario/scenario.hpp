@@ -224,7 +224,10 @@ struct Scenario {
   std::string source_path;  // file it was loaded from ("" when built in code)
   double duration_s = 0.0;
   double period_s = 0.0;
-  int plant_substeps = 10;  // plant integration steps per period
+  // The nodes' inner loop (observers, safety, current) and the plant's step:
+  // period_s / N for a whole N >= 1; nullopt: period_s (N = 1).
+  std::optional<double> inner_period_s;
+  int plant_substeps = 10;  // RK4 steps per inner period (mujoco: timesteps per period_s)
   double settle_s = 0.0;
   std::vector<ManipulatorSpec> manipulators;  // order = columns of T
   std::vector<control::FunctionConfig> functions;
@@ -244,6 +247,11 @@ struct Scenario {
 
   // Number of ticks of the run: round(duration_s / period_s).
   std::uint64_t ticks() const noexcept;
+  // Inner steps per coordinator tick: N = round(period_s / inner_period_s),
+  // 1 without inner_period_s (or where it rounds below 1: validation refuses it).
+  int inner_steps() const noexcept;
+  // The inner period as the loops use it: period_s / N (exactly period_s for N = 1).
+  double inner_period() const noexcept;
   // What a phase's `when` signal names (fhat_<id>, x_<id>, eps_<function>),
   // as a trigger with its value and direction unset; nullopt when nothing.
   std::optional<control::PhaseTrigger> when_trigger(const std::string& signal) const noexcept;
@@ -279,6 +287,12 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& source_
 // Re-checks a scenario built or modified in code (same rules as loading).
 // Throws ScenarioError with file "<scenario>".
 void validate(const Scenario& scenario);
+
+// What the distributed processes (plant_sim, the nodes, the coordinator,
+// the recorder, teleop_launch) cannot run yet: an inner period shorter than
+// period_s. Throws std::invalid_argument("inner_period_s: ...") for it; the
+// one place that refusal is made.
+void check_distributed(const Scenario& scenario);
 
 // A bilateral pair: exactly two prismatic manipulators, one master and one
 // slave (their indices). The trace names their columns _m/_s and the coordinator
