@@ -332,6 +332,7 @@ std::string system_id_error(const std::string& v) {
 }
 
 void validate_common_options(const CommonOptions& o, const scenario::Scenario& s) {
+  scenario::check_distributed(s);
   if (const std::string e = system_id_error(o.system_id); !e.empty()) {
     throw std::invalid_argument("--system-id: " + e);
   }

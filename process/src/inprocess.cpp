@@ -1,8 +1,10 @@
 #include "teleop/process/inprocess.hpp"
 
 #include <array>
+#include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "teleop/scenario/builders.hpp"
 
@@ -59,31 +61,114 @@ void schedule_due(control::FunctionCoordinator& coordinator,
   }
 }
 
+// The nodes of the run, each with its safety layer, its last estimate, the
+// command it holds between coordinator ticks and the current it applies.
+struct Nodes {
+  std::vector<control::NodeController> controllers;
+  std::vector<control::NodeSafety> safety;
+  std::array<control::NodeEstimate, kMaxManipulators> estimates{};
+  std::array<scenario::HeldCommand, kMaxManipulators> held{};
+  std::array<double, kMaxManipulators> current{};
+
+  explicit Nodes(const Scenario& s) {
+    controllers.reserve(s.manipulators.size());
+    safety.reserve(s.manipulators.size());
+    for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+      controllers.emplace_back(scenario::node_config(s, i));
+      safety.emplace_back(scenario::node_safety_config(s, i));
+    }
+  }
+  std::size_t size() const noexcept { return controllers.size(); }
+};
+
+// Every node observes the plant: the coordinator's inputs and the record's estimates.
+void observe_all(Nodes& nodes, const control::Plant& plant, control::Vec& x, control::Vec& v,
+                 control::Vec& f, TickRecord& r) noexcept {
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    // The plant held exactly the commanded current: the applied current
+    // the distributed plant reports is the same double.
+    const control::NodeEstimate e =
+        nodes.controllers[i].observe(plant.measured_position(i), nodes.current[i]);
+    nodes.estimates[i] = e;
+    const int ii = static_cast<int>(i);
+    x(ii) = e.x_m;
+    v(ii) = e.v_m_s;
+    f(ii) = e.fhat_ext_N;
+    r.fhat[i] = e.fhat_ext_N;
+    r.fdis[i] = e.fhat_dis_N;
+  }
+}
+
+// Every node actuates the coordinator's fresh command (age 0) and holds it.
+// HOLD is requested where J(q) is singular (a = 0), as the distributed
+// coordinator requests it.
+void actuate_all(Nodes& nodes, const control::CoordinatorOutput& out, double t,
+                 TickRecord& r) noexcept {
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    nodes.held[i] = {out.a(static_cast<int>(i)), out.singular, out.limit_flags(i)};
+    const scenario::HeldCommand& h = nodes.held[i];
+    const scenario::NodeActuation act =
+        scenario::actuate_node(nodes.controllers[i], nodes.safety[i], t, 0.0, h.hold_requested,
+                               h.accel_m_s2, h.limits, nodes.estimates[i]);
+    nodes.current[i] = act.current_A;
+    r.current[i] = act.current_A;
+    r.accel[i] = act.accel_m_s2;
+    r.mode[i] = static_cast<std::uint8_t>(act.mode);
+    r.limits[i] = act.limits;
+  }
+}
+
+// The coordinator's part of tick k's record.
+void record_coordinator(const control::CoordinatorOutput& out, std::uint64_t k, double t,
+                        TickRecord& r) noexcept {
+  r.singular = out.singular;
+  for (int j = 0; j < out.eps.size(); ++j) {
+    r.eps[static_cast<std::size_t>(j)] = out.eps(j);
+    r.dhat[static_cast<std::size_t>(j)] = out.dhat(j);
+  }
+  r.phase = out.phase;
+  r.tick = k;
+  r.t_s = t;
+  r.eps_x = out.eps_x;
+  r.eps_f = out.eps_f;
+}
+
+// Inner steps m = 1 … N−1 of the tick at t (step 0, the tick itself, has
+// advanced the plant to t + inner): each node observes and actuates its held
+// command, m inner periods old, and the plant advances one inner period.
+void inner_steps(Nodes& nodes, control::Plant& plant, int steps, double inner_s,
+                 double t) noexcept {
+  for (int m = 1; m < steps; ++m) {
+    const double age = static_cast<double>(m) * inner_s;
+    const double tm = t + age;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      nodes.current[i] =
+          scenario::inner_step(nodes.controllers[i], nodes.safety[i], tm, age, nodes.held[i],
+                               plant.measured_position(i), nodes.current[i])
+              .current_A;
+    }
+    plant.advance(tm, nodes.current.data());
+  }
+}
+
 }  // namespace
 
 InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options,
                               const std::function<void(const TickRecord&)>& sink) {
   const std::size_t n = s.manipulators.size();
-  const std::vector<std::size_t> all = scenario::all_manipulators(s);
-  const std::unique_ptr<control::Plant> owned = scenario::make_plant(s, all);
+  const std::unique_ptr<control::Plant> owned =
+      scenario::make_plant(s, scenario::all_manipulators(s));
   control::Plant& plant = *owned;
-  std::vector<control::NodeController> nodes;
-  std::vector<control::NodeSafety> safety;
-  nodes.reserve(n);
-  safety.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    nodes.emplace_back(scenario::node_config(s, i));
-    safety.emplace_back(scenario::node_safety_config(s, i));
-  }
-  std::array<control::NodeEstimate, kMaxManipulators> estimates{};
+  Nodes nodes(s);
   control::FunctionCoordinator coordinator = scenario::make_coordinator(s);
   control::CoordinatorOutput out = coordinator.make_output();
+  const int steps = s.inner_steps();
+  const double inner_s = s.inner_period();
 
   const std::uint64_t total = options.ticks ? options.ticks : s.ticks();
   const std::uint64_t progress_every = total / 100 + 1;
   const int ni = static_cast<int>(n);
   control::Vec x(ni), v(ni), f(ni);
-  std::array<double, kMaxManipulators> current{};
   TickRecord r;
   InProcessResult result;
   std::size_t next_request = 0;
@@ -94,47 +179,17 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
       break;
     }
     const double t = static_cast<double>(k) * s.period_s;
-    for (std::size_t i = 0; i < n; ++i) {
-      // The plant held exactly the commanded current: the applied current
-      // the distributed plant reports is the same double.
-      const control::NodeEstimate e = nodes[i].observe(plant.measured_position(i), current[i]);
-      estimates[i] = e;
-      const int ii = static_cast<int>(i);
-      x(ii) = e.x_m;
-      v(ii) = e.v_m_s;
-      f(ii) = e.fhat_ext_N;
-      r.fhat[i] = e.fhat_ext_N;
-      r.fdis[i] = e.fhat_dis_N;
-    }
+    observe_all(nodes, plant, x, v, f, r);
     schedule_due(coordinator, options.requests, next_request, k);
     coordinator.step(t, x, v, f, out);
     if (out.singular && !result.singular_from) result.singular_from = k;
     result.singular_ticks += out.singular ? 1 : 0;
-    r.singular = out.singular;
-    for (std::size_t i = 0; i < n; ++i) {
-      const int ii = static_cast<int>(i);
-      // In process every command is fresh (age 0); HOLD is requested where
-      // J(q) is singular (a = 0), as the distributed coordinator requests it.
-      const scenario::NodeActuation act = scenario::actuate_node(
-          nodes[i], safety[i], t, 0.0, out.singular, out.a(ii), out.limit_flags(i), estimates[i]);
-      current[i] = act.current_A;
-      r.current[i] = act.current_A;
-      r.accel[i] = act.accel_m_s2;
-      r.mode[i] = static_cast<std::uint8_t>(act.mode);
-      r.limits[i] = act.limits;
-    }
-    for (int j = 0; j < out.eps.size(); ++j) {
-      r.eps[static_cast<std::size_t>(j)] = out.eps(j);
-      r.dhat[static_cast<std::size_t>(j)] = out.dhat(j);
-    }
-    r.phase = out.phase;
-    r.tick = k;
-    r.t_s = t;
-    r.eps_x = out.eps_x;
-    r.eps_f = out.eps_f;
+    actuate_all(nodes, out, t, r);
+    record_coordinator(out, k, t, r);
     for (std::size_t i = 0; i < n; ++i) record_truth(plant, i, i, t, r);
     sink(r);
-    plant.advance(t, current.data());
+    plant.advance(t, nodes.current.data());
+    inner_steps(nodes, plant, steps, inner_s, t);
     result.ticks = k + 1;
     if (options.progress && (k + 1) % progress_every == 0) options.progress(k + 1, total);
   }

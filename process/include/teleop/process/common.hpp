@@ -152,8 +152,10 @@ std::string system_id_error(const std::string& system_id);
 
 // The checks of the shared options that need the scenario too, and the
 // option checks again for options that did not come from a command line:
-// --system-id, --domain, --duration at least one period. Throws
-// std::invalid_argument with a one-line message naming the option.
+// --system-id, --domain, --duration at least one period; and what the
+// processes cannot run (scenario::check_distributed: an inner period).
+// Throws std::invalid_argument with a one-line message naming the option
+// or the key.
 void validate_common_options(const CommonOptions& options, const scenario::Scenario& scenario);
 
 // Makes parse_command_line print a bad command line as one line,
