@@ -421,6 +421,7 @@ nlohmann::json make_summary(const Scenario& s, const std::string& mode, const Me
   j["mode"] = mode;
   j["duration_s"] = static_cast<double>(m.ticks) * s.period_s;
   j["period_s"] = s.period_s;
+  j["inner_period_s"] = s.inner_period();  // the nodes' and the plant's step
   j["ticks"] = m.ticks;
   j["position_error_rms_m"] = opt(m.position_error_rms_m);
   j["position_error_max_m"] = opt(m.position_error_max_m);

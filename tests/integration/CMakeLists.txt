@@ -44,6 +44,8 @@ teleop_integration(startup_order 156)
 teleop_integration(two_systems 157)
 teleop_integration(scenario_mismatch 158)
 teleop_integration(bad_samples 159)
+# An inner loop runs in process only: the processes refuse it (exit 2).
+teleop_integration(inner_period_refused 183)
 teleop_integration(realtime_default 160)
 teleop_integration(realtime_pantograph_bilateral 180)
 teleop_integration(child_failure 161)
