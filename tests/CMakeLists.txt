@@ -64,3 +64,11 @@ add_test(NAME docs.compare_observers
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/compare_observers.py ${PROJECT_BINARY_DIR}
                  --check --jobs 1)
 set_tests_properties(docs.compare_observers PROPERTIES LABELS docs TIMEOUT 300)
+
+# docs/control.md's inner-loop table is what `./teleop compare` makes of
+# bilateral_inner_loop.yaml and default.yaml (nine 60 s runs on one core,
+# about 9 s).
+add_test(NAME docs.compare_inner_loop
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/compare_inner_loop.py ${PROJECT_BINARY_DIR}
+                 --check --jobs 1)
+set_tests_properties(docs.compare_inner_loop PROPERTIES LABELS docs TIMEOUT 300)

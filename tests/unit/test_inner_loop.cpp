@@ -339,3 +339,15 @@ TEST(InnerLoop, TheDistributedProcessesRefuseAnInnerLoop) {
     }
   }
 }
+
+TEST(InnerLoop, ShippedInnerLoopScenarioRunsTenInnerStepsWithTheThesisCutoffs) {
+  const scenario::Scenario s = load_shipped("bilateral_inner_loop");
+  EXPECT_EQ(s.inner_steps(), 10);
+  EXPECT_EQ(s.period_s, 0.001);
+  for (const scenario::ManipulatorSpec& m : s.manipulators) {
+    EXPECT_NEAR(m.observer.velocity_cutoff_rad_s, 2.0 * M_PI * 500.0, 0.05);
+    EXPECT_NEAR(m.observer.dob_cutoff_rad_s, 2.0 * M_PI * 500.0, 0.05);
+    EXPECT_NEAR(m.observer.rfob_cutoff_rad_s, 2.0 * M_PI * 500.0, 0.05);
+  }
+  EXPECT_THROW(scenario::check_distributed(s), std::invalid_argument);
+}
