@@ -242,7 +242,7 @@ TEST(InnerLoop, SaturatedMassMovesByHalfAT2AndTheObserversConvergeAtTheInnerRate
   EXPECT_NEAR(observer_closed_form(500.0, 1e-3, 100000), -0.15612, 1e-5);
 }
 
-TEST(InnerLoop, NodesAndPlantRunAtTheInnerPeriodTheCoordinatorAtThePeriod) {
+TEST(InnerLoop, NodesAndPlantRunAtTheInnerPeriod) {
   scenario::Scenario s = load_shipped("default");
   s.inner_period_s = 1e-4;
   scenario::validate(s);
