@@ -196,6 +196,10 @@ TEST(InnerLoop, OneInnerStepPerPeriodIsTheSingleRateLoopBitForBit) {
     SCOPED_TRACE(name);
     scenario::Scenario s = load_shipped(name);
     ASSERT_EQ(s.inner_steps(), 1);
+    // The builders' periods are period_s itself, the same double.
+    ASSERT_EQ(s.inner_period(), s.period_s);
+    EXPECT_EQ(scenario::node_config(s, 0).period_s, s.period_s);
+    EXPECT_EQ(scenario::node_safety_config(s, 0).period_s, s.period_s);
     std::vector<record::TickRecord> before;
     run_single_rate(s, 400, [&](const record::TickRecord& r) { before.push_back(r); });
     s.inner_period_s = s.period_s;  // written out: the same
