@@ -238,23 +238,22 @@ int run_drive_node(Context& ctx, std::size_t manipulator, const std::vector<std:
   const Role role = s.manipulators[manipulator].role == scenario::Role::master ? Role::master_node
                                                                                : Role::slave_node;
   const std::unique_ptr<drive::Drive> drive = make_node_drive(ctx, manipulator, args);
-  drive->start();
   const auto* local = dynamic_cast<const LocalDrive*>(drive.get());
   DriveSite site(s, manipulator, ctx.ticks, lockstep, *drive, local);
   DriveNodeIo io(ctx, manipulator);
   Peers peers(ctx, role, static_cast<std::uint32_t>(manipulator));
   const std::uint32_t mask = 1u << manipulator;
   peers.set_manipulators(mask);
-  if (const StartupResult w = wait_for_site(ctx, peers, io); !w.ready()) {
-    drive->stop();
-    return w.exit_code;
-  }
+  if (const StartupResult w = wait_for_site(ctx, peers, io); !w.ready()) return w.exit_code;
   if (!lockstep && s.manipulators.size() > 1) {
     if (const StartupResult b = wait_at_start_barrier(ctx, peers, mask); !b.ready()) {
-      drive->stop();
       return b.exit_code;
     }
   }
+  // The drive is started (its bus opened, the device checked) once the run
+  // is about to begin, so that its own watchdog does not time out while the
+  // peers are awaited.
+  drive->start();
   const ReleaseClock release{monotonic_ns() + 20'000'000, static_cast<double>(ctx.period_ns)};
   peers.announce(PeerState::running);
   ctx.log->info("manipulator {} ({}) on its {} drive: starting {} ticks in {} mode",

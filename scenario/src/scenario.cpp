@@ -2077,6 +2077,8 @@ void set_drive(Scenario& s, std::size_t i, const std::string& name) {
     throw std::invalid_argument(why);
   }
   s.manipulators.at(i).drive = name;
+}
+
 void check_distributed(const Scenario& s) {
   if (s.inner_steps() == 1) return;
   throw std::invalid_argument(
