@@ -7,8 +7,10 @@
 # (tools/compare_inner_loop.py, docs/control.md "The inner loop"): position
 # error 3.13 um RMS against 8.81 um at 1 ms single-rate with the same
 # cutoffs and default.yaml's 21.4 um; the force error stays at 1.5 % of the
-# peak contact force, as in both. teleop_sim only (the distributed
-# processes refuse inner_period_s < period_s).
+# peak contact force, as in both. Distributed, the inner loop runs in the
+# nodes of local drives (each manipulator's drive below; each node
+# simulates its own site, no plant_sim); over DDS plant_sim steps once per
+# period and the processes refuse it.
 name: bilateral_inner_loop
 duration_s: 60.0
 period_s: 0.001
@@ -33,6 +35,7 @@ manipulators:
     nominal: {mass_kg: 0.2, force_constant_N_per_A: 1.0,
               viscous_friction_Ns_per_m: 0.5, coulomb_friction_N: 0.0}
     observer: {velocity_cutoff_rad_s: 3141.6, dob_cutoff_rad_s: 3141.6, rfob_cutoff_rad_s: 3141.6}
+    drive: local
   - id: slave
     role: slave
     mass_kg: 0.2
@@ -45,6 +48,7 @@ manipulators:
     nominal: {mass_kg: 0.2, force_constant_N_per_A: 1.0,
               viscous_friction_Ns_per_m: 0.5, coulomb_friction_N: 0.0}
     observer: {velocity_cutoff_rad_s: 3141.6, dob_cutoff_rad_s: 3141.6, rfob_cutoff_rad_s: 3141.6}
+    drive: local
 functions:
   - name: position_difference
     kind: position

@@ -156,8 +156,11 @@ int run_realtime(Context& ctx, Peers& peers, DriveSite& site, DriveNodeService& 
   EventLogger events(ctx, site.node().events());
   std::int64_t next_beat = 0;
   int exit_code = launch::kExitOk;
-  for (std::uint64_t next = 0;;) {
-    const std::int64_t release = clock.release_of(next);
+  // Releases every inner period (a period without an inner loop): inner
+  // release j is step m = j mod N of tick k = j / N.
+  const auto n = static_cast<std::uint64_t>(site.inner_steps());
+  for (std::uint64_t j = 0;;) {
+    const std::int64_t release = clock.release_of(j);
     const std::int64_t due = site.deadline_ns();
     const std::int64_t wake = due > 0 ? std::min(due, release) : release;
     lk.unlock();
@@ -170,14 +173,19 @@ int run_realtime(Context& ctx, Peers& peers, DriveSite& site, DriveNodeService& 
     const std::int64_t woke = monotonic_ns();
     if (site.deadline_ns() > 0 && woke >= site.deadline_ns()) service.write(site.on_deadline(woke));
     if (woke < release) continue;
-    if (next == ctx.ticks) break;
-    site.note_release(woke - release > ctx.period_ns / 2);
-    if (woke >= clock.release_of(next + 1) - ctx.period_ns / 20) {
-      service.write(site.skip(next));  // this machine stalled past the tick's deadline
+    if (j == ctx.ticks * n) break;
+    const std::uint64_t k = j / n;
+    if (const auto m = static_cast<int>(j % n); m > 0) {
+      service.write(site.inner(k, m, woke));  // late or not: one write per inner period
     } else {
-      service.write(site.begin_tick(next, woke));
+      site.note_release(woke - release > ctx.period_ns / 2);
+      if (woke >= clock.release_of(j + n) - ctx.period_ns / 20) {
+        service.write(site.skip(k));  // this machine stalled past the tick's deadline
+      } else {
+        service.write(site.begin_tick(k, woke));
+      }
     }
-    ++next;
+    ++j;
     if (woke >= next_beat) {
       peers.announce(PeerState::running, site.tick(), site.node().rejected().total());
       next_beat = woke + 100'000'000;
@@ -254,7 +262,9 @@ int run_drive_node(Context& ctx, std::size_t manipulator, const std::vector<std:
   // is about to begin, so that its own watchdog does not time out while the
   // peers are awaited.
   drive->start();
-  const ReleaseClock release{monotonic_ns() + 20'000'000, static_cast<double>(ctx.period_ns)};
+  // Tick k's inner step m is released at t0 + (k·N + m)·period/N.
+  const ReleaseClock release{monotonic_ns() + 20'000'000,
+                             static_cast<double>(ctx.period_ns) / s.inner_steps()};
   peers.announce(PeerState::running);
   ctx.log->info("manipulator {} ({}) on its {} drive: starting {} ticks in {} mode",
                 s.manipulators[manipulator].id, manipulator, s.manipulators[manipulator].drive,

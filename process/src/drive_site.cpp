@@ -14,6 +14,7 @@ DriveSite::DriveSite(const scenario::Scenario& s, std::size_t manipulator, std::
       me_(manipulator),
       ticks_(ticks),
       lockstep_(lockstep),
+      steps_(s.inner_steps()),
       miss_after_ns_(static_cast<std::int64_t>(std::llround(s.period_s * 1e9)) * 95 / 100),
       comm_fault_ticks_(
           static_cast<std::uint64_t>(std::ceil(s.safety.safe_after_s / s.period_s - 1e-9))),
@@ -39,6 +40,7 @@ DriveSite::Out DriveSite::begin_tick(std::uint64_t tick, std::int64_t now_ns) {
   if (!done_) out = apply(node_.on_deadline(std::numeric_limits<std::int64_t>::max()), now_ns);
   k_ = tick;
   done_ = false;
+  observed_ = false;
   released_ns_ = now_ns;
   ++stats_.ticks;
   reading_ = faults_ == 0 ? drive_.read() : drive::Reading{};
@@ -47,8 +49,7 @@ DriveSite::Out DriveSite::begin_tick(std::uint64_t tick, std::int64_t now_ns) {
     // A transfer that failed: the tick is not observed (as a lost sensor
     // sample) and the drive holds the last command, up to safe_after_s.
     ++stats_.comm_fault_ticks;
-    drive_.write(last_);
-    done_ = true;
+    hold_tick();
     out.truth = truth_of_tick(applied_ ? &*applied_ : nullptr, -1.0);
     return out;
   }
@@ -61,13 +62,13 @@ DriveSite::Out DriveSite::begin_tick(std::uint64_t tick, std::int64_t now_ns) {
     }
     faults_ |= reading_.faults;
     last_ = {.current_A = 0.0, .mode = drive::Mode::brake};
-    drive_.write(last_);
     ++stats_.fault_ticks;
-    done_ = true;
+    hold_tick();
     out.truth = truth_of_tick(nullptr, -1.0);
     return out;
   }
   comm_faults_in_a_row_ = 0;
+  observed_ = true;
   const msg::SensorSample sample =
       sensor_sample(me_, tick, reading_.position_m, reading_.applied_current_A, now_ns);
   const NodeLoop::Out o = node_.on_sensor(sample, now_ns);
@@ -89,11 +90,42 @@ DriveSite::Out DriveSite::skip(std::uint64_t tick) {
   ++stats_.ticks;
   ++stats_.skipped_ticks;
   record_miss();
-  drive_.write(last_);
-  done_ = true;
+  observed_ = false;
+  hold_tick();
   Out out;
   out.truth = truth_of_tick(nullptr, -1.0);
   return out;
+}
+
+void DriveSite::hold_tick() noexcept {
+  // Lockstep writes the tick's every inner period here; realtime writes one
+  // per inner release (inner()).
+  const int writes = lockstep_ ? steps_ : 1;
+  for (int m = 0; m < writes; ++m) drive_.write(last_);
+  done_ = true;
+}
+
+DriveSite::Out DriveSite::inner(std::uint64_t tick, int m, std::int64_t now_ns) {
+  Out out;
+  if (tick != k_ || m < 1 || m >= steps_) return out;
+  // Tick k's command has not come by its first inner release: act on the
+  // newest one first (the inner loop does not wait).
+  if (!done_) out = apply(node_.on_deadline(std::numeric_limits<std::int64_t>::max()), now_ns);
+  step_inner(m);
+  return out;
+}
+
+void DriveSite::step_inner(int m) {
+  const drive::Reading r = observed_ ? drive_.read() : drive::Reading{};
+  if (!observed_ || r.faults != 0) {
+    drive_.write(last_);  // an unobserved tick, or a failed transfer: hold
+    return;
+  }
+  const scenario::NodeActuation act = node_.inner_step(k_, m, r.position_m, r.applied_current_A);
+  const bool safe = act.mode == control::NodeMode::safe && act.current_A == 0.0;
+  last_ = safe ? drive::Command{.current_A = 0.0, .mode = drive::Mode::brake}
+               : drive::Command{.current_A = act.current_A, .mode = drive::Mode::active};
+  drive_.write(last_);
 }
 
 void DriveSite::abort() noexcept { drive_.stop(); }
@@ -115,6 +147,11 @@ DriveSite::Out DriveSite::apply(const NodeLoop::Out& from_node, std::int64_t now
   latency_ns_.add(static_cast<std::uint64_t>(ns));
   if (!lockstep_ && ns > miss_after_ns_) record_miss();
   out.truth = truth_of_tick(applied_ ? &*applied_ : nullptr, static_cast<double>(ns) * 1e-3);
+  // Lockstep: the tick's inner steps follow at once (realtime: at their
+  // releases, inner()).
+  if (lockstep_) {
+    for (int m = 1; m < steps_; ++m) step_inner(m);
+  }
   return out;
 }
 

@@ -11,6 +11,8 @@ NodeLoop::NodeLoop(const scenario::Scenario& s, std::size_t manipulator, std::ui
     : me_(manipulator),
       ticks_(ticks),
       period_s_(s.period_s),
+      steps_(s.inner_steps()),
+      inner_s_(s.inner_period()),
       lockstep_(lockstep),
       command_wait_ns_(static_cast<std::int64_t>(std::llround(s.period_s * 1e9)) * 6 / 10),
       // The largest acceleration the scenario's coordinator can send this
@@ -47,9 +49,10 @@ NodeLoop::Out NodeLoop::on_sensor(const msg::SensorSample& sample, std::int64_t 
                   .tick = sample.tick,
                   .who = static_cast<std::uint32_t>(me_)});
   }
-  const std::uint64_t elapsed = last_observed_ ? sample.tick - *last_observed_ : 1;
+  const std::uint64_t at = sample.tick * static_cast<std::uint64_t>(steps_);
+  const std::uint64_t elapsed = last_observed_ ? at - *last_observed_ : 1;
   estimate_ = node_.observe(sample.position_m, sample.applied_current_A, elapsed);
-  last_observed_ = sample.tick;
+  last_observed_ = at;
   out.state = state_sample(me_, sample.tick, estimate_, safety_.mode(), sample.publish_ns);
   pending_ = sample.tick;
   if (!first_sensed_) first_sensed_ = sample.tick;
@@ -99,6 +102,18 @@ msg::ActuationCommand NodeLoop::actuate(bool fresh) {
   const scenario::NodeActuation act = scenario::actuate_node(
       node_, safety_, static_cast<double>(k) * period_s_, age_s, hold_requested,
       newest_ ? newest_->accel_m_s2 : 0.0, newest_ ? newest_->limit_flags : 0u, estimate_);
+  note_mode(act, k, age_s, hold_requested);
+  const msg::ActuationCommand out = actuation_sample(
+      me_, k, act, estimate_, fresh, newest_ ? &*newest_ : nullptr, pending_sensor_ns_);
+  if (!fresh) ++stats_.no_fresh_command;
+  ++ticks_done_;
+  next_sensor_tick_ = k + 1;
+  pending_.reset();
+  return out;
+}
+
+void NodeLoop::note_mode(const scenario::NodeActuation& act, std::uint64_t k, double age_s,
+                         bool hold_requested) {
   if (act.mode != last_mode_) {
     events_.push({.kind = EventKind::mode_change,
                   .tick = k,
@@ -116,13 +131,26 @@ msg::ActuationCommand NodeLoop::actuate(bool fresh) {
                   .value = age_s});
   }
   braking_ = safety_.braking();
-  const msg::ActuationCommand out = actuation_sample(
-      me_, k, act, estimate_, fresh, newest_ ? &*newest_ : nullptr, pending_sensor_ns_);
-  if (!fresh) ++stats_.no_fresh_command;
-  ++ticks_done_;
-  next_sensor_tick_ = k + 1;
-  pending_.reset();
-  return out;
+}
+
+scenario::NodeActuation NodeLoop::inner_step(std::uint64_t k, int m, double position_m,
+                                             double applied_current_A) {
+  const auto mm = static_cast<std::uint64_t>(m);
+  const std::uint64_t at = k * static_cast<std::uint64_t>(steps_) + mm;
+  const std::uint64_t elapsed = last_observed_ ? at - *last_observed_ : 1;
+  estimate_ = node_.observe(position_m, applied_current_A, elapsed);
+  last_observed_ = at;
+  // The command's age: from its tick to this inner step (in ticks of the
+  // run's period plus m inner periods, as in process).
+  const std::uint64_t behind = newest_ ? k - newest_->tick : k - first_sensed_.value_or(k) + 1;
+  const double age_s = static_cast<double>(behind) * period_s_ + static_cast<double>(m) * inner_s_;
+  const double t = static_cast<double>(k) * period_s_ + static_cast<double>(m) * inner_s_;
+  const bool hold_requested = newest_ && newest_->mode == 1;
+  const scenario::NodeActuation act = scenario::actuate_node(
+      node_, safety_, t, age_s, hold_requested, newest_ ? newest_->accel_m_s2 : 0.0,
+      newest_ ? newest_->limit_flags : 0u, estimate_);
+  note_mode(act, k, age_s, hold_requested);
+  return act;
 }
 
 }  // namespace teleop::process

@@ -65,6 +65,11 @@ int node_main(int argc, char** argv, scenario::Role role) {
         if (!drive.empty()) {
           try {
             scenario::set_drive(ctx.scenario, i, drive);
+            if (drive == "dds" && ctx.scenario.inner_steps() > 1) {
+              throw std::invalid_argument(
+                  "the scenario has an inner loop (inner_period_s), and plant_sim runs one step "
+                  "per period: it needs a local drive");
+            }
           } catch (const std::invalid_argument& e) {
             throw std::invalid_argument(std::string("--drive: ") + e.what());
           }

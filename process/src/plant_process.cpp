@@ -309,6 +309,11 @@ nlohmann::json realtime_report(const Context& ctx, const PlantLoop& loop, const 
 }  // namespace
 
 int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantClock& clock) {
+  if (ctx.scenario.inner_steps() > 1) {
+    throw std::invalid_argument(
+        "inner_period_s: plant_sim runs one step per period_s; an inner loop runs in the nodes of "
+        "local drives (no plant_sim)");
+  }
   const bool lockstep = ctx.options.mode == Mode::lockstep;
   PlantLoop loop(ctx.scenario, local, ctx.ticks, lockstep);
   PlantIo io(ctx, local);

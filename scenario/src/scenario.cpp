@@ -2081,10 +2081,15 @@ void set_drive(Scenario& s, std::size_t i, const std::string& name) {
 
 void check_distributed(const Scenario& s) {
   if (s.inner_steps() == 1) return;
-  throw std::invalid_argument(
-      "inner_period_s: " + format_number(s.inner_period()) + " s is " +
-      std::to_string(s.inner_steps()) + " inner steps per period_s (" + format_number(s.period_s) +
-      " s); the distributed processes run one step per period: run it in process (teleop_sim)");
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    if (s.manipulators[i].drive != "dds") continue;
+    throw std::invalid_argument(
+        "inner_period_s: " + format_number(s.inner_period()) + " s is " +
+        std::to_string(s.inner_steps()) + " inner steps per period_s (" +
+        format_number(s.period_s) + " s), but manipulators[" + std::to_string(i) +
+        "] has a dds drive, and plant_sim runs one step per period: give it a local drive "
+        "(drive: local, or --drive local), or run it in process (teleop_sim)");
+  }
 }
 
 std::optional<BilateralPair> bilateral_pair(const Scenario& s) noexcept {

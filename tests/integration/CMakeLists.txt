@@ -49,6 +49,8 @@ teleop_integration(lockstep_local_switching 187 switching 13 --drive local)
 teleop_integration(lockstep_local_clutch 188 clutch 5 --drive local)
 teleop_integration(lockstep_local_bilateral_function_dob 189 bilateral_function_dob 3 --drive local)
 teleop_integration(lockstep_mixed_drives 190)
+# The inner loop (0.1 ms in a 1 ms tick) in the nodes of local drives.
+teleop_integration(lockstep_bilateral_inner_loop 195 bilateral_inner_loop 1.5)
 teleop_integration(drive_errors 191)
 # The example serial drive on its simulated device in a realtime run (serial).
 add_test(NAME integration.example_drive

@@ -187,9 +187,12 @@ print('%016x %016x'%(fnv(open(sys.argv[1],'rb').read()),fnv(open(sys.argv[2],'rb
     grep -m1 "different scenario" "$work/node.log"
     ;;
   inner_period_refused)
-    # An inner loop (inner_period_s < period_s) runs in process; every
+    # An inner loop (inner_period_s < period_s) runs in process, and
+    # distributed in the nodes of local drives; with a dds drive every
     # distributed process refuses it before touching DDS: exit 2, naming the key.
-    s="$scen/bilateral_inner_loop.yaml"
+    s="$work/inner_dds.yaml"
+    grep -v '^    drive: local$' "$scen/bilateral_inner_loop.yaml" > "$s"
+    ! grep -q "drive:" "$s" || fail "the dds copy still has a drive"
     "$sim" "$s" --out "$work/sim" --duration 0.2 --no-plot -q
     [ "$(($(wc -l < "$work/sim/trace.csv") - 1))" -eq 200 ] || fail "teleop_sim: not 200 rows"
     common=(--domain "$domain" --startup-timeout 5)
@@ -200,17 +203,20 @@ print('%016x %016x'%(fnv(open(sys.argv[1],'rb').read()),fnv(open(sys.argv[2],'rb
       rc=$?
       set -e
       [ $rc -eq 2 ] || fail "$exe exited $rc, expected 2"
-      grep -q "inner_period_s: 1e-04 s is 10 inner steps per period_s" "$work/p.log" ||
-        fail "$exe: no inner_period_s message"
+      grep -q "inner_period_s: 1e-04 s is 10 inner steps per period_s (0.001 s), but manipulators\[0\] has a dds drive" "$work/p.log" ||
+        { cat "$work/p.log"; fail "$exe: no inner_period_s message"; }
     done
-    set +e
-    timeout 30 "$launch" "$s" --out "$work/dds" --domain "$domain" --no-plot -q > "$work/l.log" 2>&1
-    rc=$?
-    set -e
-    [ $rc -eq 2 ] || fail "teleop_launch exited $rc, expected 2"
-    grep -q "inner_period_s:" "$work/l.log" || fail "teleop_launch: no inner_period_s message"
-    [ ! -e "$work/dds/trace.csv" ] || fail "teleop_launch wrote a trace"
-    echo "inner_period_s refused by plant_sim, the nodes, the coordinator and teleop_launch"
+    for run in "$s" "$scen/bilateral_inner_loop.yaml --drive dds"; do
+      set +e
+      # shellcheck disable=SC2086
+      timeout 30 "$launch" $run --out "$work/dds" --domain "$domain" --no-plot -q > "$work/l.log" 2>&1
+      rc=$?
+      set -e
+      [ $rc -eq 2 ] || fail "teleop_launch $run exited $rc, expected 2"
+      grep -q "inner_period_s:" "$work/l.log" || fail "teleop_launch: no inner_period_s message"
+      [ ! -e "$work/dds/trace.csv" ] || fail "teleop_launch wrote a trace"
+    done
+    echo "inner_period_s with dds drives refused by plant_sim, the nodes, the coordinator and teleop_launch"
     ;;
   bad_samples)
     # Invalid samples from a foreign participant are dropped and counted; the

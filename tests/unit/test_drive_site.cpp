@@ -114,6 +114,14 @@ TEST(DriveSite, LocalDrivesWiredInLockstepReproduceTheInProcessRunBitForBit) {
   expect_inprocess_run("clutch", 1500);
 }
 
+TEST(DriveSite, WithAnInnerLoopLocalDrivesReproduceTheInProcessRunBitForBit) {
+  // Ten inner steps per tick (inner_period_s 0.1 ms): the drives are read
+  // and written every inner period, the coordinator ticks every tenth.
+  const scenario::Scenario s = load_shipped("bilateral_inner_loop");
+  ASSERT_EQ(s.inner_steps(), 10);
+  expect_inprocess_run("bilateral_inner_loop", 2500);
+}
+
 TEST(DriveSite, ADriveFaultBrakesForTheRestOfTheRunAndStopsTheStates) {
   const scenario::Scenario s = load_shipped("default");
   ScriptedDrive d;

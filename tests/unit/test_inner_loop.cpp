@@ -322,7 +322,7 @@ TEST(InnerLoop, InnerStepObservesThenActuatesTheHeldCommandAtItsAge) {
   EXPECT_EQ(requested.mode, control::NodeMode::hold);
 }
 
-TEST(InnerLoop, TheDistributedProcessesRefuseAnInnerLoop) {
+TEST(InnerLoop, TheDistributedProcessesRefuseAnInnerLoopOnADdsDrive) {
   scenario::Scenario s = load_shipped("default");
   EXPECT_NO_THROW(scenario::check_distributed(s));
   s.inner_period_s = s.period_s;
@@ -330,8 +330,9 @@ TEST(InnerLoop, TheDistributedProcessesRefuseAnInnerLoop) {
   EXPECT_NO_THROW(process::validate_common_options({}, s));
   s.inner_period_s = 1e-4;
   const std::string message =
-      "inner_period_s: 1e-04 s is 10 inner steps per period_s (0.001 s); the distributed "
-      "processes run one step per period: run it in process (teleop_sim)";
+      "inner_period_s: 1e-04 s is 10 inner steps per period_s (0.001 s), but manipulators[0] "
+      "has a dds drive, and plant_sim runs one step per period: give it a local drive (drive: "
+      "local, or --drive local), or run it in process (teleop_sim)";
   for (const auto& check :
        std::vector<std::function<void()>>{[&] { scenario::check_distributed(s); },
                                           [&] { process::validate_common_options({}, s); }}) {
@@ -342,6 +343,9 @@ TEST(InnerLoop, TheDistributedProcessesRefuseAnInnerLoop) {
       EXPECT_EQ(std::string(e.what()), message);
     }
   }
+  // On local drives the nodes run it.
+  for (auto& m : s.manipulators) m.drive = "local";
+  EXPECT_NO_THROW(scenario::check_distributed(s));
 }
 
 TEST(InnerLoop, ShippedInnerLoopScenarioRunsTenInnerStepsWithTheThesisCutoffs) {
@@ -353,5 +357,6 @@ TEST(InnerLoop, ShippedInnerLoopScenarioRunsTenInnerStepsWithTheThesisCutoffs) {
     EXPECT_NEAR(m.observer.dob_cutoff_rad_s, 2.0 * M_PI * 500.0, 0.05);
     EXPECT_NEAR(m.observer.rfob_cutoff_rad_s, 2.0 * M_PI * 500.0, 0.05);
   }
-  EXPECT_THROW(scenario::check_distributed(s), std::invalid_argument);
+  // Its drives are local: the distributed nodes run the inner loop.
+  EXPECT_NO_THROW(scenario::check_distributed(s));
 }

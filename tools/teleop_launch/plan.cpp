@@ -135,6 +135,11 @@ Plan make_plan(const LaunchOptions& o) {
         throw UsageError(std::string("--drive: ") + e.what());
       }
     }
+    try {
+      teleop::scenario::check_distributed(plan.scenario);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--drive ") + o.drive + ": " + e.what());
+    }
   }
   for (const auto& m : plan.scenario.manipulators) {
     if (m.drive != "dds" && m.drive != "local") {

@@ -4,6 +4,10 @@
 // (drive_node.cpp) releases the ticks, writes what this returns and logs
 // the events.
 //
+// With an inner loop (inner_period_s, N steps a tick) the drive is read and
+// written once per inner period: step 0 is the tick above, steps 1 … N − 1
+// are NodeLoop::inner_step with the held command, as in process.
+//
 // Tick k (the two-hop tick: node → coordinator → node):
 //   begin_tick(k): read the drive (encoder, current held over the last
 //     period) → NodeLoop::on_sensor → the ManipulatorState of tick k;
@@ -52,6 +56,13 @@ class DriveSite {
   Out on_command(const msg::AccelerationCommand& command, std::int64_t now_ns);
   // Realtime: once deadline_ns() has passed, acts on the newest command held.
   Out on_deadline(std::int64_t now_ns);
+  // Realtime with an inner loop (scenario inner_period_s, N inner steps per
+  // tick): inner step m = 1 … N − 1 of the current tick, at its release.
+  // If the tick's command has not come, the newest one is acted on first.
+  // (Lockstep runs the inner steps right after the tick's actuation.)
+  Out inner(std::uint64_t tick, int m, std::int64_t now_ns);
+  int inner_steps() const noexcept { return steps_; }
+
   // Realtime: this site's machine woke after tick's deadline; the drive
   // holds the last command over the tick, which is not observed.
   Out skip(std::uint64_t tick);
@@ -93,6 +104,8 @@ class DriveSite {
  private:
   Out apply(const NodeLoop::Out& from_node, std::int64_t now_ns);
   void record_miss() noexcept;
+  void hold_tick() noexcept;  // an unobserved tick: the drive holds the last command
+  void step_inner(int m);
   msg::PlantTruth truth_of_tick(const msg::ActuationCommand* applied,
                                 double latency_us) const noexcept;
 
@@ -102,12 +115,14 @@ class DriveSite {
   std::size_t me_;
   std::uint64_t ticks_;
   bool lockstep_;
+  int steps_;
   std::int64_t miss_after_ns_;
   bool released_late_ = false;
   std::uint64_t comm_fault_ticks_;  // in a row, before a communication fault latches
   std::uint64_t comm_faults_in_a_row_ = 0;
   std::uint64_t k_ = 0;
   bool done_ = true;
+  bool observed_ = false;  // this tick's reading was taken by the node
   std::int64_t released_ns_ = 0;
   drive::Reading reading_{};
   double velocity_ = 0.0;  // the node's estimate of this tick

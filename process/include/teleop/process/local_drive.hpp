@@ -4,7 +4,8 @@
 // write(): the truth of the period is taken at its start, then the plant
 // integrates over it with the written current held, exactly as plant_sim's
 // PlantLoop::finish does, so a run with local drives records the same
-// trace as teleop_sim.
+// trace as teleop_sim. With an inner loop a write is one inner period, at
+// t = k·period_s + m·inner_period, the time teleop_sim gives it.
 //
 // Real-time contract: read(), write() and stop() allocate nothing.
 #pragma once
@@ -42,7 +43,9 @@ class LocalDrive final : public drive::Drive {
  private:
   std::unique_ptr<control::Plant> plant_;
   double period_s_;
-  std::uint64_t periods_ = 0;
+  int steps_;                  // inner periods per period_s (inner_period_s)
+  double inner_s_;             // one write's period: the inner period
+  std::uint64_t periods_ = 0;  // inner periods written
   double current_ = 0.0;
   bool braking_ = false;
   control::PlantTruthSample truth_{};

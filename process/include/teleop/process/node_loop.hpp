@@ -38,6 +38,14 @@ class NodeLoop {
   };
 
   Out on_sensor(const msg::SensorSample& sample, std::int64_t now_ns);
+  // An inner step m = 1 … N − 1 of tick k (scenario inner_period_s, a node
+  // with a polled drive only): observe the drive's reading one inner period
+  // after the last observation and actuate the newest command held, as
+  // scenario::inner_step does in process (age: that command's tick to
+  // k·Ts + m·T_inner). Tick k's own actuation must have been made.
+  scenario::NodeActuation inner_step(std::uint64_t tick, int m, double position_m,
+                                     double applied_current_A);
+  int inner_steps() const noexcept { return steps_; }
   Out on_command(const msg::AccelerationCommand& command, std::int64_t now_ns);
   // Realtime: once deadline_ns() has passed, acts on the newest command held.
   Out on_deadline(std::int64_t now_ns);
@@ -68,12 +76,16 @@ class NodeLoop {
 
  private:
   msg::ActuationCommand actuate(bool fresh);
+  void note_mode(const scenario::NodeActuation& act, std::uint64_t tick, double age_s,
+                 bool hold_requested);
   bool acceptable(const msg::SensorSample& sample);
   bool acceptable(const msg::AccelerationCommand& command);
 
   std::size_t me_;
   std::uint64_t ticks_;
   double period_s_;
+  int steps_;       // inner steps per tick (N)
+  double inner_s_;  // the inner period
   bool lockstep_;
   std::int64_t command_wait_ns_;
   double max_command_accel_;
@@ -91,7 +103,7 @@ class NodeLoop {
   std::optional<msg::AccelerationCommand> newest_;
   control::NodeEstimate estimate_;
   std::optional<std::uint64_t> first_sensed_;
-  std::optional<std::uint64_t> last_observed_;
+  std::optional<std::uint64_t> last_observed_;  // in inner steps: k·N + m
   control::NodeMode last_mode_ = control::NodeMode::active;
   bool braking_ = false;
 };

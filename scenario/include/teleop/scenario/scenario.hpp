@@ -307,9 +307,11 @@ std::string local_drive_refusal(const Scenario& scenario, std::size_t i);
 void set_drive(Scenario& scenario, std::size_t i, const std::string& name);
 
 // What the distributed processes (plant_sim, the nodes, the coordinator,
-// the recorder, teleop_launch) cannot run yet: an inner period shorter than
-// period_s. Throws std::invalid_argument("inner_period_s: ...") for it; the
-// one place that refusal is made.
+// the recorder, teleop_launch) cannot run: an inner period shorter than
+// period_s with a manipulator on a dds drive (plant_sim steps once per
+// period; a node with a local or registered drive runs the inner loop).
+// Throws std::invalid_argument("inner_period_s: ...") for it; the one place
+// that refusal is made.
 void check_distributed(const Scenario& scenario);
 
 // A bilateral pair: exactly two prismatic manipulators, one master and one
