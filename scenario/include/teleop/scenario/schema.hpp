@@ -72,7 +72,7 @@ inline constexpr Field<Scenario> kTopFields[] = {
     {"period_s", &Scenario::period_s, Need::required, Rule::positive, "s", "control period Ts"},
     {"inner_period_s", &Scenario::inner_period_s, Need::optional, Rule::positive, "s",
      "the nodes' inner loop (observers, safety, current) and the plant's step, period_s / N for "
-     "a whole N (1 to 1000); default period_s; in process only (teleop_sim) *(added)*"},
+     "a whole N (1 to 1000); default period_s; distributed only on local (or registered) drives *(added)*"},
     {"plant_substeps", &Scenario::plant_substeps, Need::optional, Rule::at_least_one, "",
      "RK4 steps of the plant per inner period (per period without inner_period_s); mujoco: "
      "model timesteps per period"},
