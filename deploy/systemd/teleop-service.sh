@@ -15,6 +15,9 @@
 #                 never a silent fall-back to an unsecured system)
 #   PLANT_MANIPULATORS  plant_sim only: the manipulators this site simulates
 #                       (e.g. master), default all
+#   NODE_DRIVE    the nodes only: their drive instead of the scenario's
+#                 (local: the node simulates its manipulator and releases the
+#                 site's ticks itself; then the site runs no plant_sim)
 #   TELEOP_ARGS   more options for every process (split at spaces)
 #   plus what the profile reads: TELEOP_DDS_INTERFACE or TELEOP_DDS_ADDRESS,
 #   TELEOP_PEER_MASTER, TELEOP_PEER_SLAVE (deploy/cyclonedds/two-host.xml).
@@ -66,5 +69,8 @@ fi
 if [ "$prog" = plant_sim ] && [ -n "${PLANT_MANIPULATORS:-}" ]; then
   set -- "$@" --manipulators "$PLANT_MANIPULATORS"
 fi
+case "$prog" in
+  master_node|slave_node) [ -z "${NODE_DRIVE:-}" ] || set -- "$@" --drive "$NODE_DRIVE" ;;
+esac
 # shellcheck disable=SC2086  # TELEOP_ARGS is a list of options
 exec "$bindir/$prog" "$@" ${TELEOP_ARGS:-}
