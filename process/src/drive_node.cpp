@@ -200,28 +200,16 @@ int run_realtime(Context& ctx, Peers& peers, DriveSite& site, DriveNodeService& 
 nlohmann::json realtime_report(const Context& ctx, const DriveSite& site, const ReleaseClock& clock,
                                std::uint64_t recording_dropped) {
   const DriveSite::Stats& st = site.stats();
-  const double ticks = std::max<double>(1.0, static_cast<double>(st.ticks));
-  const Histogram& lat = site.latency_ns();
-  nlohmann::json r{
-      {"deadline_miss_fraction", static_cast<double>(st.missed_ticks) / ticks},
-      {"deadline_miss_on_time_fraction", static_cast<double>(st.missed_on_time) / ticks},
-      {"deadline_missed_ticks", st.missed_ticks},
-      {"clock_phase_us", static_cast<double>(clock.t0_ns % ctx.period_ns) * 1e-3},
-      {"clock_t0_ns", clock.t0_ns},
-      {"plant_overruns", st.overruns},
-      {"skipped_ticks", st.skipped_ticks},
-      {"recording_dropped", recording_dropped},
-      {"first_missed_ticks", st.first_misses},
-      {"latency_samples", lat.count()},
-      {"latency_p50_us", lat.percentile(0.50) * 1e-3},
-      {"latency_p99_us", lat.percentile(0.99) * 1e-3},
-      {"latency_max_us", static_cast<double>(lat.max()) * 1e-3}};
-  ctx.log->info(
-      "deadline misses {} of {} ticks; release to actuation p50 {:.1f} us, p99 {:.1f} us, max "
-      "{:.1f} us",
-      st.missed_ticks, st.ticks, r["latency_p50_us"].get<double>(),
-      r["latency_p99_us"].get<double>(), r["latency_max_us"].get<double>());
-  return r;
+  return clock_report(ctx, {.t0_ns = clock.t0_ns,
+                            .ticks = st.ticks,
+                            .missed = st.missed_ticks,
+                            .missed_on_time = st.missed_on_time,
+                            .overruns = st.overruns,
+                            .skipped = st.skipped_ticks,
+                            .recording_dropped = recording_dropped,
+                            .first_misses = &st.first_misses,
+                            .latency_ns = &site.latency_ns(),
+                            .latency_is = "release to actuation"});
 }
 
 // The drive this node runs: the simulated one, or one its executable registered.

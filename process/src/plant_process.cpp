@@ -278,31 +278,19 @@ int run_realtime(Context& ctx, Peers& peers, PlantLoop& loop, PlantService& serv
 nlohmann::json realtime_report(const Context& ctx, const PlantLoop& loop, const ReleaseClock& clock,
                                double skew_ppm, std::uint64_t recording_dropped) {
   const PlantLoop::Stats& st = loop.stats();
-  const double ticks = std::max<double>(1.0, static_cast<double>(loop.tick()));
-  const Histogram& lat = loop.latency_ns();
-  nlohmann::json r{
-      {"deadline_miss_fraction", static_cast<double>(st.missed_ticks) / ticks},
-      // Where tick 0 fell in the period of CLOCK_MONOTONIC, and the clock's
-      // skew: two sites' phases can be compared from their reports.
-      {"clock_phase_us", static_cast<double>(clock.t0_ns % ctx.period_ns) * 1e-3},
-      {"clock_t0_ns", clock.t0_ns},  // tick k is released at t0 + round(k·period·(1 + skew))
-      {"clock_skew_ppm", skew_ppm},
-      {"deadline_missed_ticks", st.missed_ticks},
-      {"deadline_miss_on_time_fraction", static_cast<double>(st.missed_on_time) / ticks},
-      {"plant_overruns", st.overruns},
-      {"skipped_ticks", st.skipped_ticks},
-      {"drive_watchdog_ticks", st.drive_watchdog_ticks},
-      {"recording_dropped", recording_dropped},
-      {"first_missed_ticks", st.first_misses},
-      {"late_actuations", st.late_actuations},
-      {"latency_samples", lat.count()},
-      {"latency_p50_us", lat.percentile(0.50) * 1e-3},
-      {"latency_p99_us", lat.percentile(0.99) * 1e-3},
-      {"latency_max_us", static_cast<double>(lat.max()) * 1e-3}};
-  ctx.log->info(
-      "deadline misses {} of {} ticks; latency p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us",
-      st.missed_ticks, loop.tick(), r["latency_p50_us"].get<double>(),
-      r["latency_p99_us"].get<double>(), r["latency_max_us"].get<double>());
+  nlohmann::json r = clock_report(ctx, {.t0_ns = clock.t0_ns,
+                                        .ticks = loop.tick(),
+                                        .missed = st.missed_ticks,
+                                        .missed_on_time = st.missed_on_time,
+                                        .overruns = st.overruns,
+                                        .skipped = st.skipped_ticks,
+                                        .recording_dropped = recording_dropped,
+                                        .first_misses = &st.first_misses,
+                                        .latency_ns = &loop.latency_ns()});
+  // Tick k is released at t0 + round(k·period·(1 + skew)).
+  r["clock_skew_ppm"] = skew_ppm;
+  r["drive_watchdog_ticks"] = st.drive_watchdog_ticks;
+  r["late_actuations"] = st.late_actuations;
   return r;
 }
 

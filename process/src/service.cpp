@@ -1,5 +1,7 @@
 #include "teleop/process/service.hpp"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "teleop/control/node_safety.hpp"
@@ -135,6 +137,31 @@ void end_run(Context& ctx, Peers& peers, const std::string& process_name, int ex
   report["rejected_samples"] = rejected.total();
   report["exit_code"] = exit_code;
   write_report(ctx, process_name, std::move(report));
+}
+
+nlohmann::json clock_report(const Context& ctx, const ClockFigures& f) {
+  const double ticks = std::max<double>(1.0, static_cast<double>(f.ticks));
+  const Histogram& lat = *f.latency_ns;
+  nlohmann::json r{
+      {"deadline_miss_fraction", static_cast<double>(f.missed) / ticks},
+      {"deadline_miss_on_time_fraction", static_cast<double>(f.missed_on_time) / ticks},
+      {"deadline_missed_ticks", f.missed},
+      // Where tick 0 fell in the period of CLOCK_MONOTONIC: two sites'
+      // phases can be compared from their reports.
+      {"clock_phase_us", static_cast<double>(f.t0_ns % ctx.period_ns) * 1e-3},
+      {"clock_t0_ns", f.t0_ns},
+      {"plant_overruns", f.overruns},
+      {"skipped_ticks", f.skipped},
+      {"recording_dropped", f.recording_dropped},
+      {"first_missed_ticks", *f.first_misses},
+      {"latency_samples", lat.count()},
+      {"latency_p50_us", lat.percentile(0.50) * 1e-3},
+      {"latency_p99_us", lat.percentile(0.99) * 1e-3},
+      {"latency_max_us", static_cast<double>(lat.max()) * 1e-3}};
+  ctx.log->info("deadline misses {} of {} ticks; {} p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us",
+                f.missed, f.ticks, f.latency_is, r["latency_p50_us"].get<double>(),
+                r["latency_p99_us"].get<double>(), r["latency_max_us"].get<double>());
+  return r;
 }
 
 }  // namespace teleop::process

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "teleop/process/events.hpp"
+#include "teleop/process/histogram.hpp"
 #include "teleop/process/loop_sync.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/wire.hpp"
@@ -58,6 +59,24 @@ struct MainLoopHooks {
 // asleep. Returns the exit code.
 int run_main_loop(Context& ctx, RunWatch& watch, LoopSync& sync, LoopSync::Lock& lk,
                   EventLogger& events, const RejectCounts& rejected, const MainLoopHooks& hooks);
+
+// What a site's clock (plant_sim, a node with a polled drive) counted in a
+// realtime run, for its report.
+struct ClockFigures {
+  std::int64_t t0_ns = 0;  // tick 0's release on CLOCK_MONOTONIC
+  std::uint64_t ticks = 0;
+  std::uint64_t missed = 0;
+  std::uint64_t missed_on_time = 0;  // … of ticks released on time
+  std::uint64_t overruns = 0;        // released more than half a period late
+  std::uint64_t skipped = 0;         // woke after the tick's deadline
+  std::uint64_t recording_dropped = 0;
+  const std::vector<std::uint64_t>* first_misses = nullptr;
+  const Histogram* latency_ns = nullptr;
+  const char* latency_is = "latency";  // what the latency measures, for the log line
+};
+// The report keys every clock writes (deadline_miss_fraction, the latency
+// percentiles, …; docs/performance.md), and the log line.
+nlohmann::json clock_report(const Context& ctx, const ClockFigures& f);
 
 // The end of a run: the final heartbeat (done or failed, with the tick and
 // rejected count) and the report with the keys every process writes.
