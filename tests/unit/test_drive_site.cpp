@@ -255,3 +255,30 @@ TEST(DriveSite, ACommunicationFaultIsALostSampleUpToSafeAfterS) {
   EXPECT_TRUE(site.faulted());
   EXPECT_EQ(d.writes.back().mode, drive::Mode::brake);
 }
+
+TEST(DriveSite, RealtimeInnerStepsDoNotWaitForTheCommand) {
+  const scenario::Scenario s = load_shipped("bilateral_inner_loop");  // N = 10
+  ScriptedDrive d;
+  DriveSite site(s, 1, 10, false, d, nullptr);
+  ASSERT_TRUE(site.begin_tick(0, 0).state);
+  ASSERT_TRUE(site.on_command(command(1, 0, 1.0), 50'000).truth);
+  for (int m = 1; m < 10; ++m) (void)site.inner(0, m, 100'000 * m);
+  EXPECT_EQ(d.writes.size(), 10u);  // one write per inner period
+  EXPECT_EQ(d.reads, 10u);
+  // Tick 1's command is late: the first inner release acts on the newest
+  // (tick 0's) first, then steps on.
+  ASSERT_TRUE(site.begin_tick(1, 1'000'000).state);
+  const DriveSite::Out late = site.inner(1, 1, 1'100'000);
+  ASSERT_TRUE(late.truth);
+  EXPECT_EQ(late.truth->tick, 1u);
+  EXPECT_EQ(late.truth->command_tick, 0u);  // acted on tick 0's command
+  EXPECT_EQ(d.writes.size(), 12u);          // the tick's actuation and inner step 1
+  // The command that comes now acts from the next inner step: no extra write.
+  EXPECT_FALSE(site.on_command(command(1, 1, -1.0), 1'150'000).truth);
+  EXPECT_EQ(d.writes.size(), 12u);
+  const double before = d.writes.back().current_A;
+  (void)site.inner(1, 2, 1'200'000);
+  EXPECT_EQ(d.writes.size(), 13u);
+  EXPECT_LT(d.writes.back().current_A, before);  // −1 m/s² now held instead of +1
+  EXPECT_EQ(site.node().stats().no_fresh_command, 1u);
+}
