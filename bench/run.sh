@@ -7,16 +7,19 @@
 #      steps, coordinator scaling, the loop without trace) and teleop_sim on
 #      default.yaml (the whole run with trace.csv);
 #   2. ddsperf ping/pong on loopback, lockstep teleop_launch runs of
-#      default.yaml, ddsperf again; then (full run) lockstep with every
+#      default.yaml, over plant_sim (4 hops a tick) and with `--drive local`
+#      (each node simulates its manipulator, 2 hops a tick) in turn, ddsperf
+#      again; then (full run) lockstep with every
 #      process on CPU 0, ddsperf in waitset mode and pinned to one and to two
 #      vCPUs, and a lockstep run under `perf stat --per-thread`;
-#   3. realtime runs at 1, 2, 5 and 10 kHz (full run: at 1 kHz also with idle
-#      CPUs polling and on one CPU), each with cyclictest alongside for the
-#      machine's floor (below);
+#   3. realtime runs at 1, 2, 5 and 10 kHz, each over plant_sim and then with
+#      `--drive local` (quick run: local at 1 kHz only), full run: at 1 kHz
+#      also with idle CPUs polling and on one CPU; each with cyclictest
+#      alongside for the machine's floor (below);
 #   4. lockstep runs of generated n = 2, 3, 4, 8 scenarios;
 #   5. a realtime run at 1 kHz for the peak RSS of every process.
 # Writes bench/results/latest.json (a full run, about 5 min) or
-# BUILD_DIR/bench/quick.json (--quick, about 45 s: seconds-long runs for CI,
+# BUILD_DIR/bench/quick.json (--quick, about 50 s: seconds-long runs for CI,
 # no targets judged), then prints the table. Targets are reported, never
 # enforced: the exit status is 1 only when a measurement could not be taken
 # or a benchmarked step allocated (the step outputs are kept and named), 2 on
@@ -87,12 +90,15 @@ if [ "$QUICK" = 1 ]; then
   SIM_RUNS=1; SIM_ARGS=(--duration 10)
   DDSPERF_S=3; EXTRA_DDSPERF_S=0; LOCKSTEP_RUNS=1; SCALE_RUNS=1; PROFILE=0
   LOCKSTEP_S=3; RT_S=3; SCALE_S=1; MEMORY_S=10
+  # The local topology: one lockstep run, one short realtime run at 1 kHz.
+  LOCAL_LOCKSTEP_RUNS=1; LOCAL_RT_RATES=(1000); LOCAL_RT_S=2
   [ -n "$OUT" ] || OUT="$BUILD/bench/quick.json"
 else
   GB_ARGS=(--benchmark_min_time=0.3 --benchmark_repetitions=3 --benchmark_report_aggregates_only=true)
   SIM_RUNS=3; SIM_ARGS=()
   DDSPERF_S=10; EXTRA_DDSPERF_S=5; LOCKSTEP_RUNS=3; SCALE_RUNS=3; PROFILE=1
   LOCKSTEP_S=10; RT_S=20; SCALE_S=5; MEMORY_S=60
+  LOCAL_LOCKSTEP_RUNS=3; LOCAL_RT_RATES=(1000 2000 5000 10000); LOCAL_RT_S=$RT_S
   [ -n "$OUT" ] || OUT="$HERE/results/latest.json"
 fi
 
@@ -171,10 +177,11 @@ note() {
 
 # start_floor NAME RATE SECONDS [CPUS]: cyclictest for the realtime run NAME,
 # into $WORK/NAME.cyclictest.{json,log} (the JSON holds the histogram's
-# non-empty bins, the full histogram goes nowhere). It waits for plant_sim's
-# "starting N ticks" log line, so that it covers the ticks and not the
-# start-up, then wakes RATE times a second for SECONDS, on an absolute timer
-# like the plant's release clock, pinned to the run's CPUs if given.
+# non-empty bins, the full histogram goes nowhere). It waits for the first
+# site clock's "starting N ticks" log line (plant_sim's, or with local drives
+# a node's), so that it covers the ticks and not the start-up, then wakes
+# RATE times a second for SECONDS, on an absolute timer like the sites'
+# release clocks, pinned to the run's CPUs if given.
 # --default-system: cyclictest would otherwise hold /dev/cpu_dma_latency at
 # 0 (idle CPUs polling), changing the idle states of the run it sits beside.
 start_floor() {
@@ -182,14 +189,14 @@ start_floor() {
   FLOOR_PID=""
   [ -n "$CYCLICTEST" ] || return 0
   [ -n "$cpus" ] && pin=(-a "$cpus")
-  local started="$WORK/$name/logs/plant_sim.log"
+  local logs="$WORK/$name/logs"
   (
     # At rates the system cannot hold, its SCHED_FIFO threads leave normal
     # processes almost no CPU (at 5 kHz cyclictest once began 2.5 s late):
     # this watcher, and cyclictest's start-up after it, run at the
     # processes' priority.
     chrt -f -p "$RT_PRIORITY" "$BASHPID" >/dev/null 2>&1
-    until grep -q "starting [0-9]* ticks" "$started" 2>/dev/null; do sleep 0.05; done
+    until grep -qs "starting [0-9]* ticks" "$logs"/*.log; do sleep 0.05; done
     exec "$CYCLICTEST" --default-system -m -q -t 1 --policy=fifo -p "$RT_PRIORITY" "${pin[@]}" \
       -i "$((1000000 / rate))" -l "$((rate * secs))" -h "$FLOOR_HIST_US" \
       --histfile=/dev/null --json="$WORK/$name.cyclictest.json"
@@ -197,8 +204,8 @@ start_floor() {
   FLOOR_PID=$!
 }
 
-# stop_floor NAME: after the run. cyclictest started with the plant's first
-# tick and counts as many periods, so it ends about when the run's ticks do;
+# stop_floor NAME: after the run. cyclictest started with the first site's
+# first tick and counts as many periods, so it ends about when the run's ticks do;
 # one still running 2 s later (a run that stopped early, or one that never
 # started) is stopped: on SIGTERM it still writes its results.
 stop_floor() {
@@ -268,7 +275,7 @@ profile_lockstep() {
 python3 "$TOOL" meta "$WORK/meta.json" "build_dir=\"$BUILD\"" \
   "commit=\"$(git -C "$ROOT" rev-parse HEAD 2>/dev/null || echo unknown)\"" \
   "ddsperf_s=$DDSPERF_S" "lockstep_s=$LOCKSTEP_S" "realtime_s=$RT_S" "scaling_s=$SCALE_S" \
-  "memory_s=$MEMORY_S" "domain_base=$DOMAIN_BASE" "rt_priority=$RT_PRIORITY" \
+  "memory_s=$MEMORY_S" "local_realtime_s=$LOCAL_RT_S" "domain_base=$DOMAIN_BASE" "rt_priority=$RT_PRIORITY" \
   "cyclictest=\"${CYCLICTEST:-not found}\"" "floor_hist_us=$FLOOR_HIST_US" || exit 1
 mkdir -p "$WORK/scenarios"
 
@@ -315,9 +322,14 @@ fi
 log "idle-state request for ddsperf: $(cat "$WORK/idle_latency.txt" 2>/dev/null || echo unknown)"
 log "ddsperf ping/pong, ${DDSPERF_S} s (before)"
 ddsperf_pair ddsperf_before "$DOMAIN_BASE" "$DDSPERF_S"
+# The two topologies in turn, so that both see the same minutes of the VM.
 for i in $(seq 0 $((LOCKSTEP_RUNS - 1))); do
   log "lockstep default.yaml, ${LOCKSTEP_S} s simulated (run $((i + 1)) of $LOCKSTEP_RUNS)"
   launch "lockstep$i" "$DEFAULT" "$((DOMAIN_BASE + 3))" "$LOCKSTEP_S" "${POLL[@]}"
+  if [ "$i" -lt "$LOCAL_LOCKSTEP_RUNS" ]; then
+    log "lockstep default.yaml --drive local, ${LOCKSTEP_S} s simulated (run $((i + 1)) of $LOCAL_LOCKSTEP_RUNS)"
+    launch "lockstep_local$i" "$DEFAULT" "$((DOMAIN_BASE + 3))" "$LOCKSTEP_S" --drive local "${POLL[@]}"
+  fi
 done
 log "ddsperf ping/pong, ${DDSPERF_S} s (after)"
 ddsperf_pair ddsperf_after "$((DOMAIN_BASE + 1))" "$DDSPERF_S"
@@ -348,6 +360,15 @@ for rate in 1000 2000 5000 10000; do
   python3 "$TOOL" rate-scenario "$DEFAULT" "$sc" "$rate" "$RT_S" "${sub[@]}" || { record "rt_$rate" 2 "$sc"; continue; }
   log "realtime ${rate} Hz, ${RT_S} s"
   realtime "rt_$rate" "$sc" "$d" "$RT_S" "$rate" -
+  if [[ " ${LOCAL_RT_RATES[*]} " == *" $rate "* ]]; then
+    scl="$sc"
+    if [ "$LOCAL_RT_S" != "$RT_S" ]; then
+      scl="$WORK/scenarios/default_${rate}hz_local.yaml"
+      python3 "$TOOL" rate-scenario "$DEFAULT" "$scl" "$rate" "$LOCAL_RT_S" "${sub[@]}" || { record "rt_local_$rate" 2 "$scl"; d=$((d + 1)); continue; }
+    fi
+    log "realtime ${rate} Hz --drive local, ${LOCAL_RT_S} s"
+    realtime "rt_local_$rate" "$scl" "$d" "$LOCAL_RT_S" "$rate" - --drive local
+  fi
   d=$((d + 1))
 done
 if [ "$QUICK" = 0 ]; then
