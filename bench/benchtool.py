@@ -396,6 +396,17 @@ def read_failures(work, name="failures.txt"):
 # all eight messages of the tick are in series.
 CRITICAL_PATH_MESSAGES = 4
 CRITICAL_PATH_MESSAGES_ONE_CPU = 8
+# The same with local drives (`--drive local`: each node simulates its own
+# manipulator and releases its own ticks, no plant_sim): a node writes its
+# ManipulatorState of tick k + 1 as soon as it has written tick k's
+# actuation to its drive (process/src/drive_node.cpp, DriveNodeService in
+# the command's listener), the coordinator computes when every node's state
+# of the tick is in and writes one AccelerationCommand per node, and the
+# actuation goes to the in-process drive, no message. state -> command: two
+# messages in series, the other node's of each stage beside them.
+CRITICAL_PATH_MESSAGES_LOCAL = 2
+# The efficiency target against the protocol's floor (both topologies).
+EFFICIENCY_TARGET = 0.8
 
 
 def efficiency(oneway_us, ticks_per_second, messages=CRITICAL_PATH_MESSAGES):
@@ -404,6 +415,86 @@ def efficiency(oneway_us, ticks_per_second, messages=CRITICAL_PATH_MESSAGES):
     if not oneway_us or not ticks_per_second:
         return None
     return num(messages * oneway_us * ticks_per_second * 1e-6, 3)
+
+
+def lockstep_runs(work, prefix):
+    """(ticks/s of every run, the median run's directory) of the lockstep
+    runs PREFIX0, PREFIX1, ..."""
+    locks = []
+    for i in range(10):
+        d = os.path.join(work, "%s%d" % (prefix, i))
+        s = load_json(os.path.join(d, "summary.json"))
+        if s and num(s.get("ticks_per_second")):
+            locks.append((s["ticks_per_second"], d))
+    if not locks:
+        return [], None, None
+    tps, median_dir = sorted(locks)[len(locks) // 2]
+    return [num(t, 1) for t, _ in locks], num(tps, 1), median_dir
+
+
+SITE_KEYS = ("deadline_miss_fraction", "deadline_miss_on_time_fraction", "plant_overruns",
+             "skipped_ticks", "no_fresh_command_ticks", "latency_p50_us", "latency_p99_us",
+             "latency_max_us")
+
+
+def realtime_entry(work, name, rate, floor_of):
+    """One realtime run's figures (summary.json: the worst site's) with the
+    floor cyclictest measured beside it; None when the run left no summary."""
+    s = load_json(os.path.join(work, name, "summary.json"))
+    if not s or "deadline_miss_fraction" not in s:
+        return None
+    e = {k: num(s.get(k), 6 if k == "deadline_miss_fraction" else 2) for k in
+         ("deadline_miss_fraction", "latency_p50_us", "latency_p99_us", "latency_max_us")}
+    for k in ("plant_overruns", "late_actuations", "no_fresh_command_ticks", "ticks"):
+        if k in s:
+            e[k] = s[k]
+    if num(s.get("deadline_miss_on_time_fraction")) is not None:
+        e["deadline_miss_on_time_fraction"] = num(s["deadline_miss_on_time_fraction"], 6)
+    e["complete"] = s.get("complete")
+    ages = node_ages(os.path.join(work, name))
+    if ages:
+        e.update(ages)
+    # The sites' clocks one by one (with local drives each node is one).
+    sites = {}
+    logs = os.path.join(work, name, "logs")
+    for proc in sorted(os.listdir(logs)) if os.path.isdir(logs) else []:
+        r = load_json(os.path.join(logs, proc)) if proc.endswith(".json") else None
+        if isinstance(r, dict) and r.get("drive") and "deadline_miss_fraction" in r:
+            site = {}
+            for k in SITE_KEYS:
+                v = r.get(k)
+                site[k] = num(v, 6 if "fraction" in k else 2) if k.endswith(("_us", "fraction")) else v
+            sites[proc[:-len(".json")]] = site
+    if sites:
+        e["sites"] = sites
+    e["floor"] = floor_of(name, s, rate)
+    return e
+
+
+def max_rates(rt):
+    """(the highest rate with <= 1 % misses, the highest whose floor is
+    <= 1 %) over the rates measured; None where nothing was measured."""
+    done = [r for r in RATES if rt.get(r) and rt[r]["deadline_miss_fraction"] is not None]
+    ok = [int(r) for r in done if rt[r]["deadline_miss_fraction"] <= 0.01]
+    measured = [r for r in RATES if rt.get(r) and rt[r].get("floor")
+                and rt[r]["floor"]["fraction"] is not None]
+    floor_ok = [int(r) for r in measured if rt[r]["floor"]["fraction"] <= 0.01]
+    return ((max(ok) if ok else None) if done else None,
+            (max(floor_ok) if floor_ok else 0) if measured else None)
+
+
+def floor_at(rt, rate, key):
+    """realtime.RATE.floor.KEY, or None."""
+    f = (rt.get(rate) or {}).get("floor") or {}
+    return f.get(key)
+
+
+def protocol_figures(messages, oneway_us, ticks_per_second):
+    tick = num(1e6 / ticks_per_second, 2) if ticks_per_second else None
+    return {"critical_path_messages": messages, "oneway_us": oneway_us,
+            "floor_us": num(messages * oneway_us, 2) if oneway_us else None,
+            "ticks_per_second": ticks_per_second, "tick_us": tick,
+            "efficiency": efficiency(oneway_us, ticks_per_second, messages)}
 
 
 def assemble(args):
@@ -478,18 +569,8 @@ def assemble(args):
             res["ddsperf_idle_latency"] = f.read().strip()
     except OSError:
         res["ddsperf_idle_latency"] = None
-    locks = []
-    for i in range(10):
-        d = os.path.join(work, "lockstep%d" % i)
-        s = load_json(os.path.join(d, "summary.json"))
-        if s and num(s.get("ticks_per_second")):
-            locks.append((s["ticks_per_second"], d))
-    res["lockstep_runs_ticks_per_second"] = [num(t, 1) for t, _ in locks]
-    if locks:
-        tps, median_dir = sorted(locks)[len(locks) // 2]
-        res["lockstep_ticks_per_second"] = num(tps, 1)
-    else:
-        res["lockstep_ticks_per_second"], median_dir = None, None
+    (res["lockstep_runs_ticks_per_second"], res["lockstep_ticks_per_second"],
+     median_dir) = lockstep_runs(work, "lockstep")
     if res["lockstep_ticks_per_second"]:
         res["lockstep_tick_us"] = num(1e6 / res["lockstep_ticks_per_second"], 2)
     res["lockstep_critical_path_messages"] = CRITICAL_PATH_MESSAGES
@@ -536,22 +617,7 @@ def assemble(args):
         ct = parse_cyclictest(os.path.join(work, name + ".cyclictest.json"))
         return realtime_floor(summary, ct, float(rate), hist_us)
 
-    rt = {}
-    for rate in RATES:
-        s = load_json(os.path.join(work, "rt_%s" % rate, "summary.json"))
-        if not s or "deadline_miss_fraction" not in s:
-            rt[rate] = None
-            continue
-        rt[rate] = {k: num(s.get(k), 6 if k == "deadline_miss_fraction" else 2) for k in
-                    ("deadline_miss_fraction", "latency_p50_us", "latency_p99_us", "latency_max_us")}
-        for k in ("plant_overruns", "late_actuations", "no_fresh_command_ticks", "ticks"):
-            if k in s:
-                rt[rate][k] = s[k]
-        rt[rate]["complete"] = s.get("complete")
-        ages = node_ages(os.path.join(work, "rt_%s" % rate))
-        if ages:
-            rt[rate].update(ages)
-        rt[rate]["floor"] = floor_of("rt_%s" % rate, s, rate)
+    rt = {rate: realtime_entry(work, "rt_%s" % rate, rate, floor_of) for rate in RATES}
     res["realtime"] = rt
     for name in ("rt_1000_polling", "rt_1000_one_cpu"):
         s = load_json(os.path.join(work, name, "summary.json"))
@@ -560,15 +626,38 @@ def assemble(args):
                  for k in ("deadline_miss_fraction", "latency_p50_us", "latency_p99_us", "latency_max_us")}
             r["floor"] = floor_of(name, s, 1000)
             res["realtime_1000_" + name[len("rt_1000_"):]] = r
-    ok_rates = [int(r) for r in RATES if rt.get(r) and rt[r]["deadline_miss_fraction"] is not None
-                and rt[r]["deadline_miss_fraction"] <= 0.01]
-    res["max_rate_hz_at_1pct_miss"] = max(ok_rates) if ok_rates else None
-    # The same question put to the machine: the highest rate at which no more
-    # than 1 % of cyclictest's wake-ups came too late for the system's tick.
-    measured = [r for r in RATES if rt.get(r) and rt[r].get("floor")
-                and rt[r]["floor"]["fraction"] is not None]
-    floor_rates = [int(r) for r in measured if rt[r]["floor"]["fraction"] <= 0.01]
-    res["max_rate_hz_floor_at_1pct"] = (max(floor_rates) if floor_rates else 0) if measured else None
+    # The highest rate with <= 1 % misses, and the same question put to the
+    # machine: the highest rate at which no more than 1 % of cyclictest's
+    # wake-ups came too late for the system's tick.
+    res["max_rate_hz_at_1pct_miss"], res["max_rate_hz_floor_at_1pct"] = max_rates(rt)
+    # The 1 kHz run over plant_sim against its floor, at the top level.
+    res["floor"] = floor_at(rt, "1000", "fraction")
+    res["miss_over_floor"] = floor_at(rt, "1000", "miss_to_floor_ratio")
+
+    # 3b. the local topology (--drive local: two hops a tick, no plant_sim)
+    loc = {"drive": "local", "critical_path_messages": CRITICAL_PATH_MESSAGES_LOCAL}
+    (loc["lockstep_runs_ticks_per_second"], loc["lockstep_ticks_per_second"],
+     _) = lockstep_runs(work, "lockstep_local")
+    oneway = res["ddsperf_oneway_median_us"]
+    lp = protocol_figures(CRITICAL_PATH_MESSAGES_LOCAL, oneway, loc["lockstep_ticks_per_second"])
+    loc["lockstep_tick_us"], loc["lockstep_floor_us"] = lp["tick_us"], lp["floor_us"]
+    loc["lockstep_efficiency"] = lp["efficiency"]
+    lrt = {rate: realtime_entry(work, "rt_local_%s" % rate, rate, floor_of) for rate in RATES}
+    loc["rates_measured"] = [int(r) for r in RATES if lrt[r]]
+    loc["realtime"] = lrt
+    loc["floor"] = floor_at(lrt, "1000", "fraction")
+    loc["miss_over_floor"] = floor_at(lrt, "1000", "miss_to_floor_ratio")
+    loc["max_rate_hz_at_1pct_miss"], loc["max_rate_hz_floor_at_1pct"] = max_rates(lrt)
+    res["topology_local"] = loc
+    # Lockstep against the protocol's own floor, both topologies: messages
+    # in series on the critical path x ddsperf's one-way median, taken with
+    # the same idle-state condition as the lockstep runs.
+    res["protocol_efficiency"] = {
+        "oneway_us": oneway, "ddsperf_idle_latency": res["ddsperf_idle_latency"],
+        "target": EFFICIENCY_TARGET,
+        "plant_sim": protocol_figures(CRITICAL_PATH_MESSAGES, oneway,
+                                      res["lockstep_ticks_per_second"]),
+        "local": lp}
 
     # 4. scaling
     sc = {}
@@ -605,6 +694,8 @@ def assemble(args):
 
     rows = table_rows(res, quick)
     res["table"] = [{"figure": r[0], "value": r[1], "target": r[2], "met": r[3]} for r in rows]
+    side = topology_rows(res, quick)
+    loc["side_by_side"] = [dict(zip(SIDE_HEAD_KEYS, r)) for r in side]
     tmp = out_path + ".tmp"
     os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
     with open(tmp, "w", encoding="utf-8") as f:
@@ -612,9 +703,13 @@ def assemble(args):
         f.write("\n")
     os.replace(tmp, out_path)
     print_table(rows)
+    print()
+    print_table(side, SIDE_HEAD)
     if "--markdown" in args:
         print()
         print_markdown(rows)
+        print()
+        print_markdown(side, SIDE_HEAD)
     if errors:
         # An allocating step breaks the real-time contract: a failure, not a target.
         for name, msg in sorted(errors.items()):
@@ -788,9 +883,92 @@ def table_rows(res, quick):
     return rows
 
 
-def print_table(rows):
-    head = ("figure", "value", "target", "met?")
-    widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(4)]
+SIDE_HEAD = ("figure", "plant_sim (4 hops)", "local (2 hops)", "target", "met? (4 / local)")
+SIDE_HEAD_KEYS = ("figure", "plant_sim", "local", "target", "met")
+
+
+def topology_rows(res, quick):
+    """The two topologies side by side: the default one (plant_sim and two
+    nodes, four hops a tick) and --drive local (each node its own site's
+    clock, two hops a tick), each judged against its own floors."""
+    loc = res["topology_local"]
+    pe = res["protocol_efficiency"]
+    rows = []
+
+    def verdict(ok4, okl):
+        if ok4 is None and okl is None:
+            return ""
+        if quick:
+            return "-"
+        word = lambda ok: "n/a" if ok is None else ("yes" if ok else "NO")
+        return "%s / %s" % (word(ok4), word(okl))
+
+    def add(figure, v4, vl, target="", ok4=None, okl=None):
+        rows.append((figure, v4, vl, target, verdict(ok4, okl)))
+
+    t4, tl = pe["plant_sim"], pe["local"]
+    add("lockstep ticks/s (us/tick)",
+        "%s (%s)" % (fmt(t4["ticks_per_second"]), fmt(t4["tick_us"])) if t4["ticks_per_second"] else "n/a",
+        "%s (%s)" % (fmt(tl["ticks_per_second"]), fmt(tl["tick_us"])) if tl["ticks_per_second"] else "n/a")
+    add("protocol floor: messages x ddsperf one-way",
+        "%d x %s = %s" % (t4["critical_path_messages"], fmt(pe["oneway_us"], "", 1), fmt(t4["floor_us"], " us")),
+        "%d x %s = %s" % (tl["critical_path_messages"], fmt(pe["oneway_us"], "", 1), fmt(tl["floor_us"], " us")))
+    e4, el = t4["efficiency"], tl["efficiency"]
+    add("lockstep efficiency: floor / tick", fmt(e4, "", 2), fmt(el, "", 2), ">= %g" % pe["target"],
+        None if e4 is None else e4 >= pe["target"], None if el is None else el >= pe["target"])
+
+    def ratio_ok(r):
+        f = (r or {}).get("floor") or {}
+        if f.get("fraction") is None:
+            return None
+        return r["deadline_miss_fraction"] <= 2 * f["fraction"]
+
+    for rate in RATES:
+        r4, rl = res["realtime"].get(rate), loc["realtime"].get(rate)
+        if not r4 and not rl:
+            continue
+        label = "realtime %g kHz" % (int(rate) / 1000)
+        miss = lambda r: fmt(100 * r["deadline_miss_fraction"], " %", 3) if r else "n/a"
+        add("%s misses" % label, miss(r4), miss(rl))
+        lat = lambda r: "%s / %s us" % (fmt(r["latency_p50_us"]), fmt(r["latency_p99_us"])) if r else "n/a"
+        add("%s latency p50 / p99" % label, lat(r4), lat(rl))
+
+        def floor(r):
+            f = (r or {}).get("floor")
+            if not f:
+                return "n/a"
+            if f["fraction"] is None:
+                return "n/a (no threshold)"
+            return "%s (>= %s us late)" % (fmt(100 * f["fraction"], " %", 3), fmt(f["threshold_us"], "", 0))
+        add("%s floor (cyclictest)" % label, floor(r4), floor(rl))
+
+        def ratio(r):
+            f = (r or {}).get("floor")
+            if not f or f["fraction"] is None:
+                return "n/a"
+            v = f["miss_to_floor_ratio"]
+            return fmt(v, "", 2) if v is not None else "n/a (no wake-up that late)"
+        judged = rate == "1000"
+        add("%s misses / floor" % label, ratio(r4), ratio(rl), "<= 2" if judged else "",
+            ratio_ok(r4) if judged else None, ratio_ok(rl) if judged else None)
+
+    def rate_text(v):
+        return "none" if not v else fmt(v, " Hz", 0)
+    m4, f4 = res["max_rate_hz_at_1pct_miss"], res["max_rate_hz_floor_at_1pct"]
+    ml, fl = loc["max_rate_hz_at_1pct_miss"], loc["max_rate_hz_floor_at_1pct"]
+    add("max rate with <= 1 % misses", rate_text(m4), rate_text(ml), ">= floor's",
+        None if f4 is None else (m4 or 0) >= f4, None if fl is None else (ml or 0) >= fl)
+    add("max rate with floor <= 1 %", rate_text(f4) if f4 is not None else "n/a",
+        rate_text(fl) if fl is not None else "n/a")
+    if quick:
+        add("rates measured", ", ".join(str(r) for r in RATES if res["realtime"].get(r)),
+            ", ".join(str(r) for r in loc["rates_measured"]))
+    return rows
+
+
+def print_table(rows, head=("figure", "value", "target", "met?")):
+    n = len(head)
+    widths = [max(len(str(r[i])) for r in list(rows) + [head]) for i in range(n)]
     line = lambda r: "  ".join(str(c).ljust(widths[i]) for i, c in enumerate(r)).rstrip()
     print(line(head))
     print("  ".join("-" * w for w in widths))
@@ -798,11 +976,11 @@ def print_table(rows):
         print(line(r))
 
 
-def print_markdown(rows):
-    print("| figure | value | target | met? |")
-    print("| --- | --- | --- | --- |")
+def print_markdown(rows, head=("figure", "value", "target", "met?")):
+    print("| " + " | ".join(head) + " |")
+    print("|" + " --- |" * len(head))
     for r in rows:
-        print("| %s | %s | %s | %s |" % tuple(str(c) if c else "—" for c in r))
+        print("| " + " | ".join(str(c) if c else "—" for c in r) + " |")
 
 
 def machine():
@@ -891,7 +1069,12 @@ def main():
     elif cmd == "table":
         data = load_json(args[0])
         rows = [(r["figure"], r["value"], r["target"], r["met"]) for r in data["table"]]
-        print_markdown(rows) if "--markdown" in args else print_table(rows)
+        show = print_markdown if "--markdown" in args else print_table
+        show(rows)
+        side = (data.get("topology_local") or {}).get("side_by_side")
+        if side:
+            print()
+            show([tuple(r[k] for k in SIDE_HEAD_KEYS) for r in side], SIDE_HEAD)
     else:
         fail("unknown command " + cmd)
 
