@@ -18,7 +18,7 @@
 #      alongside for the machine's floor (below);
 #   4. lockstep runs of generated n = 2, 3, 4, 8 scenarios;
 #   5. a realtime run at 1 kHz for the peak RSS of every process.
-# Writes bench/results/latest.json (a full run, about 5 min) or
+# Writes bench/results/latest.json (a full run, about 6.5 min) or
 # BUILD_DIR/bench/quick.json (--quick, about 50 s: seconds-long runs for CI,
 # no targets judged), then prints the table. Targets are reported, never
 # enforced: the exit status is 1 only when a measurement could not be taken
