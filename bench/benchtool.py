@@ -648,6 +648,22 @@ def assemble(args):
     loc["floor"] = floor_at(lrt, "1000", "fraction")
     loc["miss_over_floor"] = floor_at(lrt, "1000", "miss_to_floor_ratio")
     loc["max_rate_hz_at_1pct_miss"], loc["max_rate_hz_floor_at_1pct"] = max_rates(lrt)
+    # The inner loop in realtime (full run): the thesis's observers at 1 kHz
+    # single-rate and with the 0.1 ms inner loop, on local drives.
+    inner = {}
+    for key in ("n1", "n10"):
+        name = "rt_local_inner_" + key
+        e = realtime_entry(work, name, "1000", floor_of)
+        s = load_json(os.path.join(work, name, "summary.json"))
+        if e and s:
+            for k in ("position_error_rms_m", "force_error_rms_N", "master_motion_p2p_m"):
+                e[k] = num(s.get(k), 9)
+            ticks = max(1, int(s.get("ticks") or 0))
+            # summed over the nodes: 2 is every node on an older command every tick
+            e["no_fresh_command_per_tick"] = num((s.get("no_fresh_command_ticks") or 0) / ticks, 6)
+            inner[key] = e
+    if inner:
+        loc["inner_loop"] = inner
     res["topology_local"] = loc
     # Lockstep against the protocol's own floor, both topologies: messages
     # in series on the critical path x ddsperf's one-way median, taken with

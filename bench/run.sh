@@ -18,7 +18,7 @@
 #      alongside for the machine's floor (below);
 #   4. lockstep runs of generated n = 2, 3, 4, 8 scenarios;
 #   5. a realtime run at 1 kHz for the peak RSS of every process.
-# Writes bench/results/latest.json (a full run, about 6.5 min) or
+# Writes bench/results/latest.json (a full run, about 7 min) or
 # BUILD_DIR/bench/quick.json (--quick, about 50 s: seconds-long runs for CI,
 # no targets judged), then prints the table. Targets are reported, never
 # enforced: the exit status is 1 only when a measurement could not be taken
@@ -372,6 +372,15 @@ for rate in 1000 2000 5000 10000; do
   d=$((d + 1))
 done
 if [ "$QUICK" = 0 ]; then
+  # The inner loop where it helps: bilateral_inner_loop.yaml (the thesis's
+  # 500 Hz observers, local drives) at 1 kHz with its 0.1 ms inner loop and
+  # without it (single-rate), both realtime.
+  inner="$ROOT/scenarios/bilateral_inner_loop.yaml"
+  grep -v '^inner_period_s:' "$inner" > "$WORK/scenarios/bilateral_single_rate.yaml"
+  log "realtime 1000 Hz local drives, thesis observers, single-rate, ${RT_S} s"
+  realtime rt_local_inner_n1 "$WORK/scenarios/bilateral_single_rate.yaml" "$d" "$RT_S" 1000 -
+  log "realtime 1000 Hz local drives, thesis observers, 0.1 ms inner loop, ${RT_S} s"
+  realtime rt_local_inner_n10 "$inner" "$d" "$RT_S" 1000 -
   log "realtime 1000 Hz with idle CPUs polling (--idle-latency-us 0), ${RT_S} s"
   realtime rt_1000_polling "$WORK/scenarios/default_1000hz.yaml" "$d" "$RT_S" 1000 - --idle-latency-us 0
   log "realtime 1000 Hz with every process on CPU 0, ${RT_S} s"
