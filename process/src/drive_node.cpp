@@ -97,12 +97,13 @@ class DriveNodeService {
   }
 
   void write(const DriveSite::Out& out) {
-    if (out.truth) {
+    for (const auto* truth : {&out.earlier, &out.truth}) {
+      if (!*truth) continue;
       // Lockstep records every tick; realtime never waits for the recorder.
       if (lockstep_) {
-        truths_.push(*out.truth);
+        truths_.push(**truth);
       } else {
-        (void)truths_.try_push(*out.truth);
+        (void)truths_.try_push(**truth);
       }
     }
     if (out.state) {
@@ -180,7 +181,7 @@ int run_realtime(Context& ctx, Peers& peers, DriveSite& site, DriveNodeService& 
     } else {
       site.note_release(woke - release > ctx.period_ns / 2);
       if (woke >= clock.release_of(j + n) - ctx.period_ns / 20) {
-        service.write(site.skip(k));  // this machine stalled past the tick's deadline
+        service.write(site.skip(k, woke));  // this machine stalled past the tick's deadline
       } else {
         service.write(site.begin_tick(k, woke));
       }

@@ -35,9 +35,7 @@ void DriveSite::record_miss() noexcept {
 
 DriveSite::Out DriveSite::begin_tick(std::uint64_t tick, std::int64_t now_ns) {
   Out out;
-  // Realtime: the previous tick is still waiting for its command at the
-  // release of this one: it acts on the newest command first.
-  if (!done_) out = apply(node_.on_deadline(std::numeric_limits<std::int64_t>::max()), now_ns);
+  out.earlier = finish_late(now_ns);
   k_ = tick;
   done_ = false;
   observed_ = false;
@@ -85,14 +83,22 @@ DriveSite::Out DriveSite::on_deadline(std::int64_t now_ns) {
   return apply(node_.on_deadline(now_ns), now_ns);
 }
 
-DriveSite::Out DriveSite::skip(std::uint64_t tick) {
+std::optional<msg::PlantTruth> DriveSite::finish_late(std::int64_t now_ns) {
+  // Realtime: the previous tick is still waiting for its command at the
+  // release of this one: it acts on the newest command first.
+  if (done_) return std::nullopt;
+  return apply(node_.on_deadline(std::numeric_limits<std::int64_t>::max()), now_ns).truth;
+}
+
+DriveSite::Out DriveSite::skip(std::uint64_t tick, std::int64_t now_ns) {
+  Out out;
+  out.earlier = finish_late(now_ns);
   k_ = tick;
   ++stats_.ticks;
   ++stats_.skipped_ticks;
   record_miss();
   observed_ = false;
   hold_tick();
-  Out out;
   out.truth = truth_of_tick(nullptr, -1.0);
   return out;
 }

@@ -178,7 +178,7 @@ TEST(DriveSite, ATickTheMachineSleptThroughHoldsTheLastCommand) {
   ASSERT_TRUE(site.begin_tick(0, 0).state);
   ASSERT_TRUE(site.on_command(command(1, 0, 1.0), 1000).truth);
   const drive::Command held = d.writes.back();
-  const DriveSite::Out out = site.skip(1);
+  const DriveSite::Out out = site.skip(1, 1'000'000);
   ASSERT_TRUE(out.truth);
   EXPECT_EQ(d.writes.back().current_A, held.current_A);
   EXPECT_EQ(d.writes.back().mode, drive::Mode::active);
@@ -198,13 +198,21 @@ TEST(DriveSite, ACommandThatNeverCameIsReplacedAtTheNextReleaseAtTheLatest) {
   ASSERT_TRUE(site.begin_tick(1, 1'000'000).state);
   // No command for tick 1: the release of tick 2 acts on the newest first.
   const DriveSite::Out out = site.begin_tick(2, 2'000'000);
-  ASSERT_TRUE(out.truth);
-  EXPECT_EQ(out.truth->tick, 1u);
-  EXPECT_DOUBLE_EQ(out.truth->latency_us, 1000.0);  // release of tick 1 → written
+  ASSERT_TRUE(out.earlier);
+  EXPECT_EQ(out.earlier->tick, 1u);
+  EXPECT_DOUBLE_EQ(out.earlier->latency_us, 1000.0);  // release of tick 1 → written
+  EXPECT_FALSE(out.truth);
   ASSERT_TRUE(out.state);
   EXPECT_EQ(out.state->tick, 2u);
   EXPECT_EQ(d.writes.size(), 2u);
   EXPECT_EQ(site.stats().missed_ticks, 1u);  // written a period after its release
+  // A tick skipped while the one before still waits: that one's truth comes first.
+  const DriveSite::Out skipped = site.skip(3, 3'000'000);
+  ASSERT_TRUE(skipped.earlier);
+  EXPECT_EQ(skipped.earlier->tick, 2u);
+  ASSERT_TRUE(skipped.truth);
+  EXPECT_EQ(skipped.truth->tick, 3u);
+  EXPECT_EQ(d.writes.size(), 4u);  // ticks 0, 1, 2 and the held command over 3
 }
 
 TEST(LocalDrive, IsRefusedWhereThePlantCouplesTheSites) {

@@ -48,7 +48,10 @@ class DriveSite {
   struct Out {
     std::optional<msg::ManipulatorState> state;
     std::optional<msg::PlantTruth> truth;
-    bool any() const noexcept { return state || truth; }
+    // Realtime: the tick before, actuated only now (its command never came):
+    // its truth, to write before `truth`.
+    std::optional<msg::PlantTruth> earlier;
+    bool any() const noexcept { return state || truth || earlier; }
   };
 
   // Tick k released at `now_ns`.
@@ -65,7 +68,7 @@ class DriveSite {
 
   // Realtime: this site's machine woke after tick's deadline; the drive
   // holds the last command over the tick, which is not observed.
-  Out skip(std::uint64_t tick);
+  Out skip(std::uint64_t tick, std::int64_t now_ns);
 
   std::int64_t deadline_ns() const noexcept { return node_.deadline_ns(); }
   // Tick k's actuation is written (or the tick was skipped).
@@ -104,7 +107,9 @@ class DriveSite {
  private:
   Out apply(const NodeLoop::Out& from_node, std::int64_t now_ns);
   void record_miss() noexcept;
-  void hold_tick() noexcept;  // an unobserved tick: the drive holds the last command
+  void hold_tick() noexcept;
+  std::optional<msg::PlantTruth> finish_late(
+      std::int64_t now_ns);  // an unobserved tick: the drive holds the last command
   void step_inner(int m);
   msg::PlantTruth truth_of_tick(const msg::ActuationCommand* applied,
                                 double latency_us) const noexcept;
