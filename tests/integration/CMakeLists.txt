@@ -68,6 +68,7 @@ teleop_integration(bad_samples 159)
 teleop_integration(inner_period_refused 194)
 teleop_integration(realtime_default 160)
 teleop_integration(realtime_local_drives 192)
+teleop_integration(realtime_inner_loop 196)
 teleop_integration(realtime_pantograph_bilateral 180)
 teleop_integration(child_failure 161)
 # Fail-safe behaviour in realtime mode (timing-sensitive: run one at a time).
@@ -79,7 +80,7 @@ teleop_integration(fault_packet_loss 167)
 teleop_integration(fault_standby 168)
 teleop_integration(fault_impersonator 169)
 set_tests_properties(integration.realtime_default integration.realtime_pantograph_bilateral
-  integration.realtime_local_drives
+  integration.realtime_local_drives integration.realtime_inner_loop
   integration.fault_coordinator_kill integration.fault_standby
   integration.fault_impersonator
   integration.fault_coordinator_restart integration.fault_slave_kill integration.fault_stall

@@ -285,7 +285,7 @@ PY
     done
     fail "the task-space bars were not met in realtime (twice)"
     ;;
-  realtime_default|realtime_local_drives)
+  realtime_default|realtime_local_drives|realtime_inner_loop)
     # Realtime at 1 kHz meets the quality bars with at most 1 % deadline
     # misses beyond the machine's floor (the errors against lockstep's are
     # printed). The figures depend on the
@@ -310,8 +310,11 @@ PY
     # realtime_local_drives: the same with local drives (two nodes, each
     # releasing its own site's ticks, and the coordinator: two hops a tick),
     # judged against the worse site's floor.
+    # realtime_inner_loop: bilateral_inner_loop.yaml (local drives, a 0.1 ms
+    # inner loop in each node) for 8 s against its lockstep run.
     rs=default rd=20
     [ "$case_name" = realtime_local_drives ] && rs=local_drives rd=10
+    [ "$case_name" = realtime_inner_loop ] && rs=bilateral_inner_loop rd=8
     "$launch" "$scen/$rs.yaml" --out "$work/ls" --duration "$rd" --domain "$domain" --no-plot -q
     for attempt in 1 2; do
       "$launch" "$scen/$rs.yaml" --out "$work/rt$attempt" --duration "$rd" --domain "$domain" --mode realtime --no-plot -q
