@@ -1,5 +1,6 @@
 #include "teleop/process/per_node_server.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -98,11 +99,24 @@ PerNodeServer::Served PerNodeServer::serve(std::size_t i, std::int64_t now_ns) n
     }
   }
 
+  // The other nodes' positions predicted to now from their velocity
+  // estimates when their newest state is of another tick than node i's:
+  // x̃_j = x_j + v_j·(now − arrival of j's state), at most hold_after_s
+  // ahead (older HOLDs the system anyway). By arrival time, as the ages
+  // above, because the sites' clocks are their own. A site whose state of
+  // this period is not in yet would otherwise put v·(its age) into every
+  // function that couples them. A state of node i's own tick was sampled
+  // with it (one clock, or clocks started together): taken as it is, so
+  // that with one plant clock every chain computes the gathered step.
   for (std::size_t j = 0; j < config_.n; ++j) {
     const int jj = static_cast<int>(j);
-    x_(jj) = states_[j].x;
-    v_(jj) = states_[j].v;
-    f_(jj) = states_[j].f;
+    const State& sj = states_[j];
+    const std::int64_t ahead_ns =
+        sj.tick == me.tick ? 0
+                           : std::clamp<std::int64_t>(now_ns - sj.arrived_ns, 0, hold_after_ns_);
+    x_(jj) = ahead_ns > 0 ? sj.x + sj.v * (static_cast<double>(ahead_ns) * 1e-9) : sj.x;
+    v_(jj) = sj.v;
+    f_(jj) = sj.f;
   }
   control::CoordinatorOutput& out = out_[i];
   (void)chain.step(static_cast<double>(me.tick) * config_.period_s, x_, v_, f_, out);

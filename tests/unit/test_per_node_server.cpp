@@ -189,8 +189,9 @@ TEST(PerNodeServer, PhasedFunctionsServeWhatTheGatheredCoordinatorComputesAcross
 TEST(PerNodeServer, EachNodeIsAnsweredAtOnceFromItsStateAndTheOthersNewest) {
   // Two clocks half a period apart, the slave's started two periods after
   // the master's (tick numbers two apart): node 0's command at its tick k
-  // uses the slave's newest state (tick k − 2) and t = k·Ts; each chain is
-  // the discrete SMC stepped at its own node's ticks.
+  // uses the slave's newest state (tick k − 2), its position predicted by
+  // the half period since it came, and t = k·Ts; each chain is the discrete
+  // SMC stepped at its own node's ticks.
   FunctionCoordinator chain_m = bilateral(), chain_s = bilateral();
   CoordinatorOutput om = chain_m.make_output(), os = chain_s.make_output();
   PerNodeServer server(bilateral(), config());
@@ -209,8 +210,10 @@ TEST(PerNodeServer, EachNodeIsAnsweredAtOnceFromItsStateAndTheOthersNewest) {
       ASSERT_TRUE(server.pending(0));
       ASSERT_FALSE(server.pending(1)) << "the slave's state of this period is not in yet";
       const PerNodeServer::Served a = server.serve(0, t_m);
-      chain_m.step(static_cast<double>(k) * kTs, vec(m.x, held_s.x), vec(m.v, held_s.v),
-                   vec(m.f, held_s.f), om);
+      // The slave's state came half a period ago: its position is
+      // predicted that far ahead from its velocity.
+      chain_m.step(static_cast<double>(k) * kTs, vec(m.x, held_s.x + held_s.v * 0.5e-3),
+                   vec(m.v, held_s.v), vec(m.f, held_s.f), om);
       ASSERT_EQ(a.tick, k);
       ASSERT_EQ(a.accel_m_s2, om.a(0)) << "tick " << k;
       EXPECT_EQ(a.other_age_ns, kMs / 2);
@@ -220,8 +223,8 @@ TEST(PerNodeServer, EachNodeIsAnsweredAtOnceFromItsStateAndTheOthersNewest) {
     held_s = s;
     ASSERT_TRUE(server.ready());
     const PerNodeServer::Served b = server.serve(1, t_m + kMs / 2);
-    chain_s.step(static_cast<double>(ks) * kTs, vec(held_m.x, s.x), vec(held_m.v, s.v),
-                 vec(held_m.f, s.f), os);
+    chain_s.step(static_cast<double>(ks) * kTs, vec(held_m.x + held_m.v * 0.5e-3, s.x),
+                 vec(held_m.v, s.v), vec(held_m.f, s.f), os);
     ASSERT_EQ(b.tick, ks);
     ASSERT_EQ(b.accel_m_s2, os.a(1)) << "tick " << ks;
     EXPECT_EQ(b.other_age_ns, kMs / 2);
@@ -231,6 +234,30 @@ TEST(PerNodeServer, EachNodeIsAnsweredAtOnceFromItsStateAndTheOthersNewest) {
   }
   EXPECT_EQ(server.other_age_us(0).percentile(0.99), 500.0);
   EXPECT_EQ(server.other_age_us(1).max(), 500u);
+}
+
+TEST(PerNodeServer, AnotherTicksStateIsPredictedByItsAgeUpToHoldAfter) {
+  // ε_x− = x_m − x_s with the slave's state of an older tick: x_s is
+  // predicted by v_s times the time since it came, never more than
+  // hold_after_s (3 ms here).
+  PerNodeServer server(bilateral(), config());
+  ASSERT_TRUE(server.accept(1, 10, 0.002, 0.05, 0.0, 0, 0));
+  ASSERT_TRUE(server.accept(0, 11, 0.003, 0.0, 0.0, 0, 800'000));
+  (void)server.serve(0, 800'000);
+  EXPECT_DOUBLE_EQ(server.output(0).eps(0), 0.003 - (0.002 + 0.05 * 0.8e-3));
+  ASSERT_TRUE(server.accept(0, 12, 0.003, 0.0, 0.0, 0, 2'500'000));
+  (void)server.serve(0, 2'500'000);
+  EXPECT_DOUBLE_EQ(server.output(0).eps(0), 0.003 - (0.002 + 0.05 * 2.5e-3));
+  ASSERT_TRUE(server.accept(0, 13, 0.003, 0.0, 0.0, 0, 2'900'000));
+  (void)server.serve(0, 2'900'000);
+  EXPECT_DOUBLE_EQ(server.output(0).eps(0), 0.003 - (0.002 + 0.05 * 2.9e-3));
+  ASSERT_TRUE(server.accept(0, 14, 0.003, 0.0, 0.0, 0, 9'000'000));
+  (void)server.serve(0, 9'000'000);
+  EXPECT_DOUBLE_EQ(server.output(0).eps(0), 0.003 - (0.002 + 0.05 * 3e-3));  // capped
+  // A state of node 0's own tick is taken as it is.
+  ASSERT_TRUE(server.accept(1, 14, 0.002, 0.05, 0.0, 0, 9'100'000));
+  (void)server.serve(1, 9'400'000);
+  EXPECT_DOUBLE_EQ(server.output(1).eps(0), 0.003 - 0.002);
 }
 
 TEST(PerNodeServer, OlderOrRepeatedStatesAreRefused) {
@@ -334,7 +361,8 @@ TEST(PerNodeServer, ANodeFirstSeenOnARunningSystemReengagesItsChain) {
   FunctionCoordinator expected = bilateral();
   CoordinatorOutput out = expected.make_output();
   expected.begin_reengage(0.05);
-  expected.step(5.0, vec(0.004, 0.0), vec(0.02, 0.01), vec(0.1, -0.1), out);
+  // Node 1's state (another tick) came 1 µs before: predicted by 1 µs.
+  expected.step(5.0, vec(0.004, 0.0 + 0.01 * 1e-6), vec(0.02, 0.01), vec(0.1, -0.1), out);
   EXPECT_EQ(a.accel_m_s2, out.a(0));
   EXPECT_TRUE(out.reengaging);
 
