@@ -28,7 +28,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from compare_observers import DOC, ROOT, figure, with_table  # noqa: E402
+from compare_observers import figure, update_doc, variant  # noqa: E402
 
 BEGIN = "<!-- compare_inner_loop: begin (tools/compare_inner_loop.py --write) -->"
 END = "<!-- compare_inner_loop: end -->"
@@ -60,24 +60,6 @@ CASES = [
     ("1 ms, inner loop 0.1 ms, 3141.6 rad/s, 1 µm encoder", 3141.6, 1e-4, THESIS, [ENCODER]),
     ("1 ms single-rate, 500 rad/s, 1 µm encoder", 500.0, 1e-3, DEFAULT, [ENCODER]),
 ]
-
-
-def variant(base, edits, directory, name):
-    """The scenario file of a case: the shipped one, or a copy with its edits."""
-    path = os.path.join(ROOT, "scenarios", base + ".yaml")
-    if not edits:
-        return path
-    with open(path, encoding="utf-8") as f:
-        text = f.read()
-    for old, new, count in edits:
-        if text.count(old) != count:
-            sys.exit("compare_inner_loop: %s.yaml holds %r %d times, not %d" %
-                     (base, old, text.count(old), count))
-        text = text.replace(old, new)
-    copy = os.path.join(directory, name + ".yaml")
-    with open(copy, "w", encoding="utf-8") as f:
-        f.write(text)
-    return copy
 
 
 def current_step_rms(trace, period_s):
@@ -158,18 +140,9 @@ def main():
             sys.exit("compare_inner_loop: %s: no finite figures" % label)
     text = table(list(zip(CASES, results)))
     if args.write or args.check:
-        with open(DOC, encoding="utf-8") as f:
-            doc = f.read()
-        updated = with_table(doc, BEGIN, END, text)
+        update_doc("compare_inner_loop", [(BEGIN, END, text)], args.write, args.check)
         if args.check:
-            if updated != doc:
-                sys.stdout.write(text)
-                sys.exit("compare_inner_loop: docs/control.md does not hold this table")
-            print("compare_inner_loop: docs/control.md holds the table")
             return
-        with open(DOC, "w", encoding="utf-8") as f:
-            f.write(updated)
-        print("compare_inner_loop: wrote the table into docs/control.md")
     sys.stdout.write(text)
 
 

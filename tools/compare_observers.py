@@ -26,6 +26,7 @@ import shutil
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TOOL = "compare_observers"
 DOC = os.path.join(ROOT, "docs", "control.md")
 BEGIN = "<!-- compare_observers: begin (tools/compare_observers.py --write) -->"
 END = "<!-- compare_observers: end -->"
@@ -71,7 +72,9 @@ BILATERAL_CASES = [
 
 def variant(base, edits, directory, name):
     """The scenario file of a case: the shipped one, or a copy with its edits
-    in `directory` (its model path made absolute, so that it resolves)."""
+    in `directory` (its model path made absolute, so that it resolves). An
+    edit (old, new) replaces the first `old`; (old, new, count) replaces all
+    of them and there must be exactly `count`."""
     path = os.path.join(ROOT, "scenarios", base + ".yaml")
     if not edits:
         return path
@@ -80,10 +83,13 @@ def variant(base, edits, directory, name):
     model = "model: ../models/"
     if model in text:
         edits = edits + [(model, "model: " + os.path.join(ROOT, "models") + "/")]
-    for old, new in edits:
+    for old, new, *count in edits:
+        if count and text.count(old) != count[0]:
+            sys.exit("%s: %s.yaml holds %r %d times, not %d" %
+                     (TOOL, base, old, text.count(old), count[0]))
         if old not in text:
-            sys.exit("compare_observers: %s.yaml no longer holds %r" % (base, old))
-        text = text.replace(old, new, 1)
+            sys.exit("%s: %s.yaml no longer holds %r" % (TOOL, base, old))
+        text = text.replace(old, new, *([] if count else [1]))
     copy = os.path.join(directory, name + ".yaml")
     with open(copy, "w", encoding="utf-8") as f:
         f.write(text)
@@ -163,6 +169,28 @@ def with_table(doc, begin, end, text):
     return head + begin + "\n" + text + end + tail
 
 
+def update_doc(tool, tables, write, check):
+    """Writes `tables` ((begin, end, text) each) between their markers in
+    docs/control.md (`write`), or exits 1 unless it holds them (`check`)."""
+    with open(DOC, encoding="utf-8") as f:
+        doc = f.read()
+    updated = doc
+    for begin, end, text in tables:
+        updated = with_table(updated, begin, end, text)
+    if check:
+        if updated != doc:
+            sys.stdout.write("\n".join(text for _, _, text in tables))
+            sys.exit("%s: docs/control.md does not hold %s" %
+                     (tool, "these tables" if len(tables) > 1 else "this table"))
+        print("%s: docs/control.md holds the %s" % (tool, "tables" if len(tables) > 1 else "table"))
+        return
+    if write:
+        with open(DOC, "w", encoding="utf-8") as f:
+            f.write(updated)
+        print("%s: wrote the %s into docs/control.md" %
+              (tool, "tables" if len(tables) > 1 else "table"))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("build_dir", help="the build directory (holds tools/teleop_sim)")
@@ -205,19 +233,10 @@ def main():
     if not args.keep:
         shutil.rmtree(out_root, ignore_errors=True)
     if args.write or args.check:
-        with open(DOC, encoding="utf-8") as f:
-            doc = f.read()
-        updated = with_table(doc, BEGIN, END, text)
-        updated = with_table(updated, BILATERAL_BEGIN, BILATERAL_END, bilateral_text)
+        update_doc(TOOL, [(BEGIN, END, text), (BILATERAL_BEGIN, BILATERAL_END, bilateral_text)],
+                   args.write, args.check)
         if args.check:
-            if updated != doc:
-                sys.stdout.write(text + "\n" + bilateral_text)
-                sys.exit("compare_observers: docs/control.md does not hold these tables")
-            print("compare_observers: docs/control.md holds the tables")
             return
-        with open(DOC, "w", encoding="utf-8") as f:
-            f.write(updated)
-        print("compare_observers: wrote the tables into docs/control.md")
     sys.stdout.write(text + "\n" + bilateral_text)
 
 

@@ -71,7 +71,7 @@ StartupResult wait_for_site(Context& ctx, Peers& peers, const DriveNodeIo& io) {
 class DriveNodeService {
  public:
   DriveNodeService(Context& ctx, DriveNodeIo& io, DriveSite& site, LoopSync& sync, RunWatch& watch,
-                   record::RecordingQueue<msg::PlantTruth>& truths)
+                   TruthStream& truths)
       : ctx_(ctx),
         io_(io),
         site_(site),
@@ -97,25 +97,10 @@ class DriveNodeService {
   }
 
   void write(const DriveSite::Out& out) {
-    for (const auto* truth : {&out.earlier, &out.truth}) {
-      if (!*truth) continue;
-      // Lockstep records every tick; realtime never waits for the recorder.
-      if (lockstep_) {
-        truths_.push(**truth);
-      } else {
-        (void)truths_.try_push(**truth);
-      }
-    }
+    if (out.earlier) truths_.push(*out.earlier);
+    if (out.truth) truths_.push(*out.truth);
     if (out.state) {
-      const transport::Status st =
-          lockstep_ ? io_.state_out.write(*out.state, ctx_.tick_stamp_ns(out.state->tick))
-                    : io_.state_out.write(*out.state);
-      if (!st) {
-        site_.node().events().push({.kind = EventKind::write_failed,
-                                    .tick = out.state->tick,
-                                    .who = static_cast<std::uint32_t>(StreamId::state),
-                                    .code = st.code()});
-      }
+      write_stamped(ctx_, io_.state_out, *out.state, StreamId::state, site_.node().events());
     }
     if (out.any()) watch_.progress();
   }
@@ -129,7 +114,7 @@ class DriveNodeService {
   DriveSite& site_;
   LoopSync& sync_;
   RunWatch& watch_;
-  record::RecordingQueue<msg::PlantTruth>& truths_;
+  TruthStream& truths_;
   bool lockstep_;
   bool done_ = false;
   std::int64_t wall_end_ns_ = 0;
@@ -259,12 +244,7 @@ int run_drive_node(Context& ctx, std::size_t manipulator, const std::vector<std:
                 s.manipulators[manipulator].id, manipulator, s.manipulators[manipulator].drive,
                 ctx.ticks, to_string(ctx.options.mode));
 
-  record::RecordingQueue<msg::PlantTruth> truth_queue(
-      8192,
-      [&](const msg::PlantTruth& t) {
-        (void)io.truth_out.write_deferred(t, ctx.tick_stamp_ns(t.tick));
-      },
-      [&] { io.truth_out.flush(); }, kRecordingBatch);
+  TruthStream truth_queue(ctx, io.truth_out, 1);
   RunWatch watch(ctx, peers);
   LoopSync sync;
   DriveNodeService service(ctx, io, site, sync, watch, truth_queue);

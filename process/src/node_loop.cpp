@@ -94,15 +94,7 @@ NodeLoop::Out NodeLoop::on_deadline(std::int64_t now_ns) {
 
 msg::ActuationCommand NodeLoop::actuate(bool fresh) {
   const std::uint64_t k = *pending_;
-  // Command age in ticks of the run's period; without any command yet, the
-  // time since the first sensor sample.
-  const std::uint64_t age_ticks = newest_ ? k - newest_->tick : k - first_sensed_.value_or(k) + 1;
-  const double age_s = static_cast<double>(age_ticks) * period_s_;
-  const bool hold_requested = newest_ && newest_->mode == 1;
-  const scenario::NodeActuation act = scenario::actuate_node(
-      node_, safety_, static_cast<double>(k) * period_s_, age_s, hold_requested,
-      newest_ ? newest_->accel_m_s2 : 0.0, newest_ ? newest_->limit_flags : 0u, estimate_);
-  note_mode(act, k, age_s, hold_requested);
+  const scenario::NodeActuation act = act_on_newest(k, 0);
   const msg::ActuationCommand out = actuation_sample(
       me_, k, act, estimate_, fresh, newest_ ? &*newest_ : nullptr, pending_sensor_ns_);
   if (!fresh) ++stats_.no_fresh_command;
@@ -112,8 +104,27 @@ msg::ActuationCommand NodeLoop::actuate(bool fresh) {
   return out;
 }
 
-void NodeLoop::note_mode(const scenario::NodeActuation& act, std::uint64_t k, double age_s,
-                         bool hold_requested) {
+scenario::NodeActuation NodeLoop::inner_step(std::uint64_t k, int m, double position_m,
+                                             double applied_current_A) {
+  const std::uint64_t at = k * static_cast<std::uint64_t>(steps_) + static_cast<std::uint64_t>(m);
+  const std::uint64_t elapsed = last_observed_ ? at - *last_observed_ : 1;
+  estimate_ = node_.observe(position_m, applied_current_A, elapsed);
+  last_observed_ = at;
+  return act_on_newest(k, m);
+}
+
+scenario::NodeActuation NodeLoop::act_on_newest(std::uint64_t k, int m) {
+  // The command's age: from its tick to inner step m of tick k (in ticks of
+  // the run's period plus m inner periods, as in process); without any
+  // command yet, the time since the first sensor sample.
+  const std::uint64_t behind = newest_ ? k - newest_->tick : k - first_sensed_.value_or(k) + 1;
+  const double in_tick_s = static_cast<double>(m) * inner_s_;
+  const double age_s = static_cast<double>(behind) * period_s_ + in_tick_s;
+  const double t = static_cast<double>(k) * period_s_ + in_tick_s;
+  const bool hold_requested = newest_ && newest_->mode == 1;
+  const scenario::NodeActuation act = scenario::actuate_node(
+      node_, safety_, t, age_s, hold_requested, newest_ ? newest_->accel_m_s2 : 0.0,
+      newest_ ? newest_->limit_flags : 0u, estimate_);
   if (act.mode != last_mode_) {
     events_.push({.kind = EventKind::mode_change,
                   .tick = k,
@@ -131,25 +142,6 @@ void NodeLoop::note_mode(const scenario::NodeActuation& act, std::uint64_t k, do
                   .value = age_s});
   }
   braking_ = safety_.braking();
-}
-
-scenario::NodeActuation NodeLoop::inner_step(std::uint64_t k, int m, double position_m,
-                                             double applied_current_A) {
-  const auto mm = static_cast<std::uint64_t>(m);
-  const std::uint64_t at = k * static_cast<std::uint64_t>(steps_) + mm;
-  const std::uint64_t elapsed = last_observed_ ? at - *last_observed_ : 1;
-  estimate_ = node_.observe(position_m, applied_current_A, elapsed);
-  last_observed_ = at;
-  // The command's age: from its tick to this inner step (in ticks of the
-  // run's period plus m inner periods, as in process).
-  const std::uint64_t behind = newest_ ? k - newest_->tick : k - first_sensed_.value_or(k) + 1;
-  const double age_s = static_cast<double>(behind) * period_s_ + static_cast<double>(m) * inner_s_;
-  const double t = static_cast<double>(k) * period_s_ + static_cast<double>(m) * inner_s_;
-  const bool hold_requested = newest_ && newest_->mode == 1;
-  const scenario::NodeActuation act = scenario::actuate_node(
-      node_, safety_, t, age_s, hold_requested, newest_ ? newest_->accel_m_s2 : 0.0,
-      newest_ ? newest_->limit_flags : 0u, estimate_);
-  note_mode(act, k, age_s, hold_requested);
   return act;
 }
 

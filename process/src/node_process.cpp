@@ -65,11 +65,7 @@ int node_main(int argc, char** argv, scenario::Role role) {
         if (!drive.empty()) {
           try {
             scenario::set_drive(ctx.scenario, i, drive);
-            if (drive == "dds" && ctx.scenario.inner_steps() > 1) {
-              throw std::invalid_argument(
-                  "the scenario has an inner loop (inner_period_s), and plant_sim runs one step "
-                  "per period: it needs a local drive");
-            }
+            scenario::check_distributed(ctx.scenario, i);
           } catch (const std::invalid_argument& e) {
             throw std::invalid_argument(std::string("--drive: ") + e.what());
           }
@@ -121,19 +117,6 @@ struct NodeIo {
   transport::Writer<msg::ManipulatorState> state_out;
   transport::Writer<msg::ActuationCommand> actuation_out;
 };
-
-template <typename Sample>
-void write_stamped(const Context& ctx, const transport::Writer<Sample>& w, const Sample& s,
-                   StreamId stream, EventLog& events) {
-  const transport::Status st =
-      ctx.options.mode == Mode::lockstep ? w.write(s, ctx.tick_stamp_ns(s.tick)) : w.write(s);
-  if (!st) {
-    events.push({.kind = EventKind::write_failed,
-                 .tick = s.tick,
-                 .who = static_cast<std::uint32_t>(stream),
-                 .code = st.code()});
-  }
-}
 
 // The per-sample work (on the DDS receive thread, under LoopSync's lock).
 class NodeService {

@@ -128,7 +128,7 @@ StartupResult wait_for_site(Context& ctx, Peers& peers, const PlantIo& io,
 class PlantService {
  public:
   PlantService(Context& ctx, PlantIo& io, PlantLoop& loop, LoopSync& sync, RunWatch& watch,
-               record::RecordingQueue<msg::PlantTruth>& truths, ReleaseClock clock)
+               TruthStream& truths, ReleaseClock clock)
       : ctx_(ctx),
         io_(io),
         loop_(loop),
@@ -163,29 +163,14 @@ class PlantService {
     loop_.begin_tick(tick, clock_.release_of(tick + 1) - ctx_.period_ns / 20);
     watch_.progress();
     for (std::size_t l = 0; l < loop_.local_count(); ++l) {
-      const msg::SensorSample out = loop_.sensor_sample(l, monotonic_ns());
-      const auto& w = io_.sensor_out[l];
-      const transport::Status st =
-          lockstep_ ? w.write(out, ctx_.tick_stamp_ns(tick)) : w.write(out);
-      if (!st) {
-        loop_.events().push({.kind = EventKind::write_failed,
-                             .tick = tick,
-                             .who = static_cast<std::uint32_t>(StreamId::sensor),
-                             .code = st.code()});
-      }
+      write_stamped(ctx_, io_.sensor_out[l], loop_.sensor_sample(l, monotonic_ns()),
+                    StreamId::sensor, loop_.events());
     }
   }
 
   void finish() {
     loop_.finish();
-    for (std::size_t l = 0; l < loop_.local_count(); ++l) {
-      // Lockstep records every tick; realtime never waits for the recorder.
-      if (lockstep_) {
-        truths_.push(loop_.truths()[l]);
-      } else {
-        (void)truths_.try_push(loop_.truths()[l]);
-      }
-    }
+    for (std::size_t l = 0; l < loop_.local_count(); ++l) truths_.push(loop_.truths()[l]);
   }
 
   bool done() const noexcept { return done_; }
@@ -197,7 +182,7 @@ class PlantService {
   PlantLoop& loop_;
   LoopSync& sync_;
   RunWatch& watch_;
-  record::RecordingQueue<msg::PlantTruth>& truths_;
+  TruthStream& truths_;
   ReleaseClock clock_;
   bool lockstep_;
   bool done_ = false;
@@ -326,14 +311,7 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
                   clock.skew_ppm);
   }
 
-  // The recording stream is written from its own thread (see RecordingQueue),
-  // in batches: one message per kRecordingBatch ticks.
-  record::RecordingQueue<msg::PlantTruth> truth_queue(
-      8192,
-      [&](const msg::PlantTruth& t) {
-        (void)io.truth_out.write_deferred(t, ctx.tick_stamp_ns(t.tick));
-      },
-      [&] { io.truth_out.flush(); }, kRecordingBatch * local.size());
+  TruthStream truth_queue(ctx, io.truth_out, local.size());
   RunWatch watch(ctx, peers);
   LoopSync sync;
   PlantService service(ctx, io, loop, sync, watch, truth_queue, release);

@@ -6,6 +6,7 @@
 
 #include "teleop/control/node_safety.hpp"
 #include "teleop/drive/drive.hpp"
+#include "teleop/process/topics.hpp"
 #include "teleop/launch/cli.hpp"
 #include "teleop/transport/transport.hpp"
 
@@ -138,6 +139,16 @@ void end_run(Context& ctx, Peers& peers, const std::string& process_name, int ex
   report["exit_code"] = exit_code;
   write_report(ctx, process_name, std::move(report));
 }
+
+TruthStream::TruthStream(const Context& ctx, transport::Writer<msg::PlantTruth>& out,
+                         std::size_t manipulators)
+    : lockstep_(ctx.options.mode == Mode::lockstep),
+      queue_(
+          8192,
+          [&ctx, &out](const msg::PlantTruth& t) {
+            (void)out.write_deferred(t, ctx.tick_stamp_ns(t.tick));
+          },
+          [&out] { out.flush(); }, kRecordingBatch * manipulators) {}
 
 nlohmann::json clock_report(const Context& ctx, const ClockFigures& f) {
   const double ticks = std::max<double>(1.0, static_cast<double>(f.ticks));

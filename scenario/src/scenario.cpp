@@ -2079,10 +2079,10 @@ void set_drive(Scenario& s, std::size_t i, const std::string& name) {
   s.manipulators.at(i).drive = name;
 }
 
-void check_distributed(const Scenario& s) {
+void check_distributed(const Scenario& s, std::optional<std::size_t> only) {
   if (s.inner_steps() == 1) return;
   for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
-    if (s.manipulators[i].drive != "dds") continue;
+    if (s.manipulators[i].drive != "dds" || (only && i != *only)) continue;
     throw std::invalid_argument(
         "inner_period_s: " + format_number(s.inner_period()) + " s is " +
         std::to_string(s.inner_steps()) + " inner steps per period_s (" +

@@ -24,22 +24,16 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+# shellcheck source=lib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 
 cfg="$work/cyclonedds.xml"
-sed "s/id=\"any\"/id=\"$domain\"/" "$src/deploy/cyclonedds/loopback.xml" > "$cfg"
+loopback_config "$src" "$domain" "$cfg"
 common=(--domain "$domain" --dds-config "$cfg" --duration "$duration" --startup-timeout 60 --mode realtime)
 
-"$build/tools/teleop_record/teleop_record" "$scen" --out "$work/rec" "${common[@]}" --no-plot -q \
-  > "$work/record.out" 2> "$work/record.log" &
-rec=$!
+start_recorder "$build" "$work" "$scen" "${common[@]}"
+rec=$REC_PID
 pids+=("$rec")
-for _ in $(seq 300); do
-  grep -q '^teleop_record: recording ' "$work/record.out" && break
-  kill -0 "$rec" 2>/dev/null || fail "teleop_record exited before it was ready"
-  sleep 0.1
-done
-grep -q '^teleop_record: recording ' "$work/record.out" || fail "teleop_record never became ready"
 
 declare -A name_of
 start() {  # name command...

@@ -56,7 +56,11 @@ case "$case_name" in
     "$launch" "$s" --out "$work/dds" --duration 3 --domain "$domain" --no-plot -q
     cmp "$work/sim/trace.csv" "$work/dds/trace.csv" || fail "mixed drives: lockstep trace differs"
     [ -e "$work/dds/logs/plant_sim.json" ] || fail "no plant_sim for the slave"
-    grep -q -- "--manipulators slave" "$work/dds/logs/teleop_launch.log" || true
+    # The master's truth comes from its node alone: had plant_sim simulated
+    # it too, the recorder would have had two truths of every master tick.
+    [ "$(json "$work/dds/logs/master_node.json" "['drive']")" = local ] || fail "master not on a local drive"
+    [ "$(json "$work/dds/summary.json" "['recorder']['late_or_duplicate_samples']")" = 0 ] ||
+      fail "the recorder saw duplicate truths (plant_sim simulated the master too)"
     echo "mixed drives: $(($(wc -l < "$work/dds/trace.csv") - 1)) ticks identical"
     ;;
   lockstep_*)
@@ -206,6 +210,15 @@ print('%016x %016x'%(fnv(open(sys.argv[1],'rb').read()),fnv(open(sys.argv[2],'rb
       grep -q "inner_period_s: 1e-04 s is 10 inner steps per period_s (0.001 s), but manipulators\[0\] has a dds drive" "$work/p.log" ||
         { cat "$work/p.log"; fail "$exe: no inner_period_s message"; }
     done
+    # A node told to run a dds drive on the file's local ones refuses too.
+    set +e
+    timeout 30 "$build/slave_node/slave_node" "$scen/bilateral_inner_loop.yaml" "${common[@]}" \
+      --drive dds > "$work/p.log" 2>&1
+    rc=$?
+    set -e
+    [ $rc -eq 2 ] || fail "slave_node --drive dds exited $rc, expected 2"
+    grep -q "inner_period_s: .*manipulators\[1\] has a dds drive" "$work/p.log" ||
+      { cat "$work/p.log"; fail "slave_node --drive dds: no inner_period_s message"; }
     for run in "$s" "$scen/bilateral_inner_loop.yaml --drive dds"; do
       set +e
       # shellcheck disable=SC2086

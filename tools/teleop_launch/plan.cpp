@@ -143,7 +143,7 @@ Plan make_plan(const LaunchOptions& o) {
   }
   for (const auto& m : plan.scenario.manipulators) {
     if (m.drive != "dds" && m.drive != "local") {
-      throw UsageError("manipulators '" + m.id + "' has drive '" + m.drive +
+      throw UsageError("manipulator '" + m.id + "' has drive '" + m.drive +
                        "': teleop_launch runs the stock nodes (drives dds and local); start a "
                        "node with its own drive from its own executable");
     }

@@ -76,8 +76,9 @@ class NodeLoop {
 
  private:
   msg::ActuationCommand actuate(bool fresh);
-  void note_mode(const scenario::NodeActuation& act, std::uint64_t tick, double age_s,
-                 bool hold_requested);
+  // actuate_node with the newest command at inner step m of tick k (m = 0:
+  // the tick itself), logging a mode change or the brake stage.
+  scenario::NodeActuation act_on_newest(std::uint64_t tick, int m);
   bool acceptable(const msg::SensorSample& sample);
   bool acceptable(const msg::AccelerationCommand& command);
 

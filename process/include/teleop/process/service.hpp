@@ -18,6 +18,7 @@
 #include "teleop/process/loop_sync.hpp"
 #include "teleop/process/peers.hpp"
 #include "teleop/process/wire.hpp"
+#include "teleop/record/recording_queue.hpp"
 
 namespace teleop::process {
 
@@ -59,6 +60,47 @@ struct MainLoopHooks {
 // asleep. Returns the exit code.
 int run_main_loop(Context& ctx, RunWatch& watch, LoopSync& sync, LoopSync::Lock& lk,
                   EventLogger& events, const RejectCounts& rejected, const MainLoopHooks& hooks);
+
+// The PlantTruth stream to the recorder of a site's clock (plant_sim, a
+// node with a polled drive): written from its own thread (RecordingQueue),
+// in batches of kRecordingBatch ticks of each manipulator. Lockstep records
+// every tick (waits for room); realtime never waits for the recorder (a
+// full queue drops the sample, counted).
+class TruthStream {
+ public:
+  TruthStream(const Context& ctx, transport::Writer<msg::PlantTruth>& out,
+              std::size_t manipulators);
+  void push(const msg::PlantTruth& truth) noexcept {
+    if (lockstep_) {
+      queue_.push(truth);
+    } else {
+      (void)queue_.try_push(truth);
+    }
+  }
+  // Writes out what is queued and stops the thread.
+  void close() { queue_.close(); }
+  std::uint64_t dropped() const noexcept { return queue_.dropped(); }
+
+ private:
+  bool lockstep_;
+  record::RecordingQueue<msg::PlantTruth> queue_;
+};
+
+// Writes a control sample: in lockstep stamped with its tick's simulated
+// time (Context::tick_stamp_ns), in realtime now; a failed write becomes a
+// write_failed event of `stream`.
+template <typename Sample>
+void write_stamped(const Context& ctx, const transport::Writer<Sample>& w, const Sample& s,
+                   StreamId stream, EventLog& events) {
+  const transport::Status st =
+      ctx.options.mode == Mode::lockstep ? w.write(s, ctx.tick_stamp_ns(s.tick)) : w.write(s);
+  if (!st) {
+    events.push({.kind = EventKind::write_failed,
+                 .tick = s.tick,
+                 .who = static_cast<std::uint32_t>(stream),
+                 .code = st.code()});
+  }
+}
 
 // What a site's clock (plant_sim, a node with a polled drive) counted in a
 // realtime run, for its report.

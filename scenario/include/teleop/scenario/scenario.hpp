@@ -311,8 +311,9 @@ void set_drive(Scenario& scenario, std::size_t i, const std::string& name);
 // period_s with a manipulator on a dds drive (plant_sim steps once per
 // period; a node with a local or registered drive runs the inner loop).
 // Throws std::invalid_argument("inner_period_s: ...") for it; the one place
-// that refusal is made.
-void check_distributed(const Scenario& scenario);
+// that refusal is made. `only`: judge that manipulator's drive alone (a
+// node, whose own drive is what it runs).
+void check_distributed(const Scenario& scenario, std::optional<std::size_t> only = std::nullopt);
 
 // A bilateral pair: exactly two prismatic manipulators, one master and one
 // slave (their indices). The trace names their columns _m/_s and the coordinator
