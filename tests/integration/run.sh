@@ -265,6 +265,7 @@ print('%016x %016x'%(fnv(open(sys.argv[1],'rb').read()),fnv(open(sys.argv[2],'rb
       "$launch" "$s" --out "$work/rt$attempt" --duration 3 --domain "$domain" --mode realtime --no-plot -q
       if PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/ls" "$work/rt$attempt" "$attempt" <<'PY'
 import json, sys
+from deadline_bar import deadline_bar, describe
 from trace_check import task_space_errors
 ls_dir, rt_dir, attempt = sys.argv[1:4]
 ls = json.load(open(ls_dir + "/summary.json"))
@@ -284,11 +285,12 @@ for k, share, ref, unit, f in (("position_error_rms_m", 0.005, "master_motion_p2
                                ("force_error_rms_N", 0.05, "peak_contact_force_N", "mN", 1e3)):
     check(err[k] <= share * ls[ref], "%s %.4g %s <= %g %% of %s %.4g (in process %.4g %s, whole run %.4g)"
           % (k, f * err[k], unit, 100 * share, ref, ls[ref], f * ls[k], unit, f * rt[k]))
-floor = plant["plant_overruns"] / max(1, rt["ticks"])
-check(rt["deadline_miss_on_time_fraction"] <= 0.01 + floor,
-      "deadline misses on ticks released on time %.2f %% <= 1 %% + the machine's floor %.2f %% (in all %.2f %%; "
+# Six processes on the tick's path (tests/integration/deadline_bar.py).
+bar, floor, n = deadline_bar(0.01, plant["plant_overruns"], rt["ticks"], 6)
+check(rt["deadline_miss_on_time_fraction"] <= bar,
+      "deadline misses on ticks released on time %.2f %% <= %s (in all %.2f %%; "
       "plant overruns %d, skipped %d of %d)"
-      % (100 * rt["deadline_miss_on_time_fraction"], 100 * floor, 100 * rt["deadline_miss_fraction"],
+      % (100 * rt["deadline_miss_on_time_fraction"], describe(0.01, floor, n), 100 * rt["deadline_miss_fraction"],
          plant["plant_overruns"], plant["skipped_ticks"], rt["ticks"]))
 print("  latency p50 %.0f us, p99 %.0f us; no fresh command %d ticks"
       % (rt["latency_p50_us"], rt["latency_p99_us"], rt["no_fresh_command_ticks"]))
@@ -318,7 +320,8 @@ PY
     #    skipped). A host that takes ticks from the plant's vCPU takes them
     #    from the other one too, where the nodes and the coordinator run and
     #    the plant cannot see it, and those ticks miss although the plant
-    #    released them on time: the bar is 1 % plus the floor's share.
+    #    released them on time: the bar is 1 % plus the floor's share on
+    #    each vCPU (tests/integration/deadline_bar.py).
     # One retry is allowed; both attempts' figures are printed.
     # realtime_local_drives: the same with local drives (two nodes, each
     # releasing its own site's ticks, and the coordinator: two hops a tick),
@@ -333,6 +336,7 @@ PY
       "$launch" "$scen/$rs.yaml" --out "$work/rt$attempt" --duration "$rd" --domain "$domain" --mode realtime --no-plot -q
       if PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/ls" "$work/rt$attempt" "$attempt" "$scen/$rs.yaml" <<'PY'
 import glob, json, re, sys
+from deadline_bar import deadline_bar, describe
 from trace_check import RECOVERY_S, in_charge_errors
 ls_dir, rt_dir, attempt, scenario = sys.argv[1:5]
 ls = json.load(open(ls_dir + "/summary.json"))
@@ -383,14 +387,15 @@ for k, (share, ref, unit, f) in bars.items():
     # afternoon, the same with the binaries before and after a change, while
     # the bars above held with a 4 x margin at the worst.
     print("  info %s %.4g %s = %.1f x lockstep %.4g %s" % (k, f * err[k], unit, err[k] / ls_err[k], f * ls_err[k], unit))
-# The machine's floor: ticks the plant's own timer released more than half
-# a period late (those past the deadline skipped), measured in this run.
-ticks = max(1, rt["ticks"])
-floor = plant["plant_overruns"] / ticks
-check(rt["deadline_miss_on_time_fraction"] <= 0.01 + floor,
-      "deadline misses on ticks released on time %.3f %% <= 1 %% + the machine's floor %.3f %% "
+# The machine's floor: ticks the site clock's own timer released more than
+# half a period late (those past the deadline skipped), measured in this
+# run, on each vCPU the tick's path uses (tests/integration/deadline_bar.py;
+# three or four processes).
+bar, floor, n = deadline_bar(0.01, plant["plant_overruns"], rt["ticks"], 3 + (len(clocks) == 1))
+check(rt["deadline_miss_on_time_fraction"] <= bar,
+      "deadline misses on ticks released on time %.3f %% <= %s "
       "(in all %.3f %%; plant overruns %d, skipped ticks %d)"
-      % (100 * rt["deadline_miss_on_time_fraction"], 100 * floor, 100 * rt["deadline_miss_fraction"],
+      % (100 * rt["deadline_miss_on_time_fraction"], describe(0.01, floor, n), 100 * rt["deadline_miss_fraction"],
          plant["plant_overruns"], plant["skipped_ticks"]))
 print("  latency p50 %.1f us, p99 %.1f us, max %.1f us; no fresh command %d ticks"
       % (rt["latency_p50_us"], rt["latency_p99_us"], rt["latency_max_us"], rt["no_fresh_command_ticks"]))

@@ -20,7 +20,7 @@
 #     for DURATION_S each, back to back: both must complete every tick and
 #     meet the realtime deadline bar (<= 1 % misses, 5 % secured, on the
 #     ticks the plant released on time, plus the machine's floor the plant
-#     measured in the same run; one retry; both as in realtime_default,
+#     measured in the same run on each vCPU (deadline_bar.py); one retry; both as in realtime_default,
 #     because a shared 2-vCPU VM sometimes wakes the plant late); their
 #     latency p50/p99 are printed side by side: the cost of security.
 # Exit 77 (ctest: skipped) without openssl or without permission for a raw
@@ -197,8 +197,9 @@ PY
 
 # Prints LABEL's figures; fails (rc 1) if the run missed the deadline bar.
 figures() {
-  python3 - "$work/$1" "$duration" <<'PY'
+  PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/$1" "$duration" <<'PY'
 import json, sys
+from deadline_bar import deadline_bar, describe
 d, duration = sys.argv[1], float(sys.argv[2])  # the runs measured are $duration long
 r = json.load(open(d + "/plant_sim.json"))
 ticks = round(duration * 1000)
@@ -214,11 +215,11 @@ print("  %-7s ticks %d/%d, deadline misses %.4f on ticks released on time (in al
 # woke more than half a period late for is the machine's floor (measured by
 # the plant in the same run), not the system's. The plant's timer cannot see
 # the stalls of the other vCPU, which delay the nodes' hops on ticks it did
-# release on time, so the floor's share is added to the bar, as in
-# realtime_default (run.sh).
-floor = r["plant_overruns"] / max(r["ticks"], 1)
-bar = (0.05 if d.rsplit("/", 1)[-1].startswith("secure") else 0.01) + floor
-print("  %-7s bar %.4f (%.2f plus the machine's floor %.4f)" % ("", bar, bar - floor, floor))
+# release on time, so the floor's share on each vCPU is added to the bar, as
+# in realtime_default (run.sh; tests/integration/deadline_bar.py).
+allowed = 0.05 if d.rsplit("/", 1)[-1].startswith("secure") else 0.01
+bar, floor, n = deadline_bar(allowed, r["plant_overruns"], r["ticks"], 4)
+print("  %-7s bar %.4f (%s)" % ("", bar, describe(allowed, floor, n)))
 sys.exit(0 if r["ticks"] == ticks and r["deadline_miss_on_time_fraction"] <= bar else 1)
 PY
 }
@@ -258,32 +259,49 @@ rc=0
 "$ctl" --domain "$domain" --system-id "$system_id" --security "$pki" --identity master_node \
   --timeout 2 set force_sum.Kf 5 > "$work/ctl_node.out" 2>&1 || rc=$?
 [ $rc -eq 4 ] || fail "a node identity sending an operator request: exit $rc, expected 4 (refused): $(cat "$work/ctl_node.out")"
-echo "  a node identity may not send operator requests: $(grep -v multicast "$work/ctl_node.out" | head -1)"
-"$ctl" --domain "$domain" --system-id "$system_id" --security "$pki" --timeout 60 \
-  set force_sum.Kf 5 > "$work/ctl_operator.out" 2>&1 &
-ctl_pid=$!
-pids+=("$ctl_pid")
+echo "  a node identity may not send operator requests: $(grep -v 'multicast\|^[0-9.]* \[' "$work/ctl_node.out" | head -1)"
 
 # The control quality with security on: the launcher (recorder included,
-# identity "recorder") in realtime, against the control core's bars.
-"$build/tools/teleop_launch/teleop_launch" "$scenario" --out "$work/secure_launch" --mode realtime \
-  --duration "$duration" --domain "$domain" --system-id "$system_id" --security "$pki" --no-plot -q \
-  || fail "secured launcher run failed"
-wait "$ctl_pid" || fail "the operator's request was not accepted: $(cat "$work/ctl_operator.out")"
-grep -q '"request":"set force_sum.Kf 5"' "$work/secure_launch/events.jsonl" \
-  || fail "the operator's request is not in events.jsonl"
-echo "  the operator's request: $(grep -v multicast "$work/ctl_operator.out")"
-python3 - "$work/secure_launch/summary.json" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1]))
-ok = (r["finite"] and r["complete"]
-      and r["position_error_rms_m"] <= 0.005 * r["master_motion_p2p_m"]
-      and r["force_error_rms_N"] <= 0.05 * r["peak_contact_force_N"]
-      and r["rfob_error_rms_N"] <= 0.05 * r["peak_contact_force_N"])
-print("  secured realtime run: position error %.3g m (%.3f %% of motion), force error %.3g N, RFOB error %.3g N (peak %.3g N), misses %.4f -> %s"
-      % (r["position_error_rms_m"], 100 * r["position_error_rms_m"] / r["master_motion_p2p_m"],
-         r["force_error_rms_N"], r["rfob_error_rms_N"], r["peak_contact_force_N"],
-         r["deadline_miss_fraction"], "meets the bars" if ok else "MISSES the bars"))
+# identity "recorder") in realtime, against the control core's bars as
+# realtime_default judges them (run.sh): the errors taken while the control
+# is in charge (tests/integration/trace_check.py), against the scales of the
+# in-process run (in a host stall's SAFE episode the arms move otherwise),
+# one retry. The operator's request is sent in each attempt.
+"$build/tools/teleop_sim/teleop_sim" "$scenario" --out "$work/sim" --duration "$duration" --no-plot -q \
+  || fail "the in-process reference run failed"
+for attempt in 1 2; do
+  out="$work/secure_launch$attempt"
+  "$ctl" --domain "$domain" --system-id "$system_id" --security "$pki" --timeout 60 \
+    set force_sum.Kf 5 > "$work/ctl_operator.out" 2>&1 &
+  ctl_pid=$!
+  pids+=("$ctl_pid")
+  "$build/tools/teleop_launch/teleop_launch" "$scenario" --out "$out" --mode realtime \
+    --duration "$duration" --domain "$domain" --system-id "$system_id" --security "$pki" --no-plot -q \
+    || fail "secured launcher run failed"
+  wait "$ctl_pid" || fail "the operator's request was not accepted: $(cat "$work/ctl_operator.out")"
+  grep -q '"request":"set force_sum.Kf 5"' "$out/events.jsonl" \
+    || fail "the operator's request is not in events.jsonl"
+  echo "  the operator's request: $(grep -v 'multicast\|^[0-9.]* \[' "$work/ctl_operator.out")"
+  if PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/sim" "$out" "$attempt" "$scenario" <<'PY'
+import json, re, sys
+from trace_check import in_charge_errors
+ls_dir, rt_dir, attempt, scenario = sys.argv[1:5]
+ls = json.load(open(ls_dir + "/summary.json"))
+r = json.load(open(rt_dir + "/summary.json"))
+settle_s = float(re.search(r"^settle_s:\s*([0-9.eE+-]+)", open(scenario).read(), re.M).group(1))
+err, left_out = in_charge_errors(rt_dir + "/trace.csv", r["period_s"], settle_s, rfob_in_charge=True)
+ok = (r["finite"] and r["complete"] and left_out <= 0.5
+      and err["position_error_rms_m"] <= 0.005 * ls["master_motion_p2p_m"]
+      and err["force_error_rms_N"] <= 0.05 * ls["peak_contact_force_N"]
+      and err["rfob_error_rms_N"] <= 0.05 * ls["peak_contact_force_N"])
+print("  secured realtime run %s: in charge %.1f %% of the settled rows; position error %.3g m (%.3f %% of motion), "
+      "force error %.3g N, RFOB error %.3g N (peak %.3g N; whole run %.3g m, %.3g N, %.3g N), misses %.4f -> %s"
+      % (attempt, 100 * (1 - left_out), err["position_error_rms_m"],
+         100 * err["position_error_rms_m"] / ls["master_motion_p2p_m"], err["force_error_rms_N"],
+         err["rfob_error_rms_N"], ls["peak_contact_force_N"], r["position_error_rms_m"], r["force_error_rms_N"],
+         r["rfob_error_rms_N"], r["deadline_miss_fraction"], "meets the bars" if ok else "MISSES the bars"))
 sys.exit(0 if ok else 1)
 PY
-exit 0
+  then exit 0; fi
+done
+fail "the secured realtime run missed the control bars twice"
