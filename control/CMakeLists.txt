@@ -9,6 +9,8 @@ add_library(teleop_control STATIC
   src/plant.cpp
   src/kinematics.cpp
   src/task_space.cpp
+  src/link.cpp
+  src/tdpa.cpp
 )
 target_include_directories(teleop_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(teleop_control PUBLIC Eigen3::Eigen PRIVATE teleop_warnings)

@@ -595,6 +595,44 @@ void FunctionCoordinator::limit_tips(const Vec& x, const Vec& v,
   }
 }
 
+FunctionCoordinator::OwnGains FunctionCoordinator::own_gains(
+    std::size_t i, const CoordinatorOutput& out) const noexcept {
+  OwnGains g;
+  const Phase& p = phases_[phase_];
+  const int n = static_cast<int>(manipulators());
+  const int ii = static_cast<int>(i);
+  for (int r = 0; r < n; ++r) {
+    const int j = p.rows[static_cast<std::size_t>(r)];
+    const FunctionConfig& fn = functions_[static_cast<std::size_t>(j)];
+    const ControllerConfig& c = fn.controller;
+    if (!fn.maps.empty() || std::abs(out.v(j)) >= c.limit) continue;
+    double s_eps = 0.0, s_rate = 0.0, s_force = 0.0;
+    switch (c.type) {
+      case ControllerType::smc:
+        s_eps = -c.D * c.C;
+        s_rate = -(c.C + c.D);
+        break;
+      case ControllerType::pd:
+        s_eps = -c.Kp;
+        s_rate = -c.Kd;
+        break;
+      case ControllerType::force: s_force = out.force_limited ? 0.0 : c.Kf; break;
+      case ControllerType::impedance:
+        s_eps = -c.virtual_stiffness_N_per_m / c.virtual_mass_kg;
+        s_rate = -c.virtual_damping_Ns_per_m / c.virtual_mass_kg;
+        s_force = 1.0 / c.virtual_mass_kg;
+        break;
+      case ControllerType::smc_discrete:
+      case ControllerType::force_pd: break;
+    }
+    const double w = p.space.T_inv(ii, r) * rows_(j, ii);
+    g.x += w * s_eps;
+    g.v += w * s_rate;
+    g.f += w * s_force;
+  }
+  return g;
+}
+
 bool FunctionCoordinator::accelerations(const Phase& p, const Vec& v, Vec& a) noexcept {
   const int n = static_cast<int>(manipulators());
   if (!p.nonlinear) {

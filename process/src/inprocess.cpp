@@ -1,12 +1,16 @@
 #include "teleop/process/inprocess.hpp"
 
+#include <algorithm>
 #include <array>
+#include <cmath>
+#include <optional>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "teleop/scenario/builders.hpp"
+#include "teleop/scenario/link_ends.hpp"
 
 namespace teleop::process {
 
@@ -69,6 +73,9 @@ struct Nodes {
   std::array<control::NodeEstimate, kMaxManipulators> estimates{};
   std::array<scenario::HeldCommand, kMaxManipulators> held{};
   std::array<double, kMaxManipulators> current{};
+  // The graded watchdog's command age at the tick: 0 for a node beside the
+  // coordinator (its command is fresh), since the newest arrival across a link.
+  std::array<double, kMaxManipulators> watchdog_age{};
 
   explicit Nodes(const Scenario& s) {
     controllers.reserve(s.manipulators.size());
@@ -99,17 +106,139 @@ void observe_all(Nodes& nodes, const control::Plant& plant, control::Vec& x, con
   }
 }
 
+// The link (Scenario::link): every manipulator's state crosses to the
+// coordinator and its command back, a remote node's through a LinkQueue
+// each, with the fate control::link_fate gives the sample, and a node
+// beside the coordinator's at once; the ends (scenario/link_ends.hpp) do
+// what the distributed processes do with what arrives.
+struct Link {
+  struct Ends {
+    scenario::CoordinatorEnd coordinator;
+    scenario::NodeEnd node;
+    std::optional<control::LinkQueue<scenario::StateCrossing>> states;  // remote only
+    std::optional<control::LinkQueue<scenario::CommandCrossing>> commands;
+  };
+  control::LinkConfig config;
+  std::vector<Ends> ends;
+  // The coordinator's delay guard over the remote states' ages: while it is
+  // disengaged the system HOLDs.
+  control::DelayGuard guard;
+  bool holding = false;
+  double reengage_rate;
+
+  explicit Link(const Scenario& s)
+      : config(scenario::link_config(s)),
+        guard(s.safety.max_delay_s, s.safety.reengage_after_s),
+        reengage_rate(s.safety.reengage_rate_m_per_s) {
+    const std::uint64_t depth = control::max_delay_ticks(config);
+    ends.reserve(s.manipulators.size());
+    for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+      ends.push_back({scenario::CoordinatorEnd(s, i), scenario::NodeEnd(s, i), {}, {}});
+      if (s.link->remote[i]) {
+        ends.back().states.emplace(depth);
+        ends.back().commands.emplace(depth);
+      }
+    }
+  }
+
+  // Tick k: the states cross; the coordinator's inputs become what it has
+  // of them, and its guard decides whether the system holds.
+  void deliver_states(const Nodes& nodes, std::uint64_t k, double t, control::Vec& x,
+                      control::Vec& v, control::Vec& f, control::FunctionCoordinator& coordinator,
+                      TickRecord& r) noexcept {
+    double oldest_s = 0.0;
+    for (std::size_t i = 0; i < ends.size(); ++i) {
+      Ends& e = ends[i];
+      const scenario::StateCrossing sample = e.node.state(nodes.estimates[i]);
+      scenario::CoordinatorEnd::View view;
+      if (e.states) {
+        e.states->push(
+            sample, k,
+            control::link_fate(config, control::to_coordinator, static_cast<std::uint32_t>(i), k));
+        const auto d = e.states->take(k);
+        view = e.coordinator.receive(k, d ? &d->sample : nullptr, d ? d->sent_tick : 0);
+        r.rx_state_delay[i] = d ? static_cast<double>(k - d->sent_tick) * config.period_s : NAN;
+        oldest_s = std::max(oldest_s, static_cast<double>(view.age_ticks) * config.period_s);
+      } else {
+        view = e.coordinator.receive(k, &sample, k);
+      }
+      const int ii = static_cast<int>(i);
+      x(ii) = view.state.x_m;
+      v(ii) = view.state.v_m_s;
+      f(ii) = view.state.fhat_N;
+      r.state_age[i] = view.age_ticks;
+    }
+    const bool engaged = guard.step(t, oldest_s);
+    if (guard.changed() && engaged) coordinator.begin_reengage(reengage_rate);
+    holding = !engaged;
+    r.delay_hold = holding;
+  }
+
+  // Tick k: the coordinator's commands cross to the nodes, which make of
+  // them what they act on this tick.
+  void deliver_commands(Nodes& nodes, const control::FunctionCoordinator& coordinator,
+                        const control::CoordinatorOutput& out, std::uint64_t k, double t,
+                        TickRecord& r) noexcept {
+    double total_in = 0.0;
+    for (const Ends& e : ends) total_in += e.coordinator.e_in();
+    const double share = ends.size() > 1 ? 1.0 / static_cast<double>(ends.size() - 1) : 0.0;
+    double link_in = 0.0, link_out = 0.0;
+    for (std::size_t i = 0; i < ends.size(); ++i) {
+      Ends& e = ends[i];
+      const scenario::CommandCrossing cmd = e.coordinator.send(
+          out.a(static_cast<int>(i)), coordinator.own_gains(i, out), out.singular || holding,
+          out.limit_flags(i), (total_in - e.coordinator.e_in()) * share);
+      scenario::NodeEnd::Act act;
+      if (e.commands) {
+        e.commands->push(cmd, k,
+                         control::link_fate(config, control::from_coordinator,
+                                            static_cast<std::uint32_t>(i), k));
+        const auto d = e.commands->take(k);
+        act = e.node.receive(k, t, d ? &d->sample : nullptr, d ? d->sent_tick : 0,
+                             nodes.estimates[i]);
+        r.rx_command_delay[i] = d ? static_cast<double>(k - d->sent_tick) * config.period_s : NAN;
+      } else {
+        act = e.node.receive(k, t, &cmd, k, nodes.estimates[i]);
+      }
+      nodes.held[i] = act.held;
+      nodes.watchdog_age[i] = act.watchdog_age_s;
+      r.command_age[i] = act.command_age_ticks.value_or(k + 1);
+      const control::TdpaPort& p = e.node.port();
+      r.energy_node[i] = p.observed();
+      r.damping_node[i] = p.damping();
+      link_in += p.e_in();
+      link_out += p.e_out();
+    }
+    for (std::size_t i = 0; i < ends.size(); ++i) r.energy_link[i] = link_in - link_out;
+  }
+
+  template <typename T>
+  static InProcessResult::LinkDirectionCounts counts(const control::LinkQueue<T>& q) {
+    const auto& c = q.counters();
+    return {c.sent, c.lost, c.late, c.superseded, c.delivered, q.arrivals()};
+  }
+  std::vector<InProcessResult::LinkCounts> result() const {
+    std::vector<InProcessResult::LinkCounts> out;
+    for (std::size_t i = 0; i < ends.size(); ++i) {
+      if (ends[i].states) out.push_back({i, counts(*ends[i].states), counts(*ends[i].commands)});
+    }
+    return out;
+  }
+};
+
 // Every node actuates the coordinator's fresh command (age 0) and holds it.
 // HOLD is requested where J(q) is singular (a = 0), as the distributed
 // coordinator requests it.
-void actuate_all(Nodes& nodes, const control::CoordinatorOutput& out, double t,
-                 TickRecord& r) noexcept {
+void actuate_all(Nodes& nodes, const control::CoordinatorOutput& out, double t, TickRecord& r,
+                 const Link* link = nullptr) noexcept {
   for (std::size_t i = 0; i < nodes.size(); ++i) {
-    nodes.held[i] = {out.a(static_cast<int>(i)), out.singular, out.limit_flags(i)};
+    if (!link) {  // with a link, Link::deliver_commands set held and watchdog_age
+      nodes.held[i] = {out.a(static_cast<int>(i)), out.singular, out.limit_flags(i)};
+    }
     const scenario::HeldCommand& h = nodes.held[i];
     const scenario::NodeActuation act =
-        scenario::actuate_node(nodes.controllers[i], nodes.safety[i], t, 0.0, h.hold_requested,
-                               h.accel_m_s2, h.limits, nodes.estimates[i]);
+        scenario::actuate_node(nodes.controllers[i], nodes.safety[i], t, nodes.watchdog_age[i],
+                               h.hold_requested, h.accel_m_s2, h.limits, nodes.estimates[i]);
     nodes.current[i] = act.current_A;
     r.current[i] = act.current_A;
     r.accel[i] = act.accel_m_s2;
@@ -142,10 +271,10 @@ void inner_steps(Nodes& nodes, control::Plant& plant, int steps, double inner_s,
     const double age = static_cast<double>(m) * inner_s;
     const double tm = t + age;
     for (std::size_t i = 0; i < nodes.size(); ++i) {
-      nodes.current[i] =
-          scenario::inner_step(nodes.controllers[i], nodes.safety[i], tm, age, nodes.held[i],
-                               plant.measured_position(i), nodes.current[i])
-              .current_A;
+      nodes.current[i] = scenario::inner_step(nodes.controllers[i], nodes.safety[i], tm,
+                                              nodes.watchdog_age[i] + age, nodes.held[i],
+                                              plant.measured_position(i), nodes.current[i])
+                             .current_A;
     }
     plant.advance(tm, nodes.current.data());
   }
@@ -172,6 +301,8 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
   TickRecord r;
   InProcessResult result;
   std::size_t next_request = 0;
+  std::optional<Link> link;
+  if (s.link) link.emplace(s);
 
   for (std::uint64_t k = 0; k < total; ++k) {
     if (options.stop && options.stop->load(std::memory_order_relaxed)) {
@@ -180,11 +311,13 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
     }
     const double t = static_cast<double>(k) * s.period_s;
     observe_all(nodes, plant, x, v, f, r);
+    if (link) link->deliver_states(nodes, k, t, x, v, f, coordinator, r);
     schedule_due(coordinator, options.requests, next_request, k);
     coordinator.step(t, x, v, f, out);
     if (out.singular && !result.singular_from) result.singular_from = k;
     result.singular_ticks += out.singular ? 1 : 0;
-    actuate_all(nodes, out, t, r);
+    if (link) link->deliver_commands(nodes, coordinator, out, k, t, r);
+    actuate_all(nodes, out, t, r, link ? &*link : nullptr);
     record_coordinator(out, k, t, r);
     for (std::size_t i = 0; i < n; ++i) record_truth(plant, i, i, t, r);
     sink(r);
@@ -194,6 +327,7 @@ InProcessResult run_inprocess(const Scenario& s, const InProcessOptions& options
     if (options.progress && (k + 1) % progress_every == 0) options.progress(k + 1, total);
   }
   if (options.progress) options.progress(result.ticks, total);
+  if (link) result.link = link->result();
   return result;
 }
 

@@ -36,6 +36,7 @@ bool in_joint_units(const Scenario& s, const control::FunctionConfig& f,
 
 MetricsAccumulator::MetricsAccumulator(const Scenario& s, const TraceLayout& layout)
     : layout_(layout), settle_s_(s.settle_s), period_s_(s.period_s) {
+  if (layout.link) link_.emplace(s, layout);
   if (s.phases.empty()) {
     in_phase_.emplace_back();
     in_phase_.back().fill(true);
@@ -230,6 +231,7 @@ void MetricsAccumulator::enter_phase(std::size_t from, std::size_t to,
 
 void MetricsAccumulator::add(const TickRecord& r) noexcept {
   ++ticks_;
+  if (link_) link_->add(r);
   if (r.singular) ++singular_ticks_;
   const std::size_t n = layout_.n;
   bool fin = std::isfinite(r.t_s) && std::isfinite(r.eps_x) && std::isfinite(r.eps_f);
@@ -347,6 +349,7 @@ Metrics MetricsAccumulator::result() const {
   m.ticks = ticks_;
   m.singular_ticks = singular_ticks_;
   m.finite = finite_;
+  if (link_) m.link = link_->result();
   if ((layout_.bilateral || task_pair_) && settled_ > 0) {
     const auto settled = static_cast<double>(settled_);
     if (judge_position_ && position_ticks_ > 0) {
@@ -438,6 +441,18 @@ nlohmann::json make_summary(const Scenario& s, const std::string& mode, const Me
   j["rfob_error_ratio"] = ratio(m.rfob_error_rms_N, m.peak_contact_force_N);
   j["ticks_per_second"] = wall_time_s > 0.0 ? static_cast<double>(m.ticks) / wall_time_s : 0.0;
   j["scenario_hash"] = s.content_hash;
+  j["delay_compensation"] =
+      s.delay_compensation == scenario::DelayCompensation::tdpa ? "tdpa" : "none";
+  if (s.link) {
+    nlohmann::json link = m.link.is_null() ? nlohmann::json::object() : m.link;
+    const auto direction = [](const scenario::LinkDirectionSpec& d) {
+      return nlohmann::json{{"delay_s", d.delay_s}, {"jitter_s", d.jitter_s}, {"loss", d.loss}};
+    };
+    link["seed"] = s.link->seed;
+    link["states"] = direction(s.link->states);
+    link["commands"] = direction(s.link->commands);
+    j["link"] = std::move(link);
+  }
   // Each manipulator's joint: its trace columns are in m and N (prismatic)
   // or rad and N·m (revolute).
   nlohmann::json joints = nlohmann::json::object();

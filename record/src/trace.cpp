@@ -82,6 +82,25 @@ void add_mechanism_columns(const Scenario& s, TraceLayout& l) {
   }
 }
 
+// With a link: the remote manipulators' ages and delays, every port's
+// energy and damping, the network's energy and the delay guard.
+void add_link_columns(const Scenario& s, const std::vector<std::size_t>& order, TraceLayout& l) {
+  l.link = s.link.has_value();
+  if (!l.link) return;
+  auto& c = l.columns;
+  for (std::size_t i : order) {
+    if (s.link->remote.size() > i && s.link->remote[i]) l.remote.push_back(i);
+  }
+  for (const char* name : {"state_age_", "rx_delay_state_", "rx_delay_cmd_"}) {
+    for (std::size_t i : l.remote) c.push_back(name + l.suffix[i]);
+  }
+  for (const char* name : {"energy_", "damping_"}) {
+    for (std::size_t i : order) c.push_back(name + l.suffix[i]);
+  }
+  c.push_back("energy_link");
+  c.push_back("delay_hold");
+}
+
 }  // namespace
 
 TraceLayout make_trace_layout(const Scenario& s) {
@@ -153,6 +172,7 @@ TraceLayout make_trace_layout(const Scenario& s) {
   if (l.function_dob) {
     for (const auto& f : l.function_names) c.push_back("dhat_" + f);
   }
+  add_link_columns(s, order, l);
   for (const auto& ph : s.phases) l.phase_names.push_back(ph.name);
   if (!l.phase_names.empty()) c.push_back("phase");
   return l;
@@ -345,6 +365,25 @@ void put_node_columns(char*& p, char* end, const TraceLayout& l, const std::size
   }
 }
 
+// The link's columns (TickRecord's state_age ... delay_hold).
+void put_link_columns(char*& p, char* end, const TraceLayout& l, const std::size_t* order,
+                      const TickRecord& r) noexcept {
+  for (std::size_t i : l.remote) {
+    const auto res = std::to_chars(p, end, r.state_age[i]);
+    if (res.ec == std::errc{}) p = res.ptr;
+    if (p < end) *p++ = ',';
+  }
+  for (const auto* column : {&r.rx_state_delay, &r.rx_command_delay}) {
+    for (std::size_t i : l.remote) put_optional(p, end, !std::isnan((*column)[i]), (*column)[i]);
+  }
+  for (const auto* column : {&r.energy_node, &r.damping_node}) {
+    for (std::size_t k = 0; k < l.n; ++k) put(p, end, (*column)[order[k]]);
+  }
+  put(p, end, r.energy_link[0]);
+  if (p < end) *p++ = r.delay_hold ? '1' : '0';
+  if (p < end) *p++ = ',';
+}
+
 }  // namespace
 
 std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
@@ -410,6 +449,7 @@ std::size_t TraceWriter::format_row(const TickRecord& r, char* const out,
   if (l.function_dob) {
     for (std::size_t j = 0; j < l.function_names.size(); ++j) put(p, end, r.dhat[j]);
   }
+  if (l.link) put_link_columns(p, end, l, order.data(), r);
   if (!l.phase_names.empty()) {
     const char* text = r.phase < l.phase_names.size() ? l.phase_names[r.phase].c_str() : "?";
     for (; *text && p < end; ++text) *p++ = *text;

@@ -787,6 +787,165 @@ void check_safety(const Reporter& r, const Scenario& s) {
   }
 }
 
+// ---------------------------------------------------------------- link
+
+constexpr std::string_view kCoordinatorProcess = "function_coordinator";
+constexpr std::string_view kPlantProcess = "plant_sim";
+
+std::string node_process(const ManipulatorSpec& m) { return m.id + "_node"; }
+
+// The processes a link's `between` may name: the coordinator, plant_sim
+// and each manipulator's node, in scenario order.
+std::vector<std::string> link_processes(const Scenario& s) {
+  std::vector<std::string> names = {std::string(kCoordinatorProcess), std::string(kPlantProcess)};
+  for (const ManipulatorSpec& m : s.manipulators) names.push_back(node_process(m));
+  return names;
+}
+
+// The sites when `between` is not given: the coordinator and the master
+// nodes on the first, the other nodes and plant_sim on the second.
+std::array<std::vector<std::string>, 2> default_between(const Scenario& s) {
+  std::array<std::vector<std::string>, 2> sites;
+  sites[0].emplace_back(kCoordinatorProcess);
+  for (const ManipulatorSpec& m : s.manipulators) {
+    sites[m.role == Role::master ? 0 : 1].push_back(node_process(m));
+  }
+  sites[1].emplace_back(kPlantProcess);
+  return sites;
+}
+
+// The site (0 or 1) `process` is on, or nullopt.
+std::optional<std::size_t> site_of(const LinkSpec& l, std::string_view process) {
+  for (std::size_t k = 0; k < l.between.size(); ++k) {
+    const auto& site = l.between[k];
+    if (std::find(site.begin(), site.end(), process) != site.end()) return k;
+  }
+  return std::nullopt;
+}
+
+// remote[i]: manipulator i's node is not on the coordinator's site.
+std::vector<bool> remote_nodes(const Scenario& s, const LinkSpec& l) {
+  const auto coordinator = site_of(l, kCoordinatorProcess);
+  std::vector<bool> remote;
+  for (const ManipulatorSpec& m : s.manipulators) {
+    remote.push_back(site_of(l, node_process(m)) != coordinator);
+  }
+  return remote;
+}
+
+// One direction's values (or the link's own, which both take by default).
+void check_direction(const Reporter& r, const std::string& path, const LinkDirectionSpec& d) {
+  check_fields(r, path, schema::kLinkDirectionFields, d);
+  if (!(d.loss >= 0.0 && d.loss < 1.0)) {
+    r.fail_value(child_path(path, "loss"), "a number >= 0 and < 1", d.loss);
+  }
+}
+
+// Every name a known process, each on one site only; the coordinator and
+// every manipulator's node on one of them.
+void check_between(const Reporter& r, const Scenario& s, const LinkSpec& l) {
+  if (l.between[0].empty() && l.between[1].empty()) {
+    r.fail("link.between",
+           "expected the two sites' processes, got none (a file's link gets the default: "
+           "function_coordinator and the master nodes on the first site, the other nodes and "
+           "plant_sim on the second)");
+  }
+  const std::vector<std::string> known = link_processes(s);
+  const std::vector<std::string_view> known_views(known.begin(), known.end());
+  for (std::size_t k = 0; k < l.between.size(); ++k) {
+    const std::string site = index_path("link.between", k);
+    for (std::size_t j = 0; j < l.between[k].size(); ++j) {
+      const std::string& name = l.between[k][j];
+      const std::string p = index_path(site, j);
+      if (std::find(known.begin(), known.end(), name) == known.end()) {
+        r.fail(p, "unknown process " + quote(name) + " (known: " + join(known_views) + ")");
+      }
+      for (std::size_t k0 = 0; k0 <= k; ++k0) {
+        const auto& earlier = l.between[k0];
+        const std::size_t end = k0 == k ? j : earlier.size();
+        const auto at = std::find(earlier.begin(), earlier.begin() + static_cast<long>(end), name);
+        if (at == earlier.begin() + static_cast<long>(end)) continue;
+        const std::string also = index_path(index_path("link.between", k0),
+                                            static_cast<std::size_t>(at - earlier.begin()));
+        r.fail(p, k0 == k ? "process " + quote(name) + " twice (also " + also + ")"
+                          : "process " + quote(name) + " on both sites (also " + also + ")");
+      }
+    }
+  }
+  if (!site_of(l, kCoordinatorProcess)) {
+    r.fail("link.between", "function_coordinator is on neither site (it must be on one)");
+  }
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    const std::string node = node_process(s.manipulators[i]);
+    if (!site_of(l, node)) {
+      r.fail("link.between", node + " (manipulators[" + std::to_string(i) +
+                                 "]) is on neither site (every manipulator's node must be on one)");
+    }
+  }
+}
+
+// The link: its numbers, its sites, and `remote` as the sites make it
+// (loading derives it; code that builds a link sets it).
+
+// With a link the remote node corrects its command for its own newer state
+// by each row's slope (FunctionCoordinator::own_gains): the rows must be
+// linear and their controllers memoryless, the observers in robot space.
+void check_link_rows(const Reporter& r, const Scenario& s) {
+  const char* why =
+      "with a link the node corrects its command for its own newer state by the "
+      "row's slope (docs/control.md, \"Delay\")";
+  for (std::size_t j = 0; j < s.functions.size(); ++j) {
+    const control::ControllerType t = s.functions[j].controller.type;
+    if (t == control::ControllerType::smc_discrete || t == control::ControllerType::force_pd) {
+      r.fail(index_path("functions", j) + ".controller",
+             std::string(t == control::ControllerType::smc_discrete ? "smc_discrete" : "force_pd") +
+                 " keeps a memory of the row's past values, and " + why +
+                 ", which needs a memoryless controller (smc, pd, force, impedance)");
+    }
+    if (j < s.function_maps.size() && !s.function_maps[j].empty()) {
+      r.fail(index_path("functions", j) + ".maps",
+             std::string("a nonlinear row, and ") + why + ", which needs a linear one");
+    }
+  }
+  if (s.observer_space == ObserverSpace::function) {
+    r.fail("observer_space",
+           std::string("function: the row's observer adds a slope of its own, and ") + why +
+               ": use robot with a link");
+  }
+}
+
+void check_link(const Reporter& r, const Scenario& s) {
+  if (s.delay_compensation != DelayCompensation::none &&
+      s.delay_compensation != DelayCompensation::tdpa) {
+    r.fail("delay_compensation", "expected none or tdpa");
+  }
+  if (s.delay_compensation == DelayCompensation::tdpa && !s.link) {
+    r.fail("delay_compensation", "tdpa needs a link (the link: key)");
+  }
+  if (!s.link) return;
+  const LinkSpec& l = *s.link;
+  check_direction(r, "link.states", l.states);
+  check_direction(r, "link.commands", l.commands);
+  for (std::size_t k = 0; k < l.spikes.size(); ++k) {
+    check_fields(r, index_path("link.spikes", k), schema::kDelaySpikeFields, l.spikes[k]);
+  }
+  check_between(r, s, l);
+  const std::size_t n = s.manipulators.size();
+  if (l.remote.size() != n) {
+    r.fail("link.remote", "expected one entry per manipulator (" + std::to_string(n) + "), got " +
+                              std::to_string(l.remote.size()));
+  }
+  const std::vector<bool> remote = remote_nodes(s, l);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (l.remote[i] == remote[i]) continue;
+    r.fail(index_path("link.remote", i),
+           std::string("expected ") + (remote[i] ? "true" : "false") + " (" +
+               node_process(s.manipulators[i]) + (remote[i] ? " is not" : " is") +
+               " on function_coordinator's site), got " + (l.remote[i] ? "true" : "false"));
+  }
+  check_link_rows(r, s);
+}
+
 // duration_s / period_s: a whole number of ticks, at least one, at most kMaxTicks.
 void check_ticks(const Reporter& r, const Scenario& s) {
   const double periods = s.duration_s / s.period_s;
@@ -1128,6 +1287,7 @@ void check_scenario(const Reporter& r, const Scenario& s) {
   check_load(r, s);
   check_hands(r, s);
   check_safety(r, s);
+  check_link(r, s);
   check_plant(r, s);
   check_drives(r, s);
 }
@@ -1315,6 +1475,13 @@ class Parser {
       m.allow(keys_of(schema::kSafetyFields));
       read_fields(m, schema::kSafetyFields, s.safety);
     }
+    if (top.has("delay_compensation")) {
+      s.delay_compensation = required_enum(
+          top, "delay_compensation",
+          std::array<std::pair<std::string_view, DelayCompensation>, 2>{
+              {{"none", DelayCompensation::none}, {"tdpa", DelayCompensation::tdpa}}});
+    }
+    if (const auto e = top.get("link")) s.link = parse_link(sub_map(top, "link", *e), s);
     return s;
   }
 
@@ -1485,6 +1652,103 @@ class Parser {
     const MapView m(*this, e.value, parent.at(key), e.line);
     note(m.path(), m.path(), e.line, {});
     return m;
+  }
+
+  // The link map: the direction keys for both directions, each direction's
+  // own, the seed, the sites (by default default_between) and the spikes;
+  // remote as the sites make it (check_link checks the sites).
+  LinkSpec parse_link(const MapView& m, const Scenario& s) {
+    std::vector<std::string_view> keys = keys_of(schema::kLinkDirectionFields);
+    add_unique(keys, keys_of(schema::kLinkFields));
+    m.allow(keys);
+    LinkDirectionSpec both;
+    read_fields(m, schema::kLinkDirectionFields, both);
+    // Checked here, as no field keeps them: a value both directions give
+    // their own of is still the file's mistake.
+    check_direction(Reporter(file_, &origins_), m.path(), both);
+    LinkSpec l;
+    for (const auto& [key, direction] :
+         {std::pair{"states", &LinkSpec::states}, std::pair{"commands", &LinkSpec::commands}}) {
+      l.*direction = both;
+      std::optional<MapView> own;
+      if (const auto e = m.get(key)) {
+        own.emplace(sub_map(m, key, *e));
+        own->allow(keys_of(schema::kLinkDirectionFields));
+        read_fields(*own, schema::kLinkDirectionFields, l.*direction);
+      }
+      // A value taken from the link's own is reported where the file gives it.
+      for (const Field<LinkDirectionSpec>& f : schema::kLinkDirectionFields) {
+        if (own && own->has(f.key)) continue;
+        if (const auto it = origins_.find(m.at(f.key)); it != origins_.end()) {
+          const Origin written = it->second;  // copied: the insertion may rehash
+          origins_[child_path(m.at(key), f.key)] = written;
+        }
+      }
+    }
+    if (const auto e = m.get("seed")) l.seed = to_seed(e->value, m.at("seed"), e->line);
+    l.between = m.has("between") ? parse_between(required_list(m, "between"), m.at("between"))
+                                 : default_between(s);
+    if (m.has("spikes")) {
+      const Entry list = required_list(m, "spikes");
+      for (std::size_t k = 0; k < list.value.size(); ++k) {
+        const std::string kpath = index_path(m.at("spikes"), k);
+        const YAML::Node item = list.value[k];
+        const int kline = line_of(item) > 0 ? line_of(item) : list.line;
+        const MapView spike(*this, item, kpath, kline);
+        spike.allow(keys_of(schema::kDelaySpikeFields));
+        note(kpath, kpath, kline, {});
+        read_fields(spike, schema::kDelaySpikeFields, l.spikes.emplace_back());
+      }
+    }
+    l.remote = remote_nodes(s, l);
+    return l;
+  }
+
+  // A seed: a whole number from 0 to 2^64 - 1.
+  std::uint64_t to_seed(const YAML::Node& node, const std::string& path, int line) {
+    const bool plain = node.IsScalar() && !is_quoted(node) &&
+                       (node.Tag() == "?" || node.Tag() == "tag:yaml.org,2002:int");
+    std::string_view text = plain ? std::string_view(node.Scalar()) : std::string_view();
+    if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+    std::uint64_t value = 0;
+    const auto res = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (res.ec == std::errc::result_out_of_range) {
+      fail(path, line, "expected an integer >= 0 that fits in 64 bits, got " + node.Scalar());
+    }
+    if (text.empty() || res.ec != std::errc{} || res.ptr != text.data() + text.size()) {
+      fail(path, line, "expected an integer >= 0, got " + describe(node));
+    }
+    note(path, path, line, node.Scalar());
+    return value;
+  }
+
+  // `between`: two lists of process names, one per site.
+  std::array<std::vector<std::string>, 2> parse_between(const Entry& list,
+                                                        const std::string& path) {
+    if (list.value.size() != 2) {
+      fail(path, list.line,
+           "expected two lists of process names (one per site), got a list of " +
+               std::to_string(list.value.size()));
+    }
+    std::array<std::vector<std::string>, 2> sites;
+    for (std::size_t k = 0; k < 2; ++k) {
+      const YAML::Node site = list.value[k];
+      const std::string spath = index_path(path, k);
+      const int sline = line_of(site) > 0 ? line_of(site) : list.line;
+      if (!site.IsSequence()) {
+        fail(spath, sline, "expected a list of process names, got " + describe(site));
+      }
+      note(spath, spath, sline, {});
+      for (std::size_t j = 0; j < site.size(); ++j) {
+        const YAML::Node item = site[j];
+        const std::string ipath = index_path(spath, j);
+        const int iline = line_of(item) > 0 ? line_of(item) : sline;
+        if (!item.IsScalar()) fail(ipath, iline, "expected a process name, got " + describe(item));
+        sites[k].push_back(item.Scalar());
+        note(ipath, ipath, iline, quote(item.Scalar()));
+      }
+    }
+    return sites;
   }
 
   ManipulatorSpec parse_manipulator(const YAML::Node& node, const std::string& path) {
@@ -2080,6 +2344,11 @@ void set_drive(Scenario& s, std::size_t i, const std::string& name) {
 }
 
 void check_distributed(const Scenario& s, std::optional<std::size_t> only) {
+  if (s.link) {
+    throw std::invalid_argument(
+        "link: the distributed processes do not carry the link's model yet (the teleop_link "
+        "bridge between two DDS domains); run it in process (teleop_sim)");
+  }
   if (s.inner_steps() == 1) return;
   for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
     if (s.manipulators[i].drive != "dds" || (only && i != *only)) continue;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -539,7 +540,21 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
       {"top level", kBase + "colour: red\n", "colour", "colour",
        "unknown key (expected one of: name, duration_s, period_s, inner_period_s, plant_substeps, "
        "settle_s, "
-       "manipulators, functions, phases, operator, environment, load, hand, safety, plant, observer_space)"},
+       "manipulators, functions, phases, operator, environment, load, hand, safety, plant, "
+       "observer_space, link, delay_compensation)"},
+      {"safety", kBase + "safety:\n  max_delay: 0.1\n", "max_delay", "safety.max_delay",
+       "unknown key (expected one of: watchdog, hold_after_s, safe_after_s, hold_stiffness_per_s2, "
+       "hold_damping_per_s, ramp_s, brake_after_s, brake_rate_rad_s, reengage_rate_m_per_s, "
+       "limits, workspace_min_m, workspace_max_m, velocity_max_m_per_s, wall_stiffness_per_s2, "
+       "wall_damping_per_s, force_limit_N, max_delay_s, reengage_after_s, comment); did you "
+       "mean 'max_delay_s'?"},
+      {"link", kBase + "link:\n  dealy_s: 0.1\n", "dealy_s", "link.dealy_s",
+       "unknown key (expected one of: delay_s, jitter_s, loss, seed, states, commands, between, "
+       "spikes); did you mean 'delay_s'?"},
+      {"link direction", kBase + "link:\n  commands: {delay_s: 0.1, lost: 0.1}\n", "commands",
+       "link.commands.lost", "unknown key (expected one of: delay_s, jitter_s, loss)"},
+      {"link spike", kBase + "link:\n  spikes:\n    - {at_s: 1, for_s: 1, delay_s: 1, to_s: 2}\n",
+       "to_s", "link.spikes[0].to_s", "unknown key (expected one of: at_s, for_s, delay_s)"},
       {"manipulator", edit(kBase, "mass_kg: 0.2", "mas_kg: 0.2"), "mas_kg",
        "manipulators[0].mas_kg",
        "unknown key (expected one of: id, role, current_limit_A, initial_position_m, "
@@ -1007,6 +1022,336 @@ TEST(ScenarioValidate, RejectsBadValuesInCodeBuiltScenarios) {
                 prefix ? expected.substr(0, expected.size() - 3) : expected);
     }
   }
+}
+
+// ------------------------------------------------------------ the link
+
+// kBase with a link whose every key is given (the link starts on line 24).
+const std::string kLinkFull = kBase + R"(link:
+  delay_s: 0.025
+  jitter_s: 0.0025
+  loss: 0.01
+  seed: 7
+  states: {delay_s: 0.04}
+  commands: {jitter_s: 0.001, loss: 0.02}
+  between: [[function_coordinator, master_node], [slave_node, plant_sim]]
+  spikes: [{at_s: 0.5, for_s: 0.25, delay_s: 0.3}, {at_s: 0.8, for_s: 0.1, delay_s: 0}]
+delay_compensation: tdpa
+safety:
+  max_delay_s: 0.1
+  reengage_after_s: 0.5
+)";
+
+using Sites = std::array<std::vector<std::string>, 2>;
+
+void expect_direction(const LinkDirectionSpec& got, const LinkDirectionSpec& expected) {
+  SCOPED_TRACE(testing::Message() << "delay_s " << expected.delay_s << ", jitter_s "
+                                  << expected.jitter_s << ", loss " << expected.loss);
+  EXPECT_EQ(got.delay_s, expected.delay_s);
+  EXPECT_EQ(got.jitter_s, expected.jitter_s);
+  EXPECT_EQ(got.loss, expected.loss);
+}
+
+TEST(ScenarioLink, EveryKeyParsesAndEachDirectionOverridesTheLinksValues) {
+  const Scenario s = parse_scenario(kLinkFull, kSource);
+  ASSERT_TRUE(s.link.has_value());
+  const LinkSpec& l = *s.link;
+  expect_direction(l.states, {.delay_s = 0.04, .jitter_s = 0.0025, .loss = 0.01});
+  expect_direction(l.commands, {.delay_s = 0.025, .jitter_s = 0.001, .loss = 0.02});
+  EXPECT_EQ(l.seed, 7u);
+  EXPECT_EQ(l.between,
+            (Sites{{{"function_coordinator", "master_node"}, {"slave_node", "plant_sim"}}}));
+  ASSERT_EQ(l.spikes.size(), 2u);
+  EXPECT_EQ(l.spikes[0].at_s, 0.5);
+  EXPECT_EQ(l.spikes[0].for_s, 0.25);
+  EXPECT_EQ(l.spikes[0].delay_s, 0.3);
+  EXPECT_EQ(l.spikes[1].at_s, 0.8);
+  EXPECT_EQ(l.spikes[1].for_s, 0.1);
+  EXPECT_EQ(l.spikes[1].delay_s, 0.0);
+  EXPECT_EQ(l.remote, (std::vector<bool>{false, true}));
+  EXPECT_EQ(s.delay_compensation, DelayCompensation::tdpa);
+  EXPECT_EQ(s.safety.max_delay_s, 0.1);
+  EXPECT_EQ(s.safety.reengage_after_s, 0.5);
+  EXPECT_NO_THROW(validate(s));
+}
+
+TEST(ScenarioLink, OmittedKeysTakeTheirDefaults) {
+  const Scenario none = parse_scenario(kBase, kSource);
+  EXPECT_FALSE(none.link.has_value());
+  EXPECT_EQ(none.delay_compensation, DelayCompensation::none);
+  EXPECT_EQ(none.safety.max_delay_s, std::numeric_limits<double>::infinity());
+  EXPECT_EQ(none.safety.reengage_after_s, 0.2);
+
+  const Scenario s = parse_scenario(kFull + "link: {}\n", kSource);
+  ASSERT_TRUE(s.link.has_value());
+  expect_direction(s.link->states, {});
+  expect_direction(s.link->commands, {});
+  EXPECT_EQ(s.link->seed, 1u);
+  EXPECT_TRUE(s.link->spikes.empty());
+  EXPECT_EQ(s.delay_compensation, DelayCompensation::none);
+  EXPECT_EQ(s.safety.max_delay_s, std::numeric_limits<double>::infinity());
+  EXPECT_EQ(s.safety.reengage_after_s, 0.2);
+
+  // The link's own values fill both directions.
+  const Scenario both = parse_scenario(
+      kBase + "link: {delay_s: 0.02, jitter_s: 0.001, loss: 0.05, seed: 0}\n", kSource);
+  expect_direction(both.link->states, {.delay_s = 0.02, .jitter_s = 0.001, .loss = 0.05});
+  expect_direction(both.link->commands, {.delay_s = 0.02, .jitter_s = 0.001, .loss = 0.05});
+  EXPECT_EQ(both.link->seed, 0u);
+  EXPECT_EQ(parse_scenario(kBase + "link: {seed: 18446744073709551615}\n", kSource).link->seed,
+            std::numeric_limits<std::uint64_t>::max());
+}
+
+TEST(ScenarioLink, DefaultSitesAreTheMastersWithTheCoordinator) {
+  const Scenario s = parse_scenario(kFull + "link: {delay_s: 0.025}\n", kSource);
+  EXPECT_EQ(s.link->between,
+            (Sites{{{"function_coordinator", "master_node"}, {"slave_node", "plant_sim"}}}));
+  EXPECT_EQ(s.link->remote, (std::vector<bool>{false, true}));
+  EXPECT_NO_THROW(validate(s));
+  // By role, in scenario order: here the first manipulator is the slave.
+  const std::string swapped =
+      edit(edit(edit(kBase, "role: master", "role: @"), "role: slave", "role: master"), "role: @",
+           "role: slave");
+  const Scenario t = parse_scenario(swapped + "link: {}\n", kSource);
+  EXPECT_EQ(t.link->between,
+            (Sites{{{"function_coordinator", "slave_node"}, {"master_node", "plant_sim"}}}));
+  EXPECT_EQ(t.link->remote, (std::vector<bool>{true, false}));
+}
+
+TEST(ScenarioLink, ExplicitSitesSetWhichNodesAreRemote) {
+  const auto remote = [](const std::string& between) {
+    return parse_scenario(kBase + "link:\n  between: " + between + "\n", kSource).link->remote;
+  };
+  EXPECT_EQ(remote("[[function_coordinator, master_node, slave_node], [plant_sim]]"),
+            (std::vector<bool>{false, false}));
+  EXPECT_EQ(remote("[[master_node], [function_coordinator, slave_node, plant_sim]]"),
+            (std::vector<bool>{true, false}));
+  // plant_sim may be left out.
+  EXPECT_EQ(remote("[[function_coordinator, master_node], [slave_node]]"),
+            (std::vector<bool>{false, true}));
+}
+
+// The exact what() of each bad link text (`text` is appended to kBase,
+// whose last line is 23).
+struct ExactCase {
+  const char* what;
+  std::string text;
+  std::string message;
+};
+
+void expect_exact(const std::vector<ExactCase>& cases) {
+  for (const ExactCase& c : cases) {
+    SCOPED_TRACE(c.what);
+    EXPECT_EQ(error_of(kBase + c.text), c.message);
+  }
+}
+
+TEST(ScenarioLink, BadNumbersNameTheKey) {
+  expect_exact({
+      {"negative delay", "link:\n  delay_s: -0.01\n",
+       "test.yaml:25: link.delay_s: expected a number >= 0, got -0.01"},
+      {"nan jitter", "link:\n  jitter_s: .nan\n",
+       "test.yaml:25: link.jitter_s: expected a finite number, got .nan"},
+      {"infinite jitter", "link:\n  jitter_s: .inf\n",
+       "test.yaml:25: link.jitter_s: expected a finite number, got .inf"},
+      {"negative jitter", "link:\n  jitter_s: -1e-3\n",
+       "test.yaml:25: link.jitter_s: expected a number >= 0, got -1e-3"},
+      {"loss 1", "link:\n  loss: 1.0\n",
+       "test.yaml:25: link.loss: expected a number >= 0 and < 1, got 1.0"},
+      {"negative loss", "link:\n  loss: -0.1\n",
+       "test.yaml:25: link.loss: expected a number >= 0 and < 1, got -0.1"},
+      // The link's value is its own key's mistake, also where a direction
+      // gives its own (and in the direction that takes it).
+      {"loss overridden in both",
+       "link:\n  loss: 1.5\n  states: {loss: 0}\n  commands: {loss: 0}\n",
+       "test.yaml:25: link.loss: expected a number >= 0 and < 1, got 1.5"},
+      {"states delay", "link:\n  delay_s: 0.01\n  states: {delay_s: -1}\n",
+       "test.yaml:26: link.states.delay_s: expected a number >= 0, got -1"},
+      {"commands loss", "link:\n  commands:\n    loss: 1\n",
+       "test.yaml:26: link.commands.loss: expected a number >= 0 and < 1, got 1"},
+      {"commands jitter", "link:\n  commands: {jitter_s: .inf}\n",
+       "test.yaml:25: link.commands.jitter_s: expected a finite number, got .inf"},
+      {"spike start", "link:\n  spikes: [{at_s: -1, for_s: 0.1, delay_s: 0.2}]\n",
+       "test.yaml:25: link.spikes[0].at_s: expected a number >= 0, got -1"},
+      {"spike length",
+       "link:\n  spikes:\n    - {at_s: 0.1, for_s: 0.1, delay_s: 0.2}\n"
+       "    - {at_s: 0.5, for_s: 0, delay_s: 0.2}\n",
+       "test.yaml:27: link.spikes[1].for_s: expected a number > 0, got 0"},
+      {"spike delay", "link:\n  spikes: [{at_s: 0, for_s: 0.1, delay_s: -0.2}]\n",
+       "test.yaml:25: link.spikes[0].delay_s: expected a number >= 0, got -0.2"},
+      {"spike without delay", "link:\n  spikes: [{at_s: 0, for_s: 0.1}]\n",
+       "test.yaml:25: link.spikes[0].delay_s: missing required key (expected a number)"},
+      {"spikes not a list", "link:\n  spikes: {at_s: 0}\n",
+       "test.yaml:25: link.spikes: expected a list, got a map"},
+      {"negative seed", "link:\n  seed: -1\n",
+       "test.yaml:25: link.seed: expected an integer >= 0, got '-1'"},
+      {"fractional seed", "link:\n  seed: 1.5\n",
+       "test.yaml:25: link.seed: expected an integer >= 0, got '1.5'"},
+      {"quoted seed", "link:\n  seed: \"7\"\n",
+       "test.yaml:25: link.seed: expected an integer >= 0, got the string \"7\" (write numbers "
+       "without quotes)"},
+      {"seed over 64 bits", "link:\n  seed: 18446744073709551616\n",
+       "test.yaml:25: link.seed: expected an integer >= 0 that fits in 64 bits, got "
+       "18446744073709551616"},
+      {"link not a map", "link: 0.1\n", "test.yaml:24: link: expected a map, got '0.1'"},
+      {"direction not a map", "link:\n  states: 0.1\n",
+       "test.yaml:25: link.states: expected a map, got '0.1'"},
+  });
+}
+
+TEST(ScenarioLink, BadSitesNameTheProcess) {
+  const auto between = [](const std::string& sites) { return "link:\n  between: " + sites + "\n"; };
+  expect_exact({
+      {"unknown process", between("[[function_coordinator, master_node], [foo_node, slave_node]]"),
+       "test.yaml:25: link.between[1][0]: unknown process 'foo_node' (known: "
+       "function_coordinator, plant_sim, master_node, slave_node)"},
+      {"on both sites", between("[[function_coordinator, master_node], [master_node, slave_node]]"),
+       "test.yaml:25: link.between[1][0]: process 'master_node' on both sites (also "
+       "link.between[0][1])"},
+      {"twice on a site",
+       between("[[function_coordinator, master_node, master_node], [slave_node]]"),
+       "test.yaml:25: link.between[0][2]: process 'master_node' twice (also link.between[0][1])"},
+      {"missing node", between("[[function_coordinator, master_node], [plant_sim]]"),
+       "test.yaml:25: link.between: slave_node (manipulators[1]) is on neither site (every "
+       "manipulator's node must be on one)"},
+      {"coordinator missing", between("[[master_node], [slave_node, plant_sim]]"),
+       "test.yaml:25: link.between: function_coordinator is on neither site (it must be on one)"},
+      {"one site", between("[[function_coordinator, master_node, slave_node]]"),
+       "test.yaml:25: link.between: expected two lists of process names (one per site), got a "
+       "list of 1"},
+      {"a name for a site", between("[function_coordinator, [master_node, slave_node]]"),
+       "test.yaml:25: link.between[0]: expected a list of process names, got "
+       "'function_coordinator'"},
+      {"a list for a name", between("[[function_coordinator, [master_node]], [slave_node]]"),
+       "test.yaml:25: link.between[0][1]: expected a process name, got a list"},
+      {"block lists",
+       "link:\n  between:\n    - [function_coordinator, master_node]\n"
+       "    - [slave_node, plant_sim, slave]\n",
+       "test.yaml:27: link.between[1][2]: unknown process 'slave' (known: function_coordinator, "
+       "plant_sim, master_node, slave_node)"},
+  });
+}
+
+TEST(ScenarioLink, DelayCompensationAndDelaySafety) {
+  expect_exact({
+      {"tdpa without link", "delay_compensation: tdpa\n",
+       "test.yaml:24: delay_compensation: tdpa needs a link (the link: key)"},
+      {"unknown compensation", "link: {}\ndelay_compensation: smith\n",
+       "test.yaml:25: delay_compensation: expected one of: none, tdpa, got 'smith'"},
+      {"max delay 0", "safety:\n  max_delay_s: 0\n",
+       "test.yaml:25: safety.max_delay_s: expected a number > 0, got 0"},
+      {"infinite max delay", "safety:\n  max_delay_s: .inf\n",
+       "test.yaml:25: safety.max_delay_s: expected a finite number, got .inf"},
+      {"negative reengage", "safety:\n  reengage_after_s: -0.1\n",
+       "test.yaml:25: safety.reengage_after_s: expected a number >= 0, got -0.1"},
+  });
+  // Accepted without a link (where they do nothing), and none without tdpa.
+  const Scenario s = parse_scenario(
+      kBase + "delay_compensation: none\nsafety:\n  max_delay_s: 0.1\n  reengage_after_s: 0\n",
+      kSource);
+  EXPECT_FALSE(s.link.has_value());
+  EXPECT_EQ(s.delay_compensation, DelayCompensation::none);
+  EXPECT_EQ(s.safety.max_delay_s, 0.1);
+  EXPECT_EQ(s.safety.reengage_after_s, 0.0);
+}
+
+// The remote node corrects its command for its own newer state by each
+// row's slope: rows without one are refused, naming the key.
+TEST(ScenarioLink, RowsWithoutASlopeAreRefused) {
+  const auto message = [](const Scenario& s) -> std::string {
+    try {
+      validate(s);
+    } catch (const ScenarioError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  Scenario s = parse_scenario(kLinkFull, kSource);
+  ASSERT_EQ(message(s), "");
+  Scenario discrete = s;
+  discrete.functions[0].controller.type = control::ControllerType::smc_discrete;
+  discrete.functions[0].controller.Ku = 0.5;
+  EXPECT_NE(message(discrete).find("functions[0].controller: smc_discrete keeps a memory of the "
+                                   "row's past values, and with a link the node corrects its "
+                                   "command for its own newer state by the row's slope"),
+            std::string::npos)
+      << message(discrete);
+  Scenario function_dob = s;
+  function_dob.observer_space = ObserverSpace::function;
+  EXPECT_NE(message(function_dob).find("observer_space: function: the row's observer adds a slope"),
+            std::string::npos)
+      << message(function_dob);
+  // The distributed processes refuse a link, naming it.
+  try {
+    check_distributed(s);
+    ADD_FAILURE() << "check_distributed accepted a link";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("link: the distributed processes do not carry", 0), 0u)
+        << e.what();
+  }
+}
+
+TEST(ScenarioLink, ValidateChecksCodeBuiltLinks) {
+  const Scenario good = parse_scenario(kFull + "link: {delay_s: 0.02}\n", kSource);
+  ASSERT_NO_THROW(validate(good));
+  const CodeCase cases[] = {
+      {[](Scenario& s) { s.link->states.delay_s = -1.0; },
+       "link.states.delay_s: expected a number >= 0, got -1"},
+      {[](Scenario& s) { s.link->commands.jitter_s = std::numeric_limits<double>::infinity(); },
+       "link.commands.jitter_s: expected a finite number >= 0, got inf"},
+      {[](Scenario& s) { s.link->states.loss = 1.0; },
+       "link.states.loss: expected a number >= 0 and < 1, got 1"},
+      {[](Scenario& s) { s.link->commands.loss = std::nan(""); },
+       "link.commands.loss: expected a number >= 0 and < 1, got nan"},
+      {[](Scenario& s) { s.link->spikes.push_back({.at_s = 0.5, .for_s = 0.0, .delay_s = 0.1}); },
+       "link.spikes[0].for_s: expected a number > 0, got 0"},
+      {[](Scenario& s) { s.link->spikes.push_back({.at_s = -1.0, .for_s = 1.0, .delay_s = 0.1}); },
+       "link.spikes[0].at_s: expected a number >= 0, got -1"},
+      {[](Scenario& s) { s.link->between = {}; },
+       "link.between: expected the two sites' processes, got none (a file's link gets the "
+       "default: function_coordinator and the master nodes on the first site, the other nodes "
+       "and plant_sim on the second)"},
+      {[](Scenario& s) { s.link->between[1].push_back("extra_node"); },
+       "link.between[1][2]: unknown process 'extra_node' (known: function_coordinator, "
+       "plant_sim, master_node, slave_node)"},
+      {[](Scenario& s) { s.link->remote.clear(); },
+       "link.remote: expected one entry per manipulator (2), got 0"},
+      {[](Scenario& s) { s.link->remote[1] = false; },
+       "link.remote[1]: expected true (slave_node is not on function_coordinator's site), got "
+       "false"},
+      {[](Scenario& s) { s.link->between[0].push_back("slave_node"); },
+       "link.between[1][0]: process 'slave_node' on both sites (also link.between[0][2])"},
+      {[](Scenario& s) { s.safety.max_delay_s = 0.0; },
+       "safety.max_delay_s: expected a number > 0, got 0"},
+      {[](Scenario& s) { s.safety.max_delay_s = std::nan(""); },
+       "safety.max_delay_s: expected a number > 0, got nan"},
+      {[](Scenario& s) { s.safety.reengage_after_s = std::numeric_limits<double>::infinity(); },
+       "safety.reengage_after_s: expected a finite number >= 0, got inf"},
+      {[](Scenario& s) {
+         s.link.reset();
+         s.delay_compensation = DelayCompensation::tdpa;
+       },
+       "delay_compensation: tdpa needs a link (the link: key)"},
+  };
+  for (const CodeCase& c : cases) {
+    SCOPED_TRACE(c.message);
+    Scenario s = good;
+    c.change(s);
+    try {
+      validate(s);
+      ADD_FAILURE() << "validated";
+    } catch (const ScenarioError& e) {
+      EXPECT_EQ(std::string(e.what()), "<scenario>: " + c.message);
+    }
+  }
+  // A link made in code with its sites and remote set is good, and so is
+  // the default max_delay_s (+inf: never).
+  Scenario s = parse_scenario(kFull, kSource);
+  s.link.emplace();
+  s.link->between = {{{"function_coordinator", "master_node", "slave_node"}, {"plant_sim"}}};
+  s.link->remote = {false, false};
+  s.delay_compensation = DelayCompensation::tdpa;
+  EXPECT_NO_THROW(validate(s));
 }
 
 // ------------------------------------------------------------ shipped files

@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "teleop/launch/cli.hpp"
+#include "teleop/record/link_metrics.hpp"
 #include "teleop/record/metrics.hpp"
 #include "teleop/launch/outputs.hpp"
 #include "teleop/record/recording_queue.hpp"
@@ -105,6 +106,32 @@ std::uint64_t load(const SimOptions& o, scenario::Scenario& s, Replay& replay) {
 }
 
 // Runs the scenario, writing trace.csv and the other outputs into o.out.dir.
+// summary.json's link_samples: per remote manipulator (its trace suffix)
+// and direction, the sample counts and the one-way delay of every sample
+// that arrived (p50, p99, max in s; docs/scenarios.md, "The link").
+nlohmann::json link_samples(const scenario::Scenario& s, const process::InProcessResult& result) {
+  const record::TraceLayout layout = record::make_trace_layout(s);
+  const auto direction = [&](const process::InProcessResult::LinkDirectionCounts& d) {
+    nlohmann::json j = {{"sent", d.sent},
+                        {"lost", d.lost},
+                        {"late", d.late},
+                        {"superseded", d.superseded},
+                        {"delivered", d.delivered}};
+    std::uint64_t max = 0;
+    for (std::size_t t = 0; t < d.arrivals.size(); ++t) {
+      if (d.arrivals[t]) max = t;
+    }
+    j["one_way_delay_s"] = record::delay_figures(d.arrivals, max, s.period_s);
+    return j;
+  };
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& c : result.link) {
+    out[layout.suffix[c.manipulator]] = {{"states", direction(c.states)},
+                                         {"commands", direction(c.commands)}};
+  }
+  return out;
+}
+
 int simulate(const SimOptions& o, const scenario::Scenario& s, std::uint64_t ticks,
              const Replay& replay, const std::atomic<bool>& stop) {
   const std::filesystem::path dir(o.out.dir);
@@ -151,6 +178,7 @@ int simulate(const SimOptions& o, const scenario::Scenario& s, std::uint64_t tic
   launch::RunResult run{
       s, "inprocess", metrics.result(), wall, {{"interrupted", result.interrupted}}, result.ticks,
       {}};
+  if (!result.link.empty()) run.extra["link_samples"] = link_samples(s, result);
   for (const record::AppliedRequest& r : replay.applied) {
     if (r.tick < result.ticks) run.requests.push_back(r);
   }

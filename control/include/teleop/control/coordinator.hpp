@@ -135,6 +135,24 @@ class FunctionCoordinator {
   void set_switch_rate(double rate_m_per_s) noexcept { switch_rate_ = std::abs(rate_m_per_s); }
   // The number of functions (all phases'), and of manipulators.
   std::size_t size() const noexcept { return functions_.size(); }
+
+  // How this tick's a_i depends on manipulator i's own state: ∂a_i/∂x_i,
+  // ∂a_i/∂ẋ_i and ∂a_i/∂F̂_i = Σ_r T⁻¹_ir (∂v_r/∂ε_r, ∂v_r/∂ε̇_r, ∂v_r/∂F_r) T_ri
+  // over the rows of the phase in force (the blend of a switch left out),
+  // each controller's slope (smc: −DC, −(C + D); pd: −Kp, −Kd; force: Kf;
+  // impedance: −K_v/M_v, −B_v/M_v, 1/M_v), 0 for a row at its limit or a
+  // force row clamped by the force limit. A link's remote node uses them to
+  // correct the command for its own newer state (docs/control.md, "Delay");
+  // rows with maps and the controllers with a memory of past values
+  // (smc_discrete, force_pd) have no such slope: scenario validation refuses
+  // them with a link. For linear rows of memoryless controllers the
+  // acceleration is affine in the own state, and the gains are exact.
+  struct OwnGains {
+    double x = 0.0;  // 1/s²
+    double v = 0.0;  // 1/s
+    double f = 0.0;  // m/(s²·N)
+  };
+  OwnGains own_gains(std::size_t i, const CoordinatorOutput& out) const noexcept;
   std::size_t manipulators() const noexcept { return static_cast<std::size_t>(rows_.cols()); }
   // The function space of the phase in force.
   const FunctionSpace& space() const noexcept { return phases_[phase_].space; }

@@ -43,6 +43,18 @@ struct InProcessResult {
   // Ticks the coordinator found J(q) singular (HOLD), and the first of them.
   std::uint64_t singular_ticks = 0;
   std::optional<std::uint64_t> singular_from;
+  // With a link, per manipulator whose node is remote (its index): each
+  // direction's sample counts and how long every sample that arrived was
+  // on the way (control::LinkQueue::arrivals, in ticks).
+  struct LinkDirectionCounts {
+    std::uint64_t sent = 0, lost = 0, late = 0, superseded = 0, delivered = 0;
+    std::vector<std::uint64_t> arrivals;
+  };
+  struct LinkCounts {
+    std::size_t manipulator = 0;
+    LinkDirectionCounts states, commands;
+  };
+  std::vector<LinkCounts> link;
 };
 
 // Runs plant, nodes and coordinator in one thread with the tick order of the

@@ -14,6 +14,7 @@
 
 #include "teleop/control/function_space.hpp"
 
+#include "teleop/record/link_metrics.hpp"
 #include "teleop/record/trace.hpp"
 
 namespace teleop::record {
@@ -63,6 +64,7 @@ struct Metrics {
   std::optional<double> rfob_error_rms_N;
   std::vector<FunctionMetrics> functions;  // in the order of the scenario's functions
   std::vector<PhaseSpan> phases;           // in the order they came into force
+  nlohmann::json link;                     // with a link: LinkMetrics::result(); else null
 };
 
 // The bilateral figures judge the pair against the relation its functions
@@ -122,6 +124,7 @@ class MetricsAccumulator {
     std::size_t slave = 0;
   };
   std::optional<TaskPair> task_pair_;
+  std::optional<LinkMetrics> link_;
   double tip_min_[2] = {0.0, 0.0};  // the master tip's bounding box
   double tip_max_[2] = {0.0, 0.0};
 

@@ -39,7 +39,11 @@
 // through its attachment points, each risen by its leg's true extension)
 // after those. With observer_space
 // function, dhat_<function>... (each function's DOB estimate d̂_j, m/s² in
-// its units) come after those and before `phase`. Absent
+// its units) come after those and before `phase`. With a link, for each
+// manipulator whose node is across it state_age_<s> (ticks), then
+// rx_delay_state_<s>, rx_delay_cmd_<s> (s; empty when none arrived that
+// tick), then for every manipulator energy_<s> (J) and damping_<s>
+// (N·s/m), then energy_link (J) and delay_hold (0/1), before `phase`. Absent
 // operator/environment values are empty fields. Numbers are written in the
 // shortest form that round-trips the double exactly (std::to_chars), so equal
 // runs give equal bytes.
@@ -103,6 +107,19 @@ struct TickRecord {
   // The coordinator found J(q) singular (or a map undefined): a = 0 and the
   // nodes HOLD. Counted in summary.json's singular_ticks; no trace column.
   bool singular = false;
+  // With a link: for a manipulator whose node is remote, the ticks since
+  // the state the coordinator used was made and the one-way delay of the
+  // newest state / command received this tick (s; NaN: none); for every
+  // manipulator its TDPA port's observed energy W (J) and the damping its
+  // passivity controller put in this tick (α, N·s/m); energy_link[0] the
+  // coupling network's Σ E_in − Σ E_out (J, the same in every entry).
+  std::array<std::uint64_t, kMaxManipulators> state_age{};
+  std::array<double, kMaxManipulators> rx_state_delay{};
+  std::array<double, kMaxManipulators> rx_command_delay{};
+  std::array<double, kMaxManipulators> energy_node{};
+  std::array<double, kMaxManipulators> energy_link{};
+  std::array<double, kMaxManipulators> damping_node{};
+  bool delay_hold = false;  // the coordinator's DelayGuard holds the system
 };
 
 // A mechanism's columns: its model, and the references of the position
@@ -134,6 +151,8 @@ struct TraceLayout {
   bool load = false;                        // x_load, v_load, f_load_<suffix>... columns
   bool hands = false;                       // f_hand_<suffix>... (and f_hand_load) columns
   bool function_dob = false;                // dhat_<function>... columns (observer_space function)
+  bool link = false;                        // the link's columns
+  std::vector<std::size_t> remote;          // with a link: the manipulators across it
   // A platform: platform_z, platform_roll, platform_pitch from the legs'
   // extensions (scenario::platform_pose_map, row-major).
   std::optional<std::array<double, 9>> platform_pose;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -28,6 +29,43 @@ enum class Joint { prismatic, revolute };
 // in its node (robot space), or one per function on its virtual plant in the
 // coordinator (function space; control::FunctionConfig::dob_cutoff_rad_s).
 enum class ObserverSpace { robot, function };
+
+// How the coordinator's ports of the link are kept passive
+// (control/tdpa.hpp): not at all, or by the time-domain passivity approach.
+enum class DelayCompensation { none, tdpa };
+
+// One direction of the link (control::LinkDirection).
+struct LinkDirectionSpec {
+  double delay_s = 0.0;
+  double jitter_s = 0.0;
+  double loss = 0.0;
+};
+
+// A time during which the link's delay is another (both directions).
+struct DelaySpikeSpec {
+  double at_s = 0.0;
+  double for_s = 0.0;
+  double delay_s = 0.0;
+};
+
+// The network link between two sites (the `link:` key; control/link.hpp).
+// `between` lists each site's processes: function_coordinator,
+// plant_sim and <manipulator id>_node; by default the coordinator and the
+// master-role nodes on the first, the other nodes and plant_sim on the
+// second. The samples between the coordinator and a node on the other
+// site cross it: the node's states (`states`) and the commands to it
+// (`commands`); delay_s, jitter_s and loss given at the top apply to both
+// unless a direction gives its own.
+struct LinkSpec {
+  LinkDirectionSpec states;    // to the coordinator
+  LinkDirectionSpec commands;  // from the coordinator
+  std::uint64_t seed = 1;
+  std::array<std::vector<std::string>, 2> between;
+  std::vector<DelaySpikeSpec> spikes;
+  // remote[i]: manipulator i's node is not on the coordinator's site (set
+  // by validation).
+  std::vector<bool> remote;
+};
 
 // What simulates the manipulators: the built-in RK4 plant of independent
 // 1-DOF axes, or a MuJoCo multibody model whose actuated joints they are.
@@ -201,6 +239,12 @@ struct SafetySpec : control::NodeSafetySettings {
   // In the coordinator, with the limits on, force functions see their
   // force error clamped to ±force_limit_N (+inf: no clamp).
   double force_limit_N = std::numeric_limits<double>::infinity();
+  // Disengage on delay (with a link): when a sample the coordinator or a
+  // remote node acts on is older than max_delay_s, the system HOLDs (the
+  // slave holds, the master moves freely); it re-engages once the age has
+  // stayed at or below max_delay_s for reengage_after_s. +inf: never.
+  double max_delay_s = std::numeric_limits<double>::infinity();
+  double reengage_after_s = 0.2;
 };
 
 // What starts a phase: a signal the coordinator sees crossing a value.
@@ -246,6 +290,8 @@ struct Scenario {
   std::vector<HandSpec> hands;
   SafetySpec safety;
   ObserverSpace observer_space = ObserverSpace::robot;
+  std::optional<LinkSpec> link;
+  DelayCompensation delay_compensation = DelayCompensation::none;
   // FNV-1a 64 of the file's bytes: peers compare it to refuse mismatched runs.
   std::uint64_t content_hash = 0;
 

@@ -98,6 +98,50 @@ inline constexpr Field<Scenario> kTopFields[] = {
     {"observer_space", Nested{"`robot` or `function`"}, Need::optional, Rule::any, "",
      "where the disturbance observers are: robot (default), each node's DOB; function, one "
      "DOB per function in the coordinator (thesis §5.6.2) *(added)*"},
+    {"link", Nested{"map"}, Need::optional, Rule::any, "",
+     "a network link between two sites: delay, jitter and loss of the samples between the "
+     "coordinator and the nodes on the other site; default none *(added)*"},
+    {"delay_compensation", Nested{"`none` or `tdpa`"}, Need::optional, Rule::any, "",
+     "how the coordinator's ports of the link are kept passive: none (default), or tdpa, the "
+     "time-domain passivity approach; tdpa needs `link` *(added)*"},
+};
+
+// ---------------------------------------------------------------- link
+
+// The link's own map holds the direction keys (for both directions) and
+// these; `states` and `commands` take the direction keys again, each
+// defaulting to the link's value.
+inline constexpr Field<LinkDirectionSpec> kLinkDirectionFields[] = {
+    {"delay_s", &LinkDirectionSpec::delay_s, Need::optional, Rule::nonnegative, "s",
+     "one-way delay of a sample that crosses"},
+    {"jitter_s", &LinkDirectionSpec::jitter_s, Need::optional, Rule::nonnegative, "s",
+     "standard deviation σ of the delay's normal jitter, truncated at ±3σ (the delay at least 0)"},
+    {"loss", &LinkDirectionSpec::loss, Need::optional, Rule::any, "",
+     "probability that a sample is lost, in [0, 1); drawn per sample, independent of the jitter"},
+};
+
+inline constexpr Field<LinkSpec> kLinkFields[] = {
+    {"seed", Nested{"integer ≥ 0"}, Need::optional, Rule::any, "",
+     "the link's random draws; the same seed, the same fate of every sample; default 1"},
+    {"states", Nested{"map"}, Need::optional, Rule::any, "",
+     "the remote nodes' states to the coordinator: delay_s, jitter_s, loss of their own, each "
+     "defaulting to the link's"},
+    {"commands", Nested{"map"}, Need::optional, Rule::any, "",
+     "the coordinator's commands to the remote nodes: delay_s, jitter_s, loss of their own, "
+     "each defaulting to the link's"},
+    {"between", Nested{"two lists of process names"}, Need::optional, Rule::any, "",
+     "each site's processes: function_coordinator (required), plant_sim, `<id>_node` of every "
+     "manipulator, each on one site; default: the coordinator and the master-role nodes on the "
+     "first, the other nodes and plant_sim on the second"},
+    {"spikes", Nested{"list of maps"}, Need::optional, Rule::any, "",
+     "times during which the delay (both directions) is another"},
+};
+
+inline constexpr Field<DelaySpikeSpec> kDelaySpikeFields[] = {
+    {"at_s", &DelaySpikeSpec::at_s, Need::required, Rule::nonnegative, "s", "when it begins"},
+    {"for_s", &DelaySpikeSpec::for_s, Need::required, Rule::positive, "s", "how long it lasts"},
+    {"delay_s", &DelaySpikeSpec::delay_s, Need::required, Rule::nonnegative, "s",
+     "the one-way delay during [at_s, at_s + for_s), in place of delay_s (jitter still added)"},
 };
 
 // ---------------------------------------------------------------- plant
@@ -581,6 +625,12 @@ inline constexpr Field<SafetySpec> kSafetyFields[] = {
      "the walls' and the velocity limit's damping"},
     {"force_limit_N", &SafetySpec::force_limit_N, Need::optional, Rule::positive_or_infinite, "N",
      "force functions' error clamped to ± this"},
+    {"max_delay_s", &SafetySpec::max_delay_s, Need::optional, Rule::positive_or_infinite, "s",
+     "with a link: a sample the coordinator or a remote node acts on older than this puts the "
+     "system in HOLD (the slave holds, the master moves freely); default never"},
+    {"reengage_after_s", &SafetySpec::reengage_after_s, Need::optional, Rule::nonnegative, "s",
+     "with a link: after a delay HOLD, how long the age must stay at or below max_delay_s "
+     "before re-engaging"},
     {"comment", Ignored{}, Need::optional, Rule::any, "", "a note; ignored"},
 };
 

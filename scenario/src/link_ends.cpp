@@ -1,0 +1,78 @@
+#include "teleop/scenario/link_ends.hpp"
+
+namespace teleop::scenario {
+
+control::LinkConfig link_config(const Scenario& s) {
+  control::LinkConfig c;
+  c.period_s = s.period_s;
+  if (!s.link) return c;
+  c.seed = s.link->seed;
+  const auto direction = [](const LinkDirectionSpec& d) {
+    return control::LinkDirection{d.delay_s, d.jitter_s, d.loss};
+  };
+  c.direction[control::to_coordinator] = direction(s.link->states);
+  c.direction[control::from_coordinator] = direction(s.link->commands);
+  for (const DelaySpikeSpec& sp : s.link->spikes)
+    c.spikes.push_back({sp.at_s, sp.for_s, sp.delay_s});
+  return c;
+}
+
+CoordinatorEnd::CoordinatorEnd(const Scenario& s, std::size_t i) {
+  newest_.x_m = s.manipulators[i].initial_position_m;
+}
+
+CoordinatorEnd::View CoordinatorEnd::receive(std::uint64_t k, const StateCrossing* delivered,
+                                             std::uint64_t sent_tick) noexcept {
+  if (delivered) {
+    newest_ = *delivered;
+    newest_tick_ = sent_tick;
+  }
+  return {newest_, k - newest_tick_};
+}
+
+CommandCrossing CoordinatorEnd::send(double accel_m_s2,
+                                     const control::FunctionCoordinator::OwnGains& g,
+                                     bool hold_requested, std::uint32_t limits,
+                                     double others_e_in_J) const noexcept {
+  const double own = g.x * newest_.x_m + g.v * newest_.v_m_s + g.f * newest_.fhat_N;
+  return {accel_m_s2 - own, g, hold_requested, limits, others_e_in_J};
+}
+
+NodeEnd::NodeEnd(const Scenario& s, std::size_t i)
+    : mass_kg_(s.manipulators[i].nominal.mass_kg),
+      period_s_(s.period_s),
+      guard_(s.safety.max_delay_s, s.safety.reengage_after_s),
+      port_(s.period_s, s.delay_compensation == DelayCompensation::tdpa) {}
+
+StateCrossing NodeEnd::state(const control::NodeEstimate& e) const noexcept {
+  return {e.x_m, e.v_m_s, e.fhat_ext_N, port_.e_in()};
+}
+
+NodeEnd::Act NodeEnd::receive(std::uint64_t k, double t_s, const CommandCrossing* delivered,
+                              std::uint64_t sent_tick, const control::NodeEstimate& e) noexcept {
+  if (delivered) {
+    newest_ = *delivered;
+    newest_tick_ = sent_tick;
+    arrived_tick_ = k;
+  }
+  Act act;
+  if (!newest_) {
+    // No command yet: the watchdog counts from the start, as a node's does.
+    act.watchdog_age_s = static_cast<double>(k + 1) * period_s_;
+    port_.node_force(0.0, e.v_m_s, 0.0);
+    return act;
+  }
+  const CommandCrossing& c = *newest_;
+  act.command_age_ticks = k - newest_tick_;
+  act.watchdog_age_s = static_cast<double>(k - arrived_tick_) * period_s_;
+  const bool engaged = guard_.step(t_s, static_cast<double>(*act.command_age_ticks) * period_s_);
+  const bool hold = c.hold_requested || !engaged;
+  // The coupling through the port; the own part from the newest state.
+  const double coupling =
+      port_.node_force(hold ? 0.0 : mass_kg_ * c.coupling_m_s2, e.v_m_s, c.e_in_J) / mass_kg_;
+  const double own = c.gains.x * e.x_m + c.gains.v * e.v_m_s + c.gains.f * e.fhat_ext_N;
+  act.held = {hold ? c.coupling_m_s2 + own : coupling + own, hold, c.limits};
+  return act;
+}
+
+}  // namespace teleop::scenario
