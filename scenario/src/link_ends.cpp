@@ -17,7 +17,8 @@ control::LinkConfig link_config(const Scenario& s) {
   return c;
 }
 
-CoordinatorEnd::CoordinatorEnd(const Scenario& s, std::size_t i) {
+CoordinatorEnd::CoordinatorEnd(const Scenario& s, std::size_t i)
+    : correct_(s.link && s.link->own_state_correction) {
   newest_.x_m = s.manipulators[i].initial_position_m;
 }
 
@@ -34,6 +35,7 @@ CommandCrossing CoordinatorEnd::send(double accel_m_s2,
                                      const control::FunctionCoordinator::OwnGains& g,
                                      bool hold_requested, std::uint32_t limits,
                                      double others_e_in_J) const noexcept {
+  if (!correct_) return {accel_m_s2, {}, hold_requested, limits, others_e_in_J};
   const double own = g.x * newest_.x_m + g.v * newest_.v_m_s + g.f * newest_.fhat_N;
   return {accel_m_s2 - own, g, hold_requested, limits, others_e_in_J};
 }
@@ -67,11 +69,14 @@ NodeEnd::Act NodeEnd::receive(std::uint64_t k, double t_s, const CommandCrossing
   act.watchdog_age_s = static_cast<double>(k - arrived_tick_) * period_s_;
   const bool engaged = guard_.step(t_s, static_cast<double>(*act.command_age_ticks) * period_s_);
   const bool hold = c.hold_requested || !engaged;
-  // The coupling through the port; the own part from the newest state.
-  const double coupling =
-      port_.node_force(hold ? 0.0 : mass_kg_ * c.coupling_m_s2, e.v_m_s, c.e_in_J) / mass_kg_;
-  const double own = c.gains.x * e.x_m + c.gains.v * e.v_m_s + c.gains.f * e.fhat_ext_N;
-  act.held = {hold ? c.coupling_m_s2 + own : coupling + own, hold, c.limits};
+  const double a = c.coupling_m_s2 + c.gains.x * e.x_m + c.gains.v * e.v_m_s +
+                   c.gains.f * e.fhat_ext_N;
+  // The port is the drive's: the force it puts on the arm beyond the
+  // external force, M_n a − F̂_ext, against the arm's velocity. While
+  // holding the node's own HOLD law acts, not the coupling.
+  const double force = mass_kg_ * a - e.fhat_ext_N;
+  const double applied = port_.node_force(hold ? 0.0 : force, e.v_m_s, c.e_in_J);
+  act.held = {hold ? a : (applied + e.fhat_ext_N) / mass_kg_, hold, c.limits};
   return act;
 }
 

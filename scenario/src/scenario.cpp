@@ -1686,6 +1686,7 @@ class Parser {
       }
     }
     if (const auto e = m.get("seed")) l.seed = to_seed(e->value, m.at("seed"), e->line);
+    read_fields(m, schema::kLinkFields, l);
     l.between = m.has("between") ? parse_between(required_list(m, "between"), m.at("between"))
                                  : default_between(s);
     if (m.has("spikes")) {

@@ -550,7 +550,7 @@ TEST(ScenarioErrors, UnknownKeyAtEachLevelNamesKeyLineAndChoices) {
        "mean 'max_delay_s'?"},
       {"link", kBase + "link:\n  dealy_s: 0.1\n", "dealy_s", "link.dealy_s",
        "unknown key (expected one of: delay_s, jitter_s, loss, seed, states, commands, between, "
-       "spikes); did you mean 'delay_s'?"},
+       "spikes, own_state_correction); did you mean 'delay_s'?"},
       {"link direction", kBase + "link:\n  commands: {delay_s: 0.1, lost: 0.1}\n", "commands",
        "link.commands.lost", "unknown key (expected one of: delay_s, jitter_s, loss)"},
       {"link spike", kBase + "link:\n  spikes:\n    - {at_s: 1, for_s: 1, delay_s: 1, to_s: 2}\n",

@@ -692,6 +692,9 @@ std::string controller_types() {
 std::vector<std::pair<std::string, std::string>> doc_tables() {
   return {
       {"top level", key_table<Scenario>(schema::kTopFields)},
+      {"link", key_table<LinkDirectionSpec>(schema::kLinkDirectionFields)},
+      {"link keys", key_table<LinkSpec>(schema::kLinkFields)},
+      {"spike", key_table<DelaySpikeSpec>(schema::kDelaySpikeFields)},
       {"manipulator", key_table<ManipulatorSpec>(schema::kManipulatorFields)},
       {"plant", key_table<control::ManipulatorParams>(schema::kPlantFields)},
       {"observer", key_table<control::ObserverCutoffs>(schema::kObserverFields)},

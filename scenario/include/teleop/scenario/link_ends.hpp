@@ -73,6 +73,7 @@ class CoordinatorEnd {
   double e_in() const noexcept { return newest_.e_in_J; }
 
  private:
+  bool correct_;  // LinkSpec::own_state_correction: else the command as computed, no gains
   StateCrossing newest_;
   std::uint64_t newest_tick_ = 0;
 };

@@ -62,6 +62,10 @@ struct LinkSpec {
   std::uint64_t seed = 1;
   std::array<std::vector<std::string>, 2> between;
   std::vector<DelaySpikeSpec> spikes;
+  // The node corrects the coordinator's command for its own newer state
+  // (scenario/link_ends.hpp); false: it applies the command as sent (the
+  // comparison the delay study makes).
+  bool own_state_correction = true;
   // remote[i]: manipulator i's node is not on the coordinator's site (set
   // by validation).
   std::vector<bool> remote;

@@ -135,6 +135,9 @@ inline constexpr Field<LinkSpec> kLinkFields[] = {
      "first, the other nodes and plant_sim on the second"},
     {"spikes", Nested{"list of maps"}, Need::optional, Rule::any, "",
      "times during which the delay (both directions) is another"},
+    {"own_state_correction", &LinkSpec::own_state_correction, Need::optional, Rule::any, "",
+     "each node corrects the coordinator's command for its own state since the one the "
+     "coordinator used, by the command's own gains (docs/control.md, \"Delay\"); false: as sent"},
 };
 
 inline constexpr Field<DelaySpikeSpec> kDelaySpikeFields[] = {
