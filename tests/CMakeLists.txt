@@ -74,3 +74,10 @@ add_test(NAME docs.compare_inner_loop
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/compare_inner_loop.py ${PROJECT_BINARY_DIR}
                  --check --jobs 1)
 set_tests_properties(docs.compare_inner_loop PROPERTIES LABELS docs TIMEOUT 300)
+
+# docs/control.md's delay study table is what `./teleop compare` makes of
+# default_delayed.yaml (24 variants of its 30 s on two cores, 2 to 5 s).
+add_test(NAME docs.compare_delay
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/tools/compare_delay.py ${PROJECT_BINARY_DIR}
+                 --check --jobs 2)
+set_tests_properties(docs.compare_delay PROPERTIES LABELS docs TIMEOUT 300)

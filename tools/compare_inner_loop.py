@@ -16,7 +16,6 @@ docs/control.md holds it (--check, exit 1 on a difference).
 Usage: tools/compare_inner_loop.py BUILD_DIR [--write | --check] [--jobs N] [--keep DIR]
 """
 
-import argparse
 import concurrent.futures
 import csv
 import json
@@ -28,7 +27,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from compare_observers import figure, update_doc, variant  # noqa: E402
+from compare_observers import figure, parse_compare_args, update_doc, variant  # noqa: E402
 
 BEGIN = "<!-- compare_inner_loop: begin (tools/compare_inner_loop.py --write) -->"
 END = "<!-- compare_inner_loop: end -->"
@@ -111,19 +110,7 @@ def table(results):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("build_dir", help="the build directory (holds tools/teleop_sim)")
-    mode = parser.add_mutually_exclusive_group()
-    mode.add_argument("--write", action="store_true", help="write the table into docs/control.md")
-    mode.add_argument("--check", action="store_true",
-                      help="exit 1 unless docs/control.md holds the table")
-    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                        help="cases run at once (default: the cores)")
-    parser.add_argument("--keep", help="keep the runs in this directory")
-    args = parser.parse_args()
-    sim = os.path.join(args.build_dir, "tools", "teleop_sim", "teleop_sim")
-    if not os.access(sim, os.X_OK):
-        sys.exit("compare_inner_loop: no teleop_sim at %s (build first)" % sim)
+    args, sim = parse_compare_args("compare_inner_loop", __doc__.split("\n\n")[0])
     out_root = args.keep or tempfile.mkdtemp(prefix="compare_inner_loop_")
     os.makedirs(out_root, exist_ok=True)
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:

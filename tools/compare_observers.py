@@ -191,22 +191,33 @@ def update_doc(tool, tables, write, check):
               (tool, "tables" if len(tables) > 1 else "table"))
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def parse_compare_args(tool, description, more=None):
+    """The compare tools' command line (BUILD_DIR, --write | --check,
+    --jobs, --keep, and what `more(parser)` adds): (args, the teleop_sim
+    to run). Exits naming `tool` when there is no teleop_sim."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("build_dir", help="the build directory (holds tools/teleop_sim)")
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--write", action="store_true", help="write the table into docs/control.md")
     mode.add_argument("--check", action="store_true",
                       help="exit 1 unless docs/control.md holds the table")
-    parser.add_argument("--duration", type=float, default=None,
-                        help="run each case this long (s) instead of its duration_s")
+    if more:
+        more(parser)
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                         help="cases run at once (default: the cores)")
     parser.add_argument("--keep", help="keep the runs in this directory")
     args = parser.parse_args()
     sim = os.path.join(args.build_dir, "tools", "teleop_sim", "teleop_sim")
     if not os.access(sim, os.X_OK):
-        sys.exit("compare_observers: no teleop_sim at %s (build first)" % sim)
+        sys.exit("%s: no teleop_sim at %s (build first)" % (tool, sim))
+    return args, sim
+
+
+def main():
+    args, sim = parse_compare_args(
+        "compare_observers", __doc__.split("\n\n")[0],
+        lambda p: p.add_argument("--duration", type=float, default=None,
+                                 help="run each case this long (s) instead of its duration_s"))
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         sys.exit("compare_observers: --duration must be a positive number of seconds")
     if (args.write or args.check) and args.duration is not None:

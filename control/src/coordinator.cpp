@@ -194,6 +194,7 @@ void FunctionCoordinator::begin_reengage(double rate_m_per_s) noexcept {
   restart_dob_ = true;
   offset_pending_.fill(true);
   offset_rate_.fill(std::abs(rate_m_per_s));
+  offset_tail_.fill(true);
   blend_tick_ = phases_[phase_].ramp_ticks;  // no blend from a phase left during HOLD
 }
 
@@ -209,6 +210,7 @@ void FunctionCoordinator::begin_phase(std::size_t next, bool keep_offset) noexce
     if (functions_[ju].kind == FunctionKind::position) {
       offset_pending_[ju] = true;
       offset_rate_[ju] = keep_offset ? 0.0 : switch_rate_;
+      offset_tail_[ju] = false;
     }
     // The row's own share of last tick's command: without its DOB's d̂.
     const double v_prev = jac_.row(j).dot(a_prev_) - dhat_prev_[ju];
@@ -347,6 +349,7 @@ void FunctionCoordinator::set_coefficient(std::size_t function, std::size_t colu
   if (functions_[function].kind == FunctionKind::position) {
     offset_pending_[function] = true;
     offset_rate_[function] = switch_rate_;
+    offset_tail_[function] = false;
   }
 }
 
@@ -700,9 +703,14 @@ double FunctionCoordinator::position_row(int j, SignalSample ref, CoordinatorOut
     const double rate = offset_rate_[ju];
     ref.value += offset;
     if (rate > 0.0) {  // returning; a kept offset (rate 0) is the new reference
-      const double step = rate * period_s_;
-      ref.rate -= std::copysign(rate, offset);
-      offset = std::abs(offset) <= step ? 0.0 : offset - std::copysign(step, offset);
+      // After a HOLD the last kReengageTailS of the return slow down as
+      // |offset| / kReengageTailS, so the reference's rate reaches 0
+      // without a step (no step in the acceleration as the return ends).
+      const double r = offset_tail_[ju] ? std::min(rate, std::abs(offset) / kReengageTailS) : rate;
+      const double step = r * period_s_;
+      ref.rate -= std::copysign(r, offset);
+      const bool done = std::abs(offset) <= step || (offset_tail_[ju] && std::abs(offset) < 1e-9);
+      offset = done ? 0.0 : offset - std::copysign(step, offset);
       out.reengaging = true;
     }
   }

@@ -445,6 +445,31 @@ Panel task_force_panel(const Header& h, const Plan& plan,
   return force;
 }
 
+// With a link: each drive port's observed energy W (mJ; TDPA keeps it >= 0)
+// and the network's, and how old the state the coordinator used and the
+// command a remote node used were (ms).
+Panel link_panel(const Header& h, const nlohmann::json* summary) {
+  Panel p{"port energy [mJ]", "age [ms]", {}};
+  const double period_ms =
+      summary != nullptr && summary->contains("period_s") && (*summary)["period_s"].is_number()
+          ? 1e3 * (*summary)["period_s"].get<double>()
+          : 1.0;
+  std::size_t n = 0;
+  for_each_prefixed(h, "energy_", [&](std::size_t c, std::string_view id) {
+    if (id == "link") return;
+    add(p, c, {"W_{" + enh_escape(id) + "}", 0, 1e3, Axis::y1, "error_position", ++n});
+  });
+  add(p, h.find("energy_link"), {"ΣE_{in} − ΣE_{out}", 0, 1e3, Axis::y1, "eps_x"});
+  n = 0;
+  for_each_prefixed(h, "state_age_", [&](std::size_t c, std::string_view id) {
+    const std::string sub = enh_escape(id);
+    add(p, c, {"state age_{" + sub + "}", 0, period_ms, Axis::y2, "error_force", ++n});
+    add(p, h.find("cmd_age_" + std::string(id)),
+        {"command age_{" + sub + "}", 0, period_ms, Axis::y2, "error_force", ++n});
+  });
+  return p;
+}
+
 Plan make_plan(const Header& h, const nlohmann::json* summary) {
   Plan plan;
   plan.t_column = *h.find("t");
@@ -464,6 +489,7 @@ Plan make_plan(const Header& h, const nlohmann::json* summary) {
     plan.panels.push_back(
         function_panel(h, plan, summary, "function value [mm]", "function value [N]"));
   }
+  if (h.find("energy_link")) plan.panels.push_back(link_panel(h, summary));
   plan.paths = xy_paths(h, mechanisms);
   return plan;
 }
@@ -933,12 +959,15 @@ std::string make_data(const Plan& plan, const Samples& s, const Header& h, const
     for (const auto& ser : panel.series) {
       slots.push_back(s.slot(ser.column));
       scales.push_back(ser.scale);
-      const char* unit = ser.band()                   ? ""
-                         : std::abs(ser.scale) == 1e3 ? " [mm]"
-                         : ser.kind == "position"     ? " [rad]"
-                         : ser.kind == "rfob"         ? (plan.revolute ? " [N·m]" : " [N]")
-                                                      : " [N]";
-      o << ", " << (ser.scale < 0 ? "-" : "") << h.names[ser.column] << unit;
+      const std::string& name = h.names[ser.column];
+      const char* unit = name.starts_with("energy_")                                      ? " [mJ]"
+                         : name.starts_with("state_age_") || name.starts_with("cmd_age_") ? " [ms]"
+                         : ser.band()                                                     ? ""
+                         : std::abs(ser.scale) == 1e3                                     ? " [mm]"
+                         : ser.kind == "position"                                         ? " [rad]"
+                         : ser.kind == "rfob" ? (plan.revolute ? " [N·m]" : " [N]")
+                                              : " [N]";
+      o << ", " << (ser.scale < 0 ? "-" : "") << name << unit;
     }
   }
   for (const auto& path : plan.paths) {  // the x–y panel's, after the series

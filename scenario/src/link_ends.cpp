@@ -69,8 +69,8 @@ NodeEnd::Act NodeEnd::receive(std::uint64_t k, double t_s, const CommandCrossing
   act.watchdog_age_s = static_cast<double>(k - arrived_tick_) * period_s_;
   const bool engaged = guard_.step(t_s, static_cast<double>(*act.command_age_ticks) * period_s_);
   const bool hold = c.hold_requested || !engaged;
-  const double a = c.coupling_m_s2 + c.gains.x * e.x_m + c.gains.v * e.v_m_s +
-                   c.gains.f * e.fhat_ext_N;
+  const double a =
+      c.coupling_m_s2 + c.gains.x * e.x_m + c.gains.v * e.v_m_s + c.gains.f * e.fhat_ext_N;
   // The port is the drive's: the force it puts on the arm beyond the
   // external force, M_n a − F̂_ext, against the arm's velocity. While
   // holding the node's own HOLD law acts, not the coupling.

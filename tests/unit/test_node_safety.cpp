@@ -264,13 +264,22 @@ TEST(Reengagement, StartsFromTheActualErrorAndRampsBackAtTheRate) {
   EXPECT_TRUE(out.reengaging);
   // Error zero at re-engagement: only the ramp's rate term acts (σ = 0.02).
   EXPECT_NEAR(out.v(0), (40.0 + 100.0) * -0.02, 1e-9);
-  // The offset shrinks by rate·Ts per tick: back to the reference after
-  // 0.01 / 0.02 = 0.5 s.
+  // The offset shrinks by rate·Ts per tick down to rate·kReengageTailS
+  // (1 mm): 9 mm at 0.02 m/s, 450 ticks; then by offset·Ts/kReengageTailS,
+  // × (1 − 0.02) a tick, from 1 mm to 1 nm: ln(1e6)/−ln(0.98) = 684 ticks.
+  // So the reference's rate reaches 0 without a step: the largest change of
+  // v in a tick stays that of the ramp's own D·C·rate·Ts = 0.08 m/s², where a
+  // plain ramp ended with a step of (C + D)·rate = 2.8 m/s².
   int ticks = 1;
-  while (out.reengaging && ticks < 2000) {
+  double last = out.v(0), largest_step = 0.0;
+  while (out.reengaging && ticks < 3000) {
     c.step(0.001 * ++ticks, x, v, fh, out);
+    largest_step = std::max(largest_step, std::abs(out.v(0) - last));
+    last = out.v(0);
   }
-  EXPECT_NEAR(ticks, 500, 2);
+  EXPECT_NEAR(ticks, 450 + 684, 3);
+  EXPECT_LT(largest_step, 0.081);
+  EXPECT_NEAR(out.v(0), cold, 1e-5);  // back at the plain step's value
 }
 
 TEST(ForceLimit, ClampsTheForceErrorAndFlagsIt) {

@@ -127,8 +127,9 @@ class FunctionCoordinator {
   // Re-engagement after a HOLD: from the next step on, every position
   // function's reference is offset so that its error starts at zero, and
   // the offset returns to zero at `rate_m_per_s` (ε̇_ref carries the ramp),
-  // so the functions converge back without a step. Controller memories are
-  // reset.
+  // the last kReengageTailS of it exponentially (rate |offset|/kReengageTailS),
+  // so the functions converge back without a step, at the start or the end.
+  // Controller memories are reset.
   void begin_reengage(double rate_m_per_s) noexcept;
   // The rate at which a position function that comes into force at a phase
   // switch is brought from where it is to its reference (bumpless).
@@ -271,6 +272,10 @@ class FunctionCoordinator {
   double force_limit_N_ = std::numeric_limits<double>::infinity();
   std::array<bool, kMaxManipulators> offset_pending_{};
   std::array<double, kMaxManipulators> offset_rate_{};  // per function: its reference's return rate
+  // Per function: the return is after a HOLD (begin_reengage), whose end
+  // tapers over kReengageTailS; a phase switch's returns at its rate throughout.
+  std::array<bool, kMaxManipulators> offset_tail_{};
+  static constexpr double kReengageTailS = 0.05;
   double switch_rate_ = 0.05;
   std::array<double, kMaxManipulators> ref_offset_{};
   // Each row's last defined reference (a tip path outside the working mode
