@@ -2344,6 +2344,64 @@ void set_drive(Scenario& s, std::size_t i, const std::string& name) {
   s.manipulators.at(i).drive = name;
 }
 
+void set_link(Scenario& s, const std::string& spec) {
+  if (!s.link) {
+    LinkSpec l;
+    l.between = default_between(s);
+    l.remote = remote_nodes(s, l);
+    s.link = std::move(l);
+  }
+  LinkSpec& l = *s.link;
+  std::size_t from = 0;
+  while (from <= spec.size()) {
+    const std::size_t to = std::min(spec.find(',', from), spec.size());
+    const std::string item = spec.substr(from, to - from);
+    from = to + 1;
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos) {
+      throw std::invalid_argument("expected KEY=VALUE, got '" + item + "'");
+    }
+    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+    const auto number = [&]() {
+      std::size_t used = 0;
+      double v = 0.0;
+      try {
+        v = std::stod(value, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != value.size()) {
+        throw std::invalid_argument(key + ": expected a number, got '" + value + "'");
+      }
+      return v;
+    };
+    if (key == "delay_s" || key == "jitter_s" || key == "loss") {
+      const double v = number();
+      double LinkDirectionSpec::*field = key == "delay_s"    ? &LinkDirectionSpec::delay_s
+                                         : key == "jitter_s" ? &LinkDirectionSpec::jitter_s
+                                                             : &LinkDirectionSpec::loss;
+      l.states.*field = v;
+      l.commands.*field = v;
+    } else if (key == "seed") {
+      if (value.empty() || value.find_first_not_of("0123456789") != std::string::npos) {
+        throw std::invalid_argument("seed: expected an integer >= 0, got '" + value + "'");
+      }
+      l.seed = std::stoull(value);
+    } else if (key == "own_state_correction") {
+      if (value != "true" && value != "false") {
+        throw std::invalid_argument("own_state_correction: expected true or false, got '" + value +
+                                    "'");
+      }
+      l.own_state_correction = value == "true";
+    } else {
+      throw std::invalid_argument("unknown key '" + key +
+                                  "' (expected one of: delay_s, jitter_s, loss, seed, "
+                                  "own_state_correction)");
+    }
+  }
+  validate(s);
+}
+
 void check_distributed(const Scenario& s, std::optional<std::size_t> only) {
   if (s.link) {
     throw std::invalid_argument(

@@ -52,6 +52,7 @@ teleop_integration(lockstep_mixed_drives 190)
 # The inner loop (0.1 ms in a 1 ms tick) in the nodes of local drives.
 teleop_integration(lockstep_bilateral_inner_loop 195 bilateral_inner_loop 1.5)
 teleop_integration(drive_errors 191)
+teleop_integration(link_errors 197)
 # The example serial drive on its simulated device in a realtime run (serial).
 add_test(NAME integration.example_drive
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/example_drive.sh ${PROJECT_BINARY_DIR}

@@ -23,3 +23,16 @@ start_recorder() {
   done
   fail "teleop_record never became ready"
 }
+# expect2 WANT COMMAND...: COMMAND must exit 2 (bad input) saying WANT (its
+# output in $work/err.log).
+expect2() {
+  local want=$1
+  shift
+  set +e
+  "$@" > "$work/err.log" 2>&1
+  local rc=$?
+  set -e
+  [ $rc -eq 2 ] || { cat "$work/err.log"; fail "exit $rc, expected 2: $*"; }
+  grep -qF -- "$want" "$work/err.log" || { cat "$work/err.log"; fail "no '$want' in: $*"; }
+  echo "ok: $want"
+}

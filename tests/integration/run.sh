@@ -25,7 +25,8 @@ cleanup() {
 }
 trap cleanup EXIT
 
-fail() { echo "FAIL: $*" >&2; exit 1; }
+# shellcheck source=lib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 json() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(d$2)" "$1"; }
 
 # Lockstep over DDS vs in-process, byte for byte.
@@ -133,17 +134,6 @@ case "$case_name" in
     ;;
   drive_errors)
     # Bad drives exit 2 naming the key (or the option), before any process runs.
-    expect2() {  # what-to-find command...
-      local want=$1
-      shift
-      set +e
-      "$@" > "$work/err.log" 2>&1
-      local rc=$?
-      set -e
-      [ $rc -eq 2 ] || { cat "$work/err.log"; fail "exit $rc, expected 2: $*"; }
-      grep -qF -- "$want" "$work/err.log" || { cat "$work/err.log"; fail "no '$want' in: $*"; }
-      echo "ok: $want"
-    }
     sed 's/^    brake_damping_Ns_per_m: 5.0  # as the master.s/&\n    drive: canbus/' "$scen/default.yaml" > "$work/unknown.yaml"
     grep -q "drive: canbus" "$work/unknown.yaml" || fail "test scenario not made"
     o=(--out "$work/o" --no-plot -q --domain "$domain" --duration 0.1)
@@ -161,6 +151,44 @@ case "$case_name" in
       "$build/master_node/master_node" "$scen/default.yaml" --domain "$domain" --drive-arg x=1
     sed 's/^    drive: local$/    drive: local/; 0,/^    drive: local$/s//    drive: example/' "$scen/local_drives.yaml" > "$work/example.yaml"
     expect2 "manipulators[0].drive: unknown drive 'example'" "$launch" "$work/example.yaml" "${o[@]}"
+    ;;
+  link_errors)
+    # A link's bad input exits 2 naming the key or the option, leaving no
+    # output behind; every distributed process refuses a link, naming it.
+    so=(--out "$work/o" --no-plot -q --duration 0.1)
+    expect2 "--link: <scenario>: link.states.delay_s: expected a number >= 0, got -1" \
+      "$sim" "$scen/default.yaml" "${so[@]}" --link delay_s=-1
+    expect2 "--link: <scenario>: link.states.jitter_s: expected a finite number >= 0, got nan" \
+      "$sim" "$scen/default.yaml" "${so[@]}" --link jitter_s=nan
+    expect2 "--link: <scenario>: link.states.loss: expected a number >= 0 and < 1, got 1" \
+      "$sim" "$scen/default.yaml" "${so[@]}" --link loss=1
+    expect2 "--link: unknown key 'rtt'" "$sim" "$scen/default.yaml" "${so[@]}" --link rtt=0.1
+    expect2 "--delay-compensation: <scenario>: delay_compensation: tdpa needs a link" \
+      "$sim" "$scen/default.yaml" "${so[@]}" --delay-compensation tdpa
+    sed 's/^  between: .*$/  between: [[function_coordinator, master_node], [slave_node, robot_node]]/' \
+      "$scen/default_delayed.yaml" > "$work/unknown.yaml"
+    expect2 "link.between[1][1]: unknown process 'robot_node'" "$sim" "$work/unknown.yaml" "${so[@]}"
+    [ ! -e "$work/o" ] || fail "a refused run left $work/o behind"
+    expect2 "link: the distributed processes do not carry the link's model yet" \
+      "$launch" "$scen/default_delayed.yaml" "${so[@]}" --domain "$domain"
+    for p in plant_sim master_node slave_node function_coordinator; do
+      expect2 "link: the distributed processes do not carry" \
+        "$build/$p/$p" "$scen/default_delayed.yaml" --domain "$domain"
+    done
+    # And it runs in process: the bars of docs/control.md at 25 ms.
+    "$sim" "$scen/default_delayed.yaml" --out "$work/ok" --no-plot -q
+    python3 - "$work/ok/summary.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+l = s["link"]
+ok = (s["finite"] and s["position_error_rms_m"] <= 0.1 * s["master_motion_p2p_m"]
+      and min(m["min_energy_J"] for m in l["manipulators"].values()) >= -1e-3
+      and all(m["safe_ticks"] == 0 for m in l["manipulators"].values()))
+print("default_delayed in process: position error %.3g m of %.3g m motion, lowest port energy %.3g J -> %s"
+      % (s["position_error_rms_m"], s["master_motion_p2p_m"],
+         min(m["min_energy_J"] for m in l["manipulators"].values()), "ok" if ok else "FAIL"))
+sys.exit(0 if ok else 1)
+PY
     ;;
   scenario_mismatch)
     # A node started with a different scenario refuses to run, naming both hashes.

@@ -3,6 +3,7 @@
 // DIR/summary.json and DIR/plot.png.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -36,7 +37,9 @@ struct SimOptions {
   std::string scenario_path;
   launch::OutputOptions out;
   double duration_s = 0.0;
-  std::string events_path;  // replay the operator requests of this events.jsonl
+  std::string events_path;         // replay the operator requests of this events.jsonl
+  std::string link_spec;           // --link KEY=VALUE,...
+  std::string delay_compensation;  // --delay-compensation none|tdpa
 };
 
 // The operator requests replayed (--events): to apply, and to record.
@@ -63,6 +66,13 @@ int parse(int argc, char** argv, SimOptions& o) {
             return "expected a positive number of seconds, got '" + v + "'";
           },
           "SECONDS"));
+  app.add_option("--link", o.link_spec,
+                 "put a link between the sites (or change the scenario's): comma-separated "
+                 "KEY=VALUE of delay_s, jitter_s, loss, seed, own_state_correction "
+                 "(docs/scenarios.md, \"The link\")");
+  app.add_option("--delay-compensation", o.delay_compensation,
+                 "none or tdpa, instead of the scenario's delay_compensation")
+      ->check(CLI::IsMember({"none", "tdpa"}));
   app.add_option("--events", o.events_path,
                  "replay the operator requests (teleop_ctl) of a run's events.jsonl, each at its "
                  "tick: a distributed run switched by hand, reproduced in process")
@@ -75,12 +85,47 @@ int parse(int argc, char** argv, SimOptions& o) {
   return -1;
 }
 
+// --link and --delay-compensation over the scenario's; throws naming the
+// option.
+void apply_link_options(const SimOptions& o, scenario::Scenario& s) {
+  try {
+    if (!o.link_spec.empty()) scenario::set_link(s, o.link_spec);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(std::string("--link: ") + e.what());
+  }
+  if (!o.delay_compensation.empty()) {
+    s.delay_compensation = o.delay_compensation == "tdpa" ? scenario::DelayCompensation::tdpa
+                                                          : scenario::DelayCompensation::none;
+    try {
+      scenario::validate(s);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(std::string("--delay-compensation: ") + e.what());
+    }
+  }
+}
+
+// With a link the graded watchdog counts from the newest command's
+// arrival: under jitter several ticks may pass without a newer one.
+void warn_of_link_watchdog(const scenario::Scenario& s) {
+  if (!s.link || !s.safety.watchdog) return;
+  const double jitter = std::max(s.link->states.jitter_s, s.link->commands.jitter_s);
+  const double gap = 3.0 * jitter + 2.0 * s.period_s;
+  if (s.safety.hold_after_s >= gap) return;
+  std::fprintf(stderr,
+               "teleop_sim: warning: safety.hold_after_s (%g s) is below the link's arrival gaps "
+               "(3 x jitter_s + 2 periods = %g s): the remote nodes will HOLD between arrivals; "
+               "raise hold_after_s (the delay itself is judged by safety.max_delay_s)\n",
+               s.safety.hold_after_s, gap);
+}
+
 // The scenario and its tick count, checked before the disk is touched, so
 // bad parameters leave no output directory behind; 0 ticks on a bad input
 // (said on stderr).
 std::uint64_t load(const SimOptions& o, scenario::Scenario& s, Replay& replay) {
   try {
     s = scenario::load_scenario(o.scenario_path);
+    apply_link_options(o, s);
+    warn_of_link_watchdog(s);
     (void)scenario::make_coordinator(s);  // every object the run builds
     if (!o.events_path.empty()) replay.applied = record::read_request_events(o.events_path);
   } catch (const std::exception& e) {

@@ -356,6 +356,14 @@ std::string local_drive_refusal(const Scenario& scenario, std::size_t i);
 // `local` one local_drive_refusal refuses.
 void set_drive(Scenario& scenario, std::size_t i, const std::string& name);
 
+// A command line's --link SPEC: comma-separated KEY=VALUE of delay_s,
+// jitter_s, loss (both directions), seed and own_state_correction
+// (true/false), over the scenario's link (or a new one on the default
+// sites), then validated as a file's link is. Throws std::invalid_argument
+// naming the key for a SPEC it cannot read, ScenarioError (file
+// "<scenario>", key path link.<key>) for a value out of range.
+void set_link(Scenario& scenario, const std::string& spec);
+
 // What the distributed processes (plant_sim, the nodes, the coordinator,
 // the recorder, teleop_launch) cannot run: an inner period shorter than
 // period_s with a manipulator on a dds drive (plant_sim steps once per
