@@ -534,6 +534,14 @@ def assemble(args):
     else:
         res["inprocess_loop_ticks_per_second"] = None
     res["inprocess_loop_allocations_per_tick"] = num(loop.get("allocations_per_tick"))
+    # The same loop over default_delayed.yaml's link (queues, ends, TDPA ports).
+    link = g.get("BM_InprocessLinkLoop/30000/real_time") or {}
+    res["inprocess_link_loop"] = None if not link or "error" in link else {
+        "ticks_per_second": num(link.get("ticks_per_second"), 0),
+        "allocations_per_tick": num(link.get("allocations_per_tick")),
+        "cost_per_tick_ns": (num(1e9 / link["ticks_per_second"] - 1e9 / loop["ticks_per_second"], 0)
+                             if loop.get("ticks_per_second") and link.get("ticks_per_second") else None),
+    }
     res["node_step_ns"] = bench_ns(g, "BM_NodeTick")
     res["coordinator_step_ns"] = bench_ns(g, "BM_CoordinatorStep")
     res["plant_step_ns"] = bench_ns(g, "BM_PlantAdvance")

@@ -244,15 +244,15 @@ BENCHMARK(BM_PlantAdvance);
 
 // ---- the whole in-process loop without a trace ------------------------------
 
-void BM_InprocessLoop(benchmark::State& state) {
-  const scenario::Scenario& s = bench_scenario();
+// The run's ticks per second and its allocations per tick (the difference
+// between a run of 2000 ticks and one of 1000: the set-up allocates, the
+// loop must not).
+void inprocess_loop(benchmark::State& state, const scenario::Scenario& s) {
   process::InProcessOptions options;
   options.ticks = static_cast<std::uint64_t>(state.range(0));
   const std::function<void(const record::TickRecord&)> sink = [](const record::TickRecord& r) {
     benchmark::DoNotOptimize(&r);
   };
-  // Per-tick allocations: the difference between a run of 2N and one of N
-  // ticks (the set-up allocates, the loop must not).
   process::InProcessOptions probe;
   probe.ticks = 1000;
   long a0 = allocations();
@@ -274,7 +274,18 @@ void BM_InprocessLoop(benchmark::State& state) {
   state.counters["ticks"] = static_cast<double>(options.ticks);
   state.counters["allocations_per_tick"] = per_tick;
 }
+
+void BM_InprocessLoop(benchmark::State& state) { inprocess_loop(state, bench_scenario()); }
 BENCHMARK(BM_InprocessLoop)->Arg(60000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same over default_delayed.yaml's link (25 ms one way, TDPA): what the
+// link's queues, ends and ports cost a tick, beside BM_InprocessLoop.
+void BM_InprocessLinkLoop(benchmark::State& state) {
+  static const scenario::Scenario s =
+      scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/default_delayed.yaml");
+  inprocess_loop(state, s);
+}
+BENCHMARK(BM_InprocessLinkLoop)->Arg(30000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

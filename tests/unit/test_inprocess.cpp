@@ -54,7 +54,7 @@ scenario::Scenario perturb(scenario::Scenario s, Perturbation p) {
   return s;
 }
 
-// The quality bars of the control core (issue text): position error rms
+// The quality bars of the control core (docs/control.md): position error rms
 // ≤ 0.5 % of the master's motion; with contact, force error rms and RFOB
 // error rms ≤ 5 % of the peak contact force. The force bars do not apply
 // with unmodelled friction (the operator then feels it, by design).

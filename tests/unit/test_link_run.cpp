@@ -1,6 +1,6 @@
 // The in-process run with a link (docs/control.md, "Delay"): the own-state
 // correction is the undelayed run without delay; every fate follows the
-// seed; the delays measured are the link's; the bars at 25 ms one
+// seed; the delays measured are the link's; the bars at 25 ms one
 // way with TDPA; what TDPA does where the command is applied as sent; and
 // disengaging on a delay spike, with HOLD within max_delay_s + 2 periods
 // and a re-engagement without a step.
@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "alloc_counter.hpp"
 #include "shipped_scenarios.hpp"
 #include "teleop/process/inprocess.hpp"
 #include "teleop/record/metrics.hpp"
@@ -143,7 +144,21 @@ TEST(LinkRun, MeasuredDelaysAreTheLinks) {
   }
 }
 
-// The bars at 25 ms one way, 10 % jitter, 1 % loss, with TDPA.
+// The link allocates when the run starts (its queues), never per tick: a
+// run of 2000 ticks allocates as much as one of 1000.
+TEST(LinkRun, NoAllocationPerTick) {
+  const scenario::Scenario s = scenario::parse_scenario(delayed(0.025, "tdpa"), "test.yaml");
+  const auto ticks = [&](std::uint64_t n) {
+    process::InProcessOptions o;
+    o.ticks = n;
+    return teleop::test::allocations_during(
+        [&] { process::run_inprocess(s, o, [](const record::TickRecord&) {}); });
+  };
+  EXPECT_EQ(ticks(2000), ticks(1000));
+}
+
+// The bars at 25 ms one way, 10 % jitter, 1 % loss, with TDPA (docs/control.md, "Delay"): no SAFE,
+// inside the workspace, every port's W >= −1 mJ, position error rms <= 10 % of the master's motion.
 TEST(LinkRun, TdpaAt25msMeetsTheBars) {
   const Outcome r = run(delayed(0.025, "tdpa", true, true));
   ASSERT_TRUE(r.metrics.finite);

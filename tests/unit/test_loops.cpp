@@ -476,7 +476,7 @@ TEST(StopDistance, AfterACoordinatorKill) {
       EXPECT_NEAR(s.speed, v0, 0.02 * v0);
       EXPECT_LE(s.farthest, v0 * (run_on_s + brake_s)) << v0;
       if (v0 >= 0.03 && v0 < 0.05) {
-        EXPECT_LE(s.farthest, 0.5e-3) << v0;  // the bar
+        EXPECT_LE(s.farthest, 0.5e-3) << v0;  // the stop-distance bar (docs/architecture.md)
       }
       if (b > 0.0) {
         EXPECT_LT(std::abs(s.in_safe), 0.2 * std::abs(coasting.in_safe)) << v0;
