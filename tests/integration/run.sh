@@ -175,6 +175,10 @@ case "$case_name" in
       expect2 "link: the distributed processes do not carry" \
         "$build/$p/$p" "$scen/default_delayed.yaml" --domain "$domain"
     done
+    expect2 "link: the distributed processes do not carry" \
+      "$build/tools/teleop_record/teleop_record" "$scen/default_delayed.yaml" --out "$work/o" \
+      --domain "$domain"
+    [ ! -e "$work/o" ] || fail "a refused recorder left $work/o behind"
     # And it runs in process: the bars of docs/control.md at 25 ms.
     "$sim" "$scen/default_delayed.yaml" --out "$work/ok" --no-plot -q
     python3 - "$work/ok/summary.json" <<'PY'
