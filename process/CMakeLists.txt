@@ -6,6 +6,7 @@
 #    thin mains and the launcher. Uses transport/ for every DDS call; never
 #    includes dds/dds.h.
 add_library(teleop_loops STATIC
+  src/clock_offset.cpp
   src/inprocess.cpp
   src/per_node_server.cpp
 )
