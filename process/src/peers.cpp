@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 namespace teleop::process {
 
 Peers::Peers(Context& ctx, Role self, std::uint32_t instance)
@@ -22,7 +24,68 @@ void Peers::announce(PeerState state, std::uint64_t tick, std::uint64_t rejected
   hb.total_ticks = ctx_.ticks;
   hb.rejected_samples = rejected;
   hb.manipulators = manipulators_;
+  // The peers heard from, in turns from echo_turn_ when they outnumber the
+  // echoes.
+  const std::size_t n = clocks_.size();
+  const std::size_t count = std::min<std::size_t>(n, msg::max_heartbeat_echoes);
+  for (std::size_t i = 0; i < n && hb.echo_count < count; ++i) {
+    const ClockOffsets::Peer& p = clocks_[(echo_turn_ + i) % n];
+    if (!p.heard) continue;
+    msg::HeartbeatEcho& e = hb.echoes[hb.echo_count++];
+    e.role = p.role;
+    e.instance = p.instance;
+    e.peer_send_ns = p.peer_send_ns;
+    e.local_recv_ns = p.local_recv_ns;
+  }
+  if (n > count) echo_turn_ = (echo_turn_ + count) % n;
+  hb.send_ns = static_cast<std::uint64_t>(monotonic_ns());
+  clocks_.sent(hb.send_ns);
   (void)writer_.write(hb);
+}
+
+void Peers::take_echoes(const msg::Heartbeat& hb, std::uint64_t taken_ns) {
+  ClockOffsets::Peer* from = clocks_.heard(hb.role, hb.instance, hb.send_ns, taken_ns);
+  if (!from) return;
+  if (hb.echo_count > msg::max_heartbeat_echoes) {
+    ++from->offset.implausible;  // the echoes are ignored, the rest of the beat is not
+    return;
+  }
+  for (std::size_t i = 0; i < hb.echo_count; ++i) {
+    const msg::HeartbeatEcho& e = hb.echoes[i];
+    if (e.role != static_cast<std::uint8_t>(self_) || e.instance != instance_) continue;
+    (void)clocks_.echo(*from, e.peer_send_ns, e.local_recv_ns, hb.send_ns, taken_ns);
+  }
+}
+
+nlohmann::json Peers::clock_offsets_json() const {
+  nlohmann::json out = nlohmann::json::object();
+  const std::int64_t now = monotonic_ns();
+  for (std::size_t i = 0; i < clocks_.size(); ++i) {
+    const ClockOffsets::Peer& p = clocks_[i];
+    std::string name = to_string(static_cast<Role>(p.role));
+    for (std::size_t j = 0; j < clocks_.size(); ++j) {
+      if (j != i && clocks_[j].role == p.role) {
+        name += "." + std::to_string(p.instance);
+        break;
+      }
+    }
+    const ClockOffset& c = p.offset;
+    nlohmann::json r{{"samples", c.samples()},
+                     {"rejected",
+                      {{"negative_round_trip", c.negative_round_trip},
+                       {"stale", c.stale},
+                       {"implausible", c.implausible}}}};
+    if (const ClockOffset::Estimate e = c.estimate(); e.valid) {
+      r["offset_us"] = static_cast<double>(e.offset_ns) * 1e-3;
+      r["uncertainty_us"] = static_cast<double>(e.uncertainty_ns) * 1e-3;
+      r["round_trip_min_us"] = static_cast<double>(e.round_trip_min_ns) * 1e-3;
+      r["round_trip_median_us"] = static_cast<double>(e.round_trip_median_ns) * 1e-3;
+      r["drift_bound_us"] = static_cast<double>(e.drift_bound_ns) * 1e-3;
+      r["age_s"] = static_cast<double>(now - e.taken_at_ns) * 1e-9;
+    }
+    out[name] = std::move(r);
+  }
+  return out;
 }
 
 std::string Peers::poll() {
@@ -30,6 +93,7 @@ std::string Peers::poll() {
   transport::SampleInfo info;
   std::string mismatch;
   while (reader_.take(hb, info) > 0) {
+    const auto taken_ns = static_cast<std::uint64_t>(monotonic_ns());
     if (hb.role == static_cast<std::uint8_t>(self_) && hb.instance == instance_) continue;
     PeerInfo& p = peers_[{hb.role, hb.instance}];
     if (!info.valid_data) {
@@ -45,6 +109,7 @@ std::string Peers::poll() {
     p.rejected_samples = hb.rejected_samples;
     p.manipulators = hb.manipulators;
     p.alive = true;
+    take_echoes(hb, taken_ns);
     if (hb.scenario_hash != ctx_.scenario.content_hash && mismatch.empty()) {
       mismatch = fmt::format(
           "{} runs a different scenario: its hash is {:016x}, ours ({}) is {:016x}; start every "
@@ -61,10 +126,12 @@ std::string Peers::poll() {
 
 RunWatch::Verdict RunWatch::check(std::uint64_t tick, std::uint64_t rejected, bool started) {
   const std::int64_t now = monotonic_ns();
+  // Every call (most often empty): a heartbeat taken soon after it came
+  // tightens the clock offsets.
+  (void)peers_.poll();
   if (now >= next_beat_) {
     peers_.announce(PeerState::running, tick, rejected);
     next_beat_ = now + 100'000'000;
-    (void)peers_.poll();
     // In realtime the last samples may be lost: the plants end the run.
     if (ctx_.options.mode == Mode::realtime && peers_.all_plants_finished()) {
       return Verdict::plants_finished;

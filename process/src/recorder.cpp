@@ -157,10 +157,10 @@ void Recorder::run(const std::atomic<bool>& stop, double drain_s) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     take();
     emit_ready(false);
+    (void)peers_.poll();  // every 10 ms: heartbeats taken soon after they came
     const std::int64_t now = monotonic_ns();
     if (now >= next_beat) {
       peers_.announce(PeerState::running, next_row_);
-      (void)peers_.poll();
       next_beat = now + 100'000'000;
       bool finished = false;
       for (const auto& [k, p] : peers_.all()) {

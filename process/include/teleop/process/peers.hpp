@@ -2,7 +2,9 @@
 // (role, instance, scenario hash, run length, state) and reads everyone
 // else's. A peer running a different scenario or run length is a fatal
 // mismatch, reported with both hashes; the tick owner waits until every
-// expected peer is READY before the first tick.
+// expected peer is READY before the first tick. The heartbeats also carry
+// each process's send time and echoes of the peers' heartbeats, from which
+// every process estimates each peer's clock offset (clock_offset.hpp).
 #pragma once
 
 #include <cstdint>
@@ -12,6 +14,9 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "teleop/process/clock_offset.hpp"
 #include "teleop/process/common.hpp"
 
 namespace teleop::process {
@@ -35,15 +40,30 @@ class Peers {
  public:
   Peers(Context& ctx, Role self, std::uint32_t instance);
 
-  // Publishes our heartbeat (keeps our liveliness lease).
+  // Publishes our heartbeat (keeps our liveliness lease), stamped with our
+  // clock and echoing the newest heartbeat of each peer (at most
+  // msg::max_heartbeat_echoes of them, in turns when there are more).
   void announce(PeerState state, std::uint64_t tick = 0, std::uint64_t rejected = 0);
   // A clock owner: the manipulators whose ticks it releases, carried by
   // every heartbeat.
   void set_manipulators(std::uint32_t mask) noexcept { manipulators_ = mask; }
 
   // Takes pending heartbeats. Returns a mismatch message when a peer runs a
-  // different scenario or run length (empty otherwise).
+  // different scenario or run length (empty otherwise). The sooner after
+  // their arrival heartbeats are taken, the tighter the clock offsets: the
+  // loops call it every iteration (it allocates nothing once every peer
+  // was seen, unless it reports a mismatch).
   std::string poll();
+
+  // Each peer's clock offset estimate (ClockOffsets).
+  const ClockOffsets& clock_offsets() const noexcept { return clocks_; }
+  // {"<peer>": {"offset_us", "uncertainty_us", "round_trip_min_us",
+  // "round_trip_median_us", "drift_bound_us", "age_s", "samples",
+  // "rejected": {"negative_round_trip", "stale", "implausible"}}}, the peer
+  // named by its role (plant_sim, master_node, ...), with ".<instance>"
+  // when several peers have that role. Peers without an accepted sample
+  // have only samples and rejected.
+  nlohmann::json clock_offsets_json() const;
 
   // Count of distinct peers (not us) of this role in at least `state`.
   std::size_t count(Role role, PeerState at_least) const;
@@ -65,6 +85,10 @@ class Peers {
   transport::Writer<msg::Heartbeat> writer_;
   transport::Reader<msg::Heartbeat> reader_;
   std::map<std::pair<std::uint8_t, std::uint32_t>, PeerInfo> peers_;
+  ClockOffsets clocks_;
+  std::size_t echo_turn_ = 0;
+
+  void take_echoes(const msg::Heartbeat& hb, std::uint64_t taken_ns);
 };
 
 // How waiting for the peers ended: exit_code is 0 when ready, else what the

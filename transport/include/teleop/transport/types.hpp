@@ -18,10 +18,12 @@ using ActuationCommand = ::teleop_msg_ActuationCommand;
 using FunctionStatus = ::teleop_msg_FunctionStatus;
 using PlantTruth = ::teleop_msg_PlantTruth;
 using Heartbeat = ::teleop_msg_Heartbeat;
+using HeartbeatEcho = ::teleop_msg_HeartbeatEcho;
 using ControlRequest = ::teleop_msg_ControlRequest;
 using ControlReply = ::teleop_msg_ControlReply;
 
 inline constexpr unsigned max_manipulators = teleop_msg_MAX_MANIPULATORS;
+inline constexpr unsigned max_heartbeat_echoes = teleop_msg_MAX_HEARTBEAT_ECHOES;
 
 }  // namespace teleop::msg
 
