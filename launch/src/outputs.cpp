@@ -85,6 +85,7 @@ nlohmann::json merge_process_reports(const std::filesystem::path& logs,
   nlohmann::json extra;
   nlohmann::json processes = nlohmann::json::object();
   nlohmann::json rss = nlohmann::json::object();
+  nlohmann::json clock_offsets = nlohmann::json::object();
   std::uint64_t rejected = 0;
   std::uint64_t no_fresh = 0;
   for (const ProcessEnd& end : ends) {
@@ -94,6 +95,8 @@ nlohmann::json merge_process_reports(const std::filesystem::path& logs,
     rejected += rep.value("rejected_samples", std::uint64_t{0});
     no_fresh += rep.value("no_fresh_command_ticks", std::uint64_t{0});
     rss[end.name] = static_cast<double>(rep.value("peak_rss_kib", 0L)) / 1024.0;
+    // Each process's estimate of each peer's clock offset (heartbeat round trips).
+    if (rep.contains("clock_offsets")) clock_offsets[end.name] = rep["clock_offsets"];
     if (end.name == "plant_sim" || rep.contains("drive")) {
       // The sites' clocks (plant_sim, the nodes with a local drive): the
       // worst site's figure.
@@ -115,6 +118,7 @@ nlohmann::json merge_process_reports(const std::filesystem::path& logs,
   extra["rejected_samples"] = rejected;
   extra["no_fresh_command_ticks"] = no_fresh;
   extra["peak_rss_mib"] = rss;
+  extra["clock_offsets"] = clock_offsets;
   extra["processes"] = processes;
   return extra;
 }

@@ -137,6 +137,7 @@ void end_run(Context& ctx, Peers& peers, const std::string& process_name, int ex
   report["rejected"] = rejected.to_json();
   report["rejected_samples"] = rejected.total();
   report["exit_code"] = exit_code;
+  report["clock_offsets"] = peers.clock_offsets_json();
   write_report(ctx, process_name, std::move(report));
 }
 

@@ -191,7 +191,8 @@ int finish_recording(const Options& o, const Recording& rec, const Outcome& outc
                       {"ticks", ctx.ticks},
                       {"complete", complete},
                       {"interrupted", outcome.interrupted},
-                      {"recorder", rec.recorder->stats()}});
+                      {"recorder", rec.recorder->stats()},
+                      {"clock_offsets", rec.recorder->clock_offsets()}});
   }
   if (!complete) log.error("recorded {} of {} ticks", rows, ctx.ticks);
   if (outcome.interrupted) return launch::kExitInterrupted;

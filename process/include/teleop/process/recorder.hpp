@@ -40,6 +40,8 @@ class Recorder {
   // Recorder counters for summary.json.
   nlohmann::json stats() const;
   bool trace_ok() const noexcept { return trace_.ok(); }
+  // Each peer's clock offset (Peers::clock_offsets_json), for the report.
+  nlohmann::json clock_offsets() const { return peers_.clock_offsets_json(); }
   // The operator requests the coordinator accepted (its replies), in tick
   // order, once each (a hot standby's reply to the same request is the same).
   std::vector<record::AppliedRequest> requests() const;
