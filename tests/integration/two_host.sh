@@ -51,6 +51,11 @@
 #     coordinator then HOLDs as it must (the baseline's single plant freezes
 #     with everything else and comes back in step); so the share is not
 #     judged against the baseline, only required to leave half the run.
+# In the lockstep run and every case of 2, each process's estimate of each
+# peer's clock offset from the heartbeats' round trips (the reports'
+# clock_offsets) must satisfy |offset| <= uncertainty + 20 us, the true
+# offset being 0 (both namespaces share CLOCK_MONOTONIC), and cover every
+# other process; the largest uncertainty is printed (clock_check.py).
 # Each figure is printed with the baseline's beside it.
 # Cleans up its namespaces whatever happens. Exit 77 (ctest: skipped) where
 # namespaces cannot be made (no root / CAP_NET_ADMIN, no iproute2).
@@ -197,6 +202,10 @@ for name in ("plant_master", "plant_slave", "master_node", "slave_node", "functi
 sys.exit(0 if good else 1)
 PY
 echo "lockstep across the namespaces, 3 s: every tick, nothing rejected, trace identical to the in-process run"
+# Every process's estimate of each peer's clock offset (the heartbeats' round
+# trips): both namespaces share CLOCK_MONOTONIC, so every true offset is 0.
+python3 "$src/tests/integration/clock_check.py" "$work/lockstep" recorder plant_master plant_slave \
+  master_node slave_node function_coordinator || fail "lockstep across the namespaces: a clock offset estimate"
 
 # One round of the realtime cases and their baselines, judged (rc 1 when a
 # case misses a bar).
@@ -229,6 +238,7 @@ ls = load("%s/sim%s/summary.json" % (work, seconds))
 # Rows where the control is in charge, and the errors over them (one plant's
 # trace by tick; two sites' at equal instants): tests/integration/trace_check.py.
 from trace_check import RECOVERY_S, in_charge_errors, left_out_fraction
+from clock_check import check_offsets
 rate = re.search(r"^\s+reengage_rate_m_per_s:\s*([0-9.eE+-]+)", open(scenario).read(), re.M)
 reengage_rate = float(rate.group(1)) if rate else 0.05  # the default of scenario/scenario.hpp
 
@@ -289,6 +299,11 @@ for case in cases:
     lines.append("    .... other site's state age when a node is served: %s; hold episodes %d"
                  % (ages, c["hold_episodes"]))
     check(rec["complete"], "recorded %d/%d rows" % (rec["ticks"], ticks))
+    # Both namespaces share CLOCK_MONOTONIC: every true clock offset is 0.
+    offsets_ok, offset_lines, _ = check_offsets(d, ("recorder", "plant_master", "plant_slave", "master_node",
+                                                    "slave_node", "function_coordinator"))
+    good &= offsets_ok
+    lines.extend(offset_lines)
     eq, left_out = in_charge_errors("%s/rec/trace.csv" % d, period_s, settle_s, plants["master"], plants["slave"],
                                    rfob_in_charge=True, reengage_rate_m_per_s=reengage_rate)
     b_left_out = sum(left_out_fraction("%s/%s/trace.csv" % (work, b), period_s, settle_s, reengage_rate) for b in (before, after)) / 2
