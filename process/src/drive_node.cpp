@@ -150,7 +150,7 @@ int run_realtime(Context& ctx, Peers& peers, DriveSite& site, DriveNodeService& 
     const std::int64_t due = site.deadline_ns();
     const std::int64_t wake = due > 0 ? std::min(due, release) : release;
     lk.unlock();
-    (void)peers.poll();  // every wake, outside the lock: prompt heartbeats, tight clock offsets
+    (void)peers.poll();  // every wake, outside the lock: the heartbeat inbox never fills
     sleep_until_ns(wake);
     lk.lock();
     if (transport::ShutdownSignal::requested()) {

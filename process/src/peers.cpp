@@ -12,7 +12,21 @@ Peers::Peers(Context& ctx, Role self, std::uint32_t instance)
       instance_(instance),
       topic_(ctx.participant, transport::qos::heartbeat(std::chrono::seconds(2))),
       writer_(ctx.publisher, topic_),
-      reader_(ctx.subscriber, topic_) {}
+      reader_(ctx.subscriber, topic_) {
+  listener_.emplace(reader_.node(), [this] {
+    const std::lock_guard<std::mutex> lock(inbox_mutex_);
+    take_into_inbox();
+  });
+}
+
+void Peers::take_into_inbox() {
+  while (inbox_count_ < kInbox) {
+    Inbound& in = inbox_[inbox_count_];
+    if (reader_.take(in.hb, in.info) <= 0) return;
+    in.taken_ns = static_cast<std::uint64_t>(monotonic_ns());
+    ++inbox_count_;
+  }
+}
 
 void Peers::announce(PeerState state, std::uint64_t tick, std::uint64_t rejected) {
   msg::Heartbeat hb{};
@@ -89,45 +103,58 @@ nlohmann::json Peers::clock_offsets_json() const {
 }
 
 std::string Peers::poll() {
-  msg::Heartbeat hb{};
-  transport::SampleInfo info;
   std::string mismatch;
-  while (reader_.take(hb, info) > 0) {
-    const auto taken_ns = static_cast<std::uint64_t>(monotonic_ns());
-    if (hb.role == static_cast<std::uint8_t>(self_) && hb.instance == instance_) continue;
-    PeerInfo& p = peers_[{hb.role, hb.instance}];
-    if (!info.valid_data) {
-      p.alive = info.instance_state == transport::InstanceState::alive;
-      continue;
-    }
-    p.role = static_cast<Role>(hb.role);
-    p.instance = hb.instance;
-    p.scenario_hash = hb.scenario_hash;
-    p.total_ticks = hb.total_ticks;
-    p.state = static_cast<PeerState>(hb.state);
-    p.tick = hb.tick;
-    p.rejected_samples = hb.rejected_samples;
-    p.manipulators = hb.manipulators;
-    p.alive = true;
-    take_echoes(hb, taken_ns);
-    if (hb.scenario_hash != ctx_.scenario.content_hash && mismatch.empty()) {
-      mismatch = fmt::format(
-          "{} runs a different scenario: its hash is {:016x}, ours ({}) is {:016x}; start every "
-          "process with the same scenario file",
-          to_string(p.role), hb.scenario_hash, ctx_.options.scenario_path,
-          ctx_.scenario.content_hash);
-    } else if (hb.total_ticks != ctx_.ticks && mismatch.empty()) {
-      mismatch = fmt::format("{} runs {} ticks, we run {}: give every process the same --duration",
-                             to_string(p.role), hb.total_ticks, ctx_.ticks);
+  {
+    // The loops poll every iteration: never wait on the listener (the
+    // heartbeats are taken on a later iteration).
+    const std::unique_lock<std::mutex> lock(inbox_mutex_, std::try_to_lock);
+    if (!lock.owns_lock()) return mismatch;
+    for (;;) {
+      take_into_inbox();  // what the listener left in the reader, or that came before it
+      if (inbox_count_ == 0) break;
+      for (std::size_t i = 0; i < inbox_count_; ++i) {
+        apply(inbox_[i].hb, inbox_[i].info, inbox_[i].taken_ns, mismatch);
+      }
+      inbox_count_ = 0;
     }
   }
   return mismatch;
 }
 
+void Peers::apply(const msg::Heartbeat& hb, const transport::SampleInfo& info,
+                  std::uint64_t taken_ns, std::string& mismatch) {
+  if (hb.role == static_cast<std::uint8_t>(self_) && hb.instance == instance_) return;
+  PeerInfo& p = peers_[{hb.role, hb.instance}];
+  if (!info.valid_data) {
+    p.alive = info.instance_state == transport::InstanceState::alive;
+    return;
+  }
+  p.role = static_cast<Role>(hb.role);
+  p.instance = hb.instance;
+  p.scenario_hash = hb.scenario_hash;
+  p.total_ticks = hb.total_ticks;
+  p.state = static_cast<PeerState>(hb.state);
+  p.tick = hb.tick;
+  p.rejected_samples = hb.rejected_samples;
+  p.manipulators = hb.manipulators;
+  p.alive = true;
+  take_echoes(hb, taken_ns);
+  if (hb.scenario_hash != ctx_.scenario.content_hash && mismatch.empty()) {
+    mismatch = fmt::format(
+        "{} runs a different scenario: its hash is {:016x}, ours ({}) is {:016x}; start every "
+        "process with the same scenario file",
+        to_string(p.role), hb.scenario_hash, ctx_.options.scenario_path,
+        ctx_.scenario.content_hash);
+  } else if (hb.total_ticks != ctx_.ticks && mismatch.empty()) {
+    mismatch = fmt::format("{} runs {} ticks, we run {}: give every process the same --duration",
+                           to_string(p.role), hb.total_ticks, ctx_.ticks);
+  }
+}
+
 RunWatch::Verdict RunWatch::check(std::uint64_t tick, std::uint64_t rejected, bool started) {
   const std::int64_t now = monotonic_ns();
-  // Every call (most often empty): a heartbeat taken soon after it came
-  // tightens the clock offsets.
+  // Every call (most often nothing to apply): the heartbeat inbox never
+  // fills.
   (void)peers_.poll();
   if (now >= next_beat_) {
     peers_.announce(PeerState::running, tick, rejected);

@@ -222,7 +222,7 @@ int run_realtime(Context& ctx, Peers& peers, PlantLoop& loop, PlantService& serv
   int exit_code = launch::kExitOk;
   for (std::uint64_t next = 0;; ++next) {
     lk.unlock();
-    (void)peers.poll();  // every tick, outside the lock: prompt heartbeats, tight clock offsets
+    (void)peers.poll();  // every tick, outside the lock: the heartbeat inbox never fills
     const std::int64_t release = clock.release_of(next);
     sleep_until_ns(release);
     lk.lock();

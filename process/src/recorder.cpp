@@ -157,7 +157,7 @@ void Recorder::run(const std::atomic<bool>& stop, double drain_s) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     take();
     emit_ready(false);
-    (void)peers_.poll();  // every 10 ms: heartbeats taken soon after they came
+    (void)peers_.poll();  // every 10 ms: the heartbeat inbox never fills
     const std::int64_t now = monotonic_ns();
     if (now >= next_beat) {
       peers_.announce(PeerState::running, next_row_);

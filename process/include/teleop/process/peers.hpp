@@ -8,7 +8,9 @@
 #pragma once
 
 #include <cstdint>
+#include <array>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <utility>
@@ -18,6 +20,7 @@
 
 #include "teleop/process/clock_offset.hpp"
 #include "teleop/process/common.hpp"
+#include "teleop/transport/listener.hpp"
 
 namespace teleop::process {
 
@@ -49,10 +52,12 @@ class Peers {
   void set_manipulators(std::uint32_t mask) noexcept { manipulators_ = mask; }
 
   // Takes pending heartbeats. Returns a mismatch message when a peer runs a
-  // different scenario or run length (empty otherwise). The sooner after
-  // their arrival heartbeats are taken, the tighter the clock offsets: the
-  // loops call it every iteration (it allocates nothing once every peer
-  // was seen, unless it reports a mismatch).
+  // different scenario or run length (empty otherwise). Heartbeats are
+  // taken and stamped on arrival by a listener and applied here: the loops
+  // call it every iteration, so the listener's inbox never fills (else
+  // heartbeats wait in the reader and are stamped only when taken here,
+  // loosening the clock offsets). Never blocks on the listener; allocates
+  // nothing once every peer was seen, unless it reports a mismatch.
   std::string poll();
 
   // Each peer's clock offset estimate (ClockOffsets).
@@ -88,6 +93,25 @@ class Peers {
   ClockOffsets clocks_;
   std::size_t echo_turn_ = 0;
 
+  // Heartbeats taken by the data-available listener (DDS's receive thread)
+  // the moment they arrive, stamped then, until poll() applies them: the
+  // clock offsets' receive times are then arrival times, not the loop's
+  // next poll. When the inbox is full the listener leaves them in the
+  // reader, and poll() takes them itself (stamped when it does).
+  struct Inbound {
+    msg::Heartbeat hb;
+    transport::SampleInfo info;
+    std::uint64_t taken_ns;
+  };
+  static constexpr std::size_t kInbox = 64;
+  std::mutex inbox_mutex_;
+  std::array<Inbound, kInbox> inbox_{};
+  std::size_t inbox_count_ = 0;
+  std::optional<transport::DataListener> listener_;  // last: removed first
+
+  void take_into_inbox();  // with inbox_mutex_ held
+  void apply(const msg::Heartbeat& hb, const transport::SampleInfo& info, std::uint64_t taken_ns,
+             std::string& mismatch);
   void take_echoes(const msg::Heartbeat& hb, std::uint64_t taken_ns);
 };
 
