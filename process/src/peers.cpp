@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 namespace teleop::process {
 
 Peers::Peers(Context& ctx, Role self, std::uint32_t instance)
@@ -10,7 +12,21 @@ Peers::Peers(Context& ctx, Role self, std::uint32_t instance)
       instance_(instance),
       topic_(ctx.participant, transport::qos::heartbeat(std::chrono::seconds(2))),
       writer_(ctx.publisher, topic_),
-      reader_(ctx.subscriber, topic_) {}
+      reader_(ctx.subscriber, topic_) {
+  listener_.emplace(reader_.node(), [this] {
+    const std::lock_guard<std::mutex> lock(inbox_mutex_);
+    take_into_inbox();
+  });
+}
+
+void Peers::take_into_inbox() {
+  while (inbox_count_ < kInbox) {
+    Inbound& in = inbox_[inbox_count_];
+    if (reader_.take(in.hb, in.info) <= 0) return;
+    in.taken_ns = static_cast<std::uint64_t>(monotonic_ns());
+    ++inbox_count_;
+  }
+}
 
 void Peers::announce(PeerState state, std::uint64_t tick, std::uint64_t rejected) {
   msg::Heartbeat hb{};
@@ -22,49 +38,127 @@ void Peers::announce(PeerState state, std::uint64_t tick, std::uint64_t rejected
   hb.total_ticks = ctx_.ticks;
   hb.rejected_samples = rejected;
   hb.manipulators = manipulators_;
+  // The peers heard from, in turns from echo_turn_ when they outnumber the
+  // echoes.
+  const std::size_t n = clocks_.size();
+  const std::size_t count = std::min<std::size_t>(n, msg::max_heartbeat_echoes);
+  for (std::size_t i = 0; i < n && hb.echo_count < count; ++i) {
+    const ClockOffsets::Peer& p = clocks_[(echo_turn_ + i) % n];
+    if (!p.heard) continue;
+    msg::HeartbeatEcho& e = hb.echoes[hb.echo_count++];
+    e.role = p.role;
+    e.instance = p.instance;
+    e.peer_send_ns = p.peer_send_ns;
+    e.local_recv_ns = p.local_recv_ns;
+  }
+  if (n > count) echo_turn_ = (echo_turn_ + count) % n;
+  hb.send_ns = static_cast<std::uint64_t>(monotonic_ns());
+  clocks_.sent(hb.send_ns);
   (void)writer_.write(hb);
 }
 
-std::string Peers::poll() {
-  msg::Heartbeat hb{};
-  transport::SampleInfo info;
-  std::string mismatch;
-  while (reader_.take(hb, info) > 0) {
-    if (hb.role == static_cast<std::uint8_t>(self_) && hb.instance == instance_) continue;
-    PeerInfo& p = peers_[{hb.role, hb.instance}];
-    if (!info.valid_data) {
-      p.alive = info.instance_state == transport::InstanceState::alive;
-      continue;
+void Peers::take_echoes(const msg::Heartbeat& hb, std::uint64_t taken_ns) {
+  ClockOffsets::Peer* from = clocks_.heard(hb.role, hb.instance, hb.send_ns, taken_ns);
+  if (!from) return;
+  if (hb.echo_count > msg::max_heartbeat_echoes) {
+    ++from->offset.implausible;  // the echoes are ignored, the rest of the beat is not
+    return;
+  }
+  for (std::size_t i = 0; i < hb.echo_count; ++i) {
+    const msg::HeartbeatEcho& e = hb.echoes[i];
+    if (e.role != static_cast<std::uint8_t>(self_) || e.instance != instance_) continue;
+    (void)clocks_.echo(*from, e.peer_send_ns, e.local_recv_ns, hb.send_ns, taken_ns);
+  }
+}
+
+nlohmann::json Peers::clock_offsets_json() const {
+  nlohmann::json out = nlohmann::json::object();
+  const std::int64_t now = monotonic_ns();
+  for (std::size_t i = 0; i < clocks_.size(); ++i) {
+    const ClockOffsets::Peer& p = clocks_[i];
+    std::string name = to_string(static_cast<Role>(p.role));
+    for (std::size_t j = 0; j < clocks_.size(); ++j) {
+      if (j != i && clocks_[j].role == p.role) {
+        name += "." + std::to_string(p.instance);
+        break;
+      }
     }
-    p.role = static_cast<Role>(hb.role);
-    p.instance = hb.instance;
-    p.scenario_hash = hb.scenario_hash;
-    p.total_ticks = hb.total_ticks;
-    p.state = static_cast<PeerState>(hb.state);
-    p.tick = hb.tick;
-    p.rejected_samples = hb.rejected_samples;
-    p.manipulators = hb.manipulators;
-    p.alive = true;
-    if (hb.scenario_hash != ctx_.scenario.content_hash && mismatch.empty()) {
-      mismatch = fmt::format(
-          "{} runs a different scenario: its hash is {:016x}, ours ({}) is {:016x}; start every "
-          "process with the same scenario file",
-          to_string(p.role), hb.scenario_hash, ctx_.options.scenario_path,
-          ctx_.scenario.content_hash);
-    } else if (hb.total_ticks != ctx_.ticks && mismatch.empty()) {
-      mismatch = fmt::format("{} runs {} ticks, we run {}: give every process the same --duration",
-                             to_string(p.role), hb.total_ticks, ctx_.ticks);
+    const ClockOffset& c = p.offset;
+    nlohmann::json r{{"samples", c.samples()},
+                     {"rejected",
+                      {{"negative_round_trip", c.negative_round_trip},
+                       {"stale", c.stale},
+                       {"implausible", c.implausible}}}};
+    if (const ClockOffset::Estimate e = c.estimate(); e.valid) {
+      r["offset_us"] = static_cast<double>(e.offset_ns) * 1e-3;
+      r["uncertainty_us"] = static_cast<double>(e.uncertainty_ns) * 1e-3;
+      r["round_trip_min_us"] = static_cast<double>(e.round_trip_min_ns) * 1e-3;
+      r["round_trip_median_us"] = static_cast<double>(e.round_trip_median_ns) * 1e-3;
+      r["drift_bound_us"] = static_cast<double>(e.drift_bound_ns) * 1e-3;
+      r["age_s"] = static_cast<double>(now - e.taken_at_ns) * 1e-9;
+    }
+    out[name] = std::move(r);
+  }
+  return out;
+}
+
+std::string Peers::poll() {
+  std::string mismatch;
+  {
+    // The loops poll every iteration: never wait on the listener (the
+    // heartbeats are taken on a later iteration).
+    const std::unique_lock<std::mutex> lock(inbox_mutex_, std::try_to_lock);
+    if (!lock.owns_lock()) return mismatch;
+    for (;;) {
+      take_into_inbox();  // what the listener left in the reader, or that came before it
+      if (inbox_count_ == 0) break;
+      for (std::size_t i = 0; i < inbox_count_; ++i) {
+        apply(inbox_[i].hb, inbox_[i].info, inbox_[i].taken_ns, mismatch);
+      }
+      inbox_count_ = 0;
     }
   }
   return mismatch;
 }
 
+void Peers::apply(const msg::Heartbeat& hb, const transport::SampleInfo& info,
+                  std::uint64_t taken_ns, std::string& mismatch) {
+  if (hb.role == static_cast<std::uint8_t>(self_) && hb.instance == instance_) return;
+  PeerInfo& p = peers_[{hb.role, hb.instance}];
+  if (!info.valid_data) {
+    p.alive = info.instance_state == transport::InstanceState::alive;
+    return;
+  }
+  p.role = static_cast<Role>(hb.role);
+  p.instance = hb.instance;
+  p.scenario_hash = hb.scenario_hash;
+  p.total_ticks = hb.total_ticks;
+  p.state = static_cast<PeerState>(hb.state);
+  p.tick = hb.tick;
+  p.rejected_samples = hb.rejected_samples;
+  p.manipulators = hb.manipulators;
+  p.alive = true;
+  take_echoes(hb, taken_ns);
+  if (hb.scenario_hash != ctx_.scenario.content_hash && mismatch.empty()) {
+    mismatch = fmt::format(
+        "{} runs a different scenario: its hash is {:016x}, ours ({}) is {:016x}; start every "
+        "process with the same scenario file",
+        to_string(p.role), hb.scenario_hash, ctx_.options.scenario_path,
+        ctx_.scenario.content_hash);
+  } else if (hb.total_ticks != ctx_.ticks && mismatch.empty()) {
+    mismatch = fmt::format("{} runs {} ticks, we run {}: give every process the same --duration",
+                           to_string(p.role), hb.total_ticks, ctx_.ticks);
+  }
+}
+
 RunWatch::Verdict RunWatch::check(std::uint64_t tick, std::uint64_t rejected, bool started) {
   const std::int64_t now = monotonic_ns();
+  // Every call (most often nothing to apply): the heartbeat inbox never
+  // fills.
+  (void)peers_.poll();
   if (now >= next_beat_) {
     peers_.announce(PeerState::running, tick, rejected);
     next_beat_ = now + 100'000'000;
-    (void)peers_.poll();
     // In realtime the last samples may be lost: the plants end the run.
     if (ctx_.options.mode == Mode::realtime && peers_.all_plants_finished()) {
       return Verdict::plants_finished;
