@@ -29,12 +29,15 @@
 #
 # Bars for every case of 2, against the mean of its two baselines:
 #   - each site's latency p50 ≤ 1.3 × the baseline's;
-#   - each site's deadline misses ≤ 2 × the baseline's + 0.2 % (absolute),
-#     counted on the ticks the site's plant_sim released on time (within
-#     half a period; deadline_miss_on_time_fraction): a tick the plant's
-#     own timer woke late for is the machine's floor, measured by the plant
-#     in the same run as cyclictest would, and the host's stalls come
-#     minutes apart, not in step with the cases. All misses are printed;
+#   - each site's deadline misses ≤ 2 × the baseline's + 0.2 % (absolute)
+#     + the machine's floor in the case, counted on the ticks the site's
+#     plant_sim released on time (within half a period;
+#     deadline_miss_on_time_fraction): a tick the plant's own timer woke
+#     late for is the machine's floor, measured by the plant in the same run
+#     as cyclictest would; the host's stalls come minutes apart, not in step
+#     with the cases, so the case adds both sites' floors measured in it
+#     (each plant sees its own vCPU; a site's ticks cross both: the union
+#     bound, tests/integration/deadline_bar.py). All misses are printed;
 #   - each node's rejected samples ≤ 0.1 % of the ticks;
 #   - position, force and RFOB error rms ≤ 2 × the lockstep (in-process)
 #     errors of the same duration. The trace joins the two sites' states by
@@ -272,15 +275,23 @@ for case in cases:
           plants["slave"]["clock_skew_ppm"] == float(want_skew) and plants["master"]["clock_skew_ppm"] == 0,
           "the clocks ran as asked: phase %.1f us, slave skew %g ppm"
           % (phase_us, plants["slave"]["clock_skew_ppm"]))
+    # The machine's floor in this case: the share of ticks each site's plant
+    # timer woke more than half a period late for. Each site's plant sees
+    # its own vCPU only, and a site's ticks cross both (its node to the
+    # coordinator on the master's): the union bound is their sum
+    # (tests/integration/deadline_bar.py). A host stall during the case is
+    # the machine's, not the topology's, and the baselines beside it need
+    # not have met one.
+    floor = sum(r["plant_overruns"] for r in plants.values()) / max(1, ticks)
     for site, r in plants.items():
         check(r["exit_code"] == 0 and r["ticks"] == ticks, "%s plant: %d/%d ticks" % (site, r["ticks"], ticks))
         check(r["latency_p50_us"] <= 1.3 * b_p50,
               "%s site latency p50 %.1f us <= 1.3 x baseline %.1f us (p99 %.1f, max %.1f)"
               % (site, r["latency_p50_us"], b_p50, r["latency_p99_us"], r["latency_max_us"]))
-        check(r["deadline_miss_on_time_fraction"] <= 2 * b_miss + 0.002,
-              "%s site deadline misses %.3f %% on time <= 2 x baseline %.3f %% + 0.2 %% "
-              "(in all %.3f %%, baseline %.3f %%; plant overruns %d, skipped %d)"
-              % (site, 100 * r["deadline_miss_on_time_fraction"], 100 * b_miss,
+        check(r["deadline_miss_on_time_fraction"] <= 2 * b_miss + 0.002 + floor,
+              "%s site deadline misses %.3f %% on time <= 2 x baseline %.3f %% + 0.2 %% + both sites' "
+              "floor %.3f %% (in all %.3f %%, baseline %.3f %%; plant overruns %d, skipped %d)"
+              % (site, 100 * r["deadline_miss_on_time_fraction"], 100 * b_miss, 100 * floor,
                  100 * r["deadline_miss_fraction"], 100 * b_miss_all, r["plant_overruns"], r["skipped_ticks"]))
     for node in ("master_node", "slave_node"):
         r = load("%s/%s.json" % (d, node))
