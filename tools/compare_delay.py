@@ -19,7 +19,9 @@ a % of master_motion_p2p_m), force error RMS (force_error_rms_N), peak
 2 s), the energy generated (link.energy_generated_J), the lowest observed
 port energy (the least of link.manipulators.*.min_energy_J) and TDPA's
 largest damping (the largest of link.manipulators.*.max_damping_Ns_per_m;
-"—" without TDPA), each to three significant digits (energies below
+"—" without TDPA) and the ticks the nodes spent in HOLD (the sum of
+link.manipulators.*.hold_ticks: the watchdog on gaps between arrivals), each
+to three significant digits (energies below
 1 nJ written 0: the ledgers' rounding). A run is stable when all of these hold:
   - summary.json's finite is true,
   - no SAFE tick: every link.manipulators.*.safe_ticks is 0,
@@ -188,19 +190,20 @@ def row(case, result):
     min_energy = least(m["min_energy_J"] for m in manipulators)
     damping = (number(most(m["max_damping_Ns_per_m"] for m in manipulators))
                if compensation == "tdpa" else "—")
-    return "| %s | %d | %s | %s | %s = %s %% | %s | %s | %s | %s | %s |" % (
+    holds = sum(m["hold_ticks"] for m in manipulators)
+    return "| %s | %d | %s | %s | %s = %s %% | %s | %s | %s | %s | %s | %d |" % (
         label, delay_ms, compensation, "yes" if stable(summary, peak, inside, unsaturated) else "no",
         number(rms, 1e3), number(share, 100), number(summary["force_error_rms_N"]),
         number(peak, 1e3), number(link["energy_generated_J"], 1e3, ENERGY_FLOOR_J),
-        number(min_energy, 1e3, ENERGY_FLOOR_J), damping)
+        number(min_energy, 1e3, ENERGY_FLOOR_J), damping, holds)
 
 
 def table(results):
     lines = [
         "| correction | one-way delay (ms) | compensation | stable | position error rms (mm) "
         "| force error rms (N) | peak \\|ε_x−\\| (mm) | energy generated (mJ) "
-        "| lowest port energy (mJ) | TDPA's largest damping (N·s/m) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| lowest port energy (mJ) | TDPA's largest damping (N·s/m) | HOLD ticks |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     lines += [row(case, result) for case, result in zip(CASES, results)]
     return "\n".join(lines) + "\n"

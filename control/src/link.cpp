@@ -3,36 +3,19 @@
 #include <algorithm>
 #include <cmath>
 
+#include "teleop/control/signal.hpp"
+
 namespace teleop::control {
-
-namespace {
-
-// SplitMix64's finaliser: a bijective mix of 64 bits.
-std::uint64_t mix(std::uint64_t z) noexcept {
-  z += 0x9E3779B97F4A7C15ULL;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
-// A uniform double in (0, 1) from 64 bits (53 of them, never 0).
-double unit(std::uint64_t bits) noexcept {
-  return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53;
-}
-
-}  // namespace
 
 LinkFate link_fate(const LinkConfig& c, LinkWay way, std::uint32_t stream,
                    std::uint64_t tick) noexcept {
   const LinkDirection& d = c.direction[way];
-  // Three independent draws per sample, each a hash of the whole key.
-  const std::uint64_t key =
-      mix(mix(c.seed) ^ (static_cast<std::uint64_t>(way) << 32 | stream)) ^ tick;
-  const double u_loss = unit(mix(key ^ 0x6C6F7373ULL));  // "loss"
-  const double u1 = unit(mix(key ^ 0x6A697431ULL));      // "jit1"
-  const double u2 = unit(mix(key ^ 0x6A697432ULL));      // "jit2"
-  const double z =
-      std::clamp(std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2), -3.0, 3.0);
+  // One seed per (direction, stream); the jitter from noise_sample's
+  // stream, the loss from uniform_sample's, independent of each other.
+  const std::uint64_t seed = c.seed ^ (static_cast<std::uint64_t>(way) << 32 | stream);
+  const auto k = static_cast<std::int64_t>(tick);
+  const double z = std::clamp(noise_sample(seed, k), -3.0, 3.0);
+  const double u_loss = uniform_sample(seed, k);
   const double t = static_cast<double>(tick) * c.period_s;
   double base = d.delay_s;
   for (const DelaySpike& s : c.spikes) {

@@ -46,6 +46,11 @@ double noise_sample(std::uint64_t seed, std::int64_t k) noexcept {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPi * u2);
 }
 
+double uniform_sample(std::uint64_t seed, std::int64_t k) noexcept {
+  const std::uint64_t stream = mix(seed ^ 0x2545f4914f6cdd1dULL);
+  return unit_interval(mix(stream + static_cast<std::uint64_t>(k)));
+}
+
 SignalSample evaluate(const Signal& s, double t) noexcept {
   switch (s.type) {
     case SignalType::constant: return {s.value, 0.0, 0.0};

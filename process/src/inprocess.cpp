@@ -209,7 +209,7 @@ struct Link {
       link_in += p.e_in();
       link_out += p.e_out();
     }
-    for (std::size_t i = 0; i < ends.size(); ++i) r.energy_link[i] = link_in - link_out;
+    r.energy_link = link_in - link_out;
   }
 
   template <typename T>

@@ -16,6 +16,7 @@ Peers::Peers(Context& ctx, Role self, std::uint32_t instance)
   listener_.emplace(reader_.node(), [this] {
     const std::lock_guard<std::mutex> lock(inbox_mutex_);
     take_into_inbox();
+    arrived_.store(true, std::memory_order_release);
   });
 }
 
@@ -105,10 +106,15 @@ nlohmann::json Peers::clock_offsets_json() const {
 std::string Peers::poll() {
   std::string mismatch;
   {
-    // The loops poll every iteration: never wait on the listener (the
-    // heartbeats are taken on a later iteration).
+    // The loops poll every iteration, under their own lock: with nothing
+    // arrived since the last poll, no lock and no DDS call; and never a wait
+    // on the listener (its heartbeats are then taken on a later iteration).
+    if (!arrived_.exchange(false, std::memory_order_acquire)) return mismatch;
     const std::unique_lock<std::mutex> lock(inbox_mutex_, std::try_to_lock);
-    if (!lock.owns_lock()) return mismatch;
+    if (!lock.owns_lock()) {
+      arrived_.store(true, std::memory_order_release);  // the next poll takes them
+      return mismatch;
+    }
     for (;;) {
       take_into_inbox();  // what the listener left in the reader, or that came before it
       if (inbox_count_ == 0) break;

@@ -78,7 +78,7 @@ void LinkMetrics::add(const TickRecord& r) noexcept {
     p.hold_ticks += r.mode[i] == static_cast<std::uint8_t>(control::NodeMode::hold);
     p.safe_ticks += r.mode[i] == static_cast<std::uint8_t>(control::NodeMode::safe);
   }
-  min_link_ = std::min(min_link_, r.energy_link[0]);
+  min_link_ = std::min(min_link_, r.energy_link);
   delay_hold_ticks_ += r.delay_hold;
   delay_hold_episodes_ += r.delay_hold && !was_holding_;
   was_holding_ = r.delay_hold;

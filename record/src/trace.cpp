@@ -379,7 +379,7 @@ void put_link_columns(char*& p, char* end, const TraceLayout& l, const std::size
   for (const auto* column : {&r.energy_node, &r.damping_node}) {
     for (std::size_t k = 0; k < l.n; ++k) put(p, end, (*column)[order[k]]);
   }
-  put(p, end, r.energy_link[0]);
+  put(p, end, r.energy_link);
   if (p < end) *p++ = r.delay_hold ? '1' : '0';
   if (p < end) *p++ = ',';
 }

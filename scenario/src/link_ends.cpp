@@ -7,13 +7,9 @@ control::LinkConfig link_config(const Scenario& s) {
   c.period_s = s.period_s;
   if (!s.link) return c;
   c.seed = s.link->seed;
-  const auto direction = [](const LinkDirectionSpec& d) {
-    return control::LinkDirection{d.delay_s, d.jitter_s, d.loss};
-  };
-  c.direction[control::to_coordinator] = direction(s.link->states);
-  c.direction[control::from_coordinator] = direction(s.link->commands);
-  for (const DelaySpikeSpec& sp : s.link->spikes)
-    c.spikes.push_back({sp.at_s, sp.for_s, sp.delay_s});
+  c.direction[control::to_coordinator] = s.link->states;
+  c.direction[control::from_coordinator] = s.link->commands;
+  c.spikes = s.link->spikes;
   return c;
 }
 

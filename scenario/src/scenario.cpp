@@ -2362,18 +2362,12 @@ void set_link(Scenario& s, const std::string& spec) {
       throw std::invalid_argument("expected KEY=VALUE, got '" + item + "'");
     }
     const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+    // A YAML scalar's number, as the file's (so .nan and .inf reach the
+    // validation below and its message).
     const auto number = [&]() {
-      std::size_t used = 0;
-      double v = 0.0;
-      try {
-        v = std::stod(value, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used == 0 || used != value.size()) {
-        throw std::invalid_argument(key + ": expected a number, got '" + value + "'");
-      }
-      return v;
+      const std::optional<double> v = parse_double(value);
+      if (!v) throw std::invalid_argument(key + ": expected a number, got '" + value + "'");
+      return *v;
     };
     if (key == "delay_s" || key == "jitter_s" || key == "loss") {
       const double v = number();
@@ -2383,10 +2377,13 @@ void set_link(Scenario& s, const std::string& spec) {
       l.states.*field = v;
       l.commands.*field = v;
     } else if (key == "seed") {
-      if (value.empty() || value.find_first_not_of("0123456789") != std::string::npos) {
-        throw std::invalid_argument("seed: expected an integer >= 0, got '" + value + "'");
+      std::uint64_t seed = 0;
+      const auto res = std::from_chars(value.data(), value.data() + value.size(), seed);
+      if (value.empty() || res.ec != std::errc{} || res.ptr != value.data() + value.size()) {
+        throw std::invalid_argument("seed: expected an integer from 0 to 2^64 - 1, got '" + value +
+                                    "'");
       }
-      l.seed = std::stoull(value);
+      l.seed = seed;
     } else if (key == "own_state_correction") {
       if (value != "true" && value != "false") {
         throw std::invalid_argument("own_state_correction: expected true or false, got '" + value +

@@ -158,8 +158,10 @@ case "$case_name" in
     so=(--out "$work/o" --no-plot -q --duration 0.1)
     expect2 "--link: <scenario>: link.states.delay_s: expected a number >= 0, got -1" \
       "$sim" "$scen/default.yaml" "${so[@]}" --link delay_s=-1
-    expect2 "--link: <scenario>: link.states.jitter_s: expected a finite number >= 0, got nan" \
+    expect2 "--link: jitter_s: expected a number, got 'nan'" \
       "$sim" "$scen/default.yaml" "${so[@]}" --link jitter_s=nan
+    expect2 "--link: <scenario>: link.states.jitter_s: expected a finite number >= 0, got nan" \
+      "$sim" "$scen/default.yaml" "${so[@]}" --link jitter_s=.nan
     expect2 "--link: <scenario>: link.states.loss: expected a number >= 0 and < 1, got 1" \
       "$sim" "$scen/default.yaml" "${so[@]}" --link loss=1
     expect2 "--link: unknown key 'rtt'" "$sim" "$scen/default.yaml" "${so[@]}" --link rtt=0.1

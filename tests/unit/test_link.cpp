@@ -61,7 +61,7 @@ TEST(LinkFate, LossIsBernoulliAtItsRate) {
   EXPECT_NEAR(p, 0.01, 4 * sigma);
 }
 
-TEST(LinkFate, JitterIsANormalTruncatedAtThreeSigma) {
+TEST(LinkFate, JitterIsANormalClampedToThreeSigma) {
   const double d0 = 0.05, sigma = 0.005;
   const LinkConfig c = config(d0, sigma, 0.0);
   const std::uint64_t n = 200000;
@@ -76,8 +76,10 @@ TEST(LinkFate, JitterIsANormalTruncatedAtThreeSigma) {
   const double mean = sum / static_cast<double>(n);
   const double sd = std::sqrt(sq / static_cast<double>(n));
   EXPECT_NEAR(mean, d0, 4 * sigma / std::sqrt(static_cast<double>(n)));
-  // A standard normal truncated at ±3 has σ = 0.9866.
-  EXPECT_NEAR(sd / sigma, 0.9866, 0.01);
+  // A standard normal clamped to ±3 has variance
+  // 1 − 2 ∫_3^∞ (z² − 9) φ(z) dz = 1 − 2 (3 φ(3) − 8 Q(3)) = 0.99501, σ = 0.99750;
+  // the standard error of the sample's σ is σ/√(2n) = 0.0016.
+  EXPECT_NEAR(sd / sigma, 0.99750, 4 * 0.0016);
   EXPECT_GE(lo, d0 - 3 * sigma);
   EXPECT_LE(hi, d0 + 3 * sigma);
   EXPECT_LT(lo, d0 - 2.5 * sigma);  // the tails are reached
@@ -107,7 +109,7 @@ TEST(LinkFate, MaxDelayTicksBoundsEveryFate) {
   const LinkConfig c = config(0.02, 0.004, 0.0);
   const std::uint64_t bound = max_delay_ticks(c);
   for (std::uint64_t k = 0; k < 50000; ++k) {
-    ASSERT_LE(link_fate(c, to_coordinator, 0, k).delay_ticks + 1, bound + 1);
+    ASSERT_LE(link_fate(c, to_coordinator, 0, k).delay_ticks, bound);
   }
 }
 

@@ -961,12 +961,34 @@ TEST(ScenarioValidate, AcceptsWhatLoadingAccepts) {
 // ("<scenario>: " and then `message`; a message ending in "..." is a prefix).
 struct CodeCase {
   std::function<void(Scenario&)> change;
-  std::string message;
+  std::string message;  // after "<scenario>: "; ending in "...": a prefix of it
 };
+
+// Each case's change of `good` fails validate() with its message, from
+// "<scenario>" at no line.
+void expect_code_cases(const Scenario& good, const std::vector<CodeCase>& cases) {
+  for (const CodeCase& c : cases) {
+    SCOPED_TRACE(c.message);
+    Scenario s = good;
+    c.change(s);
+    try {
+      validate(s);
+      ADD_FAILURE() << "validated";
+    } catch (const ScenarioError& e) {
+      EXPECT_EQ(e.file(), "<scenario>");
+      EXPECT_EQ(e.line(), 0);
+      const std::string expected = "<scenario>: " + c.message;
+      const bool prefix = expected.ends_with("...");
+      const std::string what = e.what();
+      EXPECT_EQ(prefix ? what.substr(0, expected.size() - 3) : what,
+                prefix ? expected.substr(0, expected.size() - 3) : expected);
+    }
+  }
+}
 
 TEST(ScenarioValidate, RejectsBadValuesInCodeBuiltScenarios) {
   const Scenario good = parse_scenario(kFull, kSource);
-  const CodeCase cases[] = {
+  const std::vector<CodeCase> cases = {
       {[](Scenario& s) { s.manipulators[1].plant.mass_kg = -0.2; },
        "manipulators[1].mass_kg: expected a number > 0, got -0.2"},
       {[](Scenario& s) { s.period_s = std::nan(""); },
@@ -1005,23 +1027,7 @@ TEST(ScenarioValidate, RejectsBadValuesInCodeBuiltScenarios) {
        "inner_period_s: expected period_s (0.001) divided by a whole number from 1 to 1000, got "
        "4e-04 = period_s / 2.5"},
   };
-  for (const CodeCase& c : cases) {
-    SCOPED_TRACE(c.message);
-    Scenario s = good;
-    c.change(s);
-    try {
-      validate(s);
-      ADD_FAILURE() << "validated";
-    } catch (const ScenarioError& e) {
-      EXPECT_EQ(e.file(), "<scenario>");
-      EXPECT_EQ(e.line(), 0);
-      const std::string expected = "<scenario>: " + c.message;
-      const bool prefix = expected.ends_with("...");
-      const std::string what = e.what();
-      EXPECT_EQ(prefix ? what.substr(0, expected.size() - 3) : what,
-                prefix ? expected.substr(0, expected.size() - 3) : expected);
-    }
-  }
+  expect_code_cases(good, cases);
 }
 
 // ------------------------------------------------------------ the link
@@ -1294,7 +1300,7 @@ TEST(ScenarioLink, RowsWithoutASlopeAreRefused) {
 TEST(ScenarioLink, ValidateChecksCodeBuiltLinks) {
   const Scenario good = parse_scenario(kFull + "link: {delay_s: 0.02}\n", kSource);
   ASSERT_NO_THROW(validate(good));
-  const CodeCase cases[] = {
+  const std::vector<CodeCase> cases = {
       {[](Scenario& s) { s.link->states.delay_s = -1.0; },
        "link.states.delay_s: expected a number >= 0, got -1"},
       {[](Scenario& s) { s.link->commands.jitter_s = std::numeric_limits<double>::infinity(); },
@@ -1333,17 +1339,8 @@ TEST(ScenarioLink, ValidateChecksCodeBuiltLinks) {
        },
        "delay_compensation: tdpa needs a link (the link: key)"},
   };
-  for (const CodeCase& c : cases) {
-    SCOPED_TRACE(c.message);
-    Scenario s = good;
-    c.change(s);
-    try {
-      validate(s);
-      ADD_FAILURE() << "validated";
-    } catch (const ScenarioError& e) {
-      EXPECT_EQ(std::string(e.what()), "<scenario>: " + c.message);
-    }
-  }
+  expect_code_cases(good, cases);
+
   // A link made in code with its sites and remote set is good, and so is
   // the default max_delay_s (+inf: never).
   Scenario s = parse_scenario(kFull, kSource);

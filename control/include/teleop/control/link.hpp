@@ -6,13 +6,13 @@
 // from its seed.
 //
 // Delay of the sample sent at tick k (t = k·Ts): d = max(0, d0 + σ·z), z a
-// standard normal truncated at ±3 (Box–Muller on a counter-based hash),
+// standard normal clamped to ±3 (control::noise_sample: counter-based),
 // d0 = delay_s, σ = jitter_s; within a spike (at_s <= t < at_s + for_s) d0
 // is the spike's delay_s. Loss: Bernoulli with probability `loss`, drawn
-// independently of z. In ticks the delay is llround(d / Ts): a sample sent
-// at tick k arrives for tick k + n, and n = 0 is as if there were no link.
-// Later samples may arrive before earlier ones (reordering); the receiver
-// keeps the newest by the tick it was sent at (LinkQueue).
+// independently of z (control::uniform_sample). In ticks the delay is llround(d / Ts): a sample
+// sent at tick k arrives for tick k + n, and n = 0 is as if there were no link. Later samples may
+// arrive before earlier ones (reordering); the receiver keeps the newest by the tick it was sent at
+// (LinkQueue).
 //
 // Real-time contract: link_fate is noexcept and pure; LinkQueue allocates
 // at construction only.
@@ -34,7 +34,7 @@ struct DelaySpike {
 
 struct LinkDirection {
   double delay_s = 0.0;
-  double jitter_s = 0.0;  // σ of the truncated normal
+  double jitter_s = 0.0;  // σ of the normal, before the clamp to ±3σ
   double loss = 0.0;      // in [0, 1)
 };
 

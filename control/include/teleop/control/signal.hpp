@@ -51,7 +51,11 @@ struct SignalSample {
 SignalSample evaluate(const Signal& signal, double t_s) noexcept;
 
 // The noise signal's k-th standard normal sample for a seed (the n_k above).
+// A pure function of (seed, k): counter-based, no state.
 double noise_sample(std::uint64_t seed, std::int64_t k) noexcept;
+// The k-th uniform sample in (0, 1] for a seed, of a stream independent of
+// noise_sample's for the same seed (control/link.hpp draws its losses here).
+double uniform_sample(std::uint64_t seed, std::int64_t k) noexcept;
 
 // Builders for code and tests (scenario files are the usual source).
 Signal constant_signal(double value) noexcept;

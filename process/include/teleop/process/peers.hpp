@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <array>
+#include <atomic>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -107,6 +108,9 @@ class Peers {
   std::mutex inbox_mutex_;
   std::array<Inbound, kInbox> inbox_{};
   std::size_t inbox_count_ = 0;
+  // Set by the listener when it took heartbeats; true at first, for those
+  // that came before it was attached.
+  std::atomic<bool> arrived_{true};
   std::optional<transport::DataListener> listener_;  // last: removed first
 
   void take_into_inbox();  // with inbox_mutex_ held

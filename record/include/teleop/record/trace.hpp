@@ -111,14 +111,14 @@ struct TickRecord {
   // the state the coordinator used was made and the one-way delay of the
   // newest state / command received this tick (s; NaN: none); for every
   // manipulator its TDPA port's observed energy W (J) and the damping its
-  // passivity controller put in this tick (α, N·s/m); energy_link[0] the
-  // coupling network's Σ E_in − Σ E_out (J, the same in every entry).
+  // passivity controller put in this tick (α, N·s/m); energy_link the
+  // coupling network's Σ E_in − Σ E_out (J).
   std::array<std::uint64_t, kMaxManipulators> state_age{};
   std::array<double, kMaxManipulators> rx_state_delay{};
   std::array<double, kMaxManipulators> rx_command_delay{};
   std::array<double, kMaxManipulators> energy_node{};
-  std::array<double, kMaxManipulators> energy_link{};
   std::array<double, kMaxManipulators> damping_node{};
+  double energy_link = 0.0;
   bool delay_hold = false;  // the coordinator's DelayGuard holds the system
 };
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "teleop/control/function_space.hpp"
+#include "teleop/control/link.hpp"
 #include "teleop/control/node_safety.hpp"
 #include "teleop/control/params.hpp"
 #include "teleop/control/signal.hpp"
@@ -34,19 +35,11 @@ enum class ObserverSpace { robot, function };
 // (control/tdpa.hpp): not at all, or by the time-domain passivity approach.
 enum class DelayCompensation { none, tdpa };
 
-// One direction of the link (control::LinkDirection).
-struct LinkDirectionSpec {
-  double delay_s = 0.0;
-  double jitter_s = 0.0;
-  double loss = 0.0;
-};
-
-// A time during which the link's delay is another (both directions).
-struct DelaySpikeSpec {
-  double at_s = 0.0;
-  double for_s = 0.0;
-  double delay_s = 0.0;
-};
+// One direction of the link, and a time during which the link's delay is
+// another (both directions): the control library's own structs, under the
+// keys' names (control/link.hpp).
+using LinkDirectionSpec = control::LinkDirection;
+using DelaySpikeSpec = control::DelaySpike;
 
 // The network link between two sites (the `link:` key; control/link.hpp).
 // `between` lists each site's processes: function_coordinator,

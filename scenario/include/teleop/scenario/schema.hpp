@@ -115,7 +115,7 @@ inline constexpr Field<LinkDirectionSpec> kLinkDirectionFields[] = {
     {"delay_s", &LinkDirectionSpec::delay_s, Need::optional, Rule::nonnegative, "s",
      "one-way delay of a sample that crosses"},
     {"jitter_s", &LinkDirectionSpec::jitter_s, Need::optional, Rule::nonnegative, "s",
-     "standard deviation σ of the delay's normal jitter, truncated at ±3σ (the delay at least 0)"},
+     "standard deviation σ of the delay's normal jitter, clamped to ±3σ (the delay at least 0)"},
     {"loss", &LinkDirectionSpec::loss, Need::optional, Rule::any, "",
      "probability that a sample is lost, in [0, 1); drawn per sample, independent of the jitter"},
 };
