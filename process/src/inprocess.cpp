@@ -113,27 +113,19 @@ void observe_all(Nodes& nodes, const control::Plant& plant, control::Vec& x, con
 // what the distributed processes do with what arrives.
 struct Link {
   struct Ends {
-    scenario::CoordinatorEnd coordinator;
     scenario::NodeEnd node;
     std::optional<control::LinkQueue<scenario::StateCrossing>> states;  // remote only
     std::optional<control::LinkQueue<scenario::CommandCrossing>> commands;
   };
   control::LinkConfig config;
+  scenario::CoordinatorLinkSide coordinator_side;
   std::vector<Ends> ends;
-  // The coordinator's delay guard over the remote states' ages: while it is
-  // disengaged the system HOLDs.
-  control::DelayGuard guard;
-  bool holding = false;
-  double reengage_rate;
 
-  explicit Link(const Scenario& s)
-      : config(scenario::link_config(s)),
-        guard(s.safety.max_delay_s, s.safety.reengage_after_s),
-        reengage_rate(s.safety.reengage_rate_m_per_s) {
+  explicit Link(const Scenario& s) : config(scenario::link_config(s)), coordinator_side(s) {
     const std::uint64_t depth = control::max_delay_ticks(config);
     ends.reserve(s.manipulators.size());
     for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
-      ends.push_back({scenario::CoordinatorEnd(s, i), scenario::NodeEnd(s, i), {}, {}});
+      ends.push_back({scenario::NodeEnd(s, i), {}, {}});
       if (s.link->remote[i]) {
         ends.back().states.emplace(depth);
         ends.back().commands.emplace(depth);
@@ -146,7 +138,6 @@ struct Link {
   void deliver_states(const Nodes& nodes, std::uint64_t k, double t, control::Vec& x,
                       control::Vec& v, control::Vec& f, control::FunctionCoordinator& coordinator,
                       TickRecord& r) noexcept {
-    double oldest_s = 0.0;
     for (std::size_t i = 0; i < ends.size(); ++i) {
       Ends& e = ends[i];
       const scenario::StateCrossing sample = e.node.state(nodes.estimates[i]);
@@ -156,22 +147,18 @@ struct Link {
             sample, k,
             control::link_fate(config, control::to_coordinator, static_cast<std::uint32_t>(i), k));
         const auto d = e.states->take(k);
-        view = e.coordinator.receive(k, d ? &d->sample : nullptr, d ? d->sent_tick : 0);
-        r.rx_state_delay[i] = d ? static_cast<double>(k - d->sent_tick) * config.period_s : NAN;
-        oldest_s = std::max(oldest_s, static_cast<double>(view.age_ticks) * config.period_s);
+        view = coordinator_side.receive(i, k, d ? &d->sample : nullptr, d ? d->sent_tick : 0);
       } else {
-        view = e.coordinator.receive(k, &sample, k);
+        view = coordinator_side.receive(i, k, &sample, k);
       }
       const int ii = static_cast<int>(i);
       x(ii) = view.state.x_m;
       v(ii) = view.state.v_m_s;
       f(ii) = view.state.fhat_N;
       r.state_age[i] = view.age_ticks;
+      r.rx_state_delay[i] = view.rx_delay_s;
     }
-    const bool engaged = guard.step(t, oldest_s);
-    if (guard.changed() && engaged) coordinator.begin_reengage(reengage_rate);
-    holding = !engaged;
-    r.delay_hold = holding;
+    r.delay_hold = coordinator_side.settle(t, coordinator);
   }
 
   // Tick k: the coordinator's commands cross to the nodes, which make of
@@ -179,15 +166,10 @@ struct Link {
   void deliver_commands(Nodes& nodes, const control::FunctionCoordinator& coordinator,
                         const control::CoordinatorOutput& out, std::uint64_t k, double t,
                         TickRecord& r) noexcept {
-    double total_in = 0.0;
-    for (const Ends& e : ends) total_in += e.coordinator.e_in();
-    const double share = ends.size() > 1 ? 1.0 / static_cast<double>(ends.size() - 1) : 0.0;
     double link_in = 0.0, link_out = 0.0;
     for (std::size_t i = 0; i < ends.size(); ++i) {
       Ends& e = ends[i];
-      const scenario::CommandCrossing cmd = e.coordinator.send(
-          out.a(static_cast<int>(i)), coordinator.own_gains(i, out), out.singular || holding,
-          out.limit_flags(i), (total_in - e.coordinator.e_in()) * share);
+      const scenario::CommandCrossing cmd = coordinator_side.send(i, coordinator, out);
       scenario::NodeEnd::Act act;
       if (e.commands) {
         e.commands->push(cmd, k,
@@ -196,13 +178,13 @@ struct Link {
         const auto d = e.commands->take(k);
         act = e.node.receive(k, t, d ? &d->sample : nullptr, d ? d->sent_tick : 0,
                              nodes.estimates[i]);
-        r.rx_command_delay[i] = d ? static_cast<double>(k - d->sent_tick) * config.period_s : NAN;
       } else {
         act = e.node.receive(k, t, &cmd, k, nodes.estimates[i]);
       }
       nodes.held[i] = act.held;
       nodes.watchdog_age[i] = act.watchdog_age_s;
       r.command_age[i] = act.command_age_ticks.value_or(k + 1);
+      r.rx_command_delay[i] = act.rx_delay_s;
       const control::TdpaPort& p = e.node.port();
       r.energy_node[i] = p.observed();
       r.damping_node[i] = p.damping();

@@ -1,5 +1,8 @@
 #include "teleop/scenario/link_ends.hpp"
 
+#include <algorithm>
+#include <limits>
+
 namespace teleop::scenario {
 
 control::LinkConfig link_config(const Scenario& s) {
@@ -13,8 +16,19 @@ control::LinkConfig link_config(const Scenario& s) {
   return c;
 }
 
+namespace {
+
+// The delay of what was delivered at tick k (NaN: nothing was).
+double delay_s(std::uint64_t k, const void* delivered, std::uint64_t sent_tick,
+               double period_s) noexcept {
+  return delivered ? static_cast<double>(k - sent_tick) * period_s
+                   : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
 CoordinatorEnd::CoordinatorEnd(const Scenario& s, std::size_t i)
-    : correct_(s.link && s.link->own_state_correction) {
+    : correct_(s.link && s.link->own_state_correction), period_s_(s.period_s) {
   newest_.x_m = s.manipulators[i].initial_position_m;
 }
 
@@ -24,7 +38,7 @@ CoordinatorEnd::View CoordinatorEnd::receive(std::uint64_t k, const StateCrossin
     newest_ = *delivered;
     newest_tick_ = sent_tick;
   }
-  return {newest_, k - newest_tick_};
+  return {newest_, k - newest_tick_, delay_s(k, delivered, sent_tick, period_s_)};
 }
 
 CommandCrossing CoordinatorEnd::send(double accel_m_s2,
@@ -34,6 +48,46 @@ CommandCrossing CoordinatorEnd::send(double accel_m_s2,
   if (!correct_) return {accel_m_s2, {}, hold_requested, limits, others_e_in_J};
   const double own = g.x * newest_.x_m + g.v * newest_.v_m_s + g.f * newest_.fhat_N;
   return {accel_m_s2 - own, g, hold_requested, limits, others_e_in_J};
+}
+
+CoordinatorLinkSide::CoordinatorLinkSide(const Scenario& s)
+    : remote_(s.link ? s.link->remote : std::vector<bool>(s.manipulators.size(), false)),
+      period_s_(s.period_s),
+      reengage_rate_(s.safety.reengage_rate_m_per_s),
+      guard_(s.safety.max_delay_s, s.safety.reengage_after_s) {
+  ends_.reserve(s.manipulators.size());
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) ends_.emplace_back(s, i);
+  remote_.resize(ends_.size(), false);
+}
+
+CoordinatorEnd::View CoordinatorLinkSide::receive(std::size_t i, std::uint64_t k,
+                                                  const StateCrossing* delivered,
+                                                  std::uint64_t sent_tick) noexcept {
+  const CoordinatorEnd::View view = ends_[i].receive(k, delivered, sent_tick);
+  if (remote_[i]) {
+    oldest_s_ = std::max(oldest_s_, static_cast<double>(view.age_ticks) * period_s_);
+  }
+  return view;
+}
+
+bool CoordinatorLinkSide::settle(double t_s, control::FunctionCoordinator& coordinator) noexcept {
+  const bool engaged = guard_.step(t_s, oldest_s_);
+  if (guard_.changed() && engaged) coordinator.begin_reengage(reengage_rate_);
+  holding_ = !engaged;
+  oldest_s_ = 0.0;
+  return holding_;
+}
+
+CommandCrossing CoordinatorLinkSide::send(std::size_t i,
+                                          const control::FunctionCoordinator& coordinator,
+                                          const control::CoordinatorOutput& out) const noexcept {
+  // This port's share of the others' input energy (all of it for n = 2).
+  double total_in = 0.0;
+  for (const CoordinatorEnd& e : ends_) total_in += e.e_in();
+  const double share = ends_.size() > 1 ? 1.0 / static_cast<double>(ends_.size() - 1) : 0.0;
+  return ends_[i].send(out.a(static_cast<int>(i)), coordinator.own_gains(i, out),
+                       out.singular || holding_, out.limit_flags(i),
+                       (total_in - ends_[i].e_in()) * share);
 }
 
 NodeEnd::NodeEnd(const Scenario& s, std::size_t i)
@@ -54,6 +108,7 @@ NodeEnd::Act NodeEnd::receive(std::uint64_t k, double t_s, const CommandCrossing
     arrived_tick_ = k;
   }
   Act act;
+  act.rx_delay_s = delay_s(k, delivered, sent_tick, period_s_);
   if (!newest_) {
     // No command yet: the watchdog counts from the start, as a node's does.
     act.watchdog_age_s = static_cast<double>(k + 1) * period_s_;

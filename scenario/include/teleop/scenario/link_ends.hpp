@@ -21,6 +21,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 #include "teleop/control/coordinator.hpp"
 #include "teleop/control/link.hpp"
@@ -60,6 +61,7 @@ class CoordinatorEnd {
   struct View {
     StateCrossing state;
     std::uint64_t age_ticks = 0;  // since the state was made
+    double rx_delay_s = 0.0;      // a state delivered this tick: its delay; else NaN
   };
   // Tick k: the state delivered this tick, if any (sent at `sent_tick`).
   // Before the first one, the manipulator's initial position at rest, made
@@ -74,6 +76,7 @@ class CoordinatorEnd {
 
  private:
   bool correct_;  // LinkSpec::own_state_correction: else the command as computed, no gains
+  double period_s_;
   StateCrossing newest_;
   std::uint64_t newest_tick_ = 0;
 };
@@ -90,6 +93,7 @@ class NodeEnd {
     HeldCommand held;             // to act on this tick and hold until the next
     double watchdog_age_s = 0.0;  // since the newest command arrived (the graded watchdog)
     std::optional<std::uint64_t> command_age_ticks;  // since it was made (none yet: nullopt)
+    double rx_delay_s = 0.0;  // a command delivered this tick: its delay; else NaN
   };
   // Tick k at t: the command delivered this tick, if any (sent at
   // `sent_tick`), and the node's estimate. The delay guard holds the node
@@ -108,6 +112,40 @@ class NodeEnd {
   std::uint64_t arrived_tick_ = 0;
   control::DelayGuard guard_;
   control::TdpaPort port_;
+};
+
+// The coordinator's side of the link for every manipulator: the ends, and
+// the delay guard over the remote states' ages (while it is disengaged the
+// system HOLDs). Tick k: receive() each manipulator's delivery, then
+// settle(), the coordinator's step, then send() each command. The
+// in-process run and the distributed coordinator both go through it.
+class CoordinatorLinkSide {
+ public:
+  explicit CoordinatorLinkSide(const Scenario& scenario);
+
+  // Manipulator i's state delivered at tick k (nullptr: none arrived; a
+  // node beside the coordinator delivers its own at once, sent at k).
+  CoordinatorEnd::View receive(std::size_t i, std::uint64_t k, const StateCrossing* delivered,
+                               std::uint64_t sent_tick) noexcept;
+  // After every receive of tick k at t: the guard over the oldest remote
+  // state; on re-engaging the coordinator blends back (begin_reengage).
+  // Returns whether the system holds.
+  bool settle(double t_s, control::FunctionCoordinator& coordinator) noexcept;
+  // Manipulator i's command after the coordinator's step.
+  CommandCrossing send(std::size_t i, const control::FunctionCoordinator& coordinator,
+                       const control::CoordinatorOutput& out) const noexcept;
+  bool holding() const noexcept { return holding_; }
+  bool remote(std::size_t i) const noexcept { return remote_[i]; }
+  std::size_t size() const noexcept { return ends_.size(); }
+
+ private:
+  std::vector<CoordinatorEnd> ends_;
+  std::vector<bool> remote_;
+  double period_s_;
+  double reengage_rate_;
+  control::DelayGuard guard_;
+  double oldest_s_ = 0.0;  // this tick's oldest remote state
+  bool holding_ = false;
 };
 
 }  // namespace teleop::scenario
