@@ -1,5 +1,6 @@
 #include "teleop/process/common.hpp"
 
+#include <algorithm>
 #include <fcntl.h>
 #include <malloc.h>
 #include <pthread.h>
@@ -152,6 +153,7 @@ std::unique_ptr<Context> make_context(const CommonOptions& options, const std::s
   scenario::Scenario scenario;
   try {
     scenario = scenario::load_scenario(options.scenario_path);
+    scenario::apply_link_options(scenario, options.link_spec, options.delay_compensation);
     validate_common_options(options, scenario);
   } catch (const std::exception& e) {
     log->error("{}", e.what());
@@ -319,6 +321,13 @@ void add_shared_options(CLI::App& app, CommonOptions& o) {
                  "states alone")
       ->check(CLI::Range(-1, 100000))
       ->default_val(-1);
+  app.add_option("--link", o.link_spec,
+                 "put a link between the sites (or change the scenario's): comma-separated "
+                 "KEY=VALUE of delay_s, jitter_s, loss, seed, own_state_correction "
+                 "(docs/scenarios.md, \"The link\"); every process of the run must get the same");
+  app.add_option("--delay-compensation", o.delay_compensation,
+                 "none or tdpa, instead of the scenario's delay_compensation")
+      ->check(CLI::IsMember({"none", "tdpa"}));
 }
 
 std::string system_id_error(const std::string& v) {
@@ -343,6 +352,12 @@ void validate_common_options(const CommonOptions& o, const scenario::Scenario& s
   if (o.duration_s > 0.0 && std::llround(o.duration_s / s.period_s) == 0) {
     throw std::invalid_argument(
         fmt::format("--duration {} is shorter than one period ({} s)", o.duration_s, s.period_s));
+  }
+  if (s.link && o.mode == Mode::realtime &&
+      std::all_of(s.link->remote.begin(), s.link->remote.end(), [](bool r) { return r; })) {
+    throw std::invalid_argument(
+        "link.between: in realtime the coordinator's site needs a node (its ticks clock the "
+        "coordinator); put one on function_coordinator's site, or run in lockstep");
   }
 }
 

@@ -26,7 +26,8 @@ CoordinatorLoop::CoordinatorLoop(const scenario::Scenario& s, std::uint64_t tick
       x_(static_cast<int>(n_)),
       v_(static_cast<int>(n_)),
       f_(static_cast<int>(n_)) {
-  if (!lockstep) {
+  if (s.link) link_.emplace(s);
+  if (!lockstep && !s.link) {
     server_.emplace(coordinator_,
                     PerNodeServer::Config{n_, s.period_s, s.safety.watchdog, s.safety.hold_after_s,
                                           s.safety.reengage_rate_m_per_s});
@@ -36,7 +37,7 @@ CoordinatorLoop::CoordinatorLoop(const scenario::Scenario& s, std::uint64_t tick
 bool CoordinatorLoop::on_state(const msg::ManipulatorState& st, std::int64_t now_ns) {
   if (!gate_.admit(st)) return false;
   if (st.tick >= ticks_) return gate_.stale();
-  if (!lockstep_) {
+  if (!lockstep_ && !link_) {
     if (!server_->accept(st.manipulator, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N,
                          st.sensor_publish_ns, now_ns)) {
       return gate_.stale();
@@ -45,8 +46,12 @@ bool CoordinatorLoop::on_state(const msg::ManipulatorState& st, std::int64_t now
     return true;
   }
   Latest& l = latest_[st.manipulator];
-  if (st.tick < next_tick_ || (l.valid && st.tick <= l.tick)) return gate_.stale();
-  l = {true, st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N, st.sensor_publish_ns};
+  // Lockstep: exactly the next tick. Realtime with a link: a node across it
+  // is behind by the delay, so only newer than the last of the node's.
+  const bool behind = lockstep_ && st.tick < next_tick_;
+  if (behind || (l.valid && st.tick <= l.tick)) return gate_.stale();
+  l = {true,    st.tick, st.position_m, st.velocity_m_s, st.fhat_ext_N, st.sensor_publish_ns,
+       st.link, true};
   started_ = true;
   return true;
 }
@@ -103,6 +108,8 @@ const CoordinatorLoop::Out& CoordinatorLoop::serve(std::int64_t now_ns) {
     for (std::size_t i = 0; i < n_; ++i)
       all = all && latest_[i].valid && latest_[i].tick == next_tick_;
     if (all) compute_gathered(next_tick_);
+  } else if (link_) {
+    serve_link();
   } else {
     serve_each(now_ns);
   }
@@ -115,6 +122,10 @@ void CoordinatorLoop::compute_gathered(std::uint64_t tick) {
     events_.push({.kind = EventKind::joined_reengaging, .tick = tick});
   }
   computed_any_ = true;
+  if (link_) {
+    compute_through_link(tick);
+    return;
+  }
   for (std::size_t i = 0; i < n_; ++i) {
     const int ii = static_cast<int>(i);
     x_(ii) = latest_[i].x;
@@ -130,6 +141,51 @@ void CoordinatorLoop::compute_gathered(std::uint64_t tick) {
                        output_.limit_flags(i), instance_, latest_[i].sensor_ns);
   }
   out_.statuses[out_.status_count++] = status_sample(instance_, tick, output_);
+  next_tick_ = tick + 1;
+  finished_ = next_tick_ >= ticks_;
+}
+
+void CoordinatorLoop::serve_link() {
+  std::optional<std::uint64_t> reached;  // the oldest newest tick of the site's nodes
+  for (std::size_t i = 0; i < n_; ++i) {
+    if (link_->remote(i)) continue;
+    const std::uint64_t t = latest_[i].valid ? latest_[i].tick : 0;
+    if (!latest_[i].valid || t < next_tick_) return;
+    reached = reached ? std::min(*reached, t) : t;
+  }
+  if (!reached) return;  // validation keeps a node on the coordinator's site (realtime)
+  compute_gathered(*reached);
+}
+
+void CoordinatorLoop::compute_through_link(std::uint64_t tick) {
+  const double t = static_cast<double>(tick) * period_s_;
+  std::array<scenario::CoordinatorEnd::View, control::kMaxManipulators> views{};
+  for (std::size_t i = 0; i < n_; ++i) {
+    Latest& l = latest_[i];
+    const scenario::StateCrossing c{l.x, l.v, l.f, l.link.e_in_J};
+    const bool delivered = l.valid && l.fresh && l.link.delivered;
+    // A far site's tick may run a little ahead (realtime): as fresh as this tick's.
+    views[i] = link_->receive(i, tick, delivered ? &c : nullptr, std::min(l.link.sent_tick, tick));
+    l.fresh = false;
+    const int ii = static_cast<int>(i);
+    x_(ii) = views[i].state.x_m;
+    v_(ii) = views[i].state.v_m_s;
+    f_(ii) = views[i].state.fhat_N;
+  }
+  const bool holding = link_->settle(t, coordinator_);
+  coordinator_.step(t, x_, v_, f_, output_);
+  note_singular(output_.singular, tick);
+  for (std::size_t i = 0; i < n_; ++i) {
+    out_.commands[out_.command_count++] = command_sample(
+        i, tick, link_->send(i, coordinator_, output_), instance_, latest_[i].sensor_ns);
+  }
+  msg::FunctionStatus& fs = out_.statuses[out_.status_count++];
+  fs = status_sample(instance_, tick, output_);
+  for (std::size_t i = 0; i < n_; ++i) {
+    fs.state_age[i] = views[i].age_ticks;
+    fs.rx_delay_state_s[i] = views[i].rx_delay_s;
+  }
+  fs.delay_hold = holding;
   next_tick_ = tick + 1;
   finished_ = next_tick_ >= ticks_;
 }

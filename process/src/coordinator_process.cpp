@@ -216,7 +216,9 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
                   loop.rejected().total());
   }
   nlohmann::json report = nlohmann::json::object();
-  if (!lockstep) report_ages(ctx, loop.server(), loop.serves(), loop.rejected().total(), report);
+  if (const PerNodeServer* server = loop.server()) {
+    report_ages(ctx, *server, loop.serves(), loop.rejected().total(), report);
+  }
   end_run(ctx, peers, "function_coordinator", exit_code, loop.next_tick(), loop.rejected(), report);
   return exit_code;
 }

@@ -1,5 +1,6 @@
 #include "teleop/process/node_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "teleop/scenario/builders.hpp"
@@ -20,7 +21,12 @@ NodeLoop::NodeLoop(const scenario::Scenario& s, std::size_t manipulator, std::ui
       max_command_accel_(scenario::max_command_accel(s, manipulator) * (1.0 + 1e-9)),
       node_(scenario::node_config(s, manipulator)),
       safety_(scenario::node_safety_config(s, manipulator)),
-      gate_(s.manipulators.size(), 1u << manipulator) {}
+      gate_(s.manipulators.size(), 1u << manipulator) {
+  if (s.link) {
+    end_.emplace(s, manipulator);
+    across_ = !lockstep && s.link->remote[manipulator];
+  }
+}
 
 bool NodeLoop::acceptable(const msg::SensorSample& sample) {
   if (!gate_.admit(sample)) return false;
@@ -30,6 +36,19 @@ bool NodeLoop::acceptable(const msg::SensorSample& sample) {
     return gate_.stale();
   }
   return true;
+}
+
+// With a link the coupling is not bounded by the coordinator's limits (it
+// is a − g·z, the own part taken out): the node checks that the command is
+// finite (the gate) and, in lockstep, that it is the one for a tick it has
+// sensed; NodeSafety's workspace and velocity limits act on what it makes.
+bool NodeLoop::acceptable_across(const msg::AccelerationCommand& cmd) {
+  if (newest_ && cmd.tick <= newest_->tick) return gate_.stale();
+  if (cmd.tick >= ticks_) return gate_.stale();
+  if (across_) return true;  // realtime across the link: any newer one, acted on at the next tick
+  const bool sensed =
+      pending_ ? cmd.tick <= *pending_ : (next_sensor_tick_ > 0 && cmd.tick < next_sensor_tick_);
+  return sensed || gate_.stale();
 }
 
 NodeLoop::Out NodeLoop::on_sensor(const msg::SensorSample& sample, std::int64_t now_ns) {
@@ -54,15 +73,19 @@ NodeLoop::Out NodeLoop::on_sensor(const msg::SensorSample& sample, std::int64_t 
   estimate_ = node_.observe(sample.position_m, sample.applied_current_A, elapsed);
   last_observed_ = at;
   out.state = state_sample(me_, sample.tick, estimate_, safety_.mode(), sample.publish_ns);
+  if (end_) out.state->link = {true, sample.tick, end_->state(estimate_).e_in_J};
   pending_ = sample.tick;
   if (!first_sensed_) first_sensed_ = sample.tick;
   pending_sensor_ns_ = sample.publish_ns;
   deadline_ns_ = now_ns + command_wait_ns_;
+  // Across the link in realtime: act now on what has arrived.
+  if (across_) out.actuation = actuate(arrived_.has_value());
   return out;
 }
 
 bool NodeLoop::acceptable(const msg::AccelerationCommand& cmd) {
   if (!gate_.admit(cmd)) return false;
+  if (end_) return acceptable_across(cmd);
   if (std::abs(cmd.accel_m_s2) > max_command_accel_) {
     return gate_.implausible();  // more than the coordinator can ever ask for
   }
@@ -78,6 +101,8 @@ NodeLoop::Out NodeLoop::on_command(const msg::AccelerationCommand& cmd, std::int
   Out out;
   if (!acceptable(cmd)) return out;
   newest_ = cmd;
+  if (end_) arrived_ = cmd;  // delivered to the node's end when it acts
+  if (across_) return out;
   if (pending_ && cmd.tick == *pending_) {
     stats_.command_age_sum_ns += now_ns - pending_sensor_ns_;
     ++stats_.command_age_count;
@@ -92,11 +117,25 @@ NodeLoop::Out NodeLoop::on_deadline(std::int64_t now_ns) {
   return out;
 }
 
+void NodeLoop::through_link(std::uint64_t k) {
+  // In lockstep teleop_link's sample for a tick nothing arrived for is
+  // not a delivery.
+  const msg::AccelerationCommand* d = arrived_ && arrived_->link.delivered ? &*arrived_ : nullptr;
+  const scenario::CommandCrossing c = d ? crossing_of(*d) : scenario::CommandCrossing{};
+  // A far site's tick may run a little ahead of this one's (realtime):
+  // such a command is as fresh as one of this tick.
+  const std::uint64_t sent = d ? std::min(d->link.sent_tick, k) : 0;
+  act_ = end_->receive(k, static_cast<double>(k) * period_s_, d ? &c : nullptr, sent, estimate_);
+  arrived_.reset();
+}
+
 msg::ActuationCommand NodeLoop::actuate(bool fresh) {
   const std::uint64_t k = *pending_;
+  if (end_) through_link(k);
   const scenario::NodeActuation act = act_on_newest(k, 0);
-  const msg::ActuationCommand out = actuation_sample(
-      me_, k, act, estimate_, fresh, newest_ ? &*newest_ : nullptr, pending_sensor_ns_);
+  msg::ActuationCommand out = actuation_sample(me_, k, act, estimate_, fresh,
+                                               newest_ ? &*newest_ : nullptr, pending_sensor_ns_);
+  if (end_) out.link = node_link_figures(act_, end_->port());
   if (!fresh) ++stats_.no_fresh_command;
   ++ticks_done_;
   next_sensor_tick_ = k + 1;
@@ -117,14 +156,21 @@ scenario::NodeActuation NodeLoop::act_on_newest(std::uint64_t k, int m) {
   // The command's age: from its tick to inner step m of tick k (in ticks of
   // the run's period plus m inner periods, as in process); without any
   // command yet, the time since the first sensor sample.
+  // With a link: what the node's end made of the newest delivery, aged by
+  // the watchdog from its arrival.
   const std::uint64_t behind = newest_ ? k - newest_->tick : k - first_sensed_.value_or(k) + 1;
   const double in_tick_s = static_cast<double>(m) * inner_s_;
-  const double age_s = static_cast<double>(behind) * period_s_ + in_tick_s;
+  const double age_s =
+      end_ ? act_.watchdog_age_s + in_tick_s : static_cast<double>(behind) * period_s_ + in_tick_s;
   const double t = static_cast<double>(k) * period_s_ + in_tick_s;
-  const bool hold_requested = newest_ && newest_->mode == 1;
+  const scenario::HeldCommand held =
+      end_ ? act_.held
+           : scenario::HeldCommand{newest_ ? newest_->accel_m_s2 : 0.0,
+                                   newest_ && newest_->mode == 1,
+                                   newest_ ? newest_->limit_flags : 0u};
+  const bool hold_requested = held.hold_requested;
   const scenario::NodeActuation act = scenario::actuate_node(
-      node_, safety_, t, age_s, hold_requested, newest_ ? newest_->accel_m_s2 : 0.0,
-      newest_ ? newest_->limit_flags : 0u, estimate_);
+      node_, safety_, t, age_s, hold_requested, held.accel_m_s2, held.limits, estimate_);
   if (act.mode != last_mode_) {
     events_.push({.kind = EventKind::mode_change,
                   .tick = k,

@@ -69,6 +69,7 @@ void Recorder::take() {
     r.limits[i] = t.limit_flags;
     r.actuation_age[i] = t.tick >= t.applied_tick ? t.tick - t.applied_tick : 0;
     r.command_age[i] = t.tick >= t.command_tick ? t.tick - t.command_tick : 0;
+    if (ctx_.scenario.link) record_node_link(t, p);
     record_truth_sample(truth_of(t), i, r);
   }
   take_replies();
@@ -97,13 +98,43 @@ void Recorder::take() {
     p.record.eps_x = fs.eps_x;
     p.record.eps_f = fs.eps_f;
     p.record.singular = fs.singular;
+    if (ctx_.scenario.link) {
+      for (std::size_t i = 0; i < ctx_.scenario.manipulators.size(); ++i) {
+        p.record.state_age[i] = fs.state_age[i];
+        p.record.rx_state_delay[i] = fs.rx_delay_state_s[i];
+      }
+      p.record.delay_hold = fs.delay_hold;
+    }
     newest_status_tick_ = std::max(newest_status_tick_, fs.tick);
     any_status_ = true;
   }
 }
 
+// A node's link figures, as the in-process run records them (its command's
+// age counts from the start of the run before any command came).
+void Recorder::record_node_link(const msg::PlantTruth& t, Partial& p) noexcept {
+  record::TickRecord& r = p.record;
+  const std::size_t i = t.manipulator;
+  const msg::NodeLinkFigures& l = t.link;
+  r.command_age[i] = l.has_command ? l.command_age_ticks : t.tick + 1;
+  r.rx_command_delay[i] = l.rx_delay_s;
+  r.energy_node[i] = l.energy_J;
+  r.damping_node[i] = l.damping;
+  p.port_energy[i] = {l.e_in_J, l.e_out_J};
+}
+
 void Recorder::emit(Partial& p) {
   record::TickRecord& r = p.record;
+  if (ctx_.scenario.link) {
+    // The network's energy: every port's input less its output, summed in
+    // manipulator order as in process.
+    double in = 0.0, out = 0.0;
+    for (std::size_t i = 0; i < ctx_.scenario.manipulators.size(); ++i) {
+      in += p.port_energy[i].first;
+      out += p.port_energy[i].second;
+    }
+    r.energy_link = in - out;
+  }
   if (p.status) {
     last_eps_ = r.eps;
     last_dhat_ = r.dhat;

@@ -18,9 +18,12 @@ bool finite(const msg::SensorSample& s) noexcept {
 }
 bool finite(const msg::ManipulatorState& s) noexcept {
   return std::isfinite(s.position_m) && std::isfinite(s.velocity_m_s) &&
-         std::isfinite(s.fhat_ext_N);
+         std::isfinite(s.fhat_ext_N) && std::isfinite(s.link.e_in_J);
 }
-bool finite(const msg::AccelerationCommand& c) noexcept { return std::isfinite(c.accel_m_s2); }
+bool finite(const msg::AccelerationCommand& c) noexcept {
+  return std::isfinite(c.accel_m_s2) && std::isfinite(c.gain_x) && std::isfinite(c.gain_v) &&
+         std::isfinite(c.gain_f) && std::isfinite(c.link.e_in_J);
+}
 bool finite(const msg::ActuationCommand& a) noexcept { return std::isfinite(a.current_A); }
 
 msg::SensorSample sensor_sample(std::size_t manipulator, std::uint64_t tick, double position_m,
@@ -82,6 +85,40 @@ msg::ActuationCommand actuation_sample(std::size_t manipulator, std::uint64_t ti
   a.fhat_dis_N = e.fhat_dis_N;
   a.sensor_publish_ns = sensor_publish_ns;
   return a;
+}
+
+scenario::StateCrossing crossing_of(const msg::ManipulatorState& s) noexcept {
+  return {s.position_m, s.velocity_m_s, s.fhat_ext_N, s.link.e_in_J};
+}
+
+scenario::CommandCrossing crossing_of(const msg::AccelerationCommand& c) noexcept {
+  return {c.accel_m_s2, {c.gain_x, c.gain_v, c.gain_f}, c.mode == 1, c.limit_flags, c.link.e_in_J};
+}
+
+msg::AccelerationCommand command_sample(std::size_t manipulator, std::uint64_t tick,
+                                        const scenario::CommandCrossing& x,
+                                        std::uint32_t coordinator_id,
+                                        std::int64_t sensor_publish_ns) noexcept {
+  msg::AccelerationCommand c = command_sample(manipulator, tick, x.coupling_m_s2, x.hold_requested,
+                                              x.limits, coordinator_id, sensor_publish_ns);
+  c.gain_x = x.gains.x;
+  c.gain_v = x.gains.v;
+  c.gain_f = x.gains.f;
+  c.link = {true, tick, x.e_in_J};
+  return c;
+}
+
+msg::NodeLinkFigures node_link_figures(const scenario::NodeEnd::Act& act,
+                                       const control::TdpaPort& port) noexcept {
+  msg::NodeLinkFigures f{};
+  f.has_command = act.command_age_ticks.has_value();
+  f.command_age_ticks = act.command_age_ticks.value_or(0);
+  f.rx_delay_s = act.rx_delay_s;
+  f.energy_J = port.observed();
+  f.damping = port.damping();
+  f.e_in_J = port.e_in();
+  f.e_out_J = port.e_out();
+  return f;
 }
 
 msg::ActuationCommand safe_actuation(std::size_t manipulator, std::uint64_t tick) noexcept {
@@ -147,6 +184,7 @@ msg::PlantTruth truth_sample(std::size_t manipulator, std::uint64_t tick,
     out.node_mode = a->mode;
     out.limit_flags = a->limit_flags;
     out.command_tick = a->command_tick;
+    out.link = a->link;
   }
   if (safe) out.node_mode = static_cast<std::uint8_t>(control::NodeMode::safe);
   out.actuation_on_time = latency_us >= 0.0;

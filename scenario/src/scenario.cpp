@@ -2399,12 +2399,33 @@ void set_link(Scenario& s, const std::string& spec) {
   validate(s);
 }
 
-void check_distributed(const Scenario& s, std::optional<std::size_t> only) {
-  if (s.link) {
-    throw std::invalid_argument(
-        "link: the distributed processes do not carry the link's model yet (the teleop_link "
-        "bridge between two DDS domains); run it in process (teleop_sim)");
+void apply_link_options(Scenario& s, const std::string& link_spec,
+                        const std::string& delay_compensation) {
+  try {
+    if (!link_spec.empty()) set_link(s, link_spec);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(std::string("--link: ") + e.what());
   }
+  if (!delay_compensation.empty()) {
+    if (delay_compensation != "none" && delay_compensation != "tdpa") {
+      throw std::invalid_argument("--delay-compensation: expected none or tdpa, got '" +
+                                  delay_compensation + "'");
+    }
+    s.delay_compensation =
+        delay_compensation == "tdpa" ? DelayCompensation::tdpa : DelayCompensation::none;
+    try {
+      validate(s);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(std::string("--delay-compensation: ") + e.what());
+    }
+  }
+  if (!link_spec.empty() || !delay_compensation.empty()) {
+    s.content_hash ^=
+        fnv1a64("--link " + link_spec + " --delay-compensation " + delay_compensation);
+  }
+}
+
+void check_distributed(const Scenario& s, std::optional<std::size_t> only) {
   if (s.inner_steps() == 1) return;
   for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
     if (s.manipulators[i].drive != "dds" || (only && i != *only)) continue;

@@ -218,7 +218,7 @@ TEST(CoordinatorLoop, RealtimeHoldsOnAStaleStateAndReengagesWhenFresh) {
   }
   EXPECT_TRUE(held);
   EXPECT_EQ(coord.events().count(EventKind::hold_began), 1u);
-  EXPECT_EQ(coord.server().hold_episodes(), 1u);
+  EXPECT_EQ(coord.server()->hold_episodes(), 1u);
   // The slave is back: every state fresh, the HOLD ends.
   for (std::uint64_t k = 12; k < 16; ++k) {
     const std::int64_t t = static_cast<std::int64_t>(k) * kMs;

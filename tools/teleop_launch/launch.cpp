@@ -74,6 +74,14 @@ int Launch::prepare_output() {
   const fs::path config = dir_ / "logs" / "cyclonedds.xml";
   std::ofstream(config) << dds_config_xml(opt_.common.domain, opt_.xmit_lossiness);
   opt_.common.dds_config = config.string();
+  if (plan_.scenario.link) {
+    // The other site: its own domain and configuration.
+    const fs::path remote = dir_ / "logs" / "cyclonedds-remote.xml";
+    std::ofstream(remote) << dds_config_xml(opt_.remote_domain, opt_.xmit_lossiness);
+    remote_common_ = opt_.common;
+    remote_common_.domain = opt_.remote_domain;
+    remote_common_.dds_config = remote.string();
+  }
   return -1;
 }
 
@@ -95,7 +103,12 @@ int Launch::start_recorder() {
 void Launch::add_children() {
   for (std::size_t i = 0; i < plan_.children.size(); ++i) {
     const auto delay = std::chrono::milliseconds(i == 0 ? 0 : opt_.start_delay_ms);
-    sup_.add(child_spec(plan_.children[i], opt_.common, dir_, delay));
+    Planned child = plan_.children[i];
+    if (child.program == "teleop_link") {
+      child.args.insert(child.args.end(), {"--remote-domain", std::to_string(remote_common_.domain),
+                                           "--remote-dds-config", remote_common_.dds_config});
+    }
+    sup_.add(child_spec(child, child.site == 1 ? remote_common_ : opt_.common, dir_, delay));
   }
 }
 
@@ -198,6 +211,7 @@ int Launch::write_outputs() {
   extra["faults"] = faults_;
   extra["complete"] = rows == ctx_->ticks;
   extra["domain"] = opt_.common.domain;
+  if (plan_.scenario.link) extra["remote_domain"] = opt_.remote_domain;
   extra["system_id"] = opt_.common.system_id;
   const launch::RunResult result{plan_.scenario,
                                  tp::to_string(opt_.common.mode),

@@ -46,7 +46,8 @@ class Launch {
   int write_outputs();
 
   LaunchOptions opt_;
-  Plan plan_;  // child i of the supervisor is plan_.children[i]
+  teleop::process::CommonOptions remote_common_;  // with a link: the other site's
+  Plan plan_;                                     // child i of the supervisor is plan_.children[i]
   std::filesystem::path dir_;
   std::shared_ptr<spdlog::logger> log_;
   std::unique_ptr<teleop::process::Context> ctx_;  // the recorder's

@@ -25,6 +25,10 @@ int main(int argc, char** argv) {
   add_launch_options(app, options);
   teleop::process::one_line_parse_errors(app);
   if (const int rc = teleop::process::parse_command_line(app, argc, argv); rc >= 0) return rc;
+  if (!options.remote_domain_given) {
+    const std::uint32_t d = options.common.domain;
+    options.remote_domain = d < teleop::process::kMaxDomain ? d + 1 : d - 1;
+  }
 
   auto log = spdlog::stderr_color_mt("teleop_launch");
   log->set_pattern("teleop_launch: %^%l%$: %v");

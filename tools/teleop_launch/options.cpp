@@ -37,6 +37,11 @@ void add_start_options(CLI::App& app, LaunchOptions& o) {
                  "every node's drive instead of the scenario's manipulators[i].drive: dds "
                  "(plant_sim over DDS) or local (each node simulates its manipulator and owns its "
                  "site's clock: no plant_sim)");
+  app.add_option("--remote-domain", o.remote_domain,
+                 "with a link (the scenario's link: or --link): the DDS domain of the site away "
+                 "from the coordinator; teleop_link joins it to --domain (default: --domain + 1)")
+      ->check(CLI::Range(std::uint32_t{0}, teleop::process::kMaxDomain))
+      ->each([&o](const std::string&) { o.remote_domain_given = true; });
 }
 
 void add_fault_options(CLI::App& app, LaunchOptions& o) {

@@ -25,6 +25,9 @@ struct LaunchOptions {
   int xmit_lossiness = 0;
   std::string cpus;
   std::string drive;  // every node's drive instead of the scenario's (empty: the scenario's)
+  // With a link: the other site's DDS domain (default: --domain + 1).
+  std::uint32_t remote_domain = 0;
+  bool remote_domain_given = false;
 };
 
 // Bad input (exit 2); what() is the one-line message.

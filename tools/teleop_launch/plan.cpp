@@ -21,30 +21,60 @@ using teleop::process::CommonOptions;
 using teleop::scenario::Role;
 using teleop::scenario::Scenario;
 
+namespace {
+
+// Manipulator i's site: 1 when a link puts its node away from the coordinator.
+int site_of(const Scenario& s, std::size_t i) {
+  return s.link && s.link->remote.size() > i && s.link->remote[i] ? 1 : 0;
+}
+
+// One plant_sim per site for the manipulators with a `dds` drive there (all
+// of them, on one site: no --manipulators).
+void plan_plants(const Scenario& s, std::vector<Planned>& plan) {
+  for (int site = 0; site < (s.link ? 2 : 1); ++site) {
+    std::string over_dds;
+    std::vector<std::size_t> subset;
+    for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+      if (s.manipulators[i].drive != "dds" || site_of(s, i) != site) continue;
+      over_dds += (over_dds.empty() ? "" : ",") + s.manipulators[i].id;
+      subset.push_back(i);
+    }
+    if (subset.empty()) continue;
+    if (s.link) {
+      try {
+        (void)teleop::scenario::make_plant(s, subset);
+      } catch (const std::exception& e) {
+        throw UsageError("link: the manipulators on " +
+                         std::string(site == 0 ? "the coordinator's site" : "the other site") +
+                         " (" + over_dds + ") cannot have a plant of their own: " + e.what());
+      }
+    }
+    Planned plant{site == 0 ? "plant_sim" : "plant_sim.remote", "plant_sim", {}, {}, true, site};
+    if (subset.size() != s.manipulators.size()) plant.args = {"--manipulators", over_dds};
+    plan.push_back(std::move(plant));
+  }
+}
+
+}  // namespace
+
 std::vector<Planned> plan_processes(const Scenario& s, bool standby, const std::string& drive) {
   std::vector<Planned> plan;
-  std::string over_dds;
-  std::size_t dds = 0;
-  for (const auto& m : s.manipulators) {
-    if (m.drive != "dds") continue;
-    over_dds += (over_dds.empty() ? "" : ",") + m.id;
-    ++dds;
-  }
-  if (dds == s.manipulators.size()) {
-    plan.push_back({"plant_sim", "plant_sim", {}, {}, true});
-  } else if (dds > 0) {
-    plan.push_back({"plant_sim", "plant_sim", {"--manipulators", over_dds}, {}, true});
-  }
+  const bool across = s.link && std::find(s.link->remote.begin(), s.link->remote.end(), true) !=
+                                    s.link->remote.end();
+  if (across) plan.push_back({"teleop_link", "teleop_link", {}, {}, false, 0});
+  plan_plants(s, plan);
   std::size_t masters = 0;
   for (const auto& m : s.manipulators) masters += m.role == Role::master ? 1 : 0;
   const std::size_t slaves = s.manipulators.size() - masters;
-  for (const auto& m : s.manipulators) {
+  for (std::size_t i = 0; i < s.manipulators.size(); ++i) {
+    const auto& m = s.manipulators[i];
     const bool master = m.role == Role::master;
     const std::string program = master ? "master_node" : "slave_node";
     const bool unique = (master ? masters : slaves) == 1;
     Planned node{unique ? program : program + "." + m.id, program, {"--manipulator", m.id}, {}};
     if (!drive.empty()) node.args.insert(node.args.end(), {"--drive", drive});
     node.clock = m.drive != "dds";
+    node.site = site_of(s, i);
     if (node.clock) node.args.push_back("--expect-recorder");
     plan.push_back(std::move(node));
   }
@@ -105,6 +135,7 @@ fs::path find_executable(const fs::path& bin_dir, const std::string& name) {
 Scenario load_checked(const CommonOptions& options) {
   try {
     Scenario s = teleop::scenario::load_scenario(options.scenario_path);
+    teleop::scenario::apply_link_options(s, options.link_spec, options.delay_compensation);
     (void)teleop::scenario::make_coordinator(s);
     teleop::process::validate_common_options(options, s);
     return s;
@@ -119,6 +150,14 @@ Plan make_plan(const LaunchOptions& o) {
   Plan plan{load_checked(o.common), {}};
   if (o.standby && o.common.mode != teleop::process::Mode::realtime) {
     throw UsageError("--standby-coordinator needs --mode realtime");
+  }
+  if (o.standby && plan.scenario.link) {
+    throw UsageError(
+        "--standby-coordinator with a link: teleop_link forwards one coordinator's commands");
+  }
+  if (plan.scenario.link && o.remote_domain == o.common.domain) {
+    throw UsageError("--remote-domain: the link's two sites need two DDS domains (both are " +
+                     std::to_string(o.common.domain) + ")");
   }
   if (!o.cpus.empty()) {
     try {
@@ -182,7 +221,13 @@ teleop::launch::ChildSpec child_spec(const Planned& child, const CommonOptions& 
     spec.args.push_back("--duration");
     spec.args.push_back(fmt::format("{}", o.duration_s));
   }
-  if (child.name == "plant_sim" || child.name == "function_coordinator") {
+  for (const auto& [option, value] : {std::pair{"--link", &o.link_spec},
+                                      std::pair{"--delay-compensation", &o.delay_compensation}}) {
+    if (value->empty()) continue;
+    spec.args.push_back(option);
+    spec.args.push_back(*value);
+  }
+  if (child.program == "plant_sim" || child.name == "function_coordinator") {
     spec.args.push_back("--expect-recorder");
   }
   if (!o.security_dir.empty()) {

@@ -24,6 +24,9 @@ struct Planned {
   // It releases its site's ticks (plant_sim, or a node with a local
   // drive): the run is over when every one of them has ended.
   bool clock = false;
+  // With a link: 0 on the coordinator's site (--domain), 1 on the other
+  // (--remote-domain), teleop_link between them.
+  int site = 0;
 };
 
 struct Plan {
@@ -37,6 +40,11 @@ struct Plan {
 // node with a local drive owns its site's clock), function_coordinator, and
 // with `standby` function_coordinator.standby. `drive`: given, every node
 // gets --drive with it (the scenario's drives were set to it).
+// With a link (Scenario::link) each process goes on its site: the nodes
+// and the coordinator where `between` puts them, a plant_sim on each site
+// for the dds manipulators whose nodes are there ("plant_sim" on the
+// coordinator's, "plant_sim.remote" on the other), and teleop_link, the
+// link, first (it forwards what crosses between the sites' domains).
 std::vector<Planned> plan_processes(const teleop::scenario::Scenario& s, bool standby,
                                     const std::string& drive = {});
 

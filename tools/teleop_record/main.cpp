@@ -70,6 +70,7 @@ struct Recording {
 int start_recording(const Options& o, const std::shared_ptr<spdlog::logger>& log, Recording& rec) {
   try {
     teleop::scenario::Scenario scenario = teleop::scenario::load_scenario(o.common.scenario_path);
+    teleop::scenario::apply_link_options(scenario, o.common.link_spec, o.common.delay_compensation);
     (void)teleop::scenario::make_coordinator(scenario);
     tp::validate_common_options(o.common, scenario);
     rec.ctx = std::make_unique<tp::Context>(o.common, std::move(scenario), log);

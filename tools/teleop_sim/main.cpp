@@ -85,25 +85,6 @@ int parse(int argc, char** argv, SimOptions& o) {
   return -1;
 }
 
-// --link and --delay-compensation over the scenario's; throws naming the
-// option.
-void apply_link_options(const SimOptions& o, scenario::Scenario& s) {
-  try {
-    if (!o.link_spec.empty()) scenario::set_link(s, o.link_spec);
-  } catch (const std::exception& e) {
-    throw std::invalid_argument(std::string("--link: ") + e.what());
-  }
-  if (!o.delay_compensation.empty()) {
-    s.delay_compensation = o.delay_compensation == "tdpa" ? scenario::DelayCompensation::tdpa
-                                                          : scenario::DelayCompensation::none;
-    try {
-      scenario::validate(s);
-    } catch (const std::exception& e) {
-      throw std::invalid_argument(std::string("--delay-compensation: ") + e.what());
-    }
-  }
-}
-
 // With a link the graded watchdog counts from the newest command's
 // arrival: under jitter several ticks may pass without a newer one.
 void warn_of_link_watchdog(const scenario::Scenario& s) {
@@ -124,7 +105,7 @@ void warn_of_link_watchdog(const scenario::Scenario& s) {
 std::uint64_t load(const SimOptions& o, scenario::Scenario& s, Replay& replay) {
   try {
     s = scenario::load_scenario(o.scenario_path);
-    apply_link_options(o, s);
+    scenario::apply_link_options(s, o.link_spec, o.delay_compensation);
     warn_of_link_watchdog(s);
     (void)scenario::make_coordinator(s);  // every object the run builds
     if (!o.events_path.empty()) replay.applied = record::read_request_events(o.events_path);

@@ -49,6 +49,10 @@ struct CommonOptions {
   std::string identity;
   std::string log_level = "info";
   double duration_s = 0.0;  // 0: the scenario's duration
+  // --link KEY=VALUE,... and --delay-compensation over the scenario's
+  // (scenario::apply_link_options; empty: not given).
+  std::string link_spec;
+  std::string delay_compensation;
   std::string report_path;  // JSON report written at exit
   double startup_timeout_s = 30.0;
   double stall_timeout_s = 10.0;  // lockstep: no progress for this long is a failure

@@ -7,6 +7,15 @@
 // node's state of tick k, then one step for all. Realtime: every node served
 // at its own rhythm (PerNodeServer), from its own state and the newest held
 // state of the others, with the state watchdog by arrival time.
+//
+// With a link (Scenario::link) every state reaches the coordinator through
+// its end (scenario::CoordinatorLinkSide, as in process): in lockstep each
+// tick's state is the one delivered for it (teleop_link re-stamps a remote
+// node's; a node beside the coordinator delivers its own), and the commands
+// carry the coupling and the own gains. In realtime the coordinator's site
+// clocks it: tick k is computed once every node on its site has sent its
+// state of tick k, with the newest state of each node across the link (a
+// state that arrived since the last tick is that tick's delivery).
 #pragma once
 
 #include <array>
@@ -19,6 +28,7 @@
 #include "teleop/process/events.hpp"
 #include "teleop/process/per_node_server.hpp"
 #include "teleop/process/wire.hpp"
+#include "teleop/scenario/link_ends.hpp"
 #include "teleop/scenario/scenario.hpp"
 
 namespace teleop::process {
@@ -53,8 +63,9 @@ class CoordinatorLoop {
   std::uint64_t serves() const noexcept { return serves_; }
   // Steps (serves, realtime) whose J(q) was singular.
   std::uint64_t singular_ticks() const noexcept { return singular_ticks_; }
-  // Realtime: the per-node service (ages, HOLD episodes); throws in lockstep.
-  const PerNodeServer& server() const { return server_.value(); }
+  // Realtime without a link: the per-node service (ages, HOLD episodes);
+  // nullptr in lockstep and with a link.
+  const PerNodeServer* server() const noexcept { return server_ ? &*server_ : nullptr; }
   const RejectCounts& rejected() const noexcept { return gate_.counts(); }
   EventLog& events() noexcept { return events_; }
 
@@ -69,7 +80,15 @@ class CoordinatorLoop {
     std::uint64_t tick = 0;
     double x = 0, v = 0, f = 0;
     std::int64_t sensor_ns = 0;
+    msg::LinkStamp link{};
+    bool fresh = false;  // arrived since the last computed tick
   };
+  // Realtime with a link: computes the newest tick every node on the
+  // coordinator's site has reached.
+  void serve_link();
+  // With a link: tick k through the ends, the coordinator's step, the
+  // commands and the status.
+  void compute_through_link(std::uint64_t tick);
 
   const scenario::Scenario& scenario_;
   // Whether the system is clutched from a tick on, as the accepted
@@ -84,6 +103,7 @@ class CoordinatorLoop {
   control::FunctionCoordinator coordinator_;
   control::CoordinatorOutput output_;
   std::optional<PerNodeServer> server_;
+  std::optional<scenario::CoordinatorLinkSide> link_;
   SampleGate gate_;
   EventLog events_;
   Out out_;

@@ -20,6 +20,7 @@
 #include "teleop/control/node_safety.hpp"
 #include "teleop/process/events.hpp"
 #include "teleop/process/wire.hpp"
+#include "teleop/scenario/link_ends.hpp"
 #include "teleop/scenario/scenario.hpp"
 
 namespace teleop::process {
@@ -81,6 +82,10 @@ class NodeLoop {
   scenario::NodeActuation act_on_newest(std::uint64_t tick, int m);
   bool acceptable(const msg::SensorSample& sample);
   bool acceptable(const msg::AccelerationCommand& command);
+  bool acceptable_across(const msg::AccelerationCommand& command);
+  // With a link: what the node's end makes at tick k of the command that
+  // arrived since the last tick (arrived_; none: nothing new).
+  void through_link(std::uint64_t k);
 
   std::size_t me_;
   std::uint64_t ticks_;
@@ -107,6 +112,12 @@ class NodeLoop {
   std::optional<std::uint64_t> last_observed_;  // in inner steps: k·N + m
   control::NodeMode last_mode_ = control::NodeMode::active;
   bool braking_ = false;
+  // With a link: the node's end, what it made of the newest delivery, and
+  // (realtime, across the link) the command arrived since the last tick.
+  std::optional<scenario::NodeEnd> end_;
+  bool across_ = false;  // realtime, and the node is not on the coordinator's site
+  scenario::NodeEnd::Act act_;
+  std::optional<msg::AccelerationCommand> arrived_;
 };
 
 }  // namespace teleop::process

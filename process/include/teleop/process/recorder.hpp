@@ -8,12 +8,14 @@
 // only the n truths and the coordinator's status of the same tick.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -51,7 +53,10 @@ class Recorder {
     record::TickRecord record;
     std::uint32_t truths = 0;  // bit per manipulator
     bool status = false;
+    // With a link: each node's TDPA port's input and output energy.
+    std::array<std::pair<double, double>, control::kMaxManipulators> port_energy{};
   };
+  void record_node_link(const msg::PlantTruth& truth, Partial& partial) noexcept;
   void take();
   void take_replies();
   void emit_ready(bool flushing);

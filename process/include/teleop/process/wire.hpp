@@ -12,6 +12,7 @@
 #include "teleop/control/node_controller.hpp"
 #include "teleop/control/plant.hpp"
 #include "teleop/scenario/builders.hpp"
+#include "teleop/scenario/link_ends.hpp"
 #include "teleop/transport/types.hpp"
 
 namespace teleop::process {
@@ -93,6 +94,19 @@ msg::ActuationCommand actuation_sample(std::size_t manipulator, std::uint64_t ti
                                        const control::NodeEstimate& estimate, bool fresh,
                                        const msg::AccelerationCommand* command,
                                        std::int64_t sensor_publish_ns) noexcept;
+// With a link (scenario/link_ends.hpp): what a state or a command carries
+// across it, and a command sample made of the coordinator's crossing (the
+// coupling in accel_m_s2, the own gains, sent at `tick`).
+scenario::StateCrossing crossing_of(const msg::ManipulatorState& state) noexcept;
+scenario::CommandCrossing crossing_of(const msg::AccelerationCommand& command) noexcept;
+msg::AccelerationCommand command_sample(std::size_t manipulator, std::uint64_t tick,
+                                        const scenario::CommandCrossing& crossing,
+                                        std::uint32_t coordinator_id,
+                                        std::int64_t sensor_publish_ns) noexcept;
+// A node's figures of the link at a tick: what its end made of the command
+// and its TDPA port.
+msg::NodeLinkFigures node_link_figures(const scenario::NodeEnd::Act& act,
+                                       const control::TdpaPort& port) noexcept;
 // Zero current in SAFE: what a node sends its drive when it leaves abnormally.
 msg::ActuationCommand safe_actuation(std::size_t manipulator, std::uint64_t tick) noexcept;
 // One entry of eps, eps_rate and v per function (of every phase).

@@ -357,6 +357,14 @@ void set_drive(Scenario& scenario, std::size_t i, const std::string& name);
 // "<scenario>", key path link.<key>) for a value out of range.
 void set_link(Scenario& scenario, const std::string& spec);
 
+// A command line's --link SPEC and --delay-compensation none|tdpa (each
+// empty: not given) over the scenario's, as every executable that loads a
+// scenario takes them: throws std::invalid_argument starting with the
+// option's name. Either changes the content hash (the processes of a run
+// must agree on what they run).
+void apply_link_options(Scenario& scenario, const std::string& link_spec,
+                        const std::string& delay_compensation);
+
 // What the distributed processes (plant_sim, the nodes, the coordinator,
 // the recorder, teleop_launch) cannot run: an inner period shorter than
 // period_s with a manipulator on a dds drive (plant_sim steps once per

@@ -19,6 +19,8 @@ using FunctionStatus = ::teleop_msg_FunctionStatus;
 using PlantTruth = ::teleop_msg_PlantTruth;
 using Heartbeat = ::teleop_msg_Heartbeat;
 using HeartbeatEcho = ::teleop_msg_HeartbeatEcho;
+using LinkStamp = ::teleop_msg_LinkStamp;
+using NodeLinkFigures = ::teleop_msg_NodeLinkFigures;
 using ControlRequest = ::teleop_msg_ControlRequest;
 using ControlReply = ::teleop_msg_ControlReply;
 
