@@ -216,9 +216,8 @@ int run_coordinator(Context& ctx, std::uint32_t instance, bool standby) {
                   loop.rejected().total());
   }
   nlohmann::json report = nlohmann::json::object();
-  if (const PerNodeServer* server = loop.server()) {
-    report_ages(ctx, *server, loop.serves(), loop.rejected().total(), report);
-  }
+  if (loop.per_node())
+    report_ages(ctx, loop.server(), loop.serves(), loop.rejected().total(), report);
   end_run(ctx, peers, "function_coordinator", exit_code, loop.next_tick(), loop.rejected(), report);
   return exit_code;
 }

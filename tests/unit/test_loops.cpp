@@ -18,6 +18,7 @@
 #include "teleop/process/node_loop.hpp"
 #include "teleop/process/plant_loop.hpp"
 #include "teleop/scenario/builders.hpp"
+#include "teleop/scenario/link_ends.hpp"
 
 using teleop::control::NodeMode;
 using teleop::process::CoordinatorLoop;
@@ -65,6 +66,11 @@ msg::ActuationCommand actuation(std::size_t m, std::uint64_t tick, double curren
   a.tick = tick;
   a.current_A = current;
   return a;
+}
+
+scenario::Scenario delayed_scenario() {
+  return scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) +
+                                 "/scenarios/default_delayed.yaml");
 }
 
 // ---- node ------------------------------------------------------------------
@@ -181,6 +187,72 @@ TEST(NodeLoop, JoiningARunningSystemStartsInHold) {
 
 // ---- coordinator -------------------------------------------------------------
 
+// Realtime across the link: a command for the tick sensed never comes in
+// time, so the node acts on its sample at once with what has arrived, and
+// a command that arrives is its end's delivery at the next tick.
+TEST(NodeLoop, RealtimeAcrossTheLinkActsAtOnceOnTheNewestArrival) {
+  const scenario::Scenario s = delayed_scenario();
+  ASSERT_TRUE(s.link->remote[1]);
+  NodeLoop node(s, 1, 1000, false);
+  NodeLoop::Out out = node.on_sensor(sensor(1, 0), 0);
+  ASSERT_TRUE(out.state && out.actuation);
+  EXPECT_FALSE(out.actuation->link.has_command);
+  EXPECT_EQ(node.deadline_ns(), 0);  // nothing to wait for
+  for (std::uint64_t k = 1; k < 30; ++k) ASSERT_TRUE(node.on_sensor(sensor(1, k), 0).actuation);
+  // The command of tick 4 arrives at tick 29 (25 ms), with a coupling of 0.5.
+  msg::AccelerationCommand c = command(1, 4, 0.5);
+  c.link = {true, 4, 0.0};
+  EXPECT_FALSE(node.on_command(c, 0).any());
+  out = node.on_sensor(sensor(1, 30), 0);
+  ASSERT_TRUE(out.actuation);
+  EXPECT_TRUE(out.actuation->link.has_command);
+  EXPECT_EQ(out.actuation->link.command_age_ticks, 26u);
+  EXPECT_NEAR(out.actuation->link.rx_delay_s, 0.026, 1e-12);
+  out = node.on_sensor(sensor(1, 31), 0);  // nothing new: the same command, older
+  EXPECT_EQ(out.actuation->link.command_age_ticks, 27u);
+  EXPECT_TRUE(std::isnan(out.actuation->link.rx_delay_s));
+  EXPECT_FALSE(node.on_command(c, 0).any());  // the same tick again: stale
+  EXPECT_EQ(node.rejected().stale_or_duplicate, 1u);
+}
+
+// Realtime with a link: the coordinator's site clocks the coordinator —
+// tick k is computed once the master (beside it) sent tick k, with the
+// newest state of the slave across the link, however old.
+TEST(CoordinatorLoop, RealtimeWithALinkComputesOnItsSitesTicks) {
+  const scenario::Scenario s = delayed_scenario();
+  CoordinatorLoop coord(s, 1000, false, 0);
+  EXPECT_FALSE(coord.per_node());
+  msg::ManipulatorState m = state(0, 0), sl = state(1, 0, 0.01);
+  m.link = {true, 0, 0.0};
+  sl.link = {true, 0, 0.0};
+  ASSERT_TRUE(coord.on_state(sl, 0));
+  EXPECT_EQ(coord.serve(0).command_count, 0u);  // the master has not sent tick 0
+  ASSERT_TRUE(coord.on_state(m, 0));
+  const CoordinatorLoop::Out& out = coord.serve(0);
+  ASSERT_EQ(out.command_count, 2u);
+  ASSERT_EQ(out.status_count, 1u);
+  EXPECT_EQ(out.statuses[0].tick, 0u);
+  EXPECT_EQ(out.statuses[0].state_age[1], 0u);
+  EXPECT_NEAR(out.statuses[0].eps_x, -0.01, 1e-15);
+  for (std::uint64_t k = 1; k <= 25; ++k) {
+    m.tick = m.link.sent_tick = k;
+    ASSERT_TRUE(coord.on_state(m, 0));
+    ASSERT_EQ(coord.serve(0).status_count, 1u);
+  }
+  EXPECT_EQ(coord.serve(0).status_count, 0u);
+  EXPECT_EQ(out.statuses[0].tick, 25u);
+  EXPECT_EQ(out.statuses[0].state_age[1], 25u);  // the slave's tick-0 state
+  EXPECT_TRUE(std::isnan(out.statuses[0].rx_delay_state_s[1]));
+  sl.tick = sl.link.sent_tick = 1;
+  ASSERT_TRUE(coord.on_state(sl, 0));
+  m.tick = m.link.sent_tick = 26;
+  ASSERT_TRUE(coord.on_state(m, 0));
+  ASSERT_EQ(coord.serve(0).status_count, 1u);
+  EXPECT_EQ(out.statuses[0].state_age[1], 25u);
+  EXPECT_NEAR(out.statuses[0].rx_delay_state_s[1], 0.025, 1e-12);
+  EXPECT_FALSE(coord.on_state(sl, 0));  // not newer
+}
+
 TEST(CoordinatorLoop, LockstepComputesOnceEveryStateOfTheTickIsIn) {
   const scenario::Scenario s = default_scenario();
   CoordinatorLoop coord(s, 100, true, 0);
@@ -218,7 +290,7 @@ TEST(CoordinatorLoop, RealtimeHoldsOnAStaleStateAndReengagesWhenFresh) {
   }
   EXPECT_TRUE(held);
   EXPECT_EQ(coord.events().count(EventKind::hold_began), 1u);
-  EXPECT_EQ(coord.server()->hold_episodes(), 1u);
+  EXPECT_EQ(coord.server().hold_episodes(), 1u);
   // The slave is back: every state fresh, the HOLD ends.
   for (std::uint64_t k = 12; k < 16; ++k) {
     const std::int64_t t = static_cast<std::int64_t>(k) * kMs;
@@ -336,6 +408,88 @@ TEST(Loops, WiredInLockstepTheyReproduceTheInProcessRunBitForBit) {
       ASSERT_EQ(status.eps_x, r.eps_x) << name << " tick " << k;
     }
   }
+}
+
+// What teleop_link does in lockstep for one stream: the sample of tick k
+// through the link's queue, out re-stamped with k (delivered or not).
+template <typename Sample>
+Sample restamped(teleop::control::LinkQueue<Sample>& q, const teleop::control::LinkConfig& c,
+                 teleop::control::LinkWay way, const Sample& sample) {
+  const std::uint64_t k = sample.tick;
+  q.push(sample, k, teleop::control::link_fate(c, way, sample.manipulator, k));
+  const auto d = q.take(k);
+  Sample out{};
+  if (d) out = d->sample;
+  out.manipulator = sample.manipulator;
+  out.tick = k;
+  out.link.delivered = d.has_value();
+  out.link.sent_tick = d ? d->sent_tick : 0;
+  return out;
+}
+
+// With the link of default_delayed.yaml (25 ms, jitter, loss, TDPA) and a
+// 300 ms spike: the loops, with the slave's samples re-stamped as
+// teleop_link re-stamps them, act exactly as the in-process run.
+TEST(Loops, WiredInLockstepThroughTheLinkTheyReproduceTheInProcessRunBitForBit) {
+  scenario::Scenario s =
+      scenario::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/scenarios/default_delayed.yaml");
+  s.link->spikes.push_back({0.6, 0.3, 0.3});
+  const std::uint64_t ticks = 1500;
+  const std::size_t n = s.manipulators.size();
+  std::vector<teleop::record::TickRecord> expected;
+  teleop::process::InProcessOptions o;
+  o.ticks = ticks;
+  (void)teleop::process::run_inprocess(
+      s, o, [&](const teleop::record::TickRecord& r) { expected.push_back(r); });
+
+  const teleop::control::LinkConfig config = scenario::link_config(s);
+  const std::uint64_t depth = teleop::control::max_delay_ticks(config);
+  teleop::control::LinkQueue<msg::ManipulatorState> states(depth);
+  teleop::control::LinkQueue<msg::AccelerationCommand> commands(depth);
+  PlantLoop plant(s, scenario::all_manipulators(s), ticks, true);
+  CoordinatorLoop coord(s, ticks, true, 0);
+  std::vector<NodeLoop> nodes;
+  for (std::size_t i = 0; i < n; ++i) nodes.emplace_back(s, i, ticks, true);
+  bool held = false;
+  for (std::uint64_t k = 0; k < ticks; ++k) {
+    plant.begin_tick(k, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      NodeLoop::Out st = nodes[i].on_sensor(plant.sensor_sample(i, 0), 0);
+      ASSERT_TRUE(st.state);
+      if (s.link->remote[i])
+        *st.state = restamped(states, config, teleop::control::to_coordinator, *st.state);
+      ASSERT_TRUE(coord.on_state(*st.state, 0));
+    }
+    const CoordinatorLoop::Out& out = coord.serve(0);
+    ASSERT_EQ(out.command_count, n);
+    const msg::FunctionStatus status = out.statuses[0];
+    for (std::size_t c = 0; c < n; ++c) {
+      msg::AccelerationCommand cmd = out.commands[c];
+      if (s.link->remote[cmd.manipulator]) {
+        cmd = restamped(commands, config, teleop::control::from_coordinator, cmd);
+      }
+      const NodeLoop::Out act = nodes[cmd.manipulator].on_command(cmd, 0);
+      ASSERT_TRUE(act.actuation);
+      plant.on_actuation(*act.actuation, 0);
+    }
+    ASSERT_TRUE(plant.complete());
+    plant.finish();
+    const teleop::record::TickRecord& r = expected[k];
+    for (std::size_t i = 0; i < n; ++i) {
+      const msg::PlantTruth& t = plant.truths()[i];
+      ASSERT_EQ(t.position_m, r.x[i]) << "tick " << k;
+      ASSERT_EQ(t.current_A, r.current[i]) << "tick " << k;
+      ASSERT_EQ(t.link.energy_J, r.energy_node[i]) << "tick " << k;
+      ASSERT_EQ(t.link.damping, r.damping_node[i]) << "tick " << k;
+      ASSERT_EQ(t.link.has_command ? t.link.command_age_ticks : k + 1, r.command_age[i]);
+      ASSERT_EQ(status.eps[i], r.eps[i]) << "tick " << k;
+      ASSERT_EQ(status.state_age[i], r.state_age[i]) << "tick " << k;
+    }
+    ASSERT_EQ(status.delay_hold, r.delay_hold) << "tick " << k;
+    held = held || r.delay_hold;
+  }
+  EXPECT_TRUE(held);  // the spike made the system HOLD
+  EXPECT_GT(states.counters().lost, 0u);
 }
 
 }  // namespace

@@ -64,8 +64,9 @@ class CoordinatorLoop {
   // Steps (serves, realtime) whose J(q) was singular.
   std::uint64_t singular_ticks() const noexcept { return singular_ticks_; }
   // Realtime without a link: the per-node service (ages, HOLD episodes);
-  // nullptr in lockstep and with a link.
-  const PerNodeServer* server() const noexcept { return server_ ? &*server_ : nullptr; }
+  // throws in lockstep and with a link (per_node() false).
+  const PerNodeServer& server() const { return server_.value(); }
+  bool per_node() const noexcept { return server_.has_value(); }
   const RejectCounts& rejected() const noexcept { return gate_.counts(); }
   EventLog& events() noexcept { return events_; }
 
