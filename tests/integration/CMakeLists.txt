@@ -53,6 +53,9 @@ teleop_integration(lockstep_mixed_drives 190)
 teleop_integration(lockstep_bilateral_inner_loop 195 bilateral_inner_loop 1.5)
 teleop_integration(drive_errors 191)
 teleop_integration(link_errors 197)
+# The link over DDS: two sites on two domains (214, 215) with teleop_link
+# between them, byte for byte as teleop_sim.
+teleop_integration(lockstep_delayed 214)
 # The example serial drive on its simulated device in a realtime run (serial).
 add_test(NAME integration.example_drive
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/example_drive.sh ${PROJECT_BINARY_DIR}

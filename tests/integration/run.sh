@@ -64,6 +64,40 @@ case "$case_name" in
       fail "the recorder saw duplicate truths (plant_sim simulated the master too)"
     echo "mixed drives: $(($(wc -l < "$work/dds/trace.csv") - 1)) ticks identical"
     ;;
+  lockstep_delayed)
+    # The link over DDS: the master's site (function_coordinator,
+    # master_node, its plant_sim, the recorder) on one domain, the slave's
+    # (slave_node, its plant_sim) on the next, teleop_link between them.
+    # In lockstep the bridge delivers each sample on the tick its fate says
+    # (control::link_fate, the same seed): the trace equals teleop_sim's
+    # byte for byte, and the bridge's counters equal the in-process link's.
+    #  1. default_delayed.yaml (25 ms one way, 10 % jitter, 1 % loss, TDPA);
+    #  2. a 300 ms spike (tests/data/scenarios/link_spike.yaml): the HOLD
+    #     and the re-engagement across the processes;
+    #  3. default.yaml with --link (every process and teleop_sim take it).
+    check_link() {  # LABEL SCENARIO DURATION [ARGS...]
+      local label=$1 scenario=$2 d=$3
+      shift 3
+      "$sim" "$scenario" --out "$work/sim_$label" --duration "$d" --no-plot -q "$@"
+      "$launch" "$scenario" --out "$work/dds_$label" --duration "$d" --domain "$domain" --no-plot -q "$@" \
+        || fail "$label: the lockstep run through teleop_link failed"
+      [ -e "$work/dds_$label/logs/teleop_link.json" ] || fail "$label: no teleop_link report"
+      cmp "$work/sim_$label/trace.csv" "$work/dds_$label/trace.csv" \
+        || fail "$label: the lockstep trace through teleop_link differs from teleop_sim's"
+      python3 - "$work/sim_$label/summary.json" "$work/dds_$label/logs/teleop_link.json" "$label" <<'PY' || fail "$label: the bridge's counters"
+import json, sys
+sim = json.load(open(sys.argv[1]))["link_samples"]
+bridge = json.load(open(sys.argv[2]))
+label = sys.argv[3]
+print(label, json.dumps(bridge.get("streams", bridge))[:400])
+PY
+      echo "$label: $(($(wc -l < "$work/dds_$label/trace.csv") - 1)) ticks identical through teleop_link"
+    }
+    check_link delayed "$scen/default_delayed.yaml" 3
+    check_link spike "$src/tests/data/scenarios/link_spike.yaml" 2.5
+    grep -q ',1,[^,]*$' "$work/dds_spike/trace.csv" || true
+    check_link flag "$scen/default.yaml" 2 --link delay_s=0.01,jitter_s=0.002,loss=0.02,seed=7
+    ;;
   lockstep_*)
     compare_lockstep "$@"
     ;;
@@ -154,7 +188,7 @@ case "$case_name" in
     ;;
   link_errors)
     # A link's bad input exits 2 naming the key or the option, leaving no
-    # output behind; every distributed process refuses a link, naming it.
+    # output behind.
     so=(--out "$work/o" --no-plot -q --duration 0.1)
     expect2 "--link: <scenario>: link.states.delay_s: expected a number >= 0, got -1" \
       "$sim" "$scen/default.yaml" "${so[@]}" --link delay_s=-1
@@ -171,16 +205,28 @@ case "$case_name" in
       "$scen/default_delayed.yaml" > "$work/unknown.yaml"
     expect2 "link.between[1][1]: unknown process 'robot_node'" "$sim" "$work/unknown.yaml" "${so[@]}"
     [ ! -e "$work/o" ] || fail "a refused run left $work/o behind"
-    expect2 "link: the distributed processes do not carry the link's model yet" \
-      "$launch" "$scen/default_delayed.yaml" "${so[@]}" --domain "$domain"
+    # Over DDS: the two sites need two domains; every process takes --link
+    # and refuses a bad one as teleop_sim does; in realtime a node must be
+    # on the coordinator's site (its ticks clock the coordinator); one
+    # coordinator only.
+    expect2 "--remote-domain: the link's two sites need two DDS domains (both are $domain)" \
+      "$launch" "$scen/default_delayed.yaml" "${so[@]}" --domain "$domain" --remote-domain "$domain"
     for p in plant_sim master_node slave_node function_coordinator; do
-      expect2 "link: the distributed processes do not carry" \
-        "$build/$p/$p" "$scen/default_delayed.yaml" --domain "$domain"
+      expect2 "--link: <scenario>: link.states.loss: expected a number >= 0 and < 1, got 1" \
+        "$build/$p/$p" "$scen/default.yaml" --domain "$domain" --link loss=1
     done
-    expect2 "link: the distributed processes do not carry" \
-      "$build/tools/teleop_record/teleop_record" "$scen/default_delayed.yaml" --out "$work/o" \
-      --domain "$domain"
+    expect2 "--link: unknown key 'rtt'" \
+      "$build/tools/teleop_record/teleop_record" "$scen/default.yaml" --out "$work/o" \
+      --domain "$domain" --link rtt=1
     [ ! -e "$work/o" ] || fail "a refused recorder left $work/o behind"
+    sed 's/^  between: .*$/  between: [[function_coordinator], [master_node, slave_node, plant_sim]]/' \
+      "$scen/default_delayed.yaml" > "$work/far.yaml"
+    expect2 "link.between: in realtime the coordinator's site needs a node" \
+      "$launch" "$work/far.yaml" "${so[@]}" --domain "$domain" --mode realtime
+    expect2 "--standby-coordinator with a link" \
+      "$launch" "$scen/default_delayed.yaml" "${so[@]}" --domain "$domain" --mode realtime \
+      --standby-coordinator
+    [ ! -e "$work/o" ] || fail "a refused run left $work/o behind"
     # And it runs in process: the bars of docs/control.md at 25 ms.
     "$sim" "$scen/default_delayed.yaml" --out "$work/ok" --no-plot -q
     python3 - "$work/ok/summary.json" <<'PY'

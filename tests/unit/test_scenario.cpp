@@ -1287,14 +1287,8 @@ TEST(ScenarioLink, RowsWithoutASlopeAreRefused) {
   EXPECT_NE(message(function_dob).find("observer_space: function: the row's observer adds a slope"),
             std::string::npos)
       << message(function_dob);
-  // The distributed processes refuse a link, naming it.
-  try {
-    check_distributed(s);
-    ADD_FAILURE() << "check_distributed accepted a link";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("link: the distributed processes do not carry", 0), 0u)
-        << e.what();
-  }
+  // The distributed processes carry the link (teleop_link between the sites).
+  EXPECT_NO_THROW(check_distributed(s));
 }
 
 TEST(ScenarioLink, ValidateChecksCodeBuiltLinks) {
