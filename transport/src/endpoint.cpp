@@ -61,6 +61,10 @@ std::int32_t write_ts(EntityHandle writer, const void* sample, std::int64_t time
 
 void flush(EntityHandle writer) noexcept { dds_write_flush(writer); }
 
+std::int32_t unregister_instance(EntityHandle writer, const void* key_sample) noexcept {
+  return dds_unregister_instance(writer, key_sample);
+}
+
 std::int32_t take_one(EntityHandle reader, void* sample, SampleInfo& info) noexcept {
   // buf[0] != NULL: Cyclone deserialises into the caller's sample instead of
   // lending a buffer (nothing to return, nothing allocated).

@@ -58,6 +58,11 @@ Qos& Qos::max_blocking(std::chrono::nanoseconds max_blocking_time) {
   return *this;
 }
 
+Qos& Qos::ignore_local() {
+  dds_qset_ignorelocal(qos_, DDS_IGNORELOCAL_PARTICIPANT);
+  return *this;
+}
+
 namespace qos {
 namespace {
 

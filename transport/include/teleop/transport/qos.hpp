@@ -44,6 +44,10 @@ class Qos {
   /// Reliable writers block in write() at most this long when their history
   /// is full, then write() returns DDS_RETCODE_TIMEOUT.
   Qos& max_blocking(std::chrono::nanoseconds max_blocking_time);
+  /// A reader ignores what writers of its own participant write (a local
+  /// policy, no effect on matching): a bridge that reads and writes one
+  /// topic on one participant then never reads back its own samples.
+  Qos& ignore_local();
 
  private:
   dds_qos* qos_;

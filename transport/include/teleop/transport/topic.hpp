@@ -58,6 +58,7 @@ std::int32_t write(EntityHandle writer, const void* sample, bool flush) noexcept
 std::int32_t write_ts(EntityHandle writer, const void* sample, std::int64_t timestamp_ns,
                       bool flush) noexcept;
 void flush(EntityHandle writer) noexcept;
+std::int32_t unregister_instance(EntityHandle writer, const void* key_sample) noexcept;
 std::int32_t take_one(EntityHandle reader, void* sample, SampleInfo& info) noexcept;
 std::uint64_t instance_handle(EntityHandle entity) noexcept;
 std::int32_t assert_liveliness(EntityHandle writer) noexcept;
@@ -119,6 +120,12 @@ class Writer : public detail::Wrapper {
   }
   /// Sends what write_deferred() queued.
   void flush() const noexcept { detail::flush(handle()); }
+  /// This writer stops writing the instance whose key fields `key_sample`
+  /// holds: its readers see the instance NOT_ALIVE_NO_WRITERS once no other
+  /// writer has it (a forwarder passing on that the original writer is gone).
+  Status unregister_instance(const T& key_sample) const noexcept {
+    return Status{detail::unregister_instance(handle(), &key_sample)};
+  }
   /// MANUAL_BY_TOPIC liveliness without writing a sample.
   Status assert_liveliness() const noexcept { return Status{detail::assert_liveliness(handle())}; }
   /// Blocks until every matched reliable reader acknowledged all data.
