@@ -144,6 +144,26 @@ void hold_idle_latency(int microseconds, spdlog::logger& log) {
   log.info("CPU wake-up latency held at {} us while running", microseconds);
 }
 
+void enter_realtime_scheduling(const CommonOptions& options, spdlog::logger& log) {
+  if (options.mode != Mode::realtime || options.rt_priority <= 0) return;
+  // Before the participant exists, so that every thread DDS starts
+  // inherits the policy; memory locked so that no page fault stalls a tick.
+  sched_param sp{};
+  sp.sched_priority = options.rt_priority;
+  if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+    log.warn("cannot use SCHED_FIFO priority {} ({}): running with normal scheduling",
+             options.rt_priority, std::strerror(errno));
+    return;
+  }
+  // Locked memory counts in full; the threads' stacks were made small at
+  // start-up (use_small_thread_stacks).
+  // One malloc arena: per-thread arenas would be locked in full too.
+  mallopt(M_ARENA_MAX, 1);
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    log.warn("cannot lock memory ({}): page faults may delay ticks", std::strerror(errno));
+  }
+}
+
 std::unique_ptr<Context> make_context(const CommonOptions& options, const std::string& process_name,
                                       int& exit_code) {
   auto log = spdlog::stderr_color_mt(process_name);
@@ -158,24 +178,7 @@ std::unique_ptr<Context> make_context(const CommonOptions& options, const std::s
     exit_code = launch::kExitUsage;
     return nullptr;
   }
-  if (options.mode == Mode::realtime && options.rt_priority > 0) {
-    // Before the participant exists, so that every thread DDS starts
-    // inherits the policy; memory locked so that no page fault stalls a tick.
-    sched_param sp{};
-    sp.sched_priority = options.rt_priority;
-    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
-      log->warn("cannot use SCHED_FIFO priority {} ({}): running with normal scheduling",
-                options.rt_priority, std::strerror(errno));
-    } else {
-      // Locked memory counts in full; the threads' stacks were made small
-      // at start-up (process_main).
-      // One malloc arena: per-thread arenas would be locked in full too.
-      mallopt(M_ARENA_MAX, 1);
-      if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-        log->warn("cannot lock memory ({}): page faults may delay ticks", std::strerror(errno));
-      }
-    }
-  }
+  enter_realtime_scheduling(options, *log);
   if (options.idle_latency_us >= 0) {
     hold_idle_latency(options.idle_latency_us, *log);
   }
@@ -239,14 +242,7 @@ void write_report(const Context& ctx, const std::string& process_name, nlohmann:
 
 namespace teleop::process {
 
-int process_main(int argc, char** argv, const std::string& name, const std::string& description,
-                 const std::function<void(CLI::App&)>& add_options,
-                 const std::function<int(Context&)>& run) {
-  CLI::App app{description, name};
-  CommonOptions options;
-  add_common_options(app, options);
-  if (add_options) add_options(app);
-  if (const int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
+void use_small_thread_stacks() noexcept {
   // 256 KiB stacks for every thread started from here on (the shutdown
   // watcher, DDS's threads) instead of the 8 MiB default: in realtime mode
   // memory is locked, and locked stacks count in full.
@@ -256,6 +252,17 @@ int process_main(int argc, char** argv, const std::string& name, const std::stri
     pthread_setattr_default_np(&attr);
     pthread_attr_destroy(&attr);
   }
+}
+
+int process_main(int argc, char** argv, const std::string& name, const std::string& description,
+                 const std::function<void(CLI::App&)>& add_options,
+                 const std::function<int(Context&)>& run) {
+  CLI::App app{description, name};
+  CommonOptions options;
+  add_common_options(app, options);
+  if (add_options) add_options(app);
+  if (const int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
+  use_small_thread_stacks();
   try {
     transport::ShutdownSignal shutdown{transport::GuardCondition{}};
     int rc = 0;
@@ -333,6 +340,10 @@ std::string system_id_error(const std::string& v) {
 
 void validate_common_options(const CommonOptions& o, const scenario::Scenario& s) {
   scenario::check_distributed(s);
+  validate_option_values(o, s);
+}
+
+void validate_option_values(const CommonOptions& o, const scenario::Scenario& s) {
   if (const std::string e = system_id_error(o.system_id); !e.empty()) {
     throw std::invalid_argument("--system-id: " + e);
   }

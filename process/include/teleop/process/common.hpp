@@ -108,6 +108,12 @@ struct Context {
 // cannot. Every process does this in make_context (--idle-latency-us).
 void hold_idle_latency(int microseconds, spdlog::logger& log);
 
+// Realtime mode with --rt-priority > 0: SCHED_FIFO at that priority for
+// the process and every thread it starts from now on (call it before the
+// participants exist), and memory locked; warns when it cannot. make_context
+// does this.
+void enter_realtime_scheduling(const CommonOptions& options, spdlog::logger& log);
+
 std::unique_ptr<Context> make_context(const CommonOptions& options, const std::string& process_name,
                                       int& exit_code);
 
@@ -128,6 +134,11 @@ namespace teleop::process {
 // The whole main of a process: CLI (common options plus `add_options`),
 // scenario, Context, SIGINT/SIGTERM handling, and `run`, with exceptions
 // turned into a logged one-line error and an exit code.
+// 256 KiB default stacks for the threads started from now on (DDS's, the
+// shutdown watcher): in realtime memory is locked, and stacks count in full.
+// process_main does this first.
+void use_small_thread_stacks() noexcept;
+
 int process_main(int argc, char** argv, const std::string& name, const std::string& description,
                  const std::function<void(CLI::App&)>& add_options,
                  const std::function<int(Context&)>& run);
@@ -157,6 +168,10 @@ std::string system_id_error(const std::string& system_id);
 // Throws std::invalid_argument with a one-line message naming the option
 // or the key.
 void validate_common_options(const CommonOptions& options, const scenario::Scenario& scenario);
+// The same without what the processes cannot run (check_distributed): the
+// option values alone, for a program that is no process of the system
+// (the teleop_link bridge).
+void validate_option_values(const CommonOptions& options, const scenario::Scenario& scenario);
 
 // Makes parse_command_line print a bad command line as one line,
 // "<program>: <what is wrong> (--help lists the options)".
