@@ -29,6 +29,7 @@ add_library(teleop_process STATIC
   src/coordinator_process.cpp
   src/plant_process.cpp
   src/recorder.cpp
+  src/link_bridge.cpp
 )
 target_include_directories(teleop_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(teleop_process
