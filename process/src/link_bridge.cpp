@@ -278,12 +278,10 @@ Crossing LinkBridge::truth(const msg::PlantTruth& in) noexcept {
     ++unknown_[control::to_coordinator].rejected;
     return Crossing::rejected;
   }
+  // Whichever manipulators site B's plant_sim simulates (with one plant_sim
+  // for both sites, the master's too): their truth exists only there.
   BridgeCounters& c = m_[i].truth;
   ++c.received;
-  if (!remote_[i]) {
-    ++c.not_crossing;
-    return Crossing::not_crossing;
-  }
   ++c.forwarded;
   return Crossing::forward;
 }

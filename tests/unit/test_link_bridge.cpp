@@ -182,7 +182,7 @@ TEST(LinkBridgeLockstep, ASampleOutOfTickOrderIsRejected) {
   EXPECT_EQ(bridge.totals()["state"]["forwarded"].get<int>(), 2);
 }
 
-TEST(LinkBridge, SamplesOfAManipulatorBesideTheCoordinatorDoNotCross) {
+TEST(LinkBridge, StatesAndCommandsOfAManipulatorBesideTheCoordinatorDoNotCross) {
   for (const Mode mode : {Mode::lockstep, Mode::realtime}) {
     LinkBridge bridge(config(0.025, 0.0, 0.0), kRemote, mode);
     msg::ManipulatorState s = state_of(0);
@@ -193,19 +193,19 @@ TEST(LinkBridge, SamplesOfAManipulatorBesideTheCoordinatorDoNotCross) {
     c.manipulator = 0;
     msg::AccelerationCommand co{};
     EXPECT_EQ(bridge.command(c, 0, co), Crossing::not_crossing);
+    // The recording channel: whatever site B simulates, at once, no model.
     msg::PlantTruth t{};
     t.manipulator = 0;
-    EXPECT_EQ(bridge.truth(t), Crossing::not_crossing);
+    EXPECT_EQ(bridge.truth(t), Crossing::forward);
     t.manipulator = 1;
-    EXPECT_EQ(bridge.truth(t), Crossing::forward);  // at once, no model
+    EXPECT_EQ(bridge.truth(t), Crossing::forward);
     s.manipulator = 5;
     EXPECT_EQ(bridge.state(s, 0, so), Crossing::rejected);  // not in the scenario
     const nlohmann::json totals = bridge.totals();
     EXPECT_EQ(totals["state"]["not_crossing"].get<int>(), 1);
     EXPECT_EQ(totals["state"]["rejected"].get<int>(), 1);
     EXPECT_EQ(totals["command"]["not_crossing"].get<int>(), 1);
-    EXPECT_EQ(totals["truth"]["not_crossing"].get<int>(), 1);
-    EXPECT_EQ(totals["truth"]["forwarded"].get<int>(), 1);
+    EXPECT_EQ(totals["truth"]["forwarded"].get<int>(), 2);
     EXPECT_EQ(bridge.next_release_ns(), std::numeric_limits<std::int64_t>::max());
   }
 }

@@ -8,10 +8,11 @@
 //  - a remote manipulator i's ManipulatorState, B → A, way to_coordinator,
 //    stream i; its AccelerationCommand, A → B, way from_coordinator, stream i;
 //  - every Heartbeat, both ways (each site's processes see the other's);
-//  - PlantTruth, B → A, at once: the observer's recording channel, not the
-//    system's, so the link's model never touches it.
-// A state, command or truth of a manipulator on the coordinator's site is
-// not the link's: counted not_crossing and never forwarded.
+//  - PlantTruth, B → A, at once, of every manipulator site B simulates: the
+//    observer's recording channel, not the system's, so the link's model
+//    never touches it.
+// A state or command of a manipulator on the coordinator's site is not the
+// link's: counted not_crossing and never forwarded.
 //
 // Lockstep: deliveries by ticks, exactly as the in-process run's Link
 // (process/src/inprocess.cpp). The state of tick k is pushed into its
@@ -181,7 +182,7 @@ class LinkBridge {
   // on now (lockstep); realtime passes it on (pop_due: heartbeat_gone) once
   // the peer's queued heartbeats are out.
   bool heartbeat_gone(control::LinkWay way, std::uint8_t role, std::uint32_t instance) noexcept;
-  // B → A: a truth: forward, or not_crossing.
+  // B → A: a truth: forward (rejected: a manipulator not in the scenario).
   Crossing truth(const msg::PlantTruth& in) noexcept;
 
   // Realtime: the earliest planned release of any stream (max: none).
