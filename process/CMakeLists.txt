@@ -30,6 +30,7 @@ add_library(teleop_process STATIC
   src/plant_process.cpp
   src/recorder.cpp
   src/link_bridge.cpp
+  src/link_process.cpp
 )
 target_include_directories(teleop_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(teleop_process

@@ -1,4 +1,4 @@
-foreach(tool teleop_sim teleop_plot teleop_launch teleop_record teleop_ctl)
+foreach(tool teleop_sim teleop_plot teleop_launch teleop_record teleop_ctl teleop_link)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tool}/CMakeLists.txt)
     add_subdirectory(${tool})
   endif()
