@@ -53,6 +53,8 @@ teleop_integration(lockstep_mixed_drives 190)
 teleop_integration(lockstep_bilateral_inner_loop 195 bilateral_inner_loop 1.5)
 teleop_integration(drive_errors 191)
 teleop_integration(link_errors 197)
+# teleop_link's refusals, its startup timeout and SIGINT (domains 198 and 199).
+teleop_integration(link_bridge_errors 198)
 # The example serial drive on its simulated device in a realtime run (serial).
 add_test(NAME integration.example_drive
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/example_drive.sh ${PROJECT_BINARY_DIR}

@@ -196,6 +196,46 @@ print("default_delayed in process: position error %.3g m of %.3g m motion, lowes
 sys.exit(0 if ok else 1)
 PY
     ;;
+  link_bridge_errors)
+    # teleop_link's bad input exits 2 with one line; alone, it gives up
+    # after the startup timeout (1) or stops on SIGINT (130), with its report.
+    link="$build/tools/teleop_link/teleop_link"
+    d=$scen/default_delayed.yaml
+    loopback_config "$src" "$domain" "$work/a.xml"
+    loopback_config "$src" "$((domain + 1))" "$work/b.xml"
+    lo=(--dds-config "$work/a.xml" --remote-dds-config "$work/b.xml" --rt-priority 0)
+    expect2 "the bridge's two domains are the same ($domain): the sites would be one" \
+      "$link" "$d" --domain "$domain" --remote-domain "$domain"
+    expect2 "the scenario has no link: add a \`link:\` section or give --link" \
+      "$link" "$scen/default.yaml" --domain "$domain" --remote-domain "$((domain + 1))"
+    expect2 "--security: the bridge does not support DDS Security yet" \
+      "$link" "$d" --domain "$domain" --remote-domain "$((domain + 1))" --security "$work"
+    expect2 "--link: <scenario>: link.states.loss: expected a number >= 0 and < 1, got 1" \
+      "$link" "$d" --domain "$domain" --remote-domain "$((domain + 1))" --link loss=1
+    expect2 "--remote-domain is required" "$link" "$d" --domain "$domain"
+    set +e
+    "$link" "$d" --domain "$domain" --remote-domain "$((domain + 1))" "${lo[@]}" --mode realtime \
+      --startup-timeout 0.3 --report "$work/timeout.json" > "$work/timeout.log" 2>&1
+    rc=$?
+    set -e
+    [ $rc -eq 1 ] || { cat "$work/timeout.log"; fail "alone: exit $rc, expected 1"; }
+    grep -qF "no heartbeat within 0.3 s from either site" "$work/timeout.log" \
+      || fail "no startup-timeout message"
+    [ "$(json "$work/timeout.json" "['remote_manipulators']")" = "['slave']" ] || fail "report"
+    echo "ok: alone it gives up after --startup-timeout"
+    "$link" "$d" --domain "$domain" --remote-domain "$((domain + 1))" "${lo[@]}" \
+      --report "$work/int.json" > "$work/int.log" 2>&1 &
+    pid=$!
+    for _ in $(seq 100); do grep -q "bridging" "$work/int.log" && break; sleep 0.02; done
+    kill -INT "$pid"
+    set +e
+    wait "$pid"
+    rc=$?
+    set -e
+    [ $rc -eq 130 ] || { cat "$work/int.log"; fail "SIGINT: exit $rc, expected 130"; }
+    [ "$(json "$work/int.json" "['mode']")" = "lockstep" ] || fail "no report after SIGINT"
+    echo "ok: SIGINT stops it (130) with its report"
+    ;;
   scenario_mismatch)
     # A node started with a different scenario refuses to run, naming both hashes.
     cp "$scen/default.yaml" "$work/other.yaml"

@@ -79,7 +79,8 @@ struct Ends {
         accel_sub(s.test_b->subscriber_for({kSlave})),
         accel_in(accel_sub, tb.accel),
         hb_out(s.test_b->publisher, hb_topic_b),
-        hb_in(s.test_a->subscriber, hb_topic_a) {
+        hb_in(s.test_a->subscriber, hb_topic_a),
+        hb_out_a(s.test_a->publisher, hb_topic_a) {
     ws.attach(state_in.read_condition());
     ws.attach(accel_in.read_condition());
     ws.attach(hb_in.read_condition());
@@ -100,6 +101,7 @@ struct Ends {
   transport::Reader<msg::AccelerationCommand> accel_in;
   transport::Writer<msg::Heartbeat> hb_out;
   transport::Reader<msg::Heartbeat> hb_in;
+  transport::Writer<msg::Heartbeat> hb_out_a;  // a process of site A
   transport::WaitSet ws;
 };
 
@@ -110,6 +112,11 @@ struct Running {
         io(*s.a, *s.b, bridge),
         thread([this] { rc = io.run(wake, &stop); }) {}
   ~Running() { finish(); }
+  // Until the run ends by itself.
+  int join() {
+    thread.join();
+    return rc;
+  }
   int finish() {
     if (thread.joinable()) {
       stop = true;
@@ -209,6 +216,28 @@ TEST(LinkProcess, LockstepDeliversTheModelsSamplesTickByTickAcrossTheDomains) {
   EXPECT_EQ(totals["state"]["forwarded"].get<std::uint64_t>(), kTicks);
   EXPECT_EQ(totals["command"]["forwarded"].get<std::uint64_t>(), kTicks);
   EXPECT_EQ(totals["heartbeat"]["forwarded"].get<std::uint64_t>(), 1u);
+}
+
+TEST(LinkProcess, EndsOnceEveryPeerIsDoneAndNothingCrossedForASecond) {
+  Sites sites(Mode::realtime);
+  Ends ends(sites);
+  Running run(sites, Mode::realtime);
+  ASSERT_TRUE(ends.matched());
+  ASSERT_TRUE(ends.hb_out_a.wait_for_readers(1, kWait));
+  msg::Heartbeat b{}, a{};
+  b.role = static_cast<std::uint8_t>(Role::plant_sim);
+  b.state = static_cast<std::uint8_t>(PeerState::done);
+  a.role = static_cast<std::uint8_t>(Role::coordinator);
+  a.state = static_cast<std::uint8_t>(PeerState::failed);
+  const std::int64_t sent = monotonic_ns();
+  ASSERT_TRUE(ends.hb_out.write(b));
+  ASSERT_TRUE(ends.hb_out_a.write(a));
+  EXPECT_EQ(run.join(), 0);
+  // After the heartbeats' 25 ms and one quiet second, polled every 0.1 s.
+  const double after_s = static_cast<double>(monotonic_ns() - sent) * 1e-9;
+  EXPECT_GE(after_s, 1.0);
+  EXPECT_LT(after_s, 1.5);
+  EXPECT_EQ(run.io.report()["totals"]["heartbeat"]["received"].get<int>(), 2);
 }
 
 TEST(LinkProcess, RealtimeHoldsEachSampleForItsDelay) {
