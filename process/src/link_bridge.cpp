@@ -364,6 +364,14 @@ bool LinkBridge::pop_due(std::int64_t now_ns, Released& out) noexcept {
   return pop_heartbeat(now_ns, out);
 }
 
+bool LinkBridge::samples_in_flight() const noexcept {
+  for (const Manipulator& m : m_) {
+    if (m.realtime_state && !m.realtime_state->empty()) return true;
+    if (m.realtime_command && !m.realtime_command->empty()) return true;
+  }
+  return false;
+}
+
 bool LinkBridge::peers_finished() const noexcept {
   bool any = false;
   for (const PeerTable& t : hb_) {

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <limits>
 
 #include "teleop/launch/cli.hpp"
 #include "teleop/transport/shutdown.hpp"
@@ -164,7 +163,6 @@ void LinkProcess::on_heartbeats(control::LinkWay way) {
   (void)from.hb_in.take_all([&](const msg::Heartbeat& hb, const transport::SampleInfo& info) {
     if (!info.valid_data && info.instance_state == transport::InstanceState::alive) return;
     const std::int64_t now = monotonic_ns();
-    last_activity_ns_.store(now, std::memory_order_relaxed);
     bool wake = false;
     bool pass_now = false;
     Crossing c = Crossing::queued;
@@ -237,7 +235,9 @@ void LinkProcess::forward_loop() {
     if (bridge_.pop_due(now, released_)) {
       lk.unlock();
       write_released(released_);
-      last_activity_ns_.store(monotonic_ns(), std::memory_order_relaxed);
+      if (released_.kind == Released::Kind::state || released_.kind == Released::Kind::command) {
+        last_activity_ns_.store(monotonic_ns(), std::memory_order_relaxed);
+      }
       lk.lock();
       continue;
     }
@@ -281,7 +281,7 @@ int LinkProcess::verdict(std::int64_t started_ns, const std::atomic<bool>* stop)
     heard_a = bridge_.heard(control::from_coordinator);
     heard_b = bridge_.heard(control::to_coordinator);
     finished = bridge_.peers_finished();
-    idle = bridge_.next_release_ns() == std::numeric_limits<std::int64_t>::max();
+    idle = !bridge_.samples_in_flight();
   }
   const std::int64_t now = monotonic_ns();
   const auto timeout_ns = static_cast<std::int64_t>(a_.options.startup_timeout_s * 1e9);

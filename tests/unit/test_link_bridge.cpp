@@ -340,8 +340,10 @@ TEST(LinkBridgeRealtime, CommandsAndZeroDelayAreReleasedOnReceipt) {
     const std::int64_t now = 1000 * kMs + static_cast<std::int64_t>(k) * kMs;
     ASSERT_EQ(bridge.command(command_of(k), now, unused), Crossing::queued);
     ASSERT_EQ(bridge.next_release_ns(), now);
+    ASSERT_TRUE(bridge.samples_in_flight());
     ASSERT_FALSE(bridge.pop_due(now - 1, out));
     ASSERT_TRUE(bridge.pop_due(now, out));
+    ASSERT_FALSE(bridge.samples_in_flight());
     ASSERT_EQ(out.kind, Released::Kind::command);
     ASSERT_EQ(out.way, from_coordinator);
     ASSERT_EQ(out.command.tick, k);

@@ -233,9 +233,9 @@ TEST(LinkProcess, EndsOnceEveryPeerIsDoneAndNothingCrossedForASecond) {
   ASSERT_TRUE(ends.hb_out.write(b));
   ASSERT_TRUE(ends.hb_out_a.write(a));
   EXPECT_EQ(run.join(), 0);
-  // After the heartbeats' 25 ms and one quiet second, polled every 0.1 s.
+  // One quiet second from the start (heartbeats are no traffic that keeps
+  // it going), polled every 0.1 s.
   const double after_s = static_cast<double>(monotonic_ns() - sent) * 1e-9;
-  EXPECT_GE(after_s, 1.0);
   EXPECT_LT(after_s, 1.5);
   EXPECT_EQ(run.io.report()["totals"]["heartbeat"]["received"].get<int>(), 2);
 }

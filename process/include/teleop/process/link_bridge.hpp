@@ -190,6 +190,8 @@ class LinkBridge {
   // Realtime: one sample (or a peer gone) due by `now_ns`, the actual write
   // time; false when none is due.
   bool pop_due(std::int64_t now_ns, Released& out) noexcept;
+  // Realtime: a state or command is still on its way (heartbeats aside).
+  bool samples_in_flight() const noexcept;
 
   // Whether a heartbeat has come from the sending side of `way`.
   bool heard(control::LinkWay way) const noexcept { return hb_[way].used > 0; }

@@ -44,7 +44,7 @@ class LinkProcess {
   LinkProcess& operator=(const LinkProcess&) = delete;
 
   // Runs until SIGINT/SIGTERM or `stop` (130), every peer seen has ended
-  // and 1 s passed with nothing to forward (0), or no heartbeat came from
+  // and 1 s passed without a state, command or truth to forward (0), or no heartbeat came from
   // one of the sites within the startup timeout (1). `wake` (attached to
   // the waits) is what the shutdown triggers.
   int run(const transport::GuardCondition& wake, const std::atomic<bool>* stop = nullptr);
@@ -89,6 +89,8 @@ class LinkProcess {
   std::thread forwarder_;
   std::vector<std::unique_ptr<transport::DataListener>> listeners_;
 
+  // When a state, command or truth last came or went: the heartbeats of
+  // peers that are done but still beating keep no run alive.
   std::atomic<std::int64_t> last_activity_ns_{0};
   std::atomic<std::uint64_t> write_failures_{0};
   std::uint64_t rejected_logged_ = 0;
