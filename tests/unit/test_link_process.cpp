@@ -64,6 +64,13 @@ struct Sites {
   std::optional<Context> a, b, test_a, test_b;
 };
 
+// The test's readers keep what comes (best effort or not) until taken, so
+// that a loaded host's late wake-up costs it no sample.
+transport::Qos deep(transport::Qos q) {
+  q.keep_last(1024);
+  return q;
+}
+
 // The test's endpoints: a node's at site B (states out, commands in), the
 // coordinator's at site A (states in, commands out), heartbeats both.
 struct Ends {
@@ -73,7 +80,7 @@ struct Ends {
         hb_topic_a(s.test_a->participant, transport::qos::heartbeat(std::chrono::seconds(2))),
         hb_topic_b(s.test_b->participant, transport::qos::heartbeat(std::chrono::seconds(2))),
         state_out(s.test_b->publisher, tb.state),
-        state_in(s.test_a->subscriber, ta.state),
+        state_in(s.test_a->subscriber, ta.state, deep(ta.state.qos())),
         accel_pub(s.test_a->publisher_for({kSlave})),
         accel_out(accel_pub, ta.accel),
         accel_sub(s.test_b->subscriber_for({kSlave})),
@@ -253,8 +260,7 @@ TEST(LinkProcess, RealtimeHoldsEachSampleForItsDelay) {
     lost += l ? 1 : 0;
     if (!l) last = k;
   }
-  // The states' readers keep the newest only: taken as they come, on a
-  // thread of their own, while the test writes.
+  // Taken as they come, on a thread of their own, while the test writes.
   std::vector<std::uint64_t> ticks;
   std::thread reader([&] {
     (void)test::drain_until(
@@ -281,13 +287,14 @@ TEST(LinkProcess, RealtimeHoldsEachSampleForItsDelay) {
   EXPECT_GE(received, kTicks * 95 / 100);
   EXPECT_LE(t["lost"].get<std::uint64_t>(), lost);
   EXPECT_EQ(t["late"].get<std::uint64_t>(), 0u);  // no jitter: no reordering
-  EXPECT_EQ(t["forwarded"].get<std::uint64_t>() + t["lost"].get<std::uint64_t>(), received);
+  const auto forwarded = t["forwarded"].get<std::uint64_t>();
+  EXPECT_EQ(forwarded + t["lost"].get<std::uint64_t>() + t["dropped_full"].get<std::uint64_t>(),
+            received);
   for (std::size_t n = 1; n < ticks.size(); ++n) ASSERT_GT(ticks[n], ticks[n - 1]);
   for (std::uint64_t k : ticks) {
     ASSERT_FALSE(control::link_fate(c, control::to_coordinator, kSlave, k).lost) << k;
   }
-  // Best effort on loopback: nearly all arrive.
-  EXPECT_GE(ticks.size(), (kTicks - lost) * 9 / 10);
+  EXPECT_EQ(ticks.size(), forwarded);  // in one process: none lost after the bridge
   const nlohmann::json& hold = report["streams"][3]["counters"]["hold_us"];
   EXPECT_GE(hold["p50_us"].get<double>(), 20000.0);
   EXPECT_LT(hold["p50_us"].get<double>(), 20000.0 + 2000.0);  // woken within 2 ms, p50

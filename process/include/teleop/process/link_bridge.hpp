@@ -156,7 +156,9 @@ class LinkBridge {
   static constexpr std::uint32_t kHeartbeatStream0 = 64;
   // Realtime queue capacity beyond max_delay_ticks (in samples): a burst of
   // receipts (a DDS batch, a scheduling hiccup) on top of the delay.
-  static constexpr std::size_t kQueueMargin = 8;
+  // 16 at 1 kHz: the forwarding thread may fall 16 ms behind before the
+  // queue drops anything.
+  static constexpr std::size_t kQueueMargin = 16;
   // The highest heartbeat rate the heartbeat queues are sized for (Hz): the
   // processes beat at 10 Hz running, a little faster while they start.
   static constexpr double kHeartbeatRateHz = 100.0;
