@@ -56,6 +56,8 @@ teleop_integration(link_errors 197)
 # The link over DDS: two sites on two domains (214, 215) with teleop_link
 # between them, byte for byte as teleop_sim.
 teleop_integration(lockstep_delayed 214)
+# teleop_link's refusals, its startup timeout and SIGINT (domains 198 and 199).
+teleop_integration(link_bridge_errors 198)
 # The example serial drive on its simulated device in a realtime run (serial).
 add_test(NAME integration.example_drive
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/example_drive.sh ${PROJECT_BINARY_DIR}

@@ -123,7 +123,10 @@ fs::path find_executable(const fs::path& bin_dir, const std::string& name) {
   } else {
     std::error_code ec;
     const fs::path self = fs::read_symlink("/proc/self/exe", ec).parent_path();
-    candidates = {self / name, self.parent_path().parent_path() / name / name};
+    // Installed side by side; in the build tree build/<name>/<name> or,
+    // for the tools (teleop_link), build/tools/<name>/<name>.
+    candidates = {self / name, self.parent_path().parent_path() / name / name,
+                  self.parent_path() / name / name};
   }
   for (const auto& c : candidates) {
     if (::access(c.c_str(), X_OK) == 0) return c;
