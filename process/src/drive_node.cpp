@@ -228,19 +228,21 @@ int run_drive_node(Context& ctx, std::size_t manipulator, const std::vector<std:
   const std::uint32_t mask = 1u << manipulator;
   peers.set_manipulators(mask);
   if (const StartupResult w = wait_for_site(ctx, peers, io); !w.ready()) return w.exit_code;
+  std::int64_t t0 = monotonic_ns() + start_lead_ns(ctx);
   if (!lockstep && s.manipulators.size() > 1) {
-    if (const StartupResult b = wait_at_start_barrier(ctx, peers, mask); !b.ready()) {
-      return b.exit_code;
-    }
+    const StartupResult b = wait_at_start_barrier(ctx, peers, mask, start_lead_ns(ctx), t0);
+    if (!b.ready()) return b.exit_code;
   }
   // The drive is started (its bus opened, the device checked) once the run
   // is about to begin, so that its own watchdog does not time out while the
   // peers are awaited.
   drive->start();
   // Tick k's inner step m is released at t0 + (k·N + m)·period/N.
-  const ReleaseClock release{monotonic_ns() + 20'000'000,
+  // t0 was taken before drive->start(), which may take a while: never in
+  // the past.
+  const ReleaseClock release{std::max(t0, monotonic_ns() + 1'000'000),
                              static_cast<double>(ctx.period_ns) / s.inner_steps()};
-  peers.announce(PeerState::running);
+  announce_start(peers, release.t0_ns);
   ctx.log->info("manipulator {} ({}) on its {} drive: starting {} ticks in {} mode",
                 s.manipulators[manipulator].id, manipulator, s.manipulators[manipulator].drive,
                 ctx.ticks, to_string(ctx.options.mode));

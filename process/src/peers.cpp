@@ -1,5 +1,7 @@
 #include "teleop/process/peers.hpp"
 
+#include "teleop/scenario/link_ends.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -39,6 +41,7 @@ void Peers::announce(PeerState state, std::uint64_t tick, std::uint64_t rejected
   hb.total_ticks = ctx_.ticks;
   hb.rejected_samples = rejected;
   hb.manipulators = manipulators_;
+  hb.release0_ns = release0_ns_;
   // The peers heard from, in turns from echo_turn_ when they outnumber the
   // echoes.
   const std::size_t n = clocks_.size();
@@ -143,6 +146,7 @@ void Peers::apply(const msg::Heartbeat& hb, const transport::SampleInfo& info,
   p.tick = hb.tick;
   p.rejected_samples = hb.rejected_samples;
   p.manipulators = hb.manipulators;
+  p.release0_ns = hb.release0_ns;
   p.alive = true;
   take_echoes(hb, taken_ns);
   if (hb.scenario_hash != ctx_.scenario.content_hash && mismatch.empty()) {
@@ -201,7 +205,69 @@ std::size_t Peers::count(Role role, PeerState at_least) const {
 
 namespace teleop::process {
 
-StartupResult wait_at_start_barrier(Context& ctx, Peers& peers, std::uint32_t local_mask) {
+std::optional<std::int64_t> Peers::local_time(Role role, std::uint32_t instance,
+                                              std::int64_t peer_ns) const noexcept {
+  for (std::size_t i = 0; i < clocks_.size(); ++i) {
+    const ClockOffsets::Peer& p = clocks_[i];
+    if (p.role != static_cast<std::uint8_t>(role) || p.instance != instance) continue;
+    const ClockOffset::Estimate e = p.offset.estimate();
+    if (!e.valid) return std::nullopt;
+    return peer_ns - e.offset_ns;  // offset: the peer's clock minus ours
+  }
+  return std::nullopt;
+}
+
+void announce_start(Peers& peers, std::int64_t release0_ns) {
+  peers.set_release0(release0_ns);
+  peers.announce(PeerState::running);
+  for (std::int64_t at = monotonic_ns() + 5'000'000; at < release0_ns - 5'000'000;
+       at += 5'000'000) {
+    sleep_until_ns(at);
+    peers.announce(PeerState::running);
+  }
+}
+
+std::int64_t start_lead_ns(const Context& ctx) {
+  std::int64_t lead = 40'000'000;
+  if (ctx.scenario.link) {
+    const control::LinkConfig c = scenario::link_config(ctx.scenario);
+    lead += static_cast<std::int64_t>(control::max_delay_ticks(c)) * ctx.period_ns;
+  }
+  return lead;
+}
+
+namespace {
+
+// The leader's tick 0 on our clock, when it can be trusted: an estimate of
+// its clock, and an instant ahead of now but not beyond the lead.
+std::optional<std::int64_t> leader_release0(Context& ctx, const Peers& peers,
+                                            std::int64_t lead_ns) {
+  for (const auto& [key, p] : peers.all()) {
+    if (!(p.owns_clock() && p.alive && p.state == PeerState::running && (p.manipulators & 1u))) {
+      continue;
+    }
+    if (p.release0_ns == 0) return std::nullopt;
+    const auto t0 = peers.local_time(p.role, p.instance, p.release0_ns);
+    const std::int64_t now = monotonic_ns();
+    if (!t0) {
+      ctx.log->warn("no clock offset estimate of {} yet: tick 0 {} ms from now, not at its tick 0",
+                    to_string(p.role), lead_ns / 1'000'000);
+      return std::nullopt;
+    }
+    if (*t0 <= now || *t0 > now + lead_ns) {
+      ctx.log->warn("{}'s tick 0 is {:.1f} ms from now on our clock: tick 0 {} ms from now instead",
+                    to_string(p.role), static_cast<double>(*t0 - now) * 1e-6, lead_ns / 1'000'000);
+      return std::nullopt;
+    }
+    return t0;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+StartupResult wait_at_start_barrier(Context& ctx, Peers& peers, std::uint32_t local_mask,
+                                    std::int64_t lead_ns, std::int64_t& release0_ns) {
   const std::size_t n = ctx.scenario.manipulators.size();
   const bool leader = (local_mask & 1u) != 0;
   const std::uint32_t all_mask = (1u << n) - 1u;
@@ -224,7 +290,7 @@ StartupResult wait_at_start_barrier(Context& ctx, Peers& peers, std::uint32_t lo
     return false;
   };
   peers.announce(PeerState::ready);
-  return wait_for(
+  const StartupResult r = wait_for(
       ctx, peers, ctx.options.startup_timeout_s,
       [&] { return leader ? clocks_ready() : leader_running(); },
       [&] {
@@ -232,6 +298,10 @@ StartupResult wait_at_start_barrier(Context& ctx, Peers& peers, std::uint32_t lo
                       : "the clock of " + ctx.scenario.manipulators[0].id + " to start";
       },
       PeerState::ready);
+  const std::optional<std::int64_t> t0 =
+      leader || !r.ready() ? std::nullopt : leader_release0(ctx, peers, lead_ns);
+  release0_ns = t0 ? *t0 : monotonic_ns() + lead_ns;
+  return r;
 }
 
 }  // namespace teleop::process

@@ -47,12 +47,12 @@ Role node_role(const scenario::Scenario& s, std::size_t i) {
   return s.manipulators[i].role == scenario::Role::master ? Role::master_node : Role::slave_node;
 }
 
-// Tick 0's release on CLOCK_MONOTONIC: 20 ms from now (after the barrier:
-// from when the run's first plant_sim announced it is running, plus the
-// heartbeat's latency); with the --start-offset-s test hook, the next whole
-// multiple of the period after that, plus the offset.
-std::int64_t first_release_ns(const Context& ctx, const PlantClock& clock) {
-  std::int64_t t0 = monotonic_ns() + 20'000'000;
+// Tick 0's release on CLOCK_MONOTONIC: `t0` (start_lead_ns from now, or
+// the run's first clock's tick 0 on ours: wait_at_start_barrier); with the
+// --start-offset-s test hook, the next whole multiple of the period after
+// now + start_lead_ns, plus the offset.
+std::int64_t first_release_ns(const Context& ctx, const PlantClock& clock, std::int64_t t0) {
+  if (clock.start_offset_s) t0 = monotonic_ns() + start_lead_ns(ctx);
   if (clock.start_offset_s) {
     t0 = (t0 + ctx.period_ns - 1) / ctx.period_ns * ctx.period_ns +
          std::llround(*clock.start_offset_s * 1e9);
@@ -296,14 +296,16 @@ int run_plant(Context& ctx, const std::vector<std::size_t>& local, const PlantCl
   for (std::size_t g : local) local_mask |= 1u << g;
   peers.set_manipulators(local_mask);
   if (const StartupResult w = wait_for_site(ctx, peers, io, local); !w.ready()) return w.exit_code;
+  std::int64_t t0 = monotonic_ns() + start_lead_ns(ctx);
   if (!lockstep && local.size() < ctx.scenario.manipulators.size()) {
-    const StartupResult barrier = wait_at_start_barrier(ctx, peers, local_mask);
+    const StartupResult barrier =
+        wait_at_start_barrier(ctx, peers, local_mask, start_lead_ns(ctx), t0);
     if (!barrier.ready()) return barrier.exit_code;
   }
   // Release of tick k on this plant's clock (skewed when asked: a test hook).
-  const ReleaseClock release{first_release_ns(ctx, clock),
+  const ReleaseClock release{first_release_ns(ctx, clock, t0),
                              static_cast<double>(ctx.period_ns) * (1.0 + clock.skew_ppm * 1e-6)};
-  peers.announce(PeerState::running);
+  announce_start(peers, release.t0_ns);
   ctx.log->info("all peers ready: starting {} ticks in {} mode", ctx.ticks,
                 to_string(ctx.options.mode));
   if (clock.start_offset_s || clock.skew_ppm != 0.0) {

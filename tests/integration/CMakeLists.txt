@@ -76,6 +76,8 @@ teleop_integration(realtime_default 160)
 teleop_integration(realtime_local_drives 192)
 teleop_integration(realtime_inner_loop 196)
 teleop_integration(realtime_pantograph_bilateral 180)
+# The link in realtime: teleop_link between domains 218 and 219.
+teleop_integration(realtime_delayed 218)
 teleop_integration(child_failure 161)
 # Fail-safe behaviour in realtime mode (timing-sensitive: run one at a time).
 teleop_integration(fault_coordinator_kill 163)
@@ -86,6 +88,7 @@ teleop_integration(fault_packet_loss 167)
 teleop_integration(fault_standby 168)
 teleop_integration(fault_impersonator 169)
 set_tests_properties(integration.realtime_default integration.realtime_pantograph_bilateral
+  integration.realtime_delayed
   integration.realtime_local_drives integration.realtime_inner_loop
   integration.fault_coordinator_kill integration.fault_standby
   integration.fault_impersonator

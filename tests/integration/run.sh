@@ -438,6 +438,96 @@ PY
     done
     fail "the task-space bars were not met in realtime (twice)"
     ;;
+  realtime_delayed)
+    # default_delayed.yaml in realtime through teleop_link (the slave's site
+    # on domain+1), 10 s, against teleop_sim's run of the same link and
+    # seed (a sample's fate depends on its tick only, so the two runs lose
+    # and delay the same samples; realtime holds each for its delay_s on
+    # the clock instead of rounding to ticks). Bars:
+    #  - the issue's at 25 ms with TDPA: the position error <= 10 % of the
+    #    master's motion and no port's observed energy below -1 mJ; the
+    #    force error <= 1.5 x the in-process run's (at 25 ms it is 5 % of
+    #    the peak contact force there already); taken while the control is
+    #    in charge, as realtime_default;
+    #  - the delays each end measured (the trace's rx_delay columns: the
+    #    delivered samples): the two directions' mean median within one
+    #    tick of the in-process run's, their half difference (the offset
+    #    between the sites' ticks) within 3 jitter_s + a tick; and the
+    #    bridge held the heartbeats (none superseded) for the link's
+    #    delay_s within one tick at the median;
+    #  - deadline misses on ticks released on time <= 1 % + the floor
+    #    (deadline_bar.py), as realtime_default.
+    # One retry; both attempts' figures are printed.
+    "$sim" "$scen/default_delayed.yaml" --out "$work/sim" --duration 10 --no-plot -q
+    for attempt in 1 2; do
+      "$launch" "$scen/default_delayed.yaml" --out "$work/rt$attempt" --duration 10 --domain "$domain" \
+        --mode realtime --no-plot -q || { echo "attempt $attempt: teleop_launch failed"; continue; }
+      if PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/sim" "$work/rt$attempt" "$attempt" <<'PY'
+import glob, json, sys
+from deadline_bar import deadline_bar, describe
+from trace_check import in_charge_errors
+sim_dir, rt_dir, attempt = sys.argv[1:4]
+sim = json.load(open(sim_dir + "/summary.json"))
+rt = json.load(open(rt_dir + "/summary.json"))
+bridge = json.load(open(rt_dir + "/logs/teleop_link.json"))
+period = rt["period_s"]
+print("attempt", attempt)
+good = True
+def check(ok, what):
+    global good
+    good &= bool(ok)
+    print(("  ok   " if ok else "  FAIL ") + what)
+check(rt["finite"] and rt["complete"], "finite and complete")
+err, left_out = in_charge_errors(rt_dir + "/trace.csv", period, 2.0, rfob_in_charge=True)
+check(left_out <= 0.5, "control in charge for %.1f %% of the settled rows" % (100 * (1 - left_out)))
+check(err["position_error_rms_m"] <= 0.1 * sim["master_motion_p2p_m"],
+      "position error %.1f um <= 10 %% of the master's motion %.1f mm (in process %.1f um)"
+      % (1e6 * err["position_error_rms_m"], 1e3 * sim["master_motion_p2p_m"], 1e6 * sim["position_error_rms_m"]))
+check(err["force_error_rms_N"] <= 1.5 * sim["force_error_rms_N"],
+      "force error %.4f N <= 1.5 x in process %.4f N (peak contact force %.3f N)"
+      % (err["force_error_rms_N"], sim["force_error_rms_N"], sim["peak_contact_force_N"]))
+low = min(m["min_energy_J"] for m in rt["link"]["manipulators"].values())
+check(low >= -1e-3, "lowest observed port energy %.3g J >= -1 mJ" % low)
+# Each end measures its tick less the sample's: the delay plus (states) or
+# less (commands) the offset between the two sites' ticks, which start
+# aligned by the clock offset estimate through the jittered link (its
+# error is at most 3 jitter_s: the delays are clamped to 3 sigma). So the
+# two directions' mean is the delay, the half difference the offset.
+p50 = {}
+for run, summary in (("rt", rt), ("sim", sim)):
+    d = summary["link"]["manipulators"]["s"]["delivered_delay_s"]
+    p50[run] = (d["states"]["p50"], d["commands"]["p50"])
+    print("  info %s: delivered delays p50 states %.1f ms, commands %.1f ms (p99 %.1f, %.1f ms)"
+          % (run, 1e3 * d["states"]["p50"], 1e3 * d["commands"]["p50"], 1e3 * d["states"]["p99"],
+             1e3 * d["commands"]["p99"]))
+mean = {k: (v[0] + v[1]) / 2 for k, v in p50.items()}
+check(abs(mean["rt"] - mean["sim"]) <= period + 1e-9,
+      "one-way delay delivered, p50 of the two directions %.1f ms, in process %.1f ms (within a tick)"
+      % (1e3 * mean["rt"], 1e3 * mean["sim"]))
+offset = (p50["rt"][0] - p50["rt"][1]) / 2
+jitter = bridge["link"]["states"]["jitter_s"]
+check(abs(offset) <= 3 * jitter + period + 1e-9,
+      "the sites' ticks %.1f ms apart (the coordinator's ahead), within 3 jitter_s + a tick" % (1e3 * offset))
+beats = [st["counters"] for st in bridge["streams"] if st["kind"] == "heartbeat"]
+hold = sorted(c["hold_us"]["p50_us"] for c in beats)
+delay = bridge["link"]["states"]["delay_s"]
+check(beats and abs(1e-6 * hold[len(hold) // 2] - delay) <= period,
+      "the bridge held the heartbeats %.2f ms at the median (of %d streams), the link's delay %.1f ms"
+      % (1e-3 * hold[len(hold) // 2], len(hold), 1e3 * delay))
+late = max(st["counters"]["lateness_us"]["p99_us"] for st in bridge["streams"] if "lateness_us" in st["counters"])
+print("  info the bridge's release lateness p99 %.0f us at the worst stream" % late)
+clocks = [json.load(open(f)) for f in sorted(glob.glob(rt_dir + "/logs/plant_sim*.json"))]
+overruns = max(c["plant_overruns"] for c in clocks)
+bar, floor, n = deadline_bar(0.01, overruns, rt["ticks"], 4)
+check(rt["deadline_miss_on_time_fraction"] <= bar,
+      "deadline misses on ticks released on time %.3f %% <= %s"
+      % (100 * rt["deadline_miss_on_time_fraction"], describe(0.01, floor, n)))
+sys.exit(0 if good else 1)
+PY
+      then exit 0; fi
+    done
+    fail "the realtime run through teleop_link missed the bars twice"
+    ;;
   realtime_default|realtime_local_drives|realtime_inner_loop)
     # Realtime at 1 kHz meets the quality bars with at most 1 % deadline
     # misses beyond the machine's floor (the errors against lockstep's are

@@ -36,6 +36,7 @@ struct PeerInfo {
   // A site's clock owner (plant_sim, or a node with a polled drive): the
   // manipulators whose ticks it releases (bit per index); 0 for the others.
   std::uint32_t manipulators = 0;
+  std::int64_t release0_ns = 0;  // a running clock owner's tick 0 (its clock; 0: none)
   bool alive = true;
   bool owns_clock() const noexcept { return manipulators != 0; }
 };
@@ -51,6 +52,13 @@ class Peers {
   // A clock owner: the manipulators whose ticks it releases, carried by
   // every heartbeat.
   void set_manipulators(std::uint32_t mask) noexcept { manipulators_ = mask; }
+  // A clock owner: its tick 0's release on our clock, carried by every
+  // heartbeat from then on.
+  void set_release0(std::int64_t ns) noexcept { release0_ns_ = ns; }
+  // A peer's CLOCK_MONOTONIC instant on ours, by its clock offset estimate
+  // (nullopt: no estimate of that peer yet).
+  std::optional<std::int64_t> local_time(Role role, std::uint32_t instance,
+                                         std::int64_t peer_ns) const noexcept;
 
   // Takes pending heartbeats. Returns a mismatch message when a peer runs a
   // different scenario or run length (empty otherwise). Heartbeats are
@@ -87,6 +95,7 @@ class Peers {
   Role self_;
   std::uint32_t instance_;
   std::uint32_t manipulators_ = 0;
+  std::int64_t release0_ns_ = 0;
   transport::Topic<msg::Heartbeat> topic_;
   transport::Writer<msg::Heartbeat> writer_;
   transport::Reader<msg::Heartbeat> reader_;
@@ -143,7 +152,25 @@ StartupResult wait_for(Context& ctx, Peers& peers, double timeout_s, Ready ready
 // (before each clock's own phase and drift), and the trace's rows, which
 // join the sites by tick, are of nearly the same instant. `local_mask`: the
 // manipulators this process owns the clock of.
-StartupResult wait_at_start_barrier(Context& ctx, Peers& peers, std::uint32_t local_mask);
+//
+// The one that starts the run sets its tick 0 `lead_ns` ahead and says so
+// in its heartbeats (Peers::set_release0); each other one maps that instant
+// to its own clock by the clock offset estimate and releases its tick 0
+// then, so that a heartbeat's latency (across a link, tens of ms) does not
+// put the sites' ticks apart. Returns, in `release0_ns`, tick 0's release
+// on our clock: the leader's mapped, or now + lead_ns when it cannot be
+// (no estimate yet, or an instant already past or implausibly far: said
+// in the log).
+StartupResult wait_at_start_barrier(Context& ctx, Peers& peers, std::uint32_t local_mask,
+                                    std::int64_t lead_ns, std::int64_t& release0_ns);
+// How far ahead the leader puts tick 0: 40 ms, plus with a link its
+// largest one-way delay (so that the other sites hear of it in time).
+std::int64_t start_lead_ns(const Context& ctx);
+// A clock owner starts: announces running with its tick 0 at `release0_ns`
+// (our clock), and says it again every 5 ms until 5 ms before it, so that
+// a lost heartbeat (a link's loss) does not leave the other sites to start
+// without it.
+void announce_start(Peers& peers, std::int64_t release0_ns);
 
 // The housekeeping every process loop does each iteration: a heartbeat at
 // 10 Hz (with the tick and rejected count), the end of the run when every
