@@ -54,6 +54,10 @@
 #     coordinator then HOLDs as it must (the baseline's single plant freezes
 #     with everything else and comes back in step); so the share is not
 #     judged against the baseline, only required to leave half the run.
+#  4. the link between the namespaces (default_delayed.yaml, teleop_link in
+#     the master namespace joining the master site's domain to the slave
+#     site's, DOMAIN + 1): lockstep byte for byte as teleop_sim, and one
+#     realtime run against the link's bars and delays (see that part).
 # In the lockstep run and every case of 2, each process's estimate of each
 # peer's clock offset from the heartbeats' round trips (the reports'
 # clock_offsets) must satisfy |offset| <= uncertainty + 20 us, the true
@@ -128,7 +132,11 @@ cpu_m=0 cpu_s=1
 period_s=$(python3 -c "import sys,re; print(re.search(r'^period_s:\s*([0-9.eE+-]+)', open(sys.argv[1]).read(), re.M).group(1))" "$scenario")
 
 # run LABEL MODE SECONDS [PLANT_MASTER_ARGS -- PLANT_SLAVE_ARGS]: the two
-# sites in their own namespaces and teleop_record on the master site.
+# sites in their own namespaces and teleop_record on the master site. With
+# run_scenario set to a scenario with a link, the slave site is on domain
+# + 1 and teleop_link, in the master namespace, joins the two domains (its
+# participant on the slave's domain reaches the slave site over the veth
+# pair, as a gateway at the master site would).
 run() {
   local label=$1 mode=$2 seconds=$3 dir="$work/$1"
   shift 3
@@ -140,20 +148,25 @@ run() {
   mkdir -p "$dir"
   local m_env=(TELEOP_DDS_INTERFACE="$veth_m" TELEOP_PEER_MASTER="$addr_m" TELEOP_PEER_SLAVE="$addr_s")
   local s_env=(TELEOP_DDS_INTERFACE="$veth_s" TELEOP_PEER_MASTER="$addr_m" TELEOP_PEER_SLAVE="$addr_s")
-  local common=("$scenario" --mode "$mode" --domain "$domain" --duration "$seconds"
-                --dds-config "$profile" --startup-timeout 60)
+  local scen_run=${run_scenario:-$scenario} dom_s=$domain
+  [ -n "${run_scenario:-}" ] && dom_s=$((domain + 1))
+  local common=("$scen_run" --mode "$mode" --duration "$seconds" --dds-config "$profile" --startup-timeout 60)
   local names=() run_pids=()
   start() {  # NAME master|slave PROGRAM_PATH [ARGS...]
-    local name=$1 site=$2 program=$3 ns=$ns_m cpu=$cpu_m
+    local name=$1 site=$2 program=$3 ns=$ns_m cpu=$cpu_m dom=$domain
     local -a site_env=("${m_env[@]}")
-    if [ "$site" = slave ]; then ns=$ns_s site_env=("${s_env[@]}") cpu=$cpu_s; fi
+    if [ "$site" = slave ]; then ns=$ns_s site_env=("${s_env[@]}") cpu=$cpu_s dom=$dom_s; fi
     shift 3
     ip netns exec "$ns" env "${site_env[@]}" taskset -c "$cpu" timeout $((${seconds%.*} + 90)) "$program" \
-      "${common[@]}" --report "$dir/$name.json" "$@" > "$dir/$name.log" 2>&1 &
+      "${common[@]}" --domain "$dom" --report "$dir/$name.json" "$@" > "$dir/$name.log" 2>&1 &
     run_pids+=($!)
     pids+=($!)
     names+=("$name")
   }
+  if [ -n "${run_scenario:-}" ]; then
+    start teleop_link master "$build/tools/teleop_link/teleop_link" --remote-domain "$dom_s" \
+      --remote-dds-config "$profile"
+  fi
   start recorder master "$build/tools/teleop_record/teleop_record" --out "$dir/rec" --no-plot -q
   for _ in $(seq 300); do
     grep -q '^teleop_record: recording ' "$dir/recorder.log" && break
@@ -348,3 +361,76 @@ if ! realtime_round 1; then
   echo "retrying the realtime cases once (the host stalls a shared VM now and then)"
   realtime_round 2 || fail "a realtime case missed its bars twice"
 fi
+
+# The link between the namespaces (scenarios/default_delayed.yaml: 25 ms one
+# way, 10 % jitter, 1 % loss, TDPA), teleop_link in the master namespace:
+#  - lockstep, 3 s: the trace equals teleop_sim's byte for byte, and the
+#    clock offsets hold as above;
+#  - realtime, SECONDS: complete; the position error <= 10 % of the master's
+#    motion and no port's energy below -1 mJ (the link's bars) while the
+#    control is in charge; the two directions' delivered delays (each end's
+#    tick less the sample's, from the trace) at the in-process run's median
+#    within a tick, and their half difference, the offset between the two
+#    sites' ticks, within 3 jitter_s + a tick (the sites start aligned by
+#    the clock offset estimate through the jittered link). One retry.
+run_scenario="$src/scenarios/default_delayed.yaml"
+run bridged_lockstep lockstep 3
+"$build/tools/teleop_sim/teleop_sim" "$run_scenario" --out "$work/sim_delayed3" --duration 3 --no-plot -q
+cmp "$work/sim_delayed3/trace.csv" "$work/bridged_lockstep/rec/trace.csv" \
+  || fail "lockstep through teleop_link across the namespaces: the trace differs from the in-process run"
+python3 "$src/tests/integration/clock_check.py" "$work/bridged_lockstep" recorder plant_master plant_slave \
+  master_node slave_node function_coordinator || fail "lockstep through teleop_link: a clock offset estimate"
+echo "lockstep through teleop_link across the namespaces, 3 s: trace identical to the in-process run"
+"$build/tools/teleop_sim/teleop_sim" "$run_scenario" --out "$work/sim_delayed" --duration "$seconds" --no-plot -q
+bridged_ok=0
+for attempt in 1 2; do
+  run "bridged_rt$attempt" realtime "$seconds"
+  if PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/sim_delayed" \
+      "$work/bridged_rt$attempt" "$period_s" <<'PY'
+import json, sys
+from trace_check import in_charge_errors
+from clock_check import check_offsets
+sim_dir, d, period = sys.argv[1], sys.argv[2], float(sys.argv[3])
+sim = json.load(open(sim_dir + "/summary.json"))
+rec = json.load(open(d + "/rec/summary.json"))
+bridge = json.load(open(d + "/teleop_link.json"))
+plants = {site: json.load(open("%s/plant_%s.json" % (d, site))) for site in ("master", "slave")}
+good = True
+def check(ok, text):
+    global good
+    good &= bool(ok)
+    print("  %s %s" % ("ok  " if ok else "FAIL", text))
+check(rec["complete"], "recorded %d rows" % rec["ticks"])
+err, left_out = in_charge_errors(d + "/rec/trace.csv", period, 2.0, plants["master"], plants["slave"],
+                                 rfob_in_charge=True)
+check(left_out <= 0.5, "control in charge for %.1f %% of the settled rows" % (100 * (1 - left_out)))
+check(err["position_error_rms_m"] <= 0.1 * sim["master_motion_p2p_m"],
+      "position error %.1f um <= 10 %% of the master's motion %.1f mm (in process %.1f um)"
+      % (1e6 * err["position_error_rms_m"], 1e3 * sim["master_motion_p2p_m"], 1e6 * sim["position_error_rms_m"]))
+low = min(m["min_energy_J"] for m in rec["link"]["manipulators"].values())
+check(low >= -1e-3, "lowest observed port energy %.3g J >= -1 mJ" % low)
+p50 = {}
+for run, summary in (("two hosts", rec), ("in process", sim)):
+    dd = summary["link"]["manipulators"]["s"]["delivered_delay_s"]
+    p50[run] = (dd["states"]["p50"], dd["commands"]["p50"])
+mean = {k: (v[0] + v[1]) / 2 for k, v in p50.items()}
+check(abs(mean["two hosts"] - mean["in process"]) <= period + 1e-9,
+      "delivered one-way delay p50 %.1f ms (states %.1f, commands %.1f), in process %.1f ms"
+      % (1e3 * mean["two hosts"], 1e3 * p50["two hosts"][0], 1e3 * p50["two hosts"][1], 1e3 * mean["in process"]))
+offset = (p50["two hosts"][0] - p50["two hosts"][1]) / 2
+check(abs(offset) <= 3 * bridge["link"]["states"]["jitter_s"] + period + 1e-9,
+      "the sites' ticks %.1f ms apart, within 3 jitter_s + a tick" % (1e3 * offset))
+totals = bridge["totals"]
+print("  .... teleop_link: states forwarded %d, lost %d, late %d; commands forwarded %d, lost %d, late %d"
+      % (totals["state"]["forwarded"], totals["state"]["lost"], totals["state"]["late"],
+         totals["command"]["forwarded"], totals["command"]["lost"], totals["command"]["late"]))
+ok, lines, _ = check_offsets(d, ("recorder", "plant_master", "plant_slave", "master_node", "slave_node",
+                                 "function_coordinator"))
+good &= ok
+print("\n".join(lines))
+sys.exit(0 if good else 1)
+PY
+  then bridged_ok=1; break; fi
+done
+[ "$bridged_ok" = 1 ] || fail "realtime through teleop_link across the namespaces missed its bars twice"
+echo "realtime through teleop_link across the namespaces: passed"
