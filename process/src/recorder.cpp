@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 
 #include <cmath>
 #include <thread>
@@ -141,14 +142,24 @@ void Recorder::emit(Partial& p) {
     last_eps_x_ = r.eps_x;
     last_eps_f_ = r.eps_f;
     last_phase_ = r.phase;
+    last_state_age_ = r.state_age;
+    last_delay_hold_ = r.delay_hold;
+    last_status_row_ = r.tick;
   } else {
-    // The coordinator skipped this tick (realtime): keep its last view.
+    // The coordinator skipped this tick (realtime): keep its last view; the
+    // states it acted on have aged since, and none was delivered.
     ++rows_without_status_;
     r.eps = last_eps_;
     r.dhat = last_dhat_;
     r.eps_x = last_eps_x_;
     r.eps_f = last_eps_f_;
     r.phase = last_phase_;
+    const std::uint64_t since = r.tick - std::min(r.tick, last_status_row_);
+    for (std::size_t i = 0; i < r.state_age.size(); ++i) {
+      r.state_age[i] = last_state_age_[i] + since;
+      r.rx_state_delay[i] = std::numeric_limits<double>::quiet_NaN();
+    }
+    r.delay_hold = last_delay_hold_;
   }
   trace_.write(r);
   metrics_.add(r);

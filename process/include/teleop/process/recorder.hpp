@@ -81,6 +81,9 @@ class Recorder {
   std::array<double, control::kMaxManipulators> last_dhat_{};
   double last_eps_x_ = 0.0, last_eps_f_ = 0.0;
   std::uint8_t last_phase_ = 0;
+  std::array<std::uint64_t, control::kMaxManipulators> last_state_age_{};
+  bool last_delay_hold_ = false;
+  std::uint64_t last_status_row_ = 0;
   std::uint64_t rows_without_status_ = 0;
   std::uint64_t dropped_incomplete_ = 0;
   std::uint64_t late_or_duplicate_ = 0;
