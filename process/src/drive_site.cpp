@@ -72,6 +72,9 @@ DriveSite::Out DriveSite::begin_tick(std::uint64_t tick, std::int64_t now_ns) {
   const NodeLoop::Out o = node_.on_sensor(sample, now_ns);
   if (o.state) velocity_ = o.state->velocity_m_s;
   out.state = o.state;
+  // A node across a link (realtime) acts on its sample at once (NodeLoop);
+  // the previous tick's actuation was made by finish_late.
+  if (o.actuation) out.truth = apply(o, now_ns).truth;
   return out;
 }
 

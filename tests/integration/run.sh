@@ -74,7 +74,8 @@ case "$case_name" in
     #  1. default_delayed.yaml (25 ms one way, 10 % jitter, 1 % loss, TDPA);
     #  2. a 300 ms spike (tests/data/scenarios/link_spike.yaml): the HOLD
     #     and the re-engagement across the processes;
-    #  3. default.yaml with --link (every process and teleop_sim take it).
+    #  3. default.yaml with --link (every process and teleop_sim take it);
+    #  4. default_delayed.yaml on local drives (each node its site's clock).
     check_link() {  # LABEL SCENARIO DURATION [ARGS...]
       local label=$1 scenario=$2 d=$3
       shift 3
@@ -115,6 +116,11 @@ assert held, "the spike never made the system HOLD"
 print("spike: HOLD from %.3f s to %.3f s (%d ticks)" % (held[0], held[-1], len(held)))
 PY
     check_link flag "$scen/default.yaml" 2 --link delay_s=0.01,jitter_s=0.002,loss=0.02,seed=7
+    "$launch" "$scen/default_delayed.yaml" --out "$work/dds_local" --duration 3 --domain "$domain" \
+      --no-plot -q --drive local || fail "local drives: the lockstep run through teleop_link failed"
+    cmp "$work/sim_delayed/trace.csv" "$work/dds_local/trace.csv" \
+      || fail "local drives: the lockstep trace through teleop_link differs from teleop_sim's"
+    echo "local drives: 3000 ticks identical through teleop_link"
     ;;
   lockstep_*)
     compare_lockstep "$@"

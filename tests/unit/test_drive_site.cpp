@@ -189,6 +189,24 @@ TEST(DriveSite, ATickTheMachineSleptThroughHoldsTheLastCommand) {
   ASSERT_TRUE(site.begin_tick(2, 0).state);
 }
 
+// Realtime across a link (default_delayed.yaml's slave): the node acts on
+// its sensor sample at once, so the tick's truth and the drive's write come
+// with the state, and nothing waits for a command.
+TEST(DriveSite, RealtimeAcrossTheLinkActsWithTheSensorSample) {
+  const scenario::Scenario s = load_shipped("default_delayed");
+  ScriptedDrive d;
+  DriveSite site(s, 1, 10, false, d, nullptr);
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    const DriveSite::Out out = site.begin_tick(k, static_cast<std::int64_t>(k) * 1'000'000);
+    ASSERT_TRUE(out.state);
+    ASSERT_TRUE(out.truth);
+    EXPECT_EQ(out.truth->tick, k);
+    EXPECT_FALSE(out.earlier);  // no tick left waiting
+    EXPECT_EQ(d.writes.size(), k + 1);
+  }
+  EXPECT_EQ(site.stats().missed_ticks, 0u);
+}
+
 TEST(DriveSite, ACommandThatNeverCameIsReplacedAtTheNextReleaseAtTheLatest) {
   const scenario::Scenario s = load_shipped("default");
   ScriptedDrive d;
