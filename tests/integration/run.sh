@@ -530,9 +530,26 @@ check(rt["deadline_miss_on_time_fraction"] <= bar,
       % (100 * rt["deadline_miss_on_time_fraction"], describe(0.01, floor, n)))
 sys.exit(0 if good else 1)
 PY
+      then break; fi
+      [ "$attempt" = 2 ] && fail "the realtime run through teleop_link missed the bars twice"
+    done
+    # On local drives (each node releases its own site's ticks; the slave's
+    # acts with its sensor sample): every tick recorded, the position bar.
+    for attempt in 1 2; do
+      "$launch" "$scen/default_delayed.yaml" --out "$work/local$attempt" --duration 4 --domain "$domain" \
+        --mode realtime --drive local --no-plot -q || { echo "local drives, attempt $attempt: teleop_launch failed"; continue; }
+      if python3 - "$work/local$attempt/summary.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+ok = s["complete"] and s["finite"] and s["position_error_rms_m"] <= 0.1 * s["master_motion_p2p_m"]
+print("local drives: %s; position error %.1f um of %.1f mm motion -> %s"
+      % ("complete" if s["complete"] else "incomplete", 1e6 * s["position_error_rms_m"], 1e3 * s["master_motion_p2p_m"],
+         "ok" if ok else "FAIL"))
+sys.exit(0 if ok else 1)
+PY
       then exit 0; fi
     done
-    fail "the realtime run through teleop_link missed the bars twice"
+    fail "the realtime run on local drives through teleop_link missed its bar twice"
     ;;
   realtime_default|realtime_local_drives|realtime_inner_loop)
     # Realtime at 1 kHz meets the quality bars with at most 1 % deadline
