@@ -257,6 +257,28 @@ def realtime_floor(summary, ct, rate_hz, hist_us):
 
 # ---- assembling --------------------------------------------------------------
 
+def link_figures(run_dir):
+    """A run through teleop_link (default_delayed.yaml): how late the bridge
+    released its samples (the worst stream's p50 and p99, us), what it
+    forwarded, and the delays the ends measured (p50, ms)."""
+    bridge = load_json(os.path.join(run_dir, "logs", "teleop_link.json"))
+    s = load_json(os.path.join(run_dir, "summary.json"))
+    if not bridge or not s or "streams" not in bridge:
+        return None
+    late = [st["counters"]["lateness_us"] for st in bridge["streams"] if "lateness_us" in st["counters"]]
+    out = {"release_lateness_p50_us": num(max((x["p50_us"] for x in late), default=None), 1),
+           "release_lateness_p99_us": num(max((x["p99_us"] for x in late), default=None), 1)}
+    for kind in ("state", "command"):
+        t = bridge.get("totals", {}).get(kind, {})
+        out[kind + "s_forwarded"] = t.get("forwarded")
+        out[kind + "s_late"] = t.get("late")
+    for m in (s.get("link") or {}).get("manipulators", {}).values():
+        d = m.get("delivered_delay_s")
+        if d:
+            out["delivered_delay_p50_ms"] = {w: num(1e3 * d[w]["p50"], 2) for w in ("states", "commands")}
+    return out
+
+
 def load_json(path):
     try:
         with open(path, encoding="utf-8") as f:
@@ -627,12 +649,15 @@ def assemble(args):
 
     rt = {rate: realtime_entry(work, "rt_%s" % rate, rate, floor_of) for rate in RATES}
     res["realtime"] = rt
-    for name in ("rt_1000_polling", "rt_1000_one_cpu"):
+    for name in ("rt_1000_polling", "rt_1000_one_cpu", "rt_1000_link"):
         s = load_json(os.path.join(work, name, "summary.json"))
         if s and "deadline_miss_fraction" in s:
             r = {k: num(s.get(k), 6 if k == "deadline_miss_fraction" else 2)
                  for k in ("deadline_miss_fraction", "latency_p50_us", "latency_p99_us", "latency_max_us")}
             r["floor"] = floor_of(name, s, 1000)
+            link = link_figures(os.path.join(work, name))
+            if link:
+                r["link"] = link
             res["realtime_1000_" + name[len("rt_1000_"):]] = r
     # The highest rate with <= 1 % misses, and the same question put to the
     # machine: the highest rate at which no more than 1 % of cyclictest's

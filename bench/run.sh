@@ -14,7 +14,8 @@
 #      vCPUs, and a lockstep run under `perf stat --per-thread`;
 #   3. realtime runs at 1, 2, 5 and 10 kHz, each over plant_sim and then with
 #      `--drive local` (quick run: local at 1 kHz only), full run: at 1 kHz
-#      also with idle CPUs polling and on one CPU; each with cyclictest
+#      also with idle CPUs polling, on one CPU, and through teleop_link
+#      (default_delayed.yaml on two domains); each with cyclictest
 #      alongside for the machine's floor (below);
 #   4. lockstep runs of generated n = 2, 3, 4, 8 scenarios;
 #   5. a realtime run at 1 kHz for the peak RSS of every process.
@@ -385,6 +386,10 @@ if [ "$QUICK" = 0 ]; then
   realtime rt_1000_polling "$WORK/scenarios/default_1000hz.yaml" "$d" "$RT_S" 1000 - --idle-latency-us 0
   log "realtime 1000 Hz with every process on CPU 0, ${RT_S} s"
   realtime rt_1000_one_cpu "$WORK/scenarios/default_1000hz.yaml" "$d" "$RT_S" 1000 0
+  # Two sites and teleop_link between their domains (d and d + 1; the
+  # scaling runs below take them up again afterwards).
+  log "realtime 1000 Hz through teleop_link (default_delayed.yaml), ${RT_S} s"
+  realtime rt_1000_link "$ROOT/scenarios/default_delayed.yaml" "$d" "$RT_S" 1000 -
 fi
 
 # 4. scaling in n (lockstep) -------------------------------------------------
