@@ -457,7 +457,9 @@ PY
     #    in charge, as realtime_default;
     #  - the delays each end measured (the trace's rx_delay columns: the
     #    delivered samples): the two directions' mean median within one
-    #    tick of the in-process run's, their half difference (the offset
+    #    tick of the in-process run's plus half a tick (realtime takes a
+    #    sample at the first tick after it arrived, the in-process run
+    #    rounds the delay to the nearest), their half difference (the offset
     #    between the sites' ticks) within 3 jitter_s + a tick; and the
     #    bridge held the heartbeats (none superseded) for the link's
     #    delay_s within one tick at the median;
@@ -507,9 +509,12 @@ for run, summary in (("rt", rt), ("sim", sim)):
           % (run, 1e3 * d["states"]["p50"], 1e3 * d["commands"]["p50"], 1e3 * d["states"]["p99"],
              1e3 * d["commands"]["p99"]))
 mean = {k: (v[0] + v[1]) / 2 for k, v in p50.items()}
-check(abs(mean["rt"] - mean["sim"]) <= period + 1e-9,
-      "one-way delay delivered, p50 of the two directions %.1f ms, in process %.1f ms (within a tick)"
-      % (1e3 * mean["rt"], 1e3 * mean["sim"]))
+# A realtime end takes a sample at its first tick after it arrived: the
+# delay rounded up to ticks, where the in-process run rounds to the nearest
+# (half a tick less on average).
+check(abs(mean["rt"] - (mean["sim"] + 0.5 * period)) <= period + 1e-9,
+      "one-way delay delivered, p50 of the two directions %.1f ms, in process %.1f ms + half a tick "
+      "(within a tick)" % (1e3 * mean["rt"], 1e3 * mean["sim"]))
 offset = (p50["rt"][0] - p50["rt"][1]) / 2
 jitter = bridge["link"]["states"]["jitter_s"]
 check(abs(offset) <= 3 * jitter + period + 1e-9,

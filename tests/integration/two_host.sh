@@ -370,7 +370,8 @@ fi
 #    motion and no port's energy below -1 mJ (the link's bars) while the
 #    control is in charge; the two directions' delivered delays (each end's
 #    tick less the sample's, from the trace) at the in-process run's median
-#    within a tick, and their half difference, the offset between the two
+#    plus half a tick (realtime rounds the delay up to ticks, the in-process
+#    run to the nearest) within a tick, and their half difference, the offset between the two
 #    sites' ticks, within 3 jitter_s + a tick (the sites start aligned by
 #    the clock offset estimate through the jittered link). One retry.
 run_scenario="$src/scenarios/default_delayed.yaml"
@@ -414,8 +415,10 @@ for run, summary in (("two hosts", rec), ("in process", sim)):
     dd = summary["link"]["manipulators"]["s"]["delivered_delay_s"]
     p50[run] = (dd["states"]["p50"], dd["commands"]["p50"])
 mean = {k: (v[0] + v[1]) / 2 for k, v in p50.items()}
-check(abs(mean["two hosts"] - mean["in process"]) <= period + 1e-9,
-      "delivered one-way delay p50 %.1f ms (states %.1f, commands %.1f), in process %.1f ms"
+# Realtime takes a sample at the first tick after it arrived (the delay
+# rounded up), in process at the nearest: half a tick apart on average.
+check(abs(mean["two hosts"] - (mean["in process"] + 0.5 * period)) <= period + 1e-9,
+      "delivered one-way delay p50 %.1f ms (states %.1f, commands %.1f), in process %.1f ms + half a tick"
       % (1e3 * mean["two hosts"], 1e3 * p50["two hosts"][0], 1e3 * p50["two hosts"][1], 1e3 * mean["in process"]))
 offset = (p50["two hosts"][0] - p50["two hosts"][1]) / 2
 check(abs(offset) <= 3 * bridge["link"]["states"]["jitter_s"] + period + 1e-9,
