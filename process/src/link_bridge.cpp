@@ -69,6 +69,10 @@ Crossing DelayLine<T>::receive(const T& sample, std::uint64_t tick, const contro
     ++counters.lost;
     return Crossing::lost;
   }
+  if (newest_forwarded_ && tick <= *newest_forwarded_) {
+    ++counters.late;  // a newer one has gone already
+    return Crossing::lost;
+  }
   if (count_ == slots_.size()) {
     erase(0);
     ++counters.dropped_full;
@@ -100,7 +104,21 @@ bool DelayLine<T>::pop(std::int64_t now_ns, T& out) noexcept {
     lateness_ns.add(non_negative(now_ns - s.release_ns));
     newest_forwarded_ = s.tick;
     ++counters.forwarded;
-    erase(next_index_);
+    // The one forwarded goes, and with it every older one still queued:
+    // each would be dropped as late at its release anyway, and waking the
+    // forwarder for it costs a context switch for nothing (about half the
+    // samples under a jitter of a tenth of the delay).
+    std::size_t kept = 0;
+    for (std::size_t n = 0; n < count_; ++n) {
+      if (n == next_index_) continue;
+      if (slots_[n].tick <= *newest_forwarded_) {
+        ++counters.late;
+        continue;
+      }
+      slots_[kept++] = slots_[n];
+    }
+    count_ = kept;
+    rescan();
     return true;
   }
   return false;

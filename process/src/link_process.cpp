@@ -184,22 +184,29 @@ void LinkProcess::on_heartbeats(control::LinkWay way) {
   });
 }
 
-// The recording channel, at once and unchanged (its source time too).
+// The recording channel, at once and unchanged (its source time too), in
+// one message per take as the plant sent them (write batching: a write
+// each would be a reliable message per sample, the bridge's largest cost).
 void LinkProcess::take_truths() {
-  (void)site_b_->truth_in->take_all(
-      [&](const msg::PlantTruth& s, const transport::SampleInfo& info) {
-        if (!info.valid_data) return;
-        Crossing c;
-        {
-          const std::lock_guard<std::mutex> lock(mu_);
-          c = bridge_.truth(s);
-        }
-        if (c != Crossing::forward) return;
-        last_activity_ns_.store(monotonic_ns(), std::memory_order_relaxed);
-        if (!site_a_->truth_out->write(s, std::max<std::int64_t>(0, info.source_timestamp_ns))) {
-          write_failures_.fetch_add(1, std::memory_order_relaxed);
-        }
-      });
+  bool any = false;
+  (void)site_b_->truth_in->take_all([&](const msg::PlantTruth& s,
+                                        const transport::SampleInfo& info) {
+    if (!info.valid_data) return;
+    Crossing c;
+    {
+      const std::lock_guard<std::mutex> lock(mu_);
+      c = bridge_.truth(s);
+    }
+    if (c != Crossing::forward) return;
+    any = true;
+    if (!site_a_->truth_out->write_deferred(s,
+                                            std::max<std::int64_t>(0, info.source_timestamp_ns))) {
+      write_failures_.fetch_add(1, std::memory_order_relaxed);
+    }
+  });
+  if (!any) return;
+  site_a_->truth_out->flush();
+  last_activity_ns_.store(monotonic_ns(), std::memory_order_relaxed);
 }
 
 void LinkProcess::lockstep_take() {

@@ -362,10 +362,15 @@ TEST(LinkBridgeRealtime, ASampleReleasedAfterANewerOneIsDroppedLate) {
   EXPECT_EQ(line.next_release_ns(), 2 * kMs);
   ASSERT_TRUE(line.pop(2 * kMs, out));
   EXPECT_EQ(out.tick, 2u);
-  EXPECT_EQ(line.next_release_ns(), 10 * kMs);
-  EXPECT_FALSE(line.pop(10 * kMs + 500, out));  // tick 1 is late
+  // Tick 1 is late: dropped as tick 2 goes, so nothing wakes for it.
   EXPECT_TRUE(line.empty());
+  EXPECT_EQ(line.next_release_ns(), std::numeric_limits<std::int64_t>::max());
+  EXPECT_FALSE(line.pop(10 * kMs + 500, out));
   EXPECT_EQ(line.counters.late, 1u);
+  // One older than what has gone is late on arrival.
+  EXPECT_EQ(line.receive(state_of(1), 1, fast, 3 * kMs), Crossing::lost);
+  EXPECT_TRUE(line.empty());
+  EXPECT_EQ(line.counters.late, 2u);
   EXPECT_EQ(line.counters.forwarded, 1u);
   EXPECT_EQ(line.lateness_ns.max(), 0u);  // the forwarded one on the dot
   EXPECT_EQ(line.hold_ns.max(), static_cast<std::uint64_t>(kMs));
