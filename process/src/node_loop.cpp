@@ -38,11 +38,16 @@ bool NodeLoop::acceptable(const msg::SensorSample& sample) {
   return true;
 }
 
-// With a link the coupling is not bounded by the coordinator's limits (it
-// is a − g·z, the own part taken out): the node checks that the command is
-// finite (the gate) and, in lockstep, that it is the one for a tick it has
-// sensed; NodeSafety's workspace and velocity limits act on what it makes.
+// With a link the coupling c is not bounded by the coordinator's limits (it
+// is a − g·z_used, the own part taken out), but c + g·z_used is the
+// coordinator's acceleration, which is: the node checks that (and, in
+// lockstep, that the command is the one for a tick it has sensed).
+// NodeSafety's workspace and velocity limits act on what it makes of it
+// with its own newer state.
 bool NodeLoop::acceptable_across(const msg::AccelerationCommand& cmd) {
+  const double a = cmd.accel_m_s2 + cmd.gain_x * cmd.used_x_m + cmd.gain_v * cmd.used_v_m_s +
+                   cmd.gain_f * cmd.used_fhat_N;
+  if (cmd.link.delivered && std::abs(a) > max_command_accel_) return gate_.implausible();
   if (newest_ && cmd.tick <= newest_->tick) return gate_.stale();
   if (cmd.tick >= ticks_) return gate_.stale();
   if (across_) return true;  // realtime across the link: any newer one, acted on at the next tick

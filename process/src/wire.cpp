@@ -22,7 +22,8 @@ bool finite(const msg::ManipulatorState& s) noexcept {
 }
 bool finite(const msg::AccelerationCommand& c) noexcept {
   return std::isfinite(c.accel_m_s2) && std::isfinite(c.gain_x) && std::isfinite(c.gain_v) &&
-         std::isfinite(c.gain_f) && std::isfinite(c.link.e_in_J);
+         std::isfinite(c.gain_f) && std::isfinite(c.used_x_m) && std::isfinite(c.used_v_m_s) &&
+         std::isfinite(c.used_fhat_N) && std::isfinite(c.link.e_in_J);
 }
 bool finite(const msg::ActuationCommand& a) noexcept { return std::isfinite(a.current_A); }
 
@@ -92,7 +93,9 @@ scenario::StateCrossing crossing_of(const msg::ManipulatorState& s) noexcept {
 }
 
 scenario::CommandCrossing crossing_of(const msg::AccelerationCommand& c) noexcept {
-  return {c.accel_m_s2, {c.gain_x, c.gain_v, c.gain_f}, c.mode == 1, c.limit_flags, c.link.e_in_J};
+  return {c.accel_m_s2,  {c.gain_x, c.gain_v, c.gain_f},
+          c.mode == 1,   c.limit_flags,
+          c.link.e_in_J, {c.used_x_m, c.used_v_m_s, c.used_fhat_N, 0.0}};
 }
 
 msg::AccelerationCommand command_sample(std::size_t manipulator, std::uint64_t tick,
@@ -104,6 +107,9 @@ msg::AccelerationCommand command_sample(std::size_t manipulator, std::uint64_t t
   c.gain_x = x.gains.x;
   c.gain_v = x.gains.v;
   c.gain_f = x.gains.f;
+  c.used_x_m = x.used.x_m;
+  c.used_v_m_s = x.used.v_m_s;
+  c.used_fhat_N = x.used.fhat_N;
   c.link = {true, tick, x.e_in_J};
   return c;
 }

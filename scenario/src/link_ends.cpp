@@ -45,9 +45,9 @@ CommandCrossing CoordinatorEnd::send(double accel_m_s2,
                                      const control::FunctionCoordinator::OwnGains& g,
                                      bool hold_requested, std::uint32_t limits,
                                      double others_e_in_J) const noexcept {
-  if (!correct_) return {accel_m_s2, {}, hold_requested, limits, others_e_in_J};
+  if (!correct_) return {accel_m_s2, {}, hold_requested, limits, others_e_in_J, newest_};
   const double own = g.x * newest_.x_m + g.v * newest_.v_m_s + g.f * newest_.fhat_N;
-  return {accel_m_s2 - own, g, hold_requested, limits, others_e_in_J};
+  return {accel_m_s2 - own, g, hold_requested, limits, others_e_in_J, newest_};
 }
 
 CoordinatorLinkSide::CoordinatorLinkSide(const Scenario& s)

@@ -215,6 +215,26 @@ TEST(NodeLoop, RealtimeAcrossTheLinkActsAtOnceOnTheNewestArrival) {
   EXPECT_EQ(node.rejected().stale_or_duplicate, 1u);
 }
 
+// With a link the coupling alone is unbounded (a − g·z_used): the node
+// checks c + g·z_used, the coordinator's acceleration, against what the
+// coordinator can ever ask for, as it checks a command without a link.
+TEST(NodeLoop, AcrossTheLinkTheCoordinatorsAccelerationIsChecked) {
+  const scenario::Scenario s = delayed_scenario();
+  const double max = scenario::max_command_accel(s, 1);
+  NodeLoop node(s, 1, 1000, false);
+  for (std::uint64_t k = 0; k < 5; ++k) ASSERT_TRUE(node.on_sensor(sensor(1, k), 0).actuation);
+  msg::AccelerationCommand c = command(1, 1, 3.0 * max);  // c beyond the bound ...
+  c.gain_x = -4000.0;
+  c.used_x_m = 2.0 * max / 4000.0;  // ... but c + g·z_used = max: accepted
+  c.link = {true, 1, 0.0};
+  EXPECT_FALSE(node.on_command(c, 0).any());
+  EXPECT_EQ(node.rejected().total(), 0u);
+  c.tick = c.link.sent_tick = 2;
+  c.used_x_m = 1.0 * max / 4000.0;  // c + g·z_used = 2 max: implausible
+  EXPECT_FALSE(node.on_command(c, 0).any());
+  EXPECT_EQ(node.rejected().implausible, 1u);
+}
+
 // Realtime with a link: the coordinator's site clocks the coordinator —
 // tick k is computed once the master (beside it) sent tick k, with the
 // newest state of the slave across the link, however old.

@@ -51,6 +51,9 @@ struct CommandCrossing {
   bool hold_requested = false;
   std::uint32_t limits = 0;
   double e_in_J = 0.0;  // the other ports' input energy, this port's share
+  // The state of the node the coordinator used (z_used): c + g·z_used is
+  // the coordinator's acceleration, which the node checks on the wire.
+  StateCrossing used;
 };
 
 // The coordinator's end for manipulator i.
