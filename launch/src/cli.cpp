@@ -14,6 +14,16 @@
 
 namespace teleop::launch {
 
+void add_link_options(CLI::App& app, std::string& link_spec, std::string& delay_compensation) {
+  app.add_option("--link", link_spec,
+                 "put a link between the sites (or change the scenario's): comma-separated "
+                 "KEY=VALUE of delay_s, jitter_s, loss, seed, own_state_correction "
+                 "(docs/scenarios.md, \"The link\"); every process of a run must get the same");
+  app.add_option("--delay-compensation", delay_compensation,
+                 "none or tdpa, instead of the scenario's delay_compensation")
+      ->check(CLI::IsMember({"none", "tdpa"}));
+}
+
 ProgressBar::ProgressBar(std::string label)
     : label_(std::move(label)), enabled_(::isatty(STDERR_FILENO) == 1) {}
 

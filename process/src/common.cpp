@@ -328,13 +328,7 @@ void add_shared_options(CLI::App& app, CommonOptions& o) {
                  "states alone")
       ->check(CLI::Range(-1, 100000))
       ->default_val(-1);
-  app.add_option("--link", o.link_spec,
-                 "put a link between the sites (or change the scenario's): comma-separated "
-                 "KEY=VALUE of delay_s, jitter_s, loss, seed, own_state_correction "
-                 "(docs/scenarios.md, \"The link\"); every process of the run must get the same");
-  app.add_option("--delay-compensation", o.delay_compensation,
-                 "none or tdpa, instead of the scenario's delay_compensation")
-      ->check(CLI::IsMember({"none", "tdpa"}));
+  launch::add_link_options(app, o.link_spec, o.delay_compensation);
 }
 
 std::string system_id_error(const std::string& v) {
@@ -349,10 +343,6 @@ std::string system_id_error(const std::string& v) {
 
 void validate_common_options(const CommonOptions& o, const scenario::Scenario& s) {
   scenario::check_distributed(s);
-  validate_option_values(o, s);
-}
-
-void validate_option_values(const CommonOptions& o, const scenario::Scenario& s) {
   if (const std::string e = system_id_error(o.system_id); !e.empty()) {
     throw std::invalid_argument("--system-id: " + e);
   }

@@ -204,44 +204,51 @@ LinkBridge::LinkBridge(const control::LinkConfig& config, std::vector<bool> remo
   }
 }
 
+namespace {
+
+// A state or a command of manipulator `in.manipulator` at the bridge: not
+// the link's (beside the coordinator), through its lockstep stream, or
+// into its delay line with its fate.
+template <typename T>
+Crossing cross(const control::LinkConfig& config, control::LinkWay way, Mode mode,
+               BridgeCounters& beside, std::optional<LockstepStream<T>>& lockstep,
+               std::optional<DelayLine<T>>& realtime, bool remote, const T& in, std::int64_t now_ns,
+               T& out) noexcept {
+  if (!remote) {
+    ++beside.received;
+    ++beside.not_crossing;
+    return Crossing::not_crossing;
+  }
+  if (mode == Mode::lockstep) return lockstep->on_sample(in, out);
+  const control::LinkFate fate =
+      control::link_fate(config, way, static_cast<std::uint32_t>(in.manipulator), in.tick);
+  return realtime->receive(in, in.tick, fate, now_ns);
+}
+
+}  // namespace
+
 Crossing LinkBridge::state(const msg::ManipulatorState& in, std::int64_t now_ns,
                            msg::ManipulatorState& out) noexcept {
   const std::size_t i = in.manipulator;
-  if (i >= m_.size()) {
-    ++unknown_[control::to_coordinator].received;
-    ++unknown_[control::to_coordinator].rejected;
-    return Crossing::rejected;
-  }
+  if (i >= m_.size()) return unknown(control::to_coordinator);
   Manipulator& m = m_[i];
-  if (!remote_[i]) {
-    ++m.state_local.received;
-    ++m.state_local.not_crossing;
-    return Crossing::not_crossing;
-  }
-  if (mode_ == Mode::lockstep) return m.lockstep_state->on_sample(in, out);
-  const control::LinkFate fate =
-      control::link_fate(config_, control::to_coordinator, static_cast<std::uint32_t>(i), in.tick);
-  return m.realtime_state->receive(in, in.tick, fate, now_ns);
+  return cross(config_, control::to_coordinator, mode_, m.state_local, m.lockstep_state,
+               m.realtime_state, remote_[i], in, now_ns, out);
 }
 
 Crossing LinkBridge::command(const msg::AccelerationCommand& in, std::int64_t now_ns,
                              msg::AccelerationCommand& out) noexcept {
   const std::size_t i = in.manipulator;
-  if (i >= m_.size()) {
-    ++unknown_[control::from_coordinator].received;
-    ++unknown_[control::from_coordinator].rejected;
-    return Crossing::rejected;
-  }
+  if (i >= m_.size()) return unknown(control::from_coordinator);
   Manipulator& m = m_[i];
-  if (!remote_[i]) {
-    ++m.command_local.received;
-    ++m.command_local.not_crossing;
-    return Crossing::not_crossing;
-  }
-  if (mode_ == Mode::lockstep) return m.lockstep_command->on_sample(in, out);
-  const control::LinkFate fate = control::link_fate(config_, control::from_coordinator,
-                                                    static_cast<std::uint32_t>(i), in.tick);
-  return m.realtime_command->receive(in, in.tick, fate, now_ns);
+  return cross(config_, control::from_coordinator, mode_, m.command_local, m.lockstep_command,
+               m.realtime_command, remote_[i], in, now_ns, out);
+}
+
+Crossing LinkBridge::unknown(control::LinkWay way) noexcept {
+  ++unknown_[way].received;
+  ++unknown_[way].rejected;
+  return Crossing::rejected;
 }
 
 LinkBridge::Peer* LinkBridge::find_peer(control::LinkWay way, std::uint8_t role,

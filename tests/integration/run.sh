@@ -473,6 +473,7 @@ PY
       if PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$src/tests/integration" python3 - "$work/sim" "$work/rt$attempt" "$attempt" <<'PY'
 import glob, json, sys
 from deadline_bar import deadline_bar, describe
+from link_check import delay_checks
 from trace_check import in_charge_errors
 sim_dir, rt_dir, attempt = sys.argv[1:4]
 sim = json.load(open(sim_dir + "/summary.json"))
@@ -496,29 +497,8 @@ check(err["force_error_rms_N"] <= 1.5 * sim["force_error_rms_N"],
       % (err["force_error_rms_N"], sim["force_error_rms_N"], sim["peak_contact_force_N"]))
 low = min(m["min_energy_J"] for m in rt["link"]["manipulators"].values())
 check(low >= -1e-3, "lowest observed port energy %.3g J >= -1 mJ" % low)
-# Each end measures its tick less the sample's: the delay plus (states) or
-# less (commands) the offset between the two sites' ticks, which start
-# aligned by the clock offset estimate through the jittered link (its
-# error is at most 3 jitter_s: the delays are clamped to 3 sigma). So the
-# two directions' mean is the delay, the half difference the offset.
-p50 = {}
-for run, summary in (("rt", rt), ("sim", sim)):
-    d = summary["link"]["manipulators"]["s"]["delivered_delay_s"]
-    p50[run] = (d["states"]["p50"], d["commands"]["p50"])
-    print("  info %s: delivered delays p50 states %.1f ms, commands %.1f ms (p99 %.1f, %.1f ms)"
-          % (run, 1e3 * d["states"]["p50"], 1e3 * d["commands"]["p50"], 1e3 * d["states"]["p99"],
-             1e3 * d["commands"]["p99"]))
-mean = {k: (v[0] + v[1]) / 2 for k, v in p50.items()}
-# A realtime end takes a sample at its first tick after it arrived: the
-# delay rounded up to ticks, where the in-process run rounds to the nearest
-# (half a tick less on average).
-check(abs(mean["rt"] - (mean["sim"] + 0.5 * period)) <= period + 1e-9,
-      "one-way delay delivered, p50 of the two directions %.1f ms, in process %.1f ms + half a tick "
-      "(within a tick)" % (1e3 * mean["rt"], 1e3 * mean["sim"]))
-offset = (p50["rt"][0] - p50["rt"][1]) / 2
-jitter = bridge["link"]["states"]["jitter_s"]
-check(abs(offset) <= 3 * jitter + period + 1e-9,
-      "the sites' ticks %.1f ms apart (the coordinator's ahead), within 3 jitter_s + a tick" % (1e3 * offset))
+for ok, text in delay_checks(rt, sim, bridge["link"]["states"]["jitter_s"], period):
+    check(ok, text)
 beats = [st["counters"] for st in bridge["streams"] if st["kind"] == "heartbeat"]
 hold = sorted(c["hold_us"]["p50_us"] for c in beats)
 delay = bridge["link"]["states"]["delay_s"]

@@ -391,6 +391,7 @@ for attempt in 1 2; do
 import json, sys
 from trace_check import in_charge_errors
 from clock_check import check_offsets
+from link_check import delay_checks
 sim_dir, d, period = sys.argv[1], sys.argv[2], float(sys.argv[3])
 sim = json.load(open(sim_dir + "/summary.json"))
 rec = json.load(open(d + "/rec/summary.json"))
@@ -410,19 +411,8 @@ check(err["position_error_rms_m"] <= 0.1 * sim["master_motion_p2p_m"],
       % (1e6 * err["position_error_rms_m"], 1e3 * sim["master_motion_p2p_m"], 1e6 * sim["position_error_rms_m"]))
 low = min(m["min_energy_J"] for m in rec["link"]["manipulators"].values())
 check(low >= -1e-3, "lowest observed port energy %.3g J >= -1 mJ" % low)
-p50 = {}
-for run, summary in (("two hosts", rec), ("in process", sim)):
-    dd = summary["link"]["manipulators"]["s"]["delivered_delay_s"]
-    p50[run] = (dd["states"]["p50"], dd["commands"]["p50"])
-mean = {k: (v[0] + v[1]) / 2 for k, v in p50.items()}
-# Realtime takes a sample at the first tick after it arrived (the delay
-# rounded up), in process at the nearest: half a tick apart on average.
-check(abs(mean["two hosts"] - (mean["in process"] + 0.5 * period)) <= period + 1e-9,
-      "delivered one-way delay p50 %.1f ms (states %.1f, commands %.1f), in process %.1f ms + half a tick"
-      % (1e3 * mean["two hosts"], 1e3 * p50["two hosts"][0], 1e3 * p50["two hosts"][1], 1e3 * mean["in process"]))
-offset = (p50["two hosts"][0] - p50["two hosts"][1]) / 2
-check(abs(offset) <= 3 * bridge["link"]["states"]["jitter_s"] + period + 1e-9,
-      "the sites' ticks %.1f ms apart, within 3 jitter_s + a tick" % (1e3 * offset))
+for ok, text in delay_checks(rec, sim, bridge["link"]["states"]["jitter_s"], period):
+    check(ok, text)
 totals = bridge["totals"]
 print("  .... teleop_link: states forwarded %d, lost %d, late %d; commands forwarded %d, lost %d, late %d"
       % (totals["state"]["forwarded"], totals["state"]["lost"], totals["state"]["late"],

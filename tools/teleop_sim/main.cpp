@@ -66,13 +66,7 @@ int parse(int argc, char** argv, SimOptions& o) {
             return "expected a positive number of seconds, got '" + v + "'";
           },
           "SECONDS"));
-  app.add_option("--link", o.link_spec,
-                 "put a link between the sites (or change the scenario's): comma-separated "
-                 "KEY=VALUE of delay_s, jitter_s, loss, seed, own_state_correction "
-                 "(docs/scenarios.md, \"The link\")");
-  app.add_option("--delay-compensation", o.delay_compensation,
-                 "none or tdpa, instead of the scenario's delay_compensation")
-      ->check(CLI::IsMember({"none", "tdpa"}));
+  launch::add_link_options(app, o.link_spec, o.delay_compensation);
   app.add_option("--events", o.events_path,
                  "replay the operator requests (teleop_ctl) of a run's events.jsonl, each at its "
                  "tick: a distributed run switched by hand, reproduced in process")

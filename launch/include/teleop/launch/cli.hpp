@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
 #include "teleop/launch/stop_signals.hpp"
 
 namespace teleop::launch {
@@ -21,6 +23,10 @@ inline constexpr int kExitUsage = 2;
 // The run completed, but a process died on the way (--keep-going / --restart).
 inline constexpr int kExitFaults = 3;
 inline constexpr int kExitInterrupted = 130;
+
+// --link KEY=VALUE,... and --delay-compensation none|tdpa, which
+// scenario::apply_link_options applies: teleop_sim's and every process's.
+void add_link_options(CLI::App& app, std::string& link_spec, std::string& delay_compensation);
 
 // Progress on stderr, drawn only when stderr is a terminal.
 class ProgressBar {

@@ -167,15 +167,12 @@ std::string system_id_error(const std::string& system_id);
 
 // The checks of the shared options that need the scenario too, and the
 // option checks again for options that did not come from a command line:
-// --system-id, --domain, --duration at least one period; and what the
-// processes cannot run (scenario::check_distributed: an inner period).
-// Throws std::invalid_argument with a one-line message naming the option
-// or the key.
+// --system-id, --domain, --duration at least one period, a node beside the
+// coordinator in realtime with a link; and what the processes cannot run
+// (scenario::check_distributed: an inner period). Throws
+// std::invalid_argument with a one-line message naming the option or the
+// key.
 void validate_common_options(const CommonOptions& options, const scenario::Scenario& scenario);
-// The same without what the processes cannot run (check_distributed): the
-// option values alone, for a program that is no process of the system
-// (the teleop_link bridge).
-void validate_option_values(const CommonOptions& options, const scenario::Scenario& scenario);
 
 // Makes parse_command_line print a bad command line as one line,
 // "<program>: <what is wrong> (--help lists the options)".

@@ -214,6 +214,8 @@ class LinkBridge {
   std::uint64_t expected_tick(control::LinkWay way, std::size_t i) const noexcept;
 
  private:
+  // A sample of a manipulator outside the scenario: counted, rejected.
+  Crossing unknown(control::LinkWay way) noexcept;
   struct Manipulator {
     std::optional<LockstepStream<msg::ManipulatorState>> lockstep_state;
     std::optional<LockstepStream<msg::AccelerationCommand>> lockstep_command;
